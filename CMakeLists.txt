@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.25)
+# C is enabled because Debian's VTK config needs it (MPI::MPI_C).
+project(furnigraph VERSION 0.1.0 DESCRIPTION "Graph models of household furniture from RGB-D point clouds"
+        LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(FURNIGRAPH_BUILD_UI "Build the Qt/VTK GUI (furnigraph) and its tests" ON)
+option(FURNIGRAPH_BUILD_TESTS "Build the tests" ON)
+option(FURNIGRAPH_BUILD_BENCH "Build furnigraph-bench" ON)
+option(FURNIGRAPH_WERROR "Treat warnings as errors" OFF)
+option(FURNIGRAPH_SANITIZE "Build with address + undefined behaviour sanitizers" OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+# Executables land in build/bin, libraries in build/lib.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+
+include(GNUInstallDirs)
+include(cmake/Warnings.cmake)
+
+if(FURNIGRAPH_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_subdirectory(core)
+add_subdirectory(cli)
+if(FURNIGRAPH_BUILD_UI)
+  add_subdirectory(ui)
+endif()
+add_subdirectory(app)
+if(FURNIGRAPH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Shipped furniture models (issue: detector core) are installed with the tool.
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furnigraph/models
+        FILES_MATCHING PATTERN "*.fgm.json" PATTERN "*.pcd")

@@ -1,0 +1,93 @@
+// furnigraph: the desktop workbench.
+//   furnigraph [CLOUD] [--screenshot OUT.png [--size WxH]]
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <QApplication>
+#include <QCommandLineParser>
+#include <QEventLoop>
+#include <QSurfaceFormat>
+#include <QTimer>
+#include <QVTKOpenGLNativeWidget.h>
+
+#include "furnigraph/error.h"
+#include "furnigraph/version.h"
+#include "main_window.h"
+#include "screenshot.h"
+#include "cloud_view.h"
+
+int main(int argc, char** argv) {
+  // Without a session (ssh, CI, xvfb-run) Qt warns about XDG_RUNTIME_DIR on stderr; give it a
+  // private one so that an error stays the only line there.
+  if (!std::getenv("XDG_RUNTIME_DIR")) {
+    const std::string dir = "/tmp/furnigraph-runtime-" + std::to_string(::getuid());
+    ::mkdir(dir.c_str(), 0700);
+    ::setenv("XDG_RUNTIME_DIR", dir.c_str(), 0);
+  }
+  // Must run before the QApplication exists (VTK's OpenGL context needs it).
+  QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+  QApplication app(argc, argv);
+  QApplication::setApplicationName(QStringLiteral("FurniGraph"));
+  QApplication::setOrganizationName(QStringLiteral("FurniGraph"));
+  QApplication::setApplicationVersion(QStringLiteral(FURNIGRAPH_VERSION));
+
+  QCommandLineParser parser;
+  parser.setApplicationDescription(QStringLiteral("FurniGraph: author and inspect graph models of furniture"));
+  parser.addHelpOption();
+  parser.addVersionOption();
+  parser.addPositionalArgument(QStringLiteral("cloud"), QStringLiteral("point cloud to open (PCD, PLY, depth PNG)"));
+  QCommandLineOption shot(QStringLiteral("screenshot"), QStringLiteral("render, save a PNG and exit"),
+                          QStringLiteral("OUT.png"));
+  QCommandLineOption size(QStringLiteral("size"), QStringLiteral("window size for --screenshot"),
+                          QStringLiteral("WxH"), QStringLiteral("1280x800"));
+  QCommandLineOption force(QStringLiteral("force"), QStringLiteral("replace an existing --screenshot file"));
+  QCommandLineOption view_only(QStringLiteral("view-only"), QStringLiteral("--screenshot of the 3D view only"));
+  parser.addOptions({shot, size, force, view_only});
+  parser.process(app);
+
+  fg::ui::MainWindow window;
+  const QStringList files = parser.positionalArguments();
+  if (!parser.isSet(shot)) {
+    window.show();
+    if (!files.isEmpty()) window.openCloud(files.first());
+    return QApplication::exec();
+  }
+
+  // Headless-style run: open, render, save, exit. Errors: one line on stderr, exit 2.
+  window.setInteractive(false);
+  const QStringList wh = parser.value(size).split(QLatin1Char('x'));
+  if (wh.size() == 2) window.resize(wh[0].toInt(), wh[1].toInt());
+  window.show();
+  int code = 0;
+  QString error;
+  if (!files.isEmpty()) {
+    QEventLoop loop;
+    QObject::connect(&window, &fg::ui::MainWindow::cloudLoaded, &loop, [&] { loop.quit(); });
+    QObject::connect(&window, &fg::ui::MainWindow::loadFailed, &loop, [&](const QString& m) {
+      error = m;
+      loop.quit();
+    });
+    window.openCloud(files.first());
+    loop.exec();
+  }
+  if (!error.isEmpty()) {
+    std::fprintf(stderr, "furnigraph: %s\n", qUtf8Printable(error));
+    return 2;
+  }
+  QApplication::processEvents();
+  try {
+    const QImage image = parser.isSet(view_only) ? window.view()->renderImage() : window.grab().toImage();
+    fg::ui::saveImage(image, parser.value(shot), parser.isSet(force));
+  } catch (const fg::InputError& e) {
+    std::fprintf(stderr, "furnigraph: %s\n", e.what());
+    code = 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "furnigraph: %s\n", e.what());
+    code = 3;
+  }
+  return code;
+}

@@ -1,0 +1,48 @@
+// Pieces shared by the furnigraph-cli commands.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "furnigraph/cloud.h"
+#include "furnigraph/io.h"
+#include "furnigraph/params.h"
+#include "furnigraph/progress.h"
+
+namespace fg::cli {
+
+struct GlobalOptions {
+  bool quiet = false;
+  bool progress = false;  ///< force the progress line even when stderr is not a terminal
+};
+
+/// Options of every command that reads clouds (depth-image intrinsics, size limit).
+struct InputOptions {
+  DepthIntrinsics intrinsics;
+  std::string color;  ///< colour image for a depth image
+  std::size_t max_points = LoadOptions{}.max_points;
+  void add(CLI::App* app);
+  Cloud load(const std::string& path) const;
+};
+
+/// Adds one --flag per ParamSpec, writing into `params` (a Params struct of that table).
+void addParamOptions(CLI::App* app, const std::vector<ParamSpec>& specs, void* params, const std::string& group);
+
+/// A progress line on stderr ("\r[stage] 42%"), only when stderr is a terminal (or --progress) and not --quiet.
+std::unique_ptr<Progress> makeProgress(const GlobalOptions& g);
+
+/// Writes `doc` to `path` atomically ("-" = stdout).
+void writeJson(const nlohmann::json& doc, const std::string& path, bool overwrite);
+
+nlohmann::json toJson(const Eigen::Vector3f& v);
+nlohmann::json toJson(const Eigen::Isometry3f& m);  ///< 4x4 row-major
+
+// Commands.
+void addInfoCommand(CLI::App& app, const GlobalOptions& g);
+void addLevelCommand(CLI::App& app, const GlobalOptions& g);
+
+}  // namespace fg::cli

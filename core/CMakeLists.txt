@@ -1,0 +1,51 @@
+# furnigraph_core: the detector core. PCL (VTK-free components only), Eigen, OpenCV.
+# It must never link Qt or VTK: a robot's own detector links FurniGraph::core alone.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# Only PCL components whose libraries do not link VTK (Debian's pcl_io does; see io.cpp).
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters features sample_consensus segmentation search kdtree)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(liblzf REQUIRED)
+
+configure_file(include/furnigraph/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/furnigraph/version.h @ONLY)
+
+add_library(furnigraph_core SHARED
+  src/cloud.cpp
+  src/params.cpp
+  src/io.cpp
+  src/pcd.cpp
+  src/ply.cpp
+  src/depth.cpp
+  src/level.cpp
+)
+add_library(FurniGraph::core ALIAS furnigraph_core)
+set_target_properties(furnigraph_core PROPERTIES OUTPUT_NAME furnigraph_core EXPORT_NAME core
+                      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+target_include_directories(furnigraph_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Public headers use Eigen only; PCL and OpenCV stay inside the .cpp files.
+target_link_libraries(furnigraph_core
+  PUBLIC Eigen3::Eigen
+  PRIVATE pcl_common pcl_filters pcl_features pcl_sample_consensus pcl_segmentation pcl_search pcl_kdtree
+          ${OpenCV_LIBS} liblzf::liblzf)
+# Never ${PCL_LIBRARIES}: PCL's config appends every VTK target to it.
+target_include_directories(furnigraph_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+furnigraph_warnings(furnigraph_core)
+
+# Installation: library, headers and an exported CMake package (find_package(FurniGraph)).
+include(CMakePackageConfigHelpers)
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+install(TARGETS furnigraph_core EXPORT FurniGraphTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/furnigraph DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/furnigraph/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/furnigraph)
+install(EXPORT FurniGraphTargets NAMESPACE FurniGraph:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/FurniGraph)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/FurniGraphConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/FurniGraphConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/FurniGraph)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/FurniGraphConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/FurniGraphConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/FurniGraphConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/FurniGraph)

@@ -1,0 +1,316 @@
+// PLY reader and writer for point clouds (ascii, binary_little_endian, binary_big_endian).
+// Reads the `vertex` element's x, y, z (float or double), red/green/blue[/alpha] and label;
+// skips every other element and property, lists included. Organized clouds keep their grid
+// through `obj_info num_cols/num_rows` (as PCL writes them), the VIEWPOINT through a
+// `comment furnigraph viewpoint tx ty tz qw qx qy qz` line.
+// Own reader for the same reason as pcd.cpp: pcl::PLYReader lives in the VTK-linked pcl_io.
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <ostream>
+#include <sstream>
+
+#include "furnigraph/error.h"
+#include "furnigraph/io.h"
+#include "io_detail.h"
+
+namespace fg {
+namespace {
+
+enum class PlyFormat { Ascii, BinaryLE, BinaryBE };
+
+struct PlyProperty {
+  std::string name;
+  int size = 4;       // bytes of the value (or of each list item)
+  char kind = 'f';    // 'f' float, 'i' signed, 'u' unsigned
+  bool list = false;
+  int count_size = 1;  // bytes of the list count
+  char count_kind = 'u';
+};
+
+struct PlyElement {
+  std::string name;
+  std::uint64_t count = 0;
+  std::vector<PlyProperty> props;
+};
+
+bool plyType(const std::string& t, int& size, char& kind) {
+  static const struct { const char* n; int s; char k; } kTypes[] = {
+      {"char", 1, 'i'},  {"int8", 1, 'i'},    {"uchar", 1, 'u'},  {"uint8", 1, 'u'},   {"short", 2, 'i'},
+      {"int16", 2, 'i'}, {"ushort", 2, 'u'},  {"uint16", 2, 'u'}, {"int", 4, 'i'},     {"int32", 4, 'i'},
+      {"uint", 4, 'u'},  {"uint32", 4, 'u'},  {"float", 4, 'f'},  {"float32", 4, 'f'}, {"double", 8, 'f'},
+      {"float64", 8, 'f'}};
+  for (const auto& e : kTypes)
+    if (t == e.n) {
+      size = e.s;
+      kind = e.k;
+      return true;
+    }
+  return false;
+}
+
+double readBin(const char* p, int size, char kind, bool swap) {
+  unsigned char b[8];
+  std::memcpy(b, p, std::size_t(size));
+  if (swap) std::reverse(b, b + size);
+  auto as = [&](auto v) {
+    std::memcpy(&v, b, sizeof(v));
+    return double(v);
+  };
+  if (kind == 'f') return size == 4 ? as(float{}) : as(double{});
+  if (kind == 'u') {
+    switch (size) {
+      case 1: return as(std::uint8_t{});
+      case 2: return as(std::uint16_t{});
+      default: return as(std::uint32_t{});
+    }
+  }
+  switch (size) {
+    case 1: return as(std::int8_t{});
+    case 2: return as(std::int16_t{});
+    default: return as(std::int32_t{});
+  }
+}
+
+}  // namespace
+
+Cloud loadPly(const std::string& path, const LoadOptions& options) {
+  const std::string bytes = detail::readWholeFile(path, options);
+  if (bytes.compare(0, 4, "ply\n") != 0 && bytes.compare(0, 5, "ply\r\n") != 0)
+    throw InputError(path, "not a PLY file (it does not start with 'ply')");
+  const std::size_t end_header = bytes.find("end_header");
+  if (end_header == std::string::npos || end_header > (1u << 16))
+    throw InputError(path, "PLY header has no end_header line (truncated?)");
+  std::size_t data = bytes.find('\n', end_header);
+  if (data == std::string::npos) throw InputError(path, "PLY file ends after its header");
+  ++data;
+  std::istringstream hs(bytes.substr(0, end_header));
+  std::string line;
+  PlyFormat format = PlyFormat::Ascii;
+  bool have_format = false;
+  std::vector<PlyElement> elements;
+  std::uint64_t cols = 0, rows = 0;
+  Pose viewpoint;
+  int line_no = 0;
+  while (std::getline(hs, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    if (key.empty() || line_no == 1) continue;
+    const std::string where = "PLY header line " + std::to_string(line_no);
+    if (key == "format") {
+      std::string f;
+      ls >> f;
+      if (f == "ascii") format = PlyFormat::Ascii;
+      else if (f == "binary_little_endian") format = PlyFormat::BinaryLE;
+      else if (f == "binary_big_endian") format = PlyFormat::BinaryBE;
+      else throw InputError(path, where + ": unknown format '" + f + "'");
+      have_format = true;
+    } else if (key == "element") {
+      PlyElement e;
+      std::string count;
+      ls >> e.name >> count;
+      auto [p, ec] = std::from_chars(count.data(), count.data() + count.size(), e.count);
+      if (e.name.empty() || ec != std::errc() || p != count.data() + count.size())
+        throw InputError(path, where + ": bad element line");
+      elements.push_back(e);
+    } else if (key == "property") {
+      if (elements.empty()) throw InputError(path, where + ": property before any element");
+      PlyProperty pr;
+      std::string t;
+      ls >> t;
+      if (t == "list") {
+        std::string ct, it;
+        ls >> ct >> it >> pr.name;
+        if (!plyType(ct, pr.count_size, pr.count_kind) || !plyType(it, pr.size, pr.kind) || pr.count_kind == 'f')
+          throw InputError(path, where + ": bad list property");
+        pr.list = true;
+      } else {
+        ls >> pr.name;
+        if (!plyType(t, pr.size, pr.kind)) throw InputError(path, where + ": unknown property type '" + t + "'");
+      }
+      if (pr.name.empty()) throw InputError(path, where + ": property without a name");
+      elements.back().props.push_back(pr);
+    } else if (key == "obj_info") {
+      std::string what;
+      std::uint64_t v = 0;
+      ls >> what >> v;
+      if (what == "num_cols") cols = v;
+      if (what == "num_rows") rows = v;
+    } else if (key == "comment") {
+      std::string tag, what;
+      ls >> tag >> what;
+      if (tag == "furnigraph" && what == "viewpoint") {
+        float v[7];
+        for (float& x : v) ls >> x;
+        Eigen::Quaternionf q(v[3], v[4], v[5], v[6]);
+        if (ls && std::all_of(v, v + 7, [](float x) { return std::isfinite(x); }) && q.norm() > 1e-6f) {
+          viewpoint.translation = Eigen::Vector3f(v[0], v[1], v[2]);
+          viewpoint.rotation = q.normalized();
+        }
+      }
+    } else {
+      throw InputError(path, where + ": unknown keyword '" + key + "'");
+    }
+  }
+  if (!have_format) throw InputError(path, "PLY header has no format line");
+  auto vit = std::find_if(elements.begin(), elements.end(), [](const PlyElement& e) { return e.name == "vertex"; });
+  if (vit == elements.end()) throw InputError(path, "PLY file has no vertex element");
+  const PlyElement& vertex = *vit;
+  if (vertex.count > options.max_points)
+    throw InputError(path, "the cloud has " + std::to_string(vertex.count) + " points, more than the limit of " +
+                               std::to_string(options.max_points));
+  int ix = -1, iy = -1, iz = -1, ir = -1, ig = -1, ib = -1, ia = -1, il = -1;
+  for (std::size_t k = 0; k < vertex.props.size(); ++k) {
+    const auto& n = vertex.props[k].name;
+    const int kk = int(k);
+    if (vertex.props[k].list) continue;
+    if (n == "x") ix = kk;
+    else if (n == "y") iy = kk;
+    else if (n == "z") iz = kk;
+    else if (n == "red" || n == "r" || n == "diffuse_red") ir = kk;
+    else if (n == "green" || n == "g" || n == "diffuse_green") ig = kk;
+    else if (n == "blue" || n == "b" || n == "diffuse_blue") ib = kk;
+    else if (n == "alpha" || n == "a") ia = kk;
+    else if (n == "label") il = kk;
+  }
+  if (ix < 0 || iy < 0 || iz < 0) throw InputError(path, "the PLY vertex element has no x, y, z properties");
+  const bool color = ir >= 0 && ig >= 0 && ib >= 0;
+  const std::size_t n = std::size_t(vertex.count);
+  // Fixed-size vertex records must fit in the data (checked before allocating).
+  bool fixed = std::none_of(vertex.props.begin(), vertex.props.end(), [](const PlyProperty& p) { return p.list; });
+  std::size_t record = 0;
+  for (const auto& p : vertex.props) record += std::size_t(p.size);
+  const std::size_t avail = bytes.size() - data;
+  if (format != PlyFormat::Ascii && fixed && elements.front().name == "vertex" && record * n > avail)
+    throw InputError(path, "truncated: " + std::to_string(n) + " vertices need " + std::to_string(record * n) +
+                               " bytes, " + std::to_string(avail) + " present");
+  if (format == PlyFormat::Ascii && 2 * n > avail + 1)
+    throw InputError(path, "truncated: " + std::to_string(n) + " vertices announced, the data is too short");
+
+  Cloud cloud;
+  cloud.viewpoint = viewpoint;
+  cloud.fields = {"x", "y", "z"};
+  if (color) cloud.fields.insert(cloud.fields.end(), {"red", "green", "blue"});
+  if (il >= 0) cloud.fields.push_back("label");
+  cloud.points.resize(n);
+  if (color) cloud.rgb.resize(n);
+  if (il >= 0) cloud.label.resize(n);
+
+  const bool swap = format == PlyFormat::BinaryBE;
+  const char* p = bytes.data() + data;
+  const char* end = bytes.data() + bytes.size();
+  std::vector<double> vals;
+  auto truncated = [&](const std::string& what) {
+    return InputError(path, "truncated: the data ends inside " + what);
+  };
+  for (const PlyElement& e : elements) {
+    const bool is_vertex = &e == &vertex;
+    for (std::uint64_t i = 0; i < e.count; ++i) {
+      if (format == PlyFormat::Ascii) {
+        const char* eol = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
+        if (p >= end) throw truncated("element '" + e.name + "' #" + std::to_string(i));
+        if (!eol) eol = end;
+        if (is_vertex) {
+          vals.clear();
+          const char* q = p;
+          while (q < eol) {
+            while (q < eol && (*q == ' ' || *q == '\t' || *q == '\r')) ++q;
+            if (q >= eol) break;
+            const char* b = q;
+            while (q < eol && *q != ' ' && *q != '\t' && *q != '\r') ++q;
+            double v = 0;
+            auto [pp, ec] = std::from_chars(b, q, v);
+            if (ec != std::errc() || pp != q)
+              throw InputError(path, "vertex " + std::to_string(i) + ": '" + std::string(b, q) + "' is not a number");
+            vals.push_back(v);
+          }
+          if (vals.size() < vertex.props.size())
+            throw InputError(path, "vertex " + std::to_string(i) + " has too few values");
+        }
+        p = eol + 1;
+      } else {
+        if (is_vertex) vals.assign(e.props.size(), 0.0);
+        for (std::size_t k = 0; k < e.props.size(); ++k) {
+          const PlyProperty& pr = e.props[k];
+          if (pr.list) {
+            if (end - p < pr.count_size) throw truncated("element '" + e.name + "'");
+            const double c = readBin(p, pr.count_size, pr.count_kind, swap);
+            p += pr.count_size;
+            const double bytes_needed = c * pr.size;
+            if (c < 0 || bytes_needed > double(end - p)) throw truncated("element '" + e.name + "'");
+            p += std::size_t(bytes_needed);
+          } else {
+            if (end - p < pr.size) throw truncated("element '" + e.name + "' #" + std::to_string(i));
+            if (is_vertex) vals[k] = readBin(p, pr.size, pr.kind, swap);
+            p += pr.size;
+          }
+        }
+      }
+      if (is_vertex) {
+        cloud.points[i] = Eigen::Vector3f(float(vals[std::size_t(ix)]), float(vals[std::size_t(iy)]),
+                                          float(vals[std::size_t(iz)]));
+        if (color) {
+          auto c8 = [&](int k) { return std::uint32_t(std::clamp(vals[std::size_t(k)], 0.0, 255.0)); };
+          const std::uint32_t a = ia >= 0 ? c8(ia) : 255u;
+          cloud.rgb[i] = (a << 24) | (c8(ir) << 16) | (c8(ig) << 8) | c8(ib);
+        }
+        if (il >= 0) cloud.label[i] = std::uint32_t(std::max(0.0, vals[std::size_t(il)]));
+      }
+    }
+    if (is_vertex) break;  // elements after the vertices are not needed
+  }
+  if (cols > 0 && rows > 0 && cols * rows == n) {
+    cloud.width = std::uint32_t(cols);
+    cloud.height = std::uint32_t(rows);
+  } else {
+    cloud.width = std::uint32_t(n);
+    cloud.height = 1;
+  }
+  detail::validateLoaded(path, cloud, options);
+  return cloud;
+}
+
+void savePly(const Cloud& cloud, const std::string& path, const SaveOptions& options) {
+  detail::checkSavable(cloud, path);
+  const std::size_t n = cloud.size();
+  const bool rgb = cloud.hasColor(), label = cloud.hasLabel();
+  writeFileAtomically(path, options.overwrite, [&](std::ostream& os) {
+    const Pose& vp = cloud.viewpoint;
+    os.precision(9);
+    os << "ply\nformat " << (options.ply_binary ? "binary_little_endian" : "ascii") << " 1.0\n"
+       << "comment written by FurniGraph\n"
+       << "comment furnigraph viewpoint " << vp.translation.x() << ' ' << vp.translation.y() << ' '
+       << vp.translation.z() << ' ' << vp.rotation.w() << ' ' << vp.rotation.x() << ' ' << vp.rotation.y() << ' '
+       << vp.rotation.z() << "\n";
+    if (cloud.organized()) os << "obj_info num_cols " << cloud.width << "\nobj_info num_rows " << cloud.height << "\n";
+    os << "element vertex " << n << "\nproperty float x\nproperty float y\nproperty float z\n";
+    if (rgb) os << "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n";
+    if (label) os << "property uint label\n";
+    os << "end_header\n";
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& p = cloud.points[i];
+      const std::uint32_t c = rgb ? cloud.rgb[i] : 0;
+      const unsigned char col[4] = {static_cast<unsigned char>(c >> 16), static_cast<unsigned char>(c >> 8),
+                                    static_cast<unsigned char>(c), static_cast<unsigned char>(c >> 24)};
+      if (options.ply_binary) {
+        os.write(reinterpret_cast<const char*>(p.data()), 12);
+        if (rgb) os.write(reinterpret_cast<const char*>(col), 4);
+        if (label) os.write(reinterpret_cast<const char*>(&cloud.label[i]), 4);
+      } else {
+        auto num = [&](float v) {
+          if (std::isnan(v)) os << "nan"; else os << v;
+        };
+        num(p.x()); os << ' '; num(p.y()); os << ' '; num(p.z());
+        if (rgb) os << ' ' << int(col[0]) << ' ' << int(col[1]) << ' ' << int(col[2]) << ' ' << int(col[3]);
+        if (label) os << ' ' << cloud.label[i];
+        os << '\n';
+      }
+    }
+  });
+}
+
+}  // namespace fg

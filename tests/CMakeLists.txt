@@ -1,0 +1,6 @@
+add_subdirectory(core)
+add_subdirectory(cli)
+if(FURNIGRAPH_BUILD_UI)
+  add_subdirectory(ui)
+endif()
+add_subdirectory(consumer)

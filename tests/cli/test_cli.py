@@ -1,0 +1,189 @@
+#!/usr/bin/env python3
+"""End-to-end tests of furnigraph-cli: exit codes, one-line messages, no partial output, JSON.
+Run by CTest: test_cli.py CLI DATA_DIR"""
+import json, os, shutil, struct, subprocess, sys, tempfile, unittest
+
+CLI = DATA = None
+
+
+def run(*args, timeout=300):
+    p = subprocess.run([CLI, *args], capture_output=True, text=True, timeout=timeout)
+    return p.returncode, p.stdout, p.stderr
+
+
+def slurp(path, mode="r"):
+    with open(path, mode) as f:
+        return f.read()
+
+
+def spit(path, data):
+    with open(path, "wb" if isinstance(data, bytes) else "w") as f:
+        f.write(data)
+
+
+def load_json(path):
+    return json.loads(slurp(path))
+
+
+def real(name):
+    return os.path.join(DATA, "real", name)
+
+
+REAL = ["office1.pcd", "region_growing_rgb_tutorial.pcd", "capture0001.pcd", "table_scene_mug_stereo_textured.pcd",
+        "table_scene_lms400_downsampled.pcd", "five_people.pcd", "tum/TUM_depth.png"]
+
+
+def pcd(data_kind, body, wh="WIDTH 10\nHEIGHT 1\nPOINTS 10"):
+    return (b"# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n" + wh.encode() +
+            b"\nVIEWPOINT 0 0 0 1 0 0 0\nDATA " + data_kind.encode() + b"\n" + body)
+
+
+BAD = {
+    "empty.pcd": b"",
+    "truncated.pcd": pcd("binary", b"\0" * 100),
+    "truncated_ascii.pcd": pcd("ascii", b"1 2 3\n"),
+    "truncated_compressed.pcd": pcd("binary_compressed", struct.pack("<II", 50, 120) + b"abc"),
+    "mismatch.pcd": pcd("binary", b"\0" * 240, "WIDTH 10\nHEIGHT 2\nPOINTS 10"),
+    "huge.pcd": pcd("binary", b"\0" * 12, "WIDTH 4000000000\nHEIGHT 4000000000\nPOINTS 1"),
+    "unknown_data.pcd": pcd("binary_zstd", b"\0" * 120),
+    "magic.pcd": b"\x89PNG\r\n\x1a\nnot a cloud at all",
+    "all_nan.pcd": pcd("binary", struct.pack("<9f", *[float("nan")] * 9), "WIDTH 3\nHEIGHT 1\nPOINTS 3"),
+    "inf.pcd": pcd("binary", struct.pack("<9f", 1, 2, 3, float("inf"), 5, 6, 7, 8, 9), "WIDTH 3\nHEIGHT 1\nPOINTS 3"),
+    "one_point.pcd": pcd("ascii", b"1 2 3\n", "WIDTH 1\nHEIGHT 1\nPOINTS 1"),
+    "bad.ply": b"ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\nproperty float y\n"
+               b"property float z\nend_header\n" + b"\0" * 12,
+    "not_depth.png": b"this is no png",
+}
+
+
+class Cli(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="fg_cli_")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def path(self, name):
+        return os.path.join(self.tmp, name)
+
+    def assertBadInput(self, rc, err, name):
+        lines = [l for l in err.strip().splitlines() if l.strip()]
+        self.assertEqual(rc, 2, f"{name}: exit {rc}, stderr {err!r}")
+        self.assertEqual(len(lines), 1, f"{name}: stderr must be one line, got {lines}")
+        self.assertIn(os.path.basename(name), lines[0])
+
+    def test_version_and_help(self):
+        rc, out, _ = run("--version")
+        self.assertEqual(rc, 0)
+        self.assertRegex(out, r"furnigraph-cli \d+\.\d+\.\d+")
+        for cmd in ("info", "level"):
+            rc, out, _ = run(cmd, "--help")
+            self.assertEqual(rc, 0, cmd)
+            self.assertIn("--", out)
+        rc, out, _ = run("level", "--help")
+        self.assertIn("--level-voxel", out)  # generated from LevelParams::describe()
+        self.assertIn("default 0.03 m", out)
+
+    def test_no_command_and_unknown_option_are_usage_errors(self):
+        for args in ([], ["info"], ["frobnicate"], ["info", real("office1.pcd"), "--no-such-flag"]):
+            rc, _, err = run(*args)
+            self.assertEqual(rc, 2, args)
+            self.assertEqual(len(err.strip().splitlines()), 1, (args, err))
+
+    def test_info_on_every_real_cloud(self):
+        for name in REAL:
+            js = self.path(os.path.basename(name) + ".json")
+            rc, out, err = run("info", real(name), "--json", js)
+            self.assertEqual(rc, 0, f"{name}: {err}")
+            self.assertIn("points", out)
+            d = load_json(js)
+            self.assertGreater(d["finite_points"], 1000)
+            self.assertEqual(len(d["bounds"]["min"]), 3)
+            self.assertIn("level", d["level"])
+        d = load_json(self.path("office1.pcd.json"))
+        self.assertTrue(d["organized"])
+        self.assertEqual((d["width"], d["height"]), (640, 480))
+        self.assertFalse(d["level"]["level"])
+
+    def test_level_every_real_cloud_then_it_is_level(self):
+        for name in REAL:
+            out_pcd = self.path(os.path.basename(name) + ".pcd")
+            rc, out, err = run("level", real(name), "--out", out_pcd, "--json", out_pcd + ".json")
+            if name == "table_scene_mug_stereo_textured.pcd":  # a table top, no floor in view
+                self.assertBadInput(rc, err, name)
+                self.assertIn("no floor", err)
+                self.assertFalse(os.path.exists(out_pcd))
+                continue
+            self.assertEqual(rc, 0, f"{name}: {err}")
+            rep = load_json(out_pcd + ".json")
+            self.assertTrue(rep["levelled"] or rep["was_level"])
+            self.assertEqual(len(rep["transform"]), 4)
+            rc, out, err = run("info", out_pcd, "--json", "-")
+            self.assertEqual(rc, 0, err)
+            self.assertTrue(json.loads(out)["level"]["level"], f"{name} is not level after `level`")
+
+    def test_bad_inputs_exit_2_with_one_line_and_leave_nothing(self):
+        for name, data in BAD.items():
+            f = self.path(name)
+            spit(f, data)
+            out = self.path("out_" + name + ".pcd")
+            js = self.path("out_" + name + ".json")
+            for args in (["info", f, "--json", js], ["level", f, "--out", out, "--json", js]):
+                rc, _, err = run(*args)
+                self.assertBadInput(rc, err, name)
+                self.assertFalse(os.path.exists(out), f"{args}: output left behind")
+                self.assertFalse(os.path.exists(js), f"{args}: json left behind")
+        self.assertEqual(sorted(os.listdir(self.tmp)), sorted(BAD), "no temporary files left")
+
+    def test_missing_file_and_directory(self):
+        for f in (self.path("missing.pcd"), self.tmp):
+            rc, _, err = run("info", f)
+            self.assertEqual(rc, 2)
+            self.assertEqual(len(err.strip().splitlines()), 1)
+
+    def test_level_refuses_to_overwrite_without_force(self):
+        out = self.path("keep.pcd")
+        spit(out, "precious")
+        rc, _, err = run("level", real("region_growing_rgb_tutorial.pcd"), "--out", out)
+        self.assertBadInput(rc, err, "keep.pcd")
+        self.assertIn("--force", err)
+        self.assertEqual(slurp(out), "precious")
+        rc, _, err = run("level", real("region_growing_rgb_tutorial.pcd"), "--out", out, "--force")
+        self.assertEqual(rc, 0, err)
+        self.assertTrue(slurp(out, "rb").startswith(b"# .PCD"))
+
+    def test_bad_parameter_values(self):
+        for args in (["--level-voxel", "-1"], ["--level-voxel", "abc"], ["--up", "sideways"],
+                     ["--level-max-planes", "2.5"]):
+            rc, _, err = run("level", real("office1.pcd"), "--out", self.path("x.pcd"), *args)
+            self.assertEqual(rc, 2, args)
+            self.assertIn(args[0], err)
+            self.assertEqual(len(err.strip().splitlines()), 1)
+            self.assertFalse(os.path.exists(self.path("x.pcd")))
+
+    def test_explicit_up_axis_and_off_mode(self):
+        out = self.path("off.pcd")
+        rc, out_text, err = run("level", real("office1.pcd"), "--out", out, "--level", "off", "--json", "-")
+        self.assertEqual(rc, 0, err)
+        d = json.loads(out_text)
+        self.assertTrue(d["viewpoint_applied"])
+        self.assertFalse(d["levelled"])
+        # Levelling with -y as up (the optical frame's up without VIEWPOINT) on a file whose VIEWPOINT
+        # flips y: up is then +y after VIEWPOINT, -y finds no floor.
+        rc, _, err = run("level", real("office1.pcd"), "--out", self.path("wrong.pcd"), "--up", "-y")
+        self.assertEqual(rc, 2)
+        self.assertIn("no floor", err)
+
+    def test_depth_image_intrinsics_and_colour(self):
+        js = self.path("tum.json")
+        rc, _, err = run("info", real("tum/TUM_depth.png"), "--color", real("tum/TUM_color.png"), "--json", js)
+        self.assertEqual(rc, 0, err)
+        self.assertTrue(load_json(js)["has_color"])
+        rc, _, err = run("info", real("tum/TUM_depth.png"), "--depth-scale", "-3")
+        self.assertEqual(rc, 2)
+        self.assertIn("TUM_depth.png", err)
+
+
+if __name__ == "__main__":
+    CLI, DATA = sys.argv[1], sys.argv[2]
+    unittest.main(argv=[sys.argv[0], "-v"])

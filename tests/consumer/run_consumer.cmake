@@ -1,0 +1,28 @@
+# Installs FurniGraph into a temporary prefix, builds tests/consumer/project against it with
+# find_package(FurniGraph), runs it, and checks that it does not pull in Qt or VTK.
+# cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... -DCLOUD=... -P run_consumer.cmake
+file(REMOVE_RECURSE ${WORK_DIR})
+function(run)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}\n${err}")
+  endif()
+  set(LAST_OUTPUT "${out}" PARENT_SCOPE)
+endfunction()
+run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${WORK_DIR}/prefix)
+run(${CMAKE_COMMAND} -S ${SOURCE_DIR}/tests/consumer/project -B ${WORK_DIR}/build -G Ninja
+    -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DCMAKE_BUILD_TYPE=Release)
+run(${CMAKE_COMMAND} --build ${WORK_DIR}/build)
+run(${WORK_DIR}/build/consumer ${CLOUD})
+message(STATUS "consumer: ${LAST_OUTPUT}")
+if(NOT LAST_OUTPUT MATCHES "points")
+  message(FATAL_ERROR "unexpected consumer output: ${LAST_OUTPUT}")
+endif()
+run(ldd ${WORK_DIR}/build/consumer)
+if(LAST_OUTPUT MATCHES "libvtk|libQt5")
+  message(FATAL_ERROR "FurniGraph::core pulls in VTK or Qt:\n${LAST_OUTPUT}")
+endif()
+if(NOT LAST_OUTPUT MATCHES "${WORK_DIR}/prefix/lib/libfurnigraph_core")
+  message(FATAL_ERROR "the consumer does not use the installed core:\n${LAST_OUTPUT}")
+endif()
+file(REMOVE_RECURSE ${WORK_DIR})

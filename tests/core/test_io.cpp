@@ -1,0 +1,323 @@
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "furnigraph/error.h"
+#include "furnigraph/io.h"
+#include "test_util.h"
+
+namespace fg {
+namespace {
+
+using test::TempDir;
+using test::writeBytes;
+
+Cloud organizedSample() {
+  Cloud c;
+  c.width = 4;
+  c.height = 3;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (std::uint32_t i = 0; i < 12; ++i) {
+    if (i == 5 || i == 7) c.points.emplace_back(nan, nan, nan);
+    else c.points.emplace_back(0.1f * float(i), -0.25f * float(i), 1.0f + 0.5f * float(i));
+    c.rgb.push_back(0xFF000000u | (i * 20u) << 16 | (255u - i) << 8 | (i * 3u));
+    c.label.push_back(i % 3);
+  }
+  c.viewpoint.translation = Eigen::Vector3f(0.5f, -1.0f, 1.2f);
+  c.viewpoint.rotation = Eigen::Quaternionf(Eigen::AngleAxisf(0.3f, Eigen::Vector3f(1, 2, 3).normalized()));
+  return c;
+}
+
+void expectSameCloud(const Cloud& a, const Cloud& b, bool compare_alpha = true) {
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.width, b.width);
+  EXPECT_EQ(a.height, b.height);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      if (std::isnan(a.points[i][k])) EXPECT_TRUE(std::isnan(b.points[i][k])) << "point " << i;
+      else EXPECT_FLOAT_EQ(a.points[i][k], b.points[i][k]) << "point " << i;
+    }
+  }
+  ASSERT_EQ(a.rgb.size(), b.rgb.size());
+  for (std::size_t i = 0; i < a.rgb.size(); ++i)
+    EXPECT_EQ(compare_alpha ? a.rgb[i] : a.rgb[i] & 0xFFFFFFu, compare_alpha ? b.rgb[i] : b.rgb[i] & 0xFFFFFFu);
+  EXPECT_EQ(a.label, b.label);
+  EXPECT_TRUE(a.viewpoint.translation.isApprox(b.viewpoint.translation, 1e-6f));
+  EXPECT_TRUE(a.viewpoint.rotation.isApprox(b.viewpoint.rotation, 1e-6f));
+}
+
+class PcdRoundTrip : public ::testing::TestWithParam<PcdEncoding> {};
+
+TEST_P(PcdRoundTrip, OrganizedCloudWithNanColourLabelAndViewpointIsIdentical) {
+  TempDir dir;
+  const Cloud c = organizedSample();
+  SaveOptions so;
+  so.pcd_encoding = GetParam();
+  LoadOptions lo;
+  savePcd(c, dir.file("c.pcd"), so);
+  expectSameCloud(c, loadPcd(dir.file("c.pcd"), lo));
+}
+
+TEST_P(PcdRoundTrip, UnorganizedCloudIsIdentical) {
+  TempDir dir;
+  Cloud c = test::levelScene(1.0f, 0.05f);
+  SaveOptions so;
+  so.pcd_encoding = GetParam();
+  savePcd(c, dir.file("u.pcd"), so);
+  const Cloud d = loadPcd(dir.file("u.pcd"));
+  EXPECT_FALSE(d.organized());
+  expectSameCloud(c, d);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllEncodings, PcdRoundTrip,
+                         ::testing::Values(PcdEncoding::Ascii, PcdEncoding::Binary, PcdEncoding::BinaryCompressed));
+
+TEST(PlyRoundTrip, BinaryAndAsciiKeepGridColourLabelAndViewpoint) {
+  TempDir dir;
+  const Cloud c = organizedSample();
+  for (bool binary : {true, false}) {
+    SaveOptions so;
+    so.ply_binary = binary;
+    const std::string f = dir.file(binary ? "b.ply" : "a.ply");
+    savePly(c, f, so);
+    const Cloud d = loadPly(f);
+    EXPECT_TRUE(d.organized());
+    expectSameCloud(c, d);
+  }
+}
+
+TEST(PlyReader, ReadsBigEndianAndSkipsFacesAndUnknownProperties) {
+  TempDir dir;
+  std::string s = "ply\nformat binary_big_endian 1.0\ncomment made by hand\nelement vertex 3\n"
+                  "property double x\nproperty double y\nproperty double z\nproperty float confidence\n"
+                  "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  auto be = [&](auto v) {
+    char b[sizeof(v)];
+    std::memcpy(b, &v, sizeof(v));
+    std::reverse(b, b + sizeof(v));
+    s.append(b, sizeof(v));
+  };
+  for (int i = 0; i < 3; ++i) {
+    be(double(i));
+    be(double(2 * i));
+    be(double(3 * i) + 0.5);
+    be(float(0.9f));
+  }
+  s.push_back(char(3));
+  for (int i = 0; i < 3; ++i) be(std::int32_t(i));
+  writeBytes(dir.file("be.ply"), s);
+  const Cloud c = loadPly(dir.file("be.ply"));
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_FLOAT_EQ(c.points[2].x(), 2.0f);
+  EXPECT_FLOAT_EQ(c.points[2].y(), 4.0f);
+  EXPECT_FLOAT_EQ(c.points[2].z(), 6.5f);
+  EXPECT_FALSE(c.hasColor());
+}
+
+TEST(RealClouds, Office1IsOrganizedKinectWithColourAndPclViewpoint) {
+  const Cloud c = loadPcd(test::dataPath("real/office1.pcd"));
+  EXPECT_EQ(c.width, 640u);
+  EXPECT_EQ(c.height, 480u);
+  EXPECT_TRUE(c.hasColor());
+  const CloudStats st = computeStats(c);
+  EXPECT_GT(st.finite, 250000u);  // exact agreement with PCL is checked in test_pcl_oracle.cpp
+  // VIEWPOINT 0 0 0 0 1 0 0: 180 degrees about x.
+  EXPECT_NEAR(std::abs(c.viewpoint.rotation.x()), 1.0f, 1e-6f);
+  EXPECT_GT(st.min.z(), 1.0f);  // camera frame: everything in front of the sensor
+}
+
+TEST(RealClouds, AsciiLaserScanWithExtraFieldsIsUnorganized) {
+  const Cloud c = loadPcd(test::dataPath("real/table_scene_lms400_downsampled.pcd"));
+  EXPECT_EQ(c.size(), 41049u);
+  EXPECT_FALSE(c.organized());
+  EXPECT_EQ(c.fields, (std::vector<std::string>{"x", "y", "z", "intensity", "distance", "sid"}));
+  EXPECT_FLOAT_EQ(c.points[0].x(), -0.12531f);
+  EXPECT_FLOAT_EQ(c.points[0].z(), -1.9203f);
+}
+
+TEST(RealClouds, RgbaStereoCloudKeepsColour) {
+  const Cloud c = loadPcd(test::dataPath("real/table_scene_mug_stereo_textured.pcd"));
+  EXPECT_TRUE(c.organized());
+  ASSERT_TRUE(c.hasColor());
+  std::size_t coloured = 0;
+  for (auto v : c.rgb) coloured += (v & 0xFFFFFFu) != 0;
+  EXPECT_GT(coloured, c.size() / 2);
+}
+
+TEST(DepthImage, TumFrameBecomesAnOrganizedCloudByThePinholeModel) {
+  const DepthIntrinsics k;  // TUM defaults
+  const Cloud c = loadDepthImage(test::dataPath("real/tum/TUM_depth.png"), k, test::dataPath("real/tum/TUM_color.png"));
+  EXPECT_EQ(c.width, 640u);
+  EXPECT_EQ(c.height, 480u);
+  EXPECT_TRUE(c.hasColor());
+  // Check one valid pixel against the formula.
+  for (std::size_t i = 0; i < c.size(); i += 997) {
+    const auto& p = c.points[i];
+    if (!p.allFinite()) continue;
+    const double u = double(i % 640), v = double(i / 640);
+    EXPECT_NEAR(double(p.x()), (u - k.cx) * double(p.z()) / k.fx, 1e-5);
+    EXPECT_NEAR(double(p.y()), (v - k.cy) * double(p.z()) / k.fy, 1e-5);
+    EXPECT_GT(p.z(), 0.3f);
+    EXPECT_LT(p.z(), 10.0f);
+  }
+  EXPECT_GT(computeStats(c).finite, 200000u);
+}
+
+// ---- Bad input: every case is an InputError whose message names the file and the problem. ----
+
+struct BadCase {
+  const char* name;
+  const char* file;
+  std::string bytes;
+  const char* expect;  // substring of the message
+};
+
+std::string pcdHeader(const std::string& data, const std::string& wh = "WIDTH 10\nHEIGHT 1\nPOINTS 10") {
+  return "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n" + wh +
+         "\nVIEWPOINT 0 0 0 1 0 0 0\nDATA " + data + "\n";
+}
+
+std::string floats(std::initializer_list<float> v) {
+  std::string s(v.size() * 4, '\0');
+  std::memcpy(s.data(), v.begin(), s.size());
+  return s;
+}
+
+std::vector<BadCase> badCases() {
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  return {
+      {"Empty", "empty.pcd", "", "empty file"},
+      {"WrongMagic", "magic.pcd", "\x89PNG\r\n\x1a\n garbage garbage", "not a PCD file"},
+      {"TextNotPcd", "text.pcd", "hello world\nthis is not a cloud\n", "not a PCD file"},
+      {"TruncatedBinary", "tb.pcd", pcdHeader("binary") + std::string(100, '\0'), "truncated"},
+      {"TruncatedAscii", "ta.pcd", pcdHeader("ascii") + "1 2 3\n4 5 6\n", "truncated"},
+      {"TruncatedCompressed", "tc.pcd", pcdHeader("binary_compressed") + "\x10\0\0\0\x78\0\0\0" + "abc",
+       "truncated"},
+      {"CorruptCompressed", "cc.pcd", pcdHeader("binary_compressed") + std::string("\x08\0\0\0\x78\0\0\0", 8) +
+       std::string("\xff\xff\xff\xff\xff\xff\xff\xff", 8), "corrupt"},
+      {"HeaderClaimsMorePoints", "more.pcd", pcdHeader("binary", "WIDTH 1000\nHEIGHT 1\nPOINTS 1000") +
+       floats({1, 2, 3, 4, 5, 6}), "truncated"},
+      {"AbsurdPoints", "huge.pcd", pcdHeader("binary", "WIDTH 4000000000\nHEIGHT 4000000000\nPOINTS 1") +
+       floats({1, 2, 3}), "limit"},
+      {"PointsMismatch", "mismatch.pcd", pcdHeader("binary", "WIDTH 10\nHEIGHT 2\nPOINTS 10") + std::string(240, 'a'),
+       "POINTS 10 but WIDTH*HEIGHT = 20"},
+      {"UnknownData", "data.pcd", pcdHeader("binary_zstd") + std::string(120, '\0'), "unknown PCD DATA kind"},
+      {"NoXyz", "noxyz.pcd", "VERSION 0.7\nFIELDS a b c\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA binary\n" +
+       floats({1, 2, 3}), "no x, y, z"},
+      {"AllNan", "nan.pcd", pcdHeader("binary", "WIDTH 3\nHEIGHT 1\nPOINTS 3") +
+       floats({nan, nan, nan, nan, nan, nan, nan, nan, nan}), "no finite points"},
+      {"InfCoordinate", "inf.pcd", pcdHeader("binary", "WIDTH 3\nHEIGHT 1\nPOINTS 3") +
+       floats({1, 2, 3, 4, inf, 6, 7, 8, 9}), "infinite coordinate"},
+      {"OnePoint", "one.pcd", pcdHeader("ascii", "WIDTH 1\nHEIGHT 1\nPOINTS 1") + "1 2 3\n", "only 1 finite point"},
+      {"BadNumberAscii", "word.pcd", pcdHeader("ascii", "WIDTH 3\nHEIGHT 1\nPOINTS 3") + "1 2 3\n4 five 6\n7 8 9\n",
+       "is not a number"},
+      {"BadSize", "size.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 3\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nDATA binary\n",
+       "SIZE '3'"},
+      {"NoData", "nodata.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\n", "no DATA"},
+      {"PlyWrongMagic", "magic.ply", "plx\nformat ascii 1.0\n", "not a PLY file"},
+      {"PlyTruncatedBinary", "tb.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\n"
+       "property float y\nproperty float z\nend_header\n" + floats({1, 2, 3}), "truncated"},
+      {"PlyNoVertex", "nov.ply", "ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int v\nend_header\n",
+       "no vertex element"},
+      {"PlyNoEndHeader", "noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\n", "end_header"},
+      {"PlyAbsurdCount", "huge.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 99999999999\nproperty float x\n"
+       "property float y\nproperty float z\nend_header\n" + floats({1, 2, 3}), "limit"},
+      {"PngNotAnImage", "depth.png", "definitely not a png", "cannot decode"},
+      {"UnknownExtension", "cloud.xyz", "1 2 3\n", "unknown file kind"},
+  };
+}
+
+class BadInput : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadInput, IsRefusedWithAMessageNamingTheFileAndTheProblem) {
+  TempDir dir;
+  const BadCase& c = GetParam();
+  const std::string path = dir.file(c.file);
+  writeBytes(path, c.bytes);
+  try {
+    (void)loadCloud(path);
+    FAIL() << "no error for " << c.name;
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(c.file), std::string::npos) << msg;
+    EXPECT_NE(msg.find(c.expect), std::string::npos) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << "one line: " << msg;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Corpus, BadInput, ::testing::ValuesIn(badCases()),
+                         [](const ::testing::TestParamInfo<BadCase>& i) { return std::string(i.param.name); });
+
+TEST(BadInputPaths, MissingFileAndDirectoryAreClearErrors) {
+  TempDir dir;
+  EXPECT_THROW(
+      {
+        try {
+          (void)loadCloud(dir.file("missing.pcd"));
+        } catch (const InputError& e) {
+          EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos);
+          throw;
+        }
+      },
+      InputError);
+  std::filesystem::create_directory(dir.file("folder.pcd"));
+  try {
+    (void)loadCloud(dir.file("folder.pcd"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos);
+  }
+}
+
+TEST(BadInputPaths, EightBitPngIsNotADepthImage) {
+  TempDir dir;
+  // A valid 1x1 8-bit greyscale PNG.
+  const unsigned char png[] = {0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48,
+                               0x44, 0x52, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01, 0x08, 0x00, 0x00, 0x00,
+                               0x00, 0x3a, 0x7e, 0x9b, 0x55, 0x00, 0x00, 0x00, 0x0a, 0x49, 0x44, 0x41, 0x54, 0x78,
+                               0x9c, 0x63, 0x60, 0x00, 0x00, 0x00, 0x02, 0x00, 0x01, 0x48, 0xaf, 0xa4, 0x71, 0x00,
+                               0x00, 0x00, 0x00, 0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82};
+  writeBytes(dir.file("grey.png"), std::string(reinterpret_cast<const char*>(png), sizeof(png)));
+  try {
+    (void)loadDepthImage(dir.file("grey.png"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("16-bit"), std::string::npos) << e.what();
+  }
+}
+
+TEST(AtomicWrite, RefusesToOverwriteAndLeavesTheOldFileIntact) {
+  TempDir dir;
+  const std::string f = dir.file("keep.pcd");
+  writeBytes(f, "precious");
+  EXPECT_THROW(savePcd(organizedSample(), f), InputError);
+  std::ifstream in(f);
+  std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(s, "precious");
+  SaveOptions so;
+  so.overwrite = true;
+  savePcd(organizedSample(), f, so);
+  EXPECT_EQ(loadPcd(f).size(), 12u);
+}
+
+TEST(AtomicWrite, AFailingWriterLeavesNothingBehind) {
+  TempDir dir;
+  const std::string f = dir.file("out.json");
+  EXPECT_THROW(writeFileAtomically(f, false, [](std::ostream& os) {
+                 os << "half";
+                 throw OutputError("out.json", "simulated failure");
+               }),
+               OutputError);
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path())) << "no temporary or partial file may remain";
+}
+
+TEST(AtomicWrite, MissingFolderIsAnOutputError) {
+  TempDir dir;
+  EXPECT_THROW(savePcd(organizedSample(), dir.file("no/such/dir/x.pcd")), OutputError);
+}
+
+}  // namespace
+}  // namespace fg

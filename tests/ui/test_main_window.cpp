@@ -1,0 +1,122 @@
+// GUI smoke tests (Qt Test, under Xvfb): open a cloud, render, the image is not blank; a bad file
+// leaves the window as it was; the --screenshot path of the executable works and fails cleanly.
+#include <QProcess>
+#include <QSignalSpy>
+#include <QSurfaceFormat>
+#include <QTemporaryDir>
+#include <QVTKOpenGLNativeWidget.h>
+#include <QtTest>
+
+#include "cloud_view.h"
+#include "furnigraph/io.h"
+#include "main_window.h"
+#include "screenshot.h"
+
+using fg::ui::MainWindow;
+
+class MainWindowTest : public QObject {
+  Q_OBJECT
+ private:
+  static QString data(const char* rel) { return QStringLiteral(FG_TEST_DATA_DIR "/") + QLatin1String(rel); }
+  static bool openAndWait(MainWindow& w, const QString& path) {
+    QSignalSpy ok(&w, &MainWindow::cloudLoaded);
+    QSignalSpy bad(&w, &MainWindow::loadFailed);
+    w.openCloud(path);
+    for (int i = 0; i < 600 && ok.isEmpty() && bad.isEmpty(); ++i) QTest::qWait(50);
+    return !ok.isEmpty();
+  }
+
+ private slots:
+  void opensACloudAndRendersIt() {
+    MainWindow w;
+    w.setInteractive(false);
+    w.resize(900, 600);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    const double empty = fg::ui::nonBackgroundFraction(w.view()->renderImage());
+    QVERIFY2(empty < 0.001, qPrintable(QString::number(empty)));  // nothing but the background
+    const QString demo = QStringLiteral(FG_DEMO_CLOUD);
+    QVERIFY(openAndWait(w, demo));
+    const fg::Cloud expected = fg::loadCloud(demo.toStdString());
+    QCOMPARE(w.view()->shownPoints(), fg::computeStats(expected).finite);
+    QVERIFY(w.statusText().contains(QStringLiteral("office_chair_levelled.pcd")));
+    QVERIFY(w.statusText().contains(QStringLiteral("307200 points")));
+    QVERIFY(w.statusText().contains(QStringLiteral("level")));
+    const QImage height = w.view()->renderImage();
+    const double lit = fg::ui::nonBackgroundFraction(height);
+    QVERIFY2(lit > 0.10, qPrintable(QStringLiteral("only %1 of the view shows the cloud").arg(lit)));
+    w.view()->setColorMode(fg::ui::ColorMode::Rgb);
+    const QImage rgb = w.view()->renderImage();
+    QVERIFY(rgb != height);
+    w.view()->setCameraPreset(fg::ui::CloudView::Preset::Top);
+    QVERIFY(fg::ui::nonBackgroundFraction(w.view()->renderImage()) > 0.10);
+  }
+
+  void aBadFileKeepsTheCurrentCloud() {
+    MainWindow w;
+    w.setInteractive(false);
+    w.show();
+    QVERIFY(openAndWait(w, data("real/office1.pcd")));
+    const std::size_t shown = w.view()->shownPoints();
+    QTemporaryDir dir;
+    const QString bad = dir.filePath(QStringLiteral("truncated.pcd"));
+    QFile f(bad);
+    QVERIFY(f.open(QIODevice::WriteOnly));
+    f.write("# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 100\nHEIGHT 1\nDATA binary\n");
+    f.close();
+    QSignalSpy failed(&w, &MainWindow::loadFailed);
+    QVERIFY(!openAndWait(w, bad));
+    QCOMPARE(failed.size(), 1);
+    QVERIFY(failed.first().first().toString().contains(QStringLiteral("truncated.pcd")));
+    QVERIFY(w.currentFile().endsWith(QStringLiteral("office1.pcd")));
+    QCOMPARE(w.view()->shownPoints(), shown);
+  }
+
+  void levelsAnUnlevelledCloud() {
+    MainWindow w;
+    w.setInteractive(false);
+    w.show();
+    QVERIFY(openAndWait(w, data("real/region_growing_rgb_tutorial.pcd")));
+    QVERIFY(w.statusText().contains(QStringLiteral("not level")));
+    QSignalSpy ok(&w, &MainWindow::cloudLoaded);
+    w.levelCurrent();
+    QVERIFY(ok.wait(30000));
+    QVERIFY2(!w.statusText().contains(QStringLiteral("not level")), qPrintable(w.statusText()));
+    QVERIFY(fg::checkLevel(w.cloud()).level);
+  }
+
+  void screenshotCommandWritesANonBlankPng() {
+    QTemporaryDir dir;
+    const QString out = dir.filePath(QStringLiteral("shot.png"));
+    QProcess p;
+    p.start(QStringLiteral(FG_GUI_EXE), {QStringLiteral(FG_DEMO_CLOUD), QStringLiteral("--screenshot"), out,
+                                         QStringLiteral("--size"), QStringLiteral("800x500")});
+    QVERIFY(p.waitForFinished(60000));
+    QCOMPARE(p.exitCode(), 0);
+    QImage img(out);
+    QVERIFY(!img.isNull());
+    QVERIFY(fg::ui::nonBackgroundFraction(img) > 0.05);
+    // The same again refuses to overwrite; a missing file is one line and exit 2.
+    p.start(QStringLiteral(FG_GUI_EXE), {QStringLiteral(FG_DEMO_CLOUD), QStringLiteral("--screenshot"), out});
+    QVERIFY(p.waitForFinished(60000));
+    QCOMPARE(p.exitCode(), 2);
+    p.start(QStringLiteral(FG_GUI_EXE), {dir.filePath(QStringLiteral("missing.pcd")), QStringLiteral("--screenshot"),
+                                         dir.filePath(QStringLiteral("x.png"))});
+    QVERIFY(p.waitForFinished(60000));
+    QCOMPARE(p.exitCode(), 2);
+    const QString err = QString::fromUtf8(p.readAllStandardError()).trimmed();
+    QCOMPARE(err.count(QLatin1Char('\n')), 0);
+    QVERIFY(err.contains(QStringLiteral("missing.pcd")));
+    QVERIFY(!QFile::exists(dir.filePath(QStringLiteral("x.png"))));
+  }
+};
+
+int main(int argc, char** argv) {
+  QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName(QStringLiteral("FurniGraphTest"));
+  MainWindowTest t;
+  return QTest::qExec(&t, argc, argv);
+}
+
+#include "test_main_window.moc"
