@@ -24,6 +24,15 @@ int run(int argc, char** argv) {
     std::fprintf(stderr, "furnigraph-cli: %s\n", msg.c_str());
     return code;
   };
+  // An unknown command is an error even with --help after it (CLI11 would print the top help).
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a.empty() || a[0] == '-') continue;
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->check_name(a);
+    if (!known) return fail("unknown command '" + a + "' (see --help)", kBadInput);
+    break;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

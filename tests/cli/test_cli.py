@@ -85,7 +85,8 @@ class Cli(unittest.TestCase):
         self.assertIn("default 0.03 m", out)
 
     def test_no_command_and_unknown_option_are_usage_errors(self):
-        for args in ([], ["info"], ["frobnicate"], ["info", real("office1.pcd"), "--no-such-flag"]):
+        for args in ([], ["info"], ["frobnicate"], ["frobnicate", "--help"], ["--quiet", "frobnicate"],
+                     ["info", real("office1.pcd"), "--no-such-flag"]):
             rc, _, err = run(*args)
             self.assertEqual(rc, 2, args)
             self.assertEqual(len(err.strip().splitlines()), 1, (args, err))
