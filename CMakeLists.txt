@@ -35,6 +35,10 @@ include(cmake/Warnings.cmake)
 
 if(FURNIGRAPH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # Eigen stops trusting glibc's 16-byte malloc alignment under ASan (Memory.h) and switches to its
+  # hand-made aligned malloc, while Debian's PCL (not instrumented) frees Eigen vectors with plain
+  # free(): the two must agree, or PCL's RANSAC frees what it did not allocate.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -44,10 +48,15 @@ if(FURNIGRAPH_BUILD_UI)
   add_subdirectory(ui)
 endif()
 add_subdirectory(app)
+if(FURNIGRAPH_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 if(FURNIGRAPH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+install(DIRECTORY resources/meshes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furnigraph/meshes)
 
 # Shipped furniture models (issue: detector core) are installed with the tool.
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furnigraph/models

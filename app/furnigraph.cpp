@@ -10,6 +10,7 @@
 #include <QApplication>
 #include <QCommandLineParser>
 #include <QEventLoop>
+#include <QMap>
 #include <QSurfaceFormat>
 #include <QTimer>
 #include <QVTKOpenGLNativeWidget.h>
@@ -39,21 +40,25 @@ int main(int argc, char** argv) {
   parser.setApplicationDescription(QStringLiteral("FurniGraph: author and inspect graph models of furniture"));
   parser.addHelpOption();
   parser.addVersionOption();
-  parser.addPositionalArgument(QStringLiteral("cloud"), QStringLiteral("point cloud to open (PCD, PLY, depth PNG)"));
+  parser.addPositionalArgument(QStringLiteral("clouds"),
+                               QStringLiteral("point clouds to open (PCD, PLY, depth PNG); several = views of one scene"));
   QCommandLineOption shot(QStringLiteral("screenshot"), QStringLiteral("render, save a PNG and exit"),
                           QStringLiteral("OUT.png"));
   QCommandLineOption size(QStringLiteral("size"), QStringLiteral("window size for --screenshot"),
                           QStringLiteral("WxH"), QStringLiteral("1280x800"));
   QCommandLineOption force(QStringLiteral("force"), QStringLiteral("replace an existing --screenshot file"));
   QCommandLineOption view_only(QStringLiteral("view-only"), QStringLiteral("--screenshot of the 3D view only"));
-  parser.addOptions({shot, size, force, view_only});
+  QCommandLineOption camera(QStringLiteral("camera"), QStringLiteral("camera: perspective, top, front, side, sensor"),
+                            QStringLiteral("NAME"));
+  QCommandLineOption color(QStringLiteral("color"), QStringLiteral("colour by: height, rgb"), QStringLiteral("BY"));
+  parser.addOptions({shot, size, force, view_only, camera, color});
   parser.process(app);
 
   fg::ui::MainWindow window;
   const QStringList files = parser.positionalArguments();
   if (!parser.isSet(shot)) {
     window.show();
-    if (!files.isEmpty()) window.openCloud(files.first());
+    if (!files.isEmpty()) window.openViews(files);
     return QApplication::exec();
   }
 
@@ -71,12 +76,33 @@ int main(int argc, char** argv) {
       error = m;
       loop.quit();
     });
-    window.openCloud(files.first());
+    window.openViews(files);
     loop.exec();
   }
   if (!error.isEmpty()) {
     std::fprintf(stderr, "furnigraph: %s\n", qUtf8Printable(error));
     return 2;
+  }
+  using Preset = fg::ui::CloudView::Preset;
+  const QMap<QString, Preset> presets = {{QStringLiteral("perspective"), Preset::Perspective},
+                                         {QStringLiteral("top"), Preset::Top},
+                                         {QStringLiteral("front"), Preset::Front},
+                                         {QStringLiteral("side"), Preset::Side},
+                                         {QStringLiteral("sensor"), Preset::Sensor}};
+  if (parser.isSet(camera)) {
+    if (!presets.contains(parser.value(camera))) {
+      std::fprintf(stderr, "furnigraph: --camera: unknown camera '%s'\n", qUtf8Printable(parser.value(camera)));
+      return 2;
+    }
+    window.view()->setCameraPreset(presets.value(parser.value(camera)));
+  }
+  if (parser.isSet(color)) {
+    const QString by = parser.value(color);
+    if (by != QStringLiteral("height") && by != QStringLiteral("rgb")) {
+      std::fprintf(stderr, "furnigraph: --color: expected height or rgb, not '%s'\n", qUtf8Printable(by));
+      return 2;
+    }
+    window.setColorMode(by == QStringLiteral("rgb") ? fg::ui::ColorMode::Rgb : fg::ui::ColorMode::Height);
   }
   QApplication::processEvents();
   try {

@@ -18,12 +18,17 @@ int run(int argc, char** argv) {
   app.add_flag("--progress", g.progress, "show the progress line even when stderr is not a terminal");
   app.require_subcommand(1);
   app.fallthrough();
-  addInfoCommand(app, g);
-  addLevelCommand(app, g);
   auto fail = [](const std::string& msg, int code) {
     std::fprintf(stderr, "furnigraph-cli: %s\n", msg.c_str());
     return code;
   };
+  try {
+    addInfoCommand(app, g);
+    addLevelCommand(app, g);
+    addSimulateCommand(app, g);
+  } catch (const std::exception& e) {
+    return fail(std::string("internal error: ") + e.what(), kInternal);
+  }
   // An unknown command is an error even with --help after it (CLI11 would print the top help).
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];

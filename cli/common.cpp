@@ -81,6 +81,10 @@ void addParamOptions(CLI::App* app, const std::vector<ParamSpec>& specs, void* p
              spec.set(params, v);
            },
            help)
+        ->type_name(s.kind == ParamSpec::Kind::Real      ? "NUM"
+                    : s.kind == ParamSpec::Kind::Integer ? "INT"
+                    : s.kind == ParamSpec::Kind::Bool    ? "BOOL"
+                                                         : "NAME")
         ->group(group);
   }
 }

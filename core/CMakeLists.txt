@@ -5,6 +5,9 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(PCL 1.13 REQUIRED COMPONENTS common filters features sample_consensus segmentation search kdtree)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(liblzf REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(assimp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
 configure_file(include/furnigraph/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/furnigraph/version.h @ONLY)
 
@@ -16,6 +19,10 @@ add_library(furnigraph_core SHARED
   src/ply.cpp
   src/depth.cpp
   src/level.cpp
+  src/sim/mesh.cpp
+  src/sim/furniture.cpp
+  src/sim/sensor.cpp
+  src/sim/generate.cpp
 )
 add_library(FurniGraph::core ALIAS furnigraph_core)
 set_target_properties(furnigraph_core PROPERTIES OUTPUT_NAME furnigraph_core EXPORT_NAME core
@@ -28,7 +35,7 @@ target_include_directories(furnigraph_core PUBLIC
 target_link_libraries(furnigraph_core
   PUBLIC Eigen3::Eigen
   PRIVATE pcl_common pcl_filters pcl_features pcl_sample_consensus pcl_segmentation pcl_search pcl_kdtree
-          ${OpenCV_LIBS} liblzf::liblzf)
+          ${OpenCV_LIBS} liblzf::liblzf embree assimp::assimp nlohmann_json::nlohmann_json)
 # Never ${PCL_LIBRARIES}: PCL's config appends every VTK target to it.
 target_include_directories(furnigraph_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 furnigraph_warnings(furnigraph_core)

@@ -140,14 +140,18 @@ void CloudView::setCameraPreset(Preset preset) {
       cam->SetPosition(c.x() + 10, c.y(), c.z());
       cam->SetViewUp(0, 0, 1);
       break;
-    case Preset::Sensor:  // the points as stored are in the sensor frame: z forward, y down
-      cam->SetPosition(0, 0, 0);
-      cam->SetFocalPoint(0, 0, 1);
-      cam->SetViewUp(0, -1, 0);
+    case Preset::Sensor: {  // from the sensor: its optical frame, z forward, y down
+      const Eigen::Isometry3f t = sensor_.matrix();
+      const Eigen::Vector3f eye = t.translation(), ahead = t * Eigen::Vector3f(0, 0, 1),
+                            up = t.linear() * Eigen::Vector3f(0, -1, 0);
+      cam->SetPosition(eye.x(), eye.y(), eye.z());
+      cam->SetFocalPoint(ahead.x(), ahead.y(), ahead.z());
+      cam->SetViewUp(up.x(), up.y(), up.z());
       cam->SetViewAngle(45.0);  // about a Kinect's vertical field of view
       renderer_->ResetCameraClippingRange();
       renderWindow()->Render();
       return;
+    }
     case Preset::Perspective:
       cam->SetPosition(c.x() - 6, c.y() - 8, c.z() + 6);
       cam->SetViewUp(0, 0, 1);

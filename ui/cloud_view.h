@@ -25,6 +25,8 @@ class CloudView : public QVTKOpenGLNativeWidget {
   void setCloud(const Cloud& cloud);
   void clear();
   void setColorMode(ColorMode mode);
+  /// The sensor's pose in the frame of the shown points (for Preset::Sensor).
+  void setSensorPose(const Pose& pose) { sensor_ = pose; }
   ColorMode colorMode() const { return mode_; }
   std::size_t shownPoints() const { return shown_; }
 
@@ -45,6 +47,7 @@ class CloudView : public QVTKOpenGLNativeWidget {
   ColorMode mode_ = ColorMode::Height;
   std::size_t shown_ = 0;
   Eigen::Vector3f lo_ = Eigen::Vector3f::Zero(), hi_ = Eigen::Vector3f::Ones();
+  Pose sensor_;
 };
 
 /// Height colour ramp (perceptually ordered, blue -> yellow) for t in [0, 1].

@@ -32,6 +32,12 @@ LoadedCloud loadJob(const QString& path) {
   const auto t0 = std::chrono::steady_clock::now();
   try {
     r.cloud = loadCloud(path.toStdString());
+    // Show world coordinates (PCL's convention: VIEWPOINT is the sensor's pose in the world).
+    r.sensor = r.cloud.viewpoint;
+    if (!r.sensor.isIdentity()) {
+      applyViewpoint(r.cloud);
+      r.note = QObject::tr("VIEWPOINT applied");
+    }
     r.level = checkLevel(r.cloud);
   } catch (const std::exception& e) {
     r.error = QString::fromStdString(e.what());
@@ -60,9 +66,10 @@ MainWindow::~MainWindow() { watcher_.waitForFinished(); }
 void MainWindow::buildMenus() {
   QMenu* file = menuBar()->addMenu(tr("&File"));
   QAction* open = file->addAction(tr("&Open cloud..."), this, [this] {
-    const QString path = QFileDialog::getOpenFileName(this, tr("Open point cloud"), QString(),
-                                                      tr("Point clouds (*.pcd *.ply *.png);;All files (*)"));
-    if (!path.isEmpty()) openCloud(path);
+    const QStringList paths = QFileDialog::getOpenFileNames(
+        this, tr("Open point clouds (several: views of one scene)"), QString(),
+        tr("Point clouds (*.pcd *.ply *.png);;All files (*)"));
+    if (!paths.isEmpty()) openViews(paths);
   });
   open->setShortcut(QKeySequence::Open);
   recent_ = file->addMenu(tr("Open &recent"));
@@ -76,8 +83,8 @@ void MainWindow::buildMenus() {
 
   QMenu* viewm = menuBar()->addMenu(tr("&View"));
   color_group_ = new QActionGroup(this);
-  QAction* by_height = viewm->addAction(tr("Colour by &height"), this, [this] { view_->setColorMode(ColorMode::Height); });
-  QAction* by_rgb = viewm->addAction(tr("Colour by &RGB"), this, [this] { view_->setColorMode(ColorMode::Rgb); });
+  QAction* by_height = viewm->addAction(tr("Colour by &height"), this, [this] { setColorMode(ColorMode::Height); });
+  QAction* by_rgb = viewm->addAction(tr("Colour by &RGB"), this, [this] { setColorMode(ColorMode::Rgb); });
   for (QAction* a : {by_height, by_rgb}) {
     a->setCheckable(true);
     color_group_->addAction(a);
@@ -109,6 +116,11 @@ void MainWindow::buildMenus() {
 
 bool MainWindow::busy() const { return watcher_.isRunning(); }
 
+void MainWindow::setColorMode(ColorMode mode) {
+  view_->setColorMode(mode);  // falls back to height when the cloud has no colour
+  color_group_->actions().at(view_->colorMode() == ColorMode::Rgb ? 1 : 0)->setChecked(true);
+}
+
 void MainWindow::startJob(std::function<LoadedCloud()> job) {
   if (watcher_.isRunning()) {
     showError(tr("Still working on the previous file; try again when it is done."));
@@ -123,20 +135,56 @@ void MainWindow::openCloud(const QString& path) {
   startJob([path] { return loadJob(path); });
 }
 
+void MainWindow::openViews(const QStringList& paths) {
+  if (paths.size() == 1) return openCloud(paths.first());
+  startJob([paths] {
+    LoadedCloud all;
+    all.path = paths.first();
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      for (int k = 0; k < paths.size(); ++k) {
+        const Cloud raw = loadCloud(paths[k].toStdString());
+        if (k == 0) all.sensor = raw.viewpoint;
+        Cloud c = finitePoints(raw);
+        applyViewpoint(c);
+        all.cloud.points.insert(all.cloud.points.end(), c.points.begin(), c.points.end());
+        if (c.hasColor()) all.cloud.rgb.insert(all.cloud.rgb.end(), c.rgb.begin(), c.rgb.end());
+        all.cloud.label.insert(all.cloud.label.end(), c.size(), std::uint32_t(k));
+      }
+      if (all.cloud.rgb.size() != all.cloud.size()) all.cloud.rgb.clear();
+      all.cloud.width = std::uint32_t(all.cloud.size());
+      all.cloud.height = 1;
+      all.cloud.fields = {"x", "y", "z"};
+      all.level = checkLevel(all.cloud);
+      all.note = QObject::tr("%1 views, VIEWPOINTs applied").arg(paths.size());
+    } catch (const std::exception& e) {
+      all.error = QString::fromStdString(e.what());
+    }
+    all.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return all;
+  });
+}
+
 void MainWindow::levelCurrent() {
   if (cloud_.empty()) {
     showError(tr("Open a cloud first."));
     return;
   }
+  // Core levels a cloud as the file had it: points in the sensor frame, VIEWPOINT = the sensor's
+  // pose (its up axis is the floor's prior). The view shows world coordinates, so go back.
   Cloud copy = cloud_;
   const QString path = file_;
-  startJob([copy = std::move(copy), path]() mutable {
+  const Pose sensor = sensor_;
+  transformPoints(copy, sensor.matrix().inverse());
+  copy.viewpoint = sensor;
+  startJob([copy = std::move(copy), path, sensor]() mutable {
     LoadedCloud r;
     r.path = path;
     const auto t0 = std::chrono::steady_clock::now();
     try {
       const LevelResult lr = levelCloud(copy, LevelParams{}, path.toStdString());
       r.note = QString::fromStdString(lr.summary);
+      r.sensor = Pose::fromMatrix(lr.transform);  // the sensor frame's origin, after levelling
       r.level = checkLevel(copy);
       r.cloud = std::move(copy);
     } catch (const std::exception& e) {
@@ -161,6 +209,8 @@ void MainWindow::finishJob() {
   file_ = r.path;
   level_ = r.level;
   note_ = r.note.isEmpty() ? QString() : r.note;
+  sensor_ = r.sensor;
+  view_->setSensorPose(sensor_);
   view_->setCloud(cloud_);
   color_group_->actions().at(view_->colorMode() == ColorMode::Rgb ? 1 : 0)->setChecked(true);
   view_->setCameraPreset(level_.level ? CloudView::Preset::Perspective : CloudView::Preset::Sensor);
@@ -194,7 +244,10 @@ void MainWindow::dragEnterEvent(QDragEnterEvent* event) {
 
 void MainWindow::dropEvent(QDropEvent* event) {
   const auto urls = event->mimeData()->urls();
-  if (!urls.isEmpty() && urls.first().isLocalFile()) openCloud(urls.first().toLocalFile());
+  QStringList paths;
+  for (const QUrl& u : urls)
+    if (u.isLocalFile()) paths << u.toLocalFile();
+  if (!paths.isEmpty()) openViews(paths);
 }
 
 void MainWindow::addRecent(const QString& path) {

@@ -6,6 +6,7 @@
 #include <QString>
 
 #include "furnigraph/cloud.h"
+#include "cloud_view.h"
 #include "furnigraph/level.h"
 
 class QLabel;
@@ -14,7 +15,6 @@ class QMenu;
 
 namespace fg::ui {
 
-class CloudView;
 
 /// What a background load produces.
 struct LoadedCloud {
@@ -23,6 +23,7 @@ struct LoadedCloud {
   LevelCheck level;
   QString error;  ///< empty on success
   QString note;   ///< what was done (e.g. "levelled on the floor ...")
+  Pose sensor;    ///< the VIEWPOINT the file had (the points are shown in the world frame)
   double ms = 0;
 };
 
@@ -35,11 +36,16 @@ class MainWindow : public QMainWindow {
   /// Loads a cloud off the GUI thread; emits cloudLoaded or loadFailed. The current cloud stays
   /// shown until the new one is ready, and stays if loading fails.
   void openCloud(const QString& path);
+  /// Opens several views of one scene (each brought into the world frame by its VIEWPOINT) and
+  /// shows them together; the label field is replaced by the view's index.
+  void openViews(const QStringList& paths);
   /// Levels the current cloud off the GUI thread (Tools > Level).
   void levelCurrent();
   /// Message boxes for errors (off in tests and --screenshot: errors only go to the signal).
   void setInteractive(bool on) { interactive_ = on; }
   bool busy() const;
+  /// Colours the view (and checks the matching View menu action).
+  void setColorMode(ColorMode mode);
 
   CloudView* view() const { return view_; }
   const Cloud& cloud() const { return cloud_; }
@@ -72,6 +78,7 @@ class MainWindow : public QMainWindow {
   Cloud cloud_;
   QString file_;
   LevelCheck level_;
+  Pose sensor_;  ///< the sensor's pose in the frame of cloud_
   QString note_;
   bool interactive_ = true;
 };

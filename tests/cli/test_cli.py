@@ -185,6 +185,61 @@ class Cli(unittest.TestCase):
         self.assertIn("TUM_depth.png", err)
 
 
+class Simulate(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="fg_sim_")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def test_views_write_pcd_and_ground_truth_and_refuse_to_overwrite(self):
+        out = os.path.join(self.tmp, "table")
+        rc, text, err = run("simulate", "views", "--furniture", "dining_table", "--seed", "4", "--count", "4",
+                            "--pose-error", "0.02", "--pose-error-deg", "1.5", "--out", out)
+        self.assertEqual(rc, 0, err)
+        self.assertEqual(sorted(os.listdir(out)), ["view_00.pcd", "view_01.pcd", "view_02.pcd", "view_03.pcd", "views.json"])
+        gt = load_json(os.path.join(out, "views.json"))
+        self.assertEqual(len(gt["views"]), 4)
+        table = [o for o in gt["objects"] if o["kind"] == "furniture"][0]
+        self.assertEqual(table["class"], "dining_table")
+        self.assertTrue(0.72 <= table["main_height"] <= 0.78)
+        self.assertEqual(sum(1 for p in table["parts"] if p["component"] == "leg"), 4)
+        # The views are organized Kinect frames with a label (object id) field, level in the world frame.
+        rc, text, err = run("info", os.path.join(out, "view_00.pcd"), "--json", "-")
+        info = json.loads(text)
+        self.assertEqual((info["width"], info["height"]), (640, 480))
+        self.assertIn("label", info["fields"])
+        self.assertTrue(info["level"]["level"])
+        before = slurp(os.path.join(out, "view_00.pcd"), "rb")
+        rc, _, err = run("simulate", "views", "--furniture", "dining_table", "--seed", "5", "--count", "4", "--out", out)
+        self.assertEqual(rc, 2)
+        self.assertIn("--force", err)
+        self.assertEqual(slurp(os.path.join(out, "view_00.pcd"), "rb"), before, "nothing was overwritten")
+
+    def test_same_seed_same_bytes(self):
+        a, b = os.path.join(self.tmp, "a"), os.path.join(self.tmp, "b")
+        for d in (a, b):
+            rc, _, err = run("simulate", "scenes", "--count", "2", "--seed", "8", "--out", d)
+            self.assertEqual(rc, 0, err)
+        for name in ("scene_000.pcd", "scene_001.pcd", "scene_000.json"):
+            self.assertEqual(slurp(os.path.join(a, name), "rb"), slurp(os.path.join(b, name), "rb"), name)
+        gt = load_json(os.path.join(a, "scene_001.json"))
+        self.assertEqual(gt["file"], "scene_001.pcd")
+        for o in gt["objects"]:
+            self.assertIn("pixels", o)
+            self.assertEqual(len(o["size"]), 3)
+
+    def test_bad_simulate_arguments(self):
+        for args in (["views", "--furniture", "piano", "--out", self.tmp],
+                     ["views", "--furniture", "chair", "--count", "0", "--out", self.tmp],
+                     ["scenes", "--count", "2", "--min-objects", "4", "--max-objects", "2", "--out", self.tmp],
+                     ["views", "--furniture", "chair", "--meshes", "/no/such/dir", "--parametric", "false", "--out", self.tmp]):
+            rc, _, err = run("simulate", *args)
+            self.assertEqual(rc, 2, args)
+            self.assertEqual(len(err.strip().splitlines()), 1, err)
+        self.assertEqual(os.listdir(self.tmp), [])
+
+
 if __name__ == "__main__":
     CLI, DATA = sys.argv[1], sys.argv[2]
     unittest.main(argv=[sys.argv[0], "-v"])

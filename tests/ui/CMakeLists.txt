@@ -4,7 +4,8 @@ set_target_properties(furnigraph_ui_tests PROPERTIES AUTOMOC ON)
 target_link_libraries(furnigraph_ui_tests PRIVATE furnigraph_ui Qt5::Test)
 target_compile_definitions(furnigraph_ui_tests PRIVATE
   FG_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
-  FG_DEMO_CLOUD="${PROJECT_SOURCE_DIR}/resources/demo/office_chair_levelled.pcd"
+  FG_DEMO_CLOUD="${PROJECT_SOURCE_DIR}/resources/demo/chair_views/view_00.pcd"
+  FG_DEMO_DIR="${PROJECT_SOURCE_DIR}/resources/demo/chair_views"
   FG_GUI_EXE="$<TARGET_FILE:furnigraph>")
 add_test(NAME ui_main_window COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh $<TARGET_FILE:furnigraph_ui_tests>)
 set_tests_properties(ui_main_window PROPERTIES LABELS ui TIMEOUT 300

@@ -39,9 +39,19 @@ class MainWindowTest : public QObject {
     QVERIFY(openAndWait(w, demo));
     const fg::Cloud expected = fg::loadCloud(demo.toStdString());
     QCOMPARE(w.view()->shownPoints(), fg::computeStats(expected).finite);
-    QVERIFY(w.statusText().contains(QStringLiteral("office_chair_levelled.pcd")));
+    QVERIFY(w.statusText().contains(QStringLiteral("view_00.pcd")));
     QVERIFY(w.statusText().contains(QStringLiteral("307200 points")));
-    QVERIFY(w.statusText().contains(QStringLiteral("level")));
+    // A robot's view: shown in the world frame, where it is level.
+    QVERIFY2(w.statusText().contains(QStringLiteral("VIEWPOINT applied")), qPrintable(w.statusText()));
+    QVERIFY(w.cloud().viewpoint.isIdentity());
+    // Its VIEWPOINT has a deliberate error of up to 1.5 deg: the floor is near +z, not exactly level.
+    const fg::LevelCheck lc = fg::checkLevel(w.cloud(), [] {
+      fg::LevelParams p;
+      p.level_tolerance = 0.10f;
+      p.level_tolerance_deg = 3.0f;
+      return p;
+    }());
+    QVERIFY(lc.level);
     const QImage height = w.view()->renderImage();
     const double lit = fg::ui::nonBackgroundFraction(height);
     QVERIFY2(lit > 0.10, qPrintable(QStringLiteral("only %1 of the view shows the cloud").arg(lit)));
@@ -50,6 +60,24 @@ class MainWindowTest : public QObject {
     QVERIFY(rgb != height);
     w.view()->setCameraPreset(fg::ui::CloudView::Preset::Top);
     QVERIFY(fg::ui::nonBackgroundFraction(w.view()->renderImage()) > 0.10);
+  }
+
+  void opensSeveralViewsInTheWorldFrame() {
+    MainWindow w;
+    w.setInteractive(false);
+    w.show();
+    QStringList views;
+    std::size_t finite = 0;
+    for (int k = 0; k < 8; ++k) {
+      views << QStringLiteral(FG_DEMO_DIR "/view_0%1.pcd").arg(k);
+      finite += fg::computeStats(fg::loadCloud(views.last().toStdString())).finite;
+    }
+    QSignalSpy ok(&w, &MainWindow::cloudLoaded);
+    w.openViews(views);
+    QVERIFY(ok.wait(60000));
+    QCOMPARE(w.view()->shownPoints(), finite);
+    QVERIFY(w.statusText().contains(QStringLiteral("8 views")));
+    QVERIFY(fg::checkLevel(w.cloud()).level);
   }
 
   void aBadFileKeepsTheCurrentCloud() {

@@ -1,0 +1,181 @@
+// furnigraph-cli simulate views|scenes: simulated Kinect data with ground truth.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
+#include "common.h"
+#include "furnigraph/error.h"
+#include "furnigraph/sim/generate.h"
+
+namespace fs = std::filesystem;
+
+namespace fg::cli {
+namespace {
+
+struct SimArgs {
+  std::string out;
+  std::string meshes;
+  std::string encoding = "binary_compressed";
+  std::uint64_t seed = 1;
+  bool force = false;
+  sim::SensorParams sensor;
+};
+
+struct ViewsArgs : SimArgs {
+  std::string furniture;
+  sim::ViewsParams views;
+};
+
+struct ScenesArgs : SimArgs {
+  int count = 10;
+  sim::ScenesParams scenes;
+};
+
+SaveOptions saveOptions(const SimArgs& a) {
+  SaveOptions so;
+  so.overwrite = a.force;
+  so.pcd_encoding = a.encoding == "binary" ? PcdEncoding::Binary
+                    : a.encoding == "ascii" ? PcdEncoding::Ascii
+                                            : PcdEncoding::BinaryCompressed;
+  return so;
+}
+
+/// Creates the output folder; refuses (before writing anything) to replace files without --force.
+void prepareOutput(const SimArgs& a, const std::vector<std::string>& names) {
+  std::error_code ec;
+  if (fs::exists(a.out, ec) && !fs::is_directory(a.out, ec)) throw InputError(a.out, "exists and is not a folder");
+  if (!a.force)
+    for (const auto& n : names)
+      if (fs::exists(fs::path(a.out) / n, ec))
+        throw InputError((fs::path(a.out) / n).string(), "already exists (use --force to replace it)");
+  fs::create_directories(a.out, ec);
+  if (ec) throw OutputError(a.out, "cannot create the folder: " + ec.message());
+}
+
+void writeText(const std::string& path, const std::string& text, bool overwrite) {
+  writeFileAtomically(path, overwrite, [&](std::ostream& os) { os << text; });
+}
+
+void runViews(const ViewsArgs& a, const GlobalOptions& g) {
+  sim::FurnitureClass cls;
+  if (!sim::parseClassName(a.furniture, cls)) {
+    std::string all;
+    for (const auto& n : sim::classNames()) all += (all.empty() ? "" : ", ") + n;
+    throw InputError("--furniture", "unknown class '" + a.furniture + "' (one of " + all + ")");
+  }
+  std::vector<std::string> names;
+  for (int k = 0; k < a.views.count; ++k) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "view_%02d.pcd", k);
+    names.emplace_back(buf);
+  }
+  names.emplace_back("views.json");
+  prepareOutput(a, names);
+  auto progress = makeProgress(g);
+  reportProgress(progress.get(), 0.0, "rendering views");
+  const sim::ViewSet set = sim::simulateViews(cls, a.views, a.sensor, a.seed, dataDir(a.meshes, "meshes"));
+  const SaveOptions so = saveOptions(a);
+  for (std::size_t k = 0; k < set.views.size(); ++k) {
+    reportProgress(progress.get(), 0.5 + 0.5 * double(k) / double(set.views.size()), "writing views");
+    savePcd(set.views[k].cloud, (fs::path(a.out) / names[k]).string(), so);
+  }
+  writeText((fs::path(a.out) / "views.json").string(),
+            sim::viewsGroundTruthJson(set, {names.begin(), names.end() - 1}, a.seed), a.force);
+  progress.reset();
+  if (g.quiet) return;
+  const auto& obj = set.room.objects.back();
+  std::printf("%s: %zu views of %s (%.2f x %.2f x %.2f m) -> %s\n", a.furniture.c_str(), set.views.size(),
+              obj.model.instance.c_str(), double(obj.model.size.x()), double(obj.model.size.y()),
+              double(obj.model.size.z()), a.out.c_str());
+  for (std::size_t k = 0; k < set.views.size(); ++k) {
+    const auto it = set.views[k].pixels.find(set.furniture_id);
+    std::printf("  %s  %7zu furniture pixels\n", names[k].c_str(), it == set.views[k].pixels.end() ? 0 : it->second);
+  }
+}
+
+void runScenes(const ScenesArgs& a, const GlobalOptions& g) {
+  if (a.scenes.min_objects > a.scenes.max_objects)
+    throw InputError("--min-objects", "is larger than --max-objects");
+  if (a.scenes.room_min > a.scenes.room_max) throw InputError("--room-min", "is larger than --room-max");
+  std::vector<std::string> names;
+  for (int k = 0; k < a.count; ++k) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "scene_%03d", k);
+    names.push_back(std::string(buf) + ".pcd");
+    names.push_back(std::string(buf) + ".json");
+  }
+  prepareOutput(a, names);
+  const std::string mesh_dir = dataDir(a.meshes, "meshes");
+  auto progress = makeProgress(g);
+  const SaveOptions so = saveOptions(a);
+  for (int k = 0; k < a.count; ++k) {
+    reportProgress(progress.get(), double(k) / double(a.count), "rendering scenes");
+    const std::uint64_t seed = a.seed * 100003u + std::uint64_t(k);
+    const sim::SimulatedScene s = sim::simulateScene(a.scenes, a.sensor, seed, mesh_dir);
+    const std::string pcd = names[2 * std::size_t(k)], js = names[2 * std::size_t(k) + 1];
+    savePcd(s.view.cloud, (fs::path(a.out) / pcd).string(), so);
+    writeText((fs::path(a.out) / js).string(), sim::sceneGroundTruthJson(s, pcd, seed), a.force);
+    if (!g.quiet) {
+      progress->update(double(k + 1) / double(a.count), "rendering scenes");
+      std::string what;
+      for (const auto& o : s.room.objects)
+        if (o.kind == "furniture" || o.kind == "distractor") what += " " + o.model.cls;
+      std::printf("  %s:%s\n", pcd.c_str(), what.empty() ? " (empty room)" : what.c_str());
+    }
+  }
+  progress.reset();
+  if (!g.quiet) std::printf("%d scenes -> %s\n", a.count, a.out.c_str());
+}
+
+void addCommon(CLI::App* sub, SimArgs& a) {
+  sub->add_option("--out,-o", a.out, "output folder (created)")->required();
+  sub->add_option("--seed", a.seed, "random seed: the same seed gives the same files")->capture_default_str();
+  sub->add_option("--meshes", a.meshes, "folder of the catalog meshes (default: the installed or bundled ones)");
+  sub->add_option("--encoding", a.encoding, "PCD encoding")
+      ->check(CLI::IsMember({"binary", "binary_compressed", "ascii"}))
+      ->capture_default_str();
+  sub->add_flag("--force", a.force, "replace existing files");
+  addParamOptions(sub, sim::SensorParams::describe(), &a.sensor, "Sensor");
+}
+
+}  // namespace
+
+void addSimulateCommand(CLI::App& app, const GlobalOptions& g) {
+  CLI::App* sim = app.add_subcommand("simulate", "Simulated Kinect views and scenes with ground truth");
+  sim->require_subcommand(1);
+  auto va = std::make_shared<ViewsArgs>();
+  CLI::App* views = sim->add_subcommand("views", "Partial views on a circle around one piece of furniture");
+  views->add_option("--furniture,-f", va->furniture, "class: dining_table, chair, couch, center_table, bed, chest_of_drawers")
+      ->required();
+  addCommon(views, *va);
+  addParamOptions(views, sim::ViewsParams::describe(), &va->views, "Views");
+  views->callback([va, &g] { runViews(*va, g); });
+
+  auto sa = std::make_shared<ScenesArgs>();
+  CLI::App* scenes = sim->add_subcommand("scenes", "Rooms with 1-5 pieces of furniture, distractors and clutter");
+  scenes->add_option("--count,-n", sa->count, "number of scenes")->check(CLI::Range(1, 100000))->capture_default_str();
+  addCommon(scenes, *sa);
+  addParamOptions(scenes, sim::ScenesParams::describe(), &sa->scenes, "Scenes");
+  scenes->callback([sa, &g] { runScenes(*sa, g); });
+}
+
+std::string dataDir(const std::string& given, const std::string& what) {
+  if (!given.empty()) {
+    if (!fs::is_directory(given)) throw InputError(given, "no such folder");
+    return given;
+  }
+  // Installed: <prefix>/bin/furnigraph-cli -> <prefix>/share/furnigraph/<what>; else the source tree.
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path installed = exe.parent_path().parent_path() / "share" / "furnigraph" / what;
+    if (fs::is_directory(installed)) return installed.string();
+  }
+  const fs::path source = fs::path(FURNIGRAPH_SOURCE_DIR) / "resources" / what;
+  if (fs::is_directory(source)) return source.string();
+  throw InputError("--" + what, "cannot find the " + what + " folder; give it with --" + what);
+}
+
+}  // namespace fg::cli

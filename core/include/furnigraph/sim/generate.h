@@ -1,0 +1,93 @@
+// Test data for everything: partial views around one piece of furniture, and scenes with
+// several pieces and distractors, with ground truth. Deterministic from a seed.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "furnigraph/params.h"
+#include "furnigraph/sim/furniture.h"
+#include "furnigraph/sim/sensor.h"
+
+namespace fg::sim {
+
+/// Object ids in the id image (label field): 0 none, 1 floor, 2-5 walls, 10.. clutter, 100.. furniture.
+constexpr std::uint32_t kFloorId = 1;
+constexpr std::uint32_t kFirstWallId = 2;
+constexpr std::uint32_t kFirstClutterId = 10;
+constexpr std::uint32_t kFirstFurnitureId = 100;
+
+/// A placed object of a simulated room, with its ground truth.
+struct PlacedObject {
+  std::uint32_t id = 0;
+  std::string kind;  ///< "furniture", "distractor", "clutter", "floor", "wall"
+  FurnitureModel model;
+  Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();  ///< local -> world
+};
+
+struct Room {
+  Eigen::Vector2f min = Eigen::Vector2f(-3.5f, -3.5f);
+  Eigen::Vector2f max = Eigen::Vector2f(3.5f, 3.5f);
+  float wall_height = 2.6f;
+  std::vector<PlacedObject> objects;  ///< floor, walls, clutter, furniture
+  std::vector<WorldObject> worldObjects() const;
+};
+
+/// A room with floor and four walls.
+Room makeRoom(const Eigen::Vector2f& min, const Eigen::Vector2f& max, float wall_height = 2.6f);
+
+struct ViewsParams {
+  int count = 8;                       ///< views on the circle
+  float radius = 1.8f;                 ///< [m] sensor distance from the furniture's centre (grown for large pieces)
+  float height = 1.2f;                 ///< [m] sensor height (a robot's head)
+  float start_deg = 0.0f;              ///< [deg] first view's direction; 0 = in front of the furniture
+  float room_size = 5.0f;              ///< [m] side of the square room (grown to fit the views)
+  float pose_error_translation = 0.0f; ///< [m] VIEWPOINT error, up to this much (uniform)
+  float pose_error_rotation_deg = 0.0f;///< [deg] VIEWPOINT rotation error, up to this much
+  bool parametric = true;              ///< parametric model (true) or the class's catalog mesh
+  static std::vector<ParamSpec> describe();
+};
+
+struct SimulatedView {
+  Cloud cloud;  ///< VIEWPOINT = given pose
+  Eigen::Isometry3f true_pose = Eigen::Isometry3f::Identity();
+  Eigen::Isometry3f given_pose = Eigen::Isometry3f::Identity();
+  std::map<std::uint32_t, std::size_t> pixels;
+};
+
+struct ViewSet {
+  Room room;
+  std::uint32_t furniture_id = kFirstFurnitureId;
+  std::vector<SimulatedView> views;
+};
+
+/// Views on a circle around one piece of furniture of `cls` in a room with floor and walls.
+ViewSet simulateViews(FurnitureClass cls, const ViewsParams& params, const SensorParams& sensor, std::uint64_t seed,
+                      const std::string& mesh_dir = {});
+
+struct ScenesParams {
+  int min_objects = 1;                ///< pieces of furniture per scene (classes of the library)
+  int max_objects = 5;
+  float distractor_probability = 0.5f;///< chance of one extra piece from outside the library
+  int max_clutter = 3;                ///< small boxes on the floor
+  float room_min = 5.0f;              ///< [m] room side, drawn between these
+  float room_max = 7.5f;
+  float mesh_probability = 0.3f;      ///< chance a piece is a catalog mesh instead of parametric
+  float empty_probability = 0.0f;     ///< chance of an empty room (negative examples)
+  static std::vector<ParamSpec> describe();
+};
+
+struct SimulatedScene {
+  Room room;
+  SimulatedView view;
+};
+
+SimulatedScene simulateScene(const ScenesParams& params, const SensorParams& sensor, std::uint64_t seed,
+                             const std::string& mesh_dir);
+
+/// Ground truth as JSON text (see docs/SIMULATOR.md for the fields).
+std::string viewsGroundTruthJson(const ViewSet& set, const std::vector<std::string>& files, std::uint64_t seed);
+std::string sceneGroundTruthJson(const SimulatedScene& scene, const std::string& file, std::uint64_t seed);
+
+}  // namespace fg::sim
