@@ -25,6 +25,7 @@ int run(int argc, char** argv) {
   try {
     addInfoCommand(app, g);
     addLevelCommand(app, g);
+    addExtractCommand(app, g);
     addSimulateCommand(app, g);
   } catch (const std::exception& e) {
     return fail(std::string("internal error: ") + e.what(), kInternal);

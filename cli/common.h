@@ -45,6 +45,7 @@ nlohmann::json toJson(const Eigen::Isometry3f& m);  ///< 4x4 row-major
 void addInfoCommand(CLI::App& app, const GlobalOptions& g);
 void addLevelCommand(CLI::App& app, const GlobalOptions& g);
 void addSimulateCommand(CLI::App& app, const GlobalOptions& g);
+void addExtractCommand(CLI::App& app, const GlobalOptions& g);
 
 /// A data folder ("meshes", "models"): `given` if not empty, else the installed one, else the source tree's.
 std::string dataDir(const std::string& given, const std::string& what);

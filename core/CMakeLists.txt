@@ -19,6 +19,7 @@ add_library(furnigraph_core SHARED
   src/ply.cpp
   src/depth.cpp
   src/level.cpp
+  src/components.cpp
   src/sim/mesh.cpp
   src/sim/furniture.cpp
   src/sim/sensor.cpp

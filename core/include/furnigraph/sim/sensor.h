@@ -31,8 +31,8 @@ struct SensorParams {
   float lateral_sigma_px = 0.4f;     ///< [px] jitter of the ray through each pixel
   float disparity_step_px = 0.125f;  ///< [px] Kinect disparity resolution (1/8 px)
   float baseline = 0.075f;           ///< [m] IR projector to camera, along +x (quantisation, shadows)
-  float grazing_start_deg = 70.0f;   ///< [deg] returns start to go missing at this incidence
-  float grazing_end_deg = 86.0f;     ///< [deg] and are all missing beyond it
+  float grazing_start_deg = 75.0f;   ///< [deg] returns start to go missing at this incidence
+  float grazing_end_deg = 88.0f;     ///< [deg] and are all missing beyond it
   float shadow_drop = 0.9f;          ///< probability a pixel in the projector's shadow is missing
   bool color = true;                 ///< shade an RGB colour per object
 
