@@ -1,10 +1,34 @@
-// furnigraph-bench: the project's own code against baselines, side by side on the same frames.
-// Google Benchmark; run `furnigraph-bench --benchmark_filter=Sim` for one group.
+// furnigraph-bench: the project's code and the baselines side by side on the same frames.
+//   furnigraph-bench extract [--scenes N] [--repeat N] [--ours-only]   extraction vs PCL
+//   furnigraph-bench sim [Google Benchmark flags]                       simulator render time
+//   furnigraph-bench                                                    everything
+#include <cstring>
+#include <string>
+
 #include <benchmark/benchmark.h>
 
+#include "bench_common.h"
+
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 2;
+  const std::string what = argc > 1 && argv[1][0] != '-' ? argv[1] : "all";
+  if (what == "extract" || what == "all") {
+    fgbench::Options o;
+    for (int i = 2; i < argc; ++i) {
+      if (!std::strcmp(argv[i], "--scenes") && i + 1 < argc) o.scenes = std::atoi(argv[++i]);
+      else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) o.repeat = std::atoi(argv[++i]);
+      else if (!std::strcmp(argv[i], "--ours-only")) o.ours_only = true;
+    }
+    const int rc = fgbench::runExtractBenchmark(o);
+    if (what == "extract" || rc) return rc;
+  }
+  if (what != "sim" && what != "all") {
+    std::fprintf(stderr, "furnigraph-bench: unknown benchmark '%s' (extract, sim)\n", what.c_str());
+    return 2;
+  }
+  int bargc = 1;
+  std::vector<char*> bargv{argv[0]};
+  for (int i = what == "sim" ? 2 : 1; i < argc; ++i) bargv.push_back(argv[i]), ++bargc;
+  benchmark::Initialize(&bargc, bargv.data());
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

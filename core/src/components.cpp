@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <array>
+#include <map>
 #include <numeric>
 
 #include <Eigen/Eigenvalues>
@@ -71,14 +73,24 @@ std::vector<Eigen::Vector2f> contourOf(const cv::Mat& mask, const Grid& g) {
   return out;
 }
 
-/// Extents of points projected on a unit 2D direction (robust: 1st and 99th percentile).
-std::pair<float, float> robustRange(std::vector<float>& v) {
+/// Robust extent of values (their 1st and 99th percentile), in O(n) from a 512-bin histogram: exact
+/// to (max - min) / 512, a fraction of a centimetre for furniture.
+std::pair<float, float> robustRange(const std::vector<float>& v) {
   if (v.empty()) return {0.0f, 0.0f};
-  const std::size_t a = v.size() / 100, b = v.size() - 1 - v.size() / 100;
-  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(a), v.end());
-  const float lo = v[a];
-  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(b), v.end());
-  return {lo, v[b]};
+  const auto mm = std::minmax_element(v.begin(), v.end());
+  const float lo = *mm.first, hi = *mm.second;
+  if (!(hi > lo)) return {lo, hi};
+  constexpr int kBins = 512;
+  std::array<std::uint32_t, kBins> h{};
+  const float scale = float(kBins) / (hi - lo);
+  for (float x : v) ++h[std::size_t(std::min(kBins - 1, int((x - lo) * scale)))];
+  const std::size_t cut = v.size() / 100;
+  std::size_t acc = 0;
+  int a = 0, b = kBins - 1;
+  while (a < kBins - 1 && acc + h[std::size_t(a)] <= cut) acc += h[std::size_t(a++)];
+  acc = 0;
+  while (b > a && acc + h[std::size_t(b)] <= cut) acc += h[std::size_t(b--)];
+  return {lo + float(a) / scale, lo + float(b + 1) / scale};
 }
 
 /// Horizontal principal direction of a component's points (unit, in xy).
@@ -92,6 +104,38 @@ Eigen::Vector2f majorDirection(const Cloud& cloud, const std::vector<int>& idx, 
   Eigen::Vector2f dir = es.eigenvectors().col(1).cast<float>();
   if (!dir.allFinite() || dir.norm() < 1e-6f) dir = Eigen::Vector2f::UnitX();
   return dir.normalized();
+}
+
+/// A leg's horizontal cross-section: both extents at most `max_extent`. Measured like a minimum-area
+/// rectangle (orientations every 5 degrees; a square leg seen diagonally shows an L whose principal
+/// axis is its diagonal), each extent noise-robustly as the 5th-95th percentile range / 0.9 (the
+/// share of a uniform width that range spans).
+bool isLegLike(const Cloud& cloud, const std::vector<int>& idx, float max_extent) {
+  if (idx.size() < 3) return false;
+  Eigen::Vector2f m = Eigen::Vector2f::Zero();
+  for (int i : idx) m += cloud.points[std::size_t(i)].head<2>();
+  m /= float(idx.size());
+  std::vector<Eigen::Vector2f> d;
+  d.reserve(idx.size());
+  for (int i : idx) d.push_back(cloud.points[std::size_t(i)].head<2>() - m);
+  std::vector<float> a(d.size());
+  auto extent = [&](const Eigen::Vector2f& dir) {
+    for (std::size_t k = 0; k < d.size(); ++k) a[k] = d[k].dot(dir);
+    const std::size_t lo = a.size() / 20, hi = a.size() - 1 - a.size() / 20;
+    std::nth_element(a.begin(), a.begin() + std::ptrdiff_t(lo), a.end());
+    const float x0 = a[lo];
+    std::nth_element(a.begin(), a.begin() + std::ptrdiff_t(hi), a.end());
+    return (a[hi] - x0) / 0.9f;
+  };
+  // A cheap first look: anything twice the size along x or y is no leg.
+  if (extent(Eigen::Vector2f::UnitX()) > 2.5f * max_extent || extent(Eigen::Vector2f::UnitY()) > 2.5f * max_extent)
+    return false;
+  for (int deg = 0; deg < 90; deg += 5) {
+    const float t = float(deg) * float(M_PI) / 180.0f;
+    const Eigen::Vector2f u(std::cos(t), std::sin(t)), v(-u.y(), u.x());
+    if (extent(u) <= max_extent && extent(v) <= max_extent) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -212,14 +256,27 @@ void computeFeatures(const Cloud& cloud, Component& c, float area_cell) {
     z[k] = p.z();
   }
   // Area (§5.1.1): occupied cells of a grid in the component's own plane.
+  // A bitmap over the (s, t) or (s, z) range of the points: O(n), no sorting.
+  const std::vector<float>& second = c.type == ComponentType::Horizontal ? t : z;
+  const auto ra = std::minmax_element(s.begin(), s.end());
+  const auto rb = std::minmax_element(second.begin(), second.end());
   const float inv = 1.0f / area_cell;
-  std::vector<std::int64_t> keys(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const float a = s[k], b = c.type == ComponentType::Horizontal ? t[k] : z[k];
-    keys[k] = (std::int64_t(std::floor(a * inv)) << 32) ^ (std::int64_t(std::floor(b * inv)) & 0xFFFFFFFF);
+  const std::size_t wa = std::size_t((*ra.second - *ra.first) * inv) + 1, wb = std::size_t((*rb.second - *rb.first) * inv) + 1;
+  std::size_t cells = 0;
+  if (wa * wb <= (std::size_t(1) << 24)) {
+    std::vector<std::uint8_t> bits(wa * wb, 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t cell = std::size_t((s[k] - *ra.first) * inv) * wb + std::size_t((second[k] - *rb.first) * inv);
+      cells += bits[cell] == 0;
+      bits[cell] = 1;
+    }
+  } else {  // a huge sparse extent (a cloud in millimetres): count distinct cells by sorting
+    std::vector<std::int64_t> keys(n);
+    for (std::size_t k = 0; k < n; ++k)
+      keys[k] = (std::int64_t(std::floor(s[k] * inv)) << 32) ^ (std::int64_t(std::floor(second[k] * inv)) & 0xFFFFFFFF);
+    std::sort(keys.begin(), keys.end());
+    cells = std::size_t(std::unique(keys.begin(), keys.end()) - keys.begin());
   }
-  std::sort(keys.begin(), keys.end());
-  const std::size_t cells = std::size_t(std::unique(keys.begin(), keys.end()) - keys.begin());
   c.area = float(cells) * area_cell * area_cell;
   const auto [s0, s1] = robustRange(s);
   const auto [t0, t1] = robustRange(t);
@@ -318,7 +375,12 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // hold only the band's share of the wall's height).
   const Grid hg = above.empty() ? Grid{} : gridFor(cloud, above, p.cell_size);
   std::vector<std::uint32_t> all_count(std::size_t(hg.w) * std::size_t(hg.h), 0);
-  for (int i : above) ++all_count[std::size_t(hg.cellOf(cloud.points[std::size_t(i)]))];
+  std::vector<int> global_cell(cloud.size(), 0);  // cell of every point above the floor
+  for (int i : above) {
+    const int c = hg.cellOf(cloud.points[std::size_t(i)]);
+    global_cell[std::size_t(i)] = c;
+    ++all_count[std::size_t(c)];
+  }
   const int open_r = std::max(1, int(std::floor(0.5f * p.min_plane_width / p.cell_size)));
   const cv::Mat disk = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * open_r + 1, 2 * open_r + 1));
   const int close_r = std::max(1, int(std::round(p.close_gap / p.cell_size / 2)));
@@ -328,14 +390,28 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     if (!pk.kept) continue;
     reportProgress(progress, 0.1 + 0.4 * double(pi) / double(r.peaks.size()), "horizontal planes");
     std::vector<int> idx(by_bin.begin() + start[std::size_t(pk.bin_lo)], by_bin.begin() + start[std::size_t(pk.bin_hi) + 1]);
-    const Grid& g = hg;
+    // The peak's image: the global grid cropped to its points' cells (plus a margin for morphology).
+    int u0 = hg.w, v0 = hg.h, u1 = -1, v1 = -1;
+    for (int i : idx) {
+      const int c = global_cell[std::size_t(i)], u = c % hg.w, v = c / hg.w;
+      u0 = std::min(u0, u), v0 = std::min(v0, v), u1 = std::max(u1, u), v1 = std::max(v1, v);
+    }
+    const int margin = 2 * open_r + 2;
+    u0 = std::max(0, u0 - margin), v0 = std::max(0, v0 - margin);
+    u1 = std::min(hg.w - 1, u1 + margin), v1 = std::min(hg.h - 1, v1 + margin);
+    Grid g = hg;
+    g.w = u1 - u0 + 1;
+    g.h = v1 - v0 + 1;
+    g.origin = hg.origin + Eigen::Vector2f(float(u0) * hg.cell, float(v0) * hg.cell);
+    auto local = [&](int c) { return (c / hg.w - v0) * g.w + (c % hg.w - u0); };
+    auto global = [&](std::size_t lc) { return (int(lc) / g.w + v0) * hg.w + int(lc) % g.w + u0; };
     ProjectionImage img;
     fillImage(img, g);
     const std::size_t cell_base = r.peak_point_cells.size();
     std::vector<float> zs(img.counts.size(), 0.0f), zq(img.counts.size(), 0.0f);
     for (int i : idx) {
       const float z = cloud.points[std::size_t(i)].z() - pk.z_max;
-      const int c = g.cellOf(cloud.points[std::size_t(i)]);
+      const int c = local(global_cell[std::size_t(i)]);
       r.peak_point_cells.push_back(c);
       if (img.counts[std::size_t(c)] < 65535) ++img.counts[std::size_t(c)];
       zs[std::size_t(c)] += z;
@@ -348,7 +424,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     const float max_var = p.max_plane_std * p.max_plane_std;
     for (std::size_t c = 0; c < img.counts.size(); ++c) {
       const float n = float(img.counts[c]);
-      bool planar = n > 0 && n >= p.planar_fraction * float(all_count[c]);
+      bool planar = n > 0 && n >= p.planar_fraction * float(all_count[std::size_t(global(c))]);
       if (planar && n >= 3) {
         const float mean = zs[c] / n;
         planar = zq[c] / n - mean * mean <= max_var;
@@ -362,19 +438,16 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, close_kernel);
     cv::Mat core;
     cv::morphologyEx(mask, core, cv::MORPH_OPEN, disk);
-    cv::Mat inv_core = 255 - core, dist, lab;
-    cv::distanceTransform(inv_core, dist, lab, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_CCOMP);
-    // Label per mask cell (DIST_LABEL_CCOMP numbers the core's connected components from 1).
+    // Core regions, then each takes back the mask cells within the opening's radius: a dilation
+    // of the label image (where two regions meet, the larger label wins the few cells between).
+    cv::Mat lab32, lab16, grown;
+    const int ncore = cv::connectedComponents(core, lab32, 8, CV_32S);
+    lab32.convertTo(lab16, CV_16U);
+    cv::dilate(lab16, grown, disk);
     std::vector<int> cell_label(img.counts.size(), 0);
-    int max_label = 0;
-    for (int v = 0; v < g.h; ++v)
-      for (int u = 0; u < g.w; ++u) {
-        const std::size_t c = std::size_t(v) * std::size_t(g.w) + std::size_t(u);
-        if (!mask.data[c] || dist.at<float>(v, u) > float(open_r) + 0.5f) continue;
-        const int l = lab.at<int>(v, u);
-        cell_label[c] = l;
-        max_label = std::max(max_label, l);
-      }
+    int max_label = ncore > 0 ? ncore - 1 : 0;
+    for (std::size_t c = 0; c < cell_label.size(); ++c)
+      if (mask.data[c]) cell_label[c] = reinterpret_cast<const std::uint16_t*>(grown.data)[c];
     std::vector<int> label_cells(std::size_t(max_label) + 1, 0);
     for (int l : cell_label) ++label_cells[std::size_t(l)];
     std::vector<int> comp_of_label(std::size_t(max_label) + 1, -1);
@@ -393,16 +466,26 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       r.components[std::size_t(ci)].indices.push_back(idx[k]);
       in_plane[std::size_t(idx[k])] = 1;
     }
+    // Region map and one contour per kept region (on the region's bounding box only).
+    std::vector<std::array<int, 4>> bbox(std::size_t(max_label) + 1, {g.w, g.h, -1, -1});
+    for (std::size_t c = 0; c < cell_label.size(); ++c) {
+      const int l = cell_label[c];
+      if (l == 0 || comp_of_label[std::size_t(l)] < 0) continue;
+      img.regions[c] = comp_of_label[std::size_t(l)];
+      auto& b = bbox[std::size_t(l)];
+      const int u = int(c) % g.w, v = int(c) / g.w;
+      b = {std::min(b[0], u), std::min(b[1], v), std::max(b[2], u), std::max(b[3], v)};
+    }
     for (int l = 1; l <= max_label; ++l) {
-      const int ci = comp_of_label[std::size_t(l)];
-      if (ci < 0) continue;
-      cv::Mat m(g.h, g.w, CV_8U, cv::Scalar(0));
-      for (std::size_t c = 0; c < cell_label.size(); ++c)
-        if (cell_label[c] == l) {
-          m.data[c] = 255;
-          img.regions[c] = ci;
-        }
-      img.contours.push_back(contourOf(m, g));
+      if (comp_of_label[std::size_t(l)] < 0) continue;
+      const auto& b = bbox[std::size_t(l)];
+      cv::Mat m(b[3] - b[1] + 3, b[2] - b[0] + 3, CV_8U, cv::Scalar(0));
+      for (int v = b[1]; v <= b[3]; ++v)
+        for (int u = b[0]; u <= b[2]; ++u)
+          if (cell_label[std::size_t(v) * std::size_t(g.w) + std::size_t(u)] == l) m.at<std::uint8_t>(v - b[1] + 1, u - b[0] + 1) = 255;
+      Grid sub = g;
+      sub.origin = g.origin + Eigen::Vector2f(float(b[0] - 1) * g.cell, float(b[1] - 1) * g.cell);
+      img.contours.push_back(contourOf(m, sub));
     }
     r.peak_point_indices.push_back(std::move(idx));
     r.peak_images.push_back(std::move(img));
@@ -480,8 +563,9 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       bool single = std::min(rr.size.width, rr.size.height) <= width_cells || cells.size() < 8;
       if (!single) {
         // Polygon approximation and convex hull: a solid blob (a bulky object) is one structure.
-        cv::Mat m(g.h, g.w, CV_8U, cv::Scalar(0));
-        for (int c : cells) m.data[c] = 255;
+        const cv::Rect box = cv::boundingRect(pts);
+        cv::Mat m(box.height + 2, box.width + 2, CV_8U, cv::Scalar(0));
+        for (int c : cells) m.at<std::uint8_t>(c / g.w - box.y + 1, c % g.w - box.x + 1) = 255;
         std::vector<std::vector<cv::Point>> cs;
         cv::findContours(m, cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
         std::vector<cv::Point> poly, hull;
@@ -497,8 +581,15 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       // wall is a thick band); otherwise several lines meeting (a corner, furniture against a wall).
       const float tol = std::max(2.0f, width_cells);
       auto fitBest = [&](const std::vector<int>& set, Eigen::Vector3f& best) {
+        // Hypotheses are scored on at most 256 sampled cells, the winner on all of them.
+        std::vector<int> sample;
+        if (set.size() <= 256) {
+          sample = set;
+        } else {
+          for (int k = 0; k < 256; ++k) sample.push_back(set[rnd(set.size())]);
+        }
         std::size_t best_n = 0;
-        for (int it = 0; it < 200 && set.size() >= 2; ++it) {
+        for (int it = 0; it < 96 && set.size() >= 2; ++it) {
           const int c1 = set[rnd(set.size())], c2 = set[rnd(set.size())];
           const Eigen::Vector2f a(float(c1 % g.w), float(c1 / g.w)), b(float(c2 % g.w), float(c2 / g.w));
           const Eigen::Vector2f d = b - a;
@@ -506,10 +597,12 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
           const Eigen::Vector2f nrm = Eigen::Vector2f(-d.y(), d.x()).normalized();
           const Eigen::Vector3f line(nrm.x(), nrm.y(), -nrm.dot(a));
           std::size_t n = 0;
-          for (int c : set) n += std::abs(line.x() * float(c % g.w) + line.y() * float(c / g.w) + line.z()) <= tol;
+          for (int c : sample) n += std::abs(line.x() * float(c % g.w) + line.y() * float(c / g.w) + line.z()) <= tol;
           if (n > best_n) best_n = n, best = line;
         }
-        return best_n;
+        std::size_t all = 0;
+        for (int c : set) all += std::abs(best.x() * float(c % g.w) + best.y() * float(c / g.w) + best.z()) <= tol;
+        return all;
       };
       Eigen::Vector3f first(0, 0, 0);
       if (!single && fitBest(cells, first) >= std::size_t(0.85 * double(cells.size()))) single = true;
@@ -652,6 +745,79 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         for (int c : cells) mark[std::size_t(c)] = -1;
       }
     }
+    // A structure that straddles an H plane above its footprint is split at the plane's height
+    // when what is below consists of legs: a chair's back legs run on as the backrest's posts.
+    {
+      std::vector<std::pair<float, Eigen::AlignedBox2f>> planes;
+      for (const Component& h : r.components) {
+        if (h.type != ComponentType::Horizontal || h.indices.size() < std::size_t(p.min_component_points)) continue;
+        Eigen::AlignedBox2f fb;
+        double zsum = 0;
+        for (int i : h.indices) {
+          fb.extend(cloud.points[std::size_t(i)].head<2>());
+          zsum += double(cloud.points[std::size_t(i)].z());
+        }
+        planes.emplace_back(float(zsum / double(h.indices.size())), fb);
+      }
+      const std::size_t n_pieces = group_points.size();
+      for (std::size_t gi = 0; gi < n_pieces; ++gi) {
+        auto& pts = group_points[gi];
+        if (pts.size() < std::size_t(p.min_component_points)) continue;
+        Eigen::AlignedBox3f bb;
+        for (int i : pts) bb.extend(cloud.points[std::size_t(i)]);
+        for (const auto& [hz, fb] : planes) {
+          const Eigen::AlignedBox2f grown(fb.min() - Eigen::Vector2f::Constant(0.05f), fb.max() + Eigen::Vector2f::Constant(0.05f));
+          if (hz < bb.min().z() + 0.1f || hz > bb.max().z() - 0.1f) continue;
+          if (!grown.intersects(Eigen::AlignedBox2f(bb.min().head<2>(), bb.max().head<2>()))) continue;
+          std::vector<int> below, above_h;
+          for (int i : pts) (cloud.points[std::size_t(i)].z() < hz ? below : above_h).push_back(i);
+          // What is below must be legs: 8-connected pieces of leg size.
+          std::vector<std::vector<int>> legs;
+          {
+            std::map<int, int> piece_of_cell;
+            std::vector<int> cells;
+            for (int i : below) cells.push_back(g.cellOf(cloud.points[std::size_t(i)]));
+            std::vector<int> uniq = cells;
+            std::sort(uniq.begin(), uniq.end());
+            uniq.erase(std::unique(uniq.begin(), uniq.end()), uniq.end());
+            int pieces = 0;
+            for (int c0 : uniq) {
+              if (piece_of_cell.count(c0)) continue;
+              std::vector<int> stack{c0};
+              piece_of_cell[c0] = pieces;
+              while (!stack.empty()) {
+                const int c = stack.back();
+                stack.pop_back();
+                for (int dv = -1; dv <= 1; ++dv)
+                  for (int du = -1; du <= 1; ++du) {
+                    const int nc = c + dv * g.w + du;
+                    if (std::binary_search(uniq.begin(), uniq.end(), nc) && !piece_of_cell.count(nc)) {
+                      piece_of_cell[nc] = pieces;
+                      stack.push_back(nc);
+                    }
+                  }
+              }
+              ++pieces;
+            }
+            legs.resize(std::size_t(pieces));
+            for (std::size_t k = 0; k < below.size(); ++k) legs[std::size_t(piece_of_cell[cells[k]])].push_back(below[k]);
+          }
+          // Stray cells of lateral noise are not pieces.
+          legs.erase(std::remove_if(legs.begin(), legs.end(),
+                                    [&](const std::vector<int>& l) { return l.size() < std::size_t(p.min_component_points / 4 + 3); }),
+                     legs.end());
+          bool all_legs = !legs.empty();
+          for (const auto& l : legs) all_legs = all_legs && isLegLike(cloud, l, 1.5f * p.leg_max_extent);
+          if (!all_legs || above_h.size() < std::size_t(p.min_component_points)) continue;
+          pts = std::move(above_h);
+          for (auto& l : legs) {
+            group_points.push_back(std::move(l));
+            comp_of_group.push_back(-1);
+          }
+          break;
+        }
+      }
+    }
     for (std::size_t gi = 0; gi < group_points.size(); ++gi) {
       auto& pts = group_points[gi];
       if (pts.size() < std::size_t(p.min_component_points)) continue;
@@ -660,22 +826,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       if (z1 - z0 < p.min_vertical_height) continue;
       Component comp;
       comp.indices = std::move(pts);
-      // Leg or vertical plane (§5.3.2): a leg has a small horizontal cross-section both ways.
-      Eigen::Vector2f m2 = Eigen::Vector2f::Zero();
-      for (int i : comp.indices) m2 += cloud.points[std::size_t(i)].head<2>();
-      m2 /= float(comp.indices.size());
-      const Eigen::Vector2f major = majorDirection(cloud, comp.indices, m2), minor(-major.y(), major.x());
-      std::vector<float> s, tt;
-      s.reserve(comp.indices.size());
-      tt.reserve(comp.indices.size());
-      for (int i : comp.indices) {
-        const Eigen::Vector2f d = cloud.points[std::size_t(i)].head<2>() - m2;
-        s.push_back(d.dot(major));
-        tt.push_back(d.dot(minor));
-      }
-      const auto [s0, s1] = robustRange(s);
-      const auto [t0, t1] = robustRange(tt);
-      comp.type = (s1 - s0 <= p.leg_max_extent && t1 - t0 <= p.leg_max_extent) ? ComponentType::Leg : ComponentType::Vertical;
+      comp.type = ComponentType::Vertical;  // leg or plane is decided on its features below
       comp_of_group[gi] = int(r.components.size());
       r.components.push_back(std::move(comp));
     }
@@ -687,13 +838,16 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // ---- 7. Features (§5.1.1) and ids: H first, then V, then L.
   t = Clock::now();
   reportProgress(progress, 0.9, "features");
-  for (std::size_t k = 0; k < r.components.size(); ++k) r.components[k].id = int(k);  // index before sorting
-  // H regions must cover min_plane_area by the area feature itself (fine grid), not only by cells.
-  for (auto& c : r.components)
-    if (c.type == ComponentType::Horizontal && c.indices.size() >= 3) {
-      computeFeatures(cloud, c, p.area_cell);
-      if (c.area < p.min_plane_area) c.indices.clear();
-    }
+  for (std::size_t k = 0; k < r.components.size(); ++k) {
+    Component& c = r.components[k];
+    c.id = int(k);  // index before sorting
+    if (c.indices.size() < 3) continue;
+    computeFeatures(cloud, c, p.area_cell);
+    // H regions must cover min_plane_area by the area feature itself (fine grid), not only by cells.
+    if (c.type == ComponentType::Horizontal && c.area < p.min_plane_area) c.indices.clear();
+    // Leg or vertical plane (§5.3.2): a leg has a small horizontal cross-section both ways.
+    if (c.type != ComponentType::Horizontal && isLegLike(cloud, c.indices, p.leg_max_extent)) c.type = ComponentType::Leg;
+  }
   r.components.erase(std::remove_if(r.components.begin(), r.components.end(),
                                     [](const Component& c) { return c.indices.size() < 3; }),
                      r.components.end());
@@ -705,7 +859,6 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     Component& c = r.components[k];
     old_to_new[std::size_t(c.id)] = int(k);
     c.id = int(k);
-    computeFeatures(cloud, c, p.area_cell);
     (c.type == ComponentType::Horizontal ? r.horizontal_points : r.vertical_points) += c.indices.size();
   }
   // The region maps name components by their final ids.

@@ -76,7 +76,7 @@ class Cli(unittest.TestCase):
         rc, out, _ = run("--version")
         self.assertEqual(rc, 0)
         self.assertRegex(out, r"furnigraph-cli \d+\.\d+\.\d+")
-        for cmd in ("info", "level"):
+        for cmd in ("info", "level", "extract", "simulate"):
             rc, out, _ = run(cmd, "--help")
             self.assertEqual(rc, 0, cmd)
             self.assertIn("--", out)
@@ -129,7 +129,7 @@ class Cli(unittest.TestCase):
             spit(f, data)
             out = self.path("out_" + name + ".pcd")
             js = self.path("out_" + name + ".json")
-            for args in (["info", f, "--json", js], ["level", f, "--out", out, "--json", js]):
+            for args in (["info", f, "--json", js], ["level", f, "--out", out, "--json", js], ["extract", f, "--json", js]):
                 rc, _, err = run(*args)
                 self.assertBadInput(rc, err, name)
                 self.assertFalse(os.path.exists(out), f"{args}: output left behind")
@@ -183,6 +183,55 @@ class Cli(unittest.TestCase):
         rc, _, err = run("info", real("tum/TUM_depth.png"), "--depth-scale", "-3")
         self.assertEqual(rc, 2)
         self.assertIn("TUM_depth.png", err)
+
+
+class Extract(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="fg_extract_")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def test_json_shape_table_and_points_out(self):
+        js, pts = os.path.join(self.tmp, "c.json"), os.path.join(self.tmp, "parts")
+        rc, out, err = run("extract", real("region_growing_rgb_tutorial.pcd"), "--json", js, "--points-out", pts)
+        self.assertEqual(rc, 0, err)
+        self.assertIn("horizontal", out)
+        d = load_json(js)
+        self.assertGreater(d["time_ms"], 0)
+        self.assertTrue(d["components"])
+        for c in d["components"]:
+            self.assertIn(c["type"], ("horizontal", "vertical", "leg"))
+            for k in ("height", "height_std", "area"):
+                self.assertTrue(c[k] == c[k] and abs(c[k]) < 1e6, k)  # finite
+            self.assertEqual(len(c["center"]), 3)
+            self.assertEqual(len(c["pca"]["eigenvectors"]), 3)
+        self.assertEqual(len(os.listdir(pts)), len(d["components"]))
+        # The swivel chair's seat: an H plane 0.35-0.65 m up.
+        self.assertTrue(any(c["type"] == "horizontal" and 0.35 < c["height"] < 0.65 for c in d["components"]))
+        rc, _, err = run("extract", real("region_growing_rgb_tutorial.pcd"), "--json", js)
+        self.assertEqual(rc, 2, "refuses to overwrite the JSON without --force")
+
+    def test_simulated_table_gives_top_and_legs(self):
+        views = os.path.join(self.tmp, "t")
+        run("simulate", "views", "--furniture", "dining_table", "--count", "2", "--seed", "2", "--out", views)
+        rc, out, err = run("extract", os.path.join(views, "view_01.pcd"), "--json", "-")
+        self.assertEqual(rc, 0, err)
+        d = json.loads(out)
+        gt = [o for o in load_json(os.path.join(views, "views.json"))["objects"] if o["kind"] == "furniture"][0]
+        tops = [c for c in d["components"] if c["type"] == "horizontal" and abs(c["height"] - gt["main_height"]) < 0.02]
+        self.assertEqual(len(tops), 1, d["components"])
+        self.assertGreaterEqual(sum(1 for c in d["components"] if c["type"] == "leg"), 3)
+
+    def test_bad_parameters_and_no_floor(self):
+        for args in (["--bin-size", "0"], ["--leg-max-extent", "x"]):
+            rc, _, err = run("extract", real("office1.pcd"), *args)
+            self.assertEqual(rc, 2, args)
+            self.assertIn(args[0], err)
+        rc, _, err = run("extract", real("table_scene_mug_stereo_textured.pcd"), "--json", os.path.join(self.tmp, "m.json"))
+        self.assertEqual(rc, 2)
+        self.assertIn("no floor", err)
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "m.json")))
 
 
 class Simulate(unittest.TestCase):

@@ -1,0 +1,26 @@
+#pragma once
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+namespace fgbench {
+
+struct Options {
+  std::string source_dir = FG_SOURCE_DIR;
+  int scenes = 20;
+  int repeat = 5;
+  bool ours_only = false;
+};
+
+inline double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t k = std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5));
+  return v[k];
+}
+inline double median(const std::vector<double>& v) { return percentile(v, 0.5); }
+
+int runExtractBenchmark(const Options& opt);
+
+}  // namespace fgbench

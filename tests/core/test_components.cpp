@@ -1,0 +1,268 @@
+// The height-histogram extraction (thesis chapter 4, §5.1, §5.3.2) on simulated Kinect frames
+// with ground truth (the id image) and on real clouds.
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "furnigraph/components.h"
+#include "furnigraph/io.h"
+#include "furnigraph/level.h"
+#include "furnigraph/sim/generate.h"
+#include "test_util.h"
+
+namespace fg {
+namespace {
+
+using sim::FurnitureClass;
+using V = Eigen::Vector3f;
+
+struct Scene {
+  sim::Room room;
+  Cloud cloud;  // levelled (world frame)
+  ExtractionResult result;
+  std::uint32_t majority(const Component& c) const {
+    std::map<std::uint32_t, std::size_t> n;
+    for (int i : c.indices) ++n[cloud.label[std::size_t(i)]];
+    return std::max_element(n.begin(), n.end(), [](auto& a, auto& b) { return a.second < b.second; })->first;
+  }
+  double purity(const Component& c) const {
+    const std::uint32_t id = majority(c);
+    std::size_t k = 0;
+    for (int i : c.indices) k += cloud.label[std::size_t(i)] == id;
+    return double(k) / double(c.indices.size());
+  }
+  /// Every component with its majority object, for failure messages.
+  std::string dump() const {
+    std::ostringstream os;
+    for (const auto& c : result.components)
+      os << "\n  " << c.id << " " << componentTypeName(c.type) << " obj " << majority(c) << " pts " << c.indices.size()
+         << " h " << c.height << " std " << c.height_std << " area " << c.area << " box " << c.box.size.transpose();
+    return os.str();
+  }
+  std::vector<const Component*> of(std::uint32_t id, ComponentType t) const {
+    std::vector<const Component*> out;
+    for (const auto& c : result.components)
+      if (c.type == t && majority(c) == id) out.push_back(&c);
+    return out;
+  }
+};
+
+struct Piece {
+  sim::FurnitureModel model;
+  V at = V::Zero();
+  float yaw = 0.0f;
+};
+
+Scene render(const std::vector<Piece>& pieces, const V& eye, const V& target, bool noise = true, float room = 6.0f,
+             std::uint64_t seed = 1) {
+  Scene s;
+  s.room = sim::makeRoom(Eigen::Vector2f(-room / 2, -room / 2), Eigen::Vector2f(room / 2, room / 2));
+  std::uint32_t id = sim::kFirstFurnitureId;
+  for (const Piece& p : pieces) {
+    sim::PlacedObject o;
+    o.id = id++;
+    o.kind = "furniture";
+    o.model = p.model;
+    o.pose.linear() = Eigen::AngleAxisf(p.yaw, V::UnitZ()).toRotationMatrix();
+    o.pose.translation() = p.at;
+    s.room.objects.push_back(o);
+  }
+  sim::Renderer r(s.room.worldObjects());
+  sim::SensorParams sp;
+  sp.noise = noise;
+  const Eigen::Isometry3f pose = sim::lookAt(eye, target);
+  s.cloud = r.render(pose, pose, sp, seed).cloud;
+  applyViewpoint(s.cloud);
+  s.result = extractComponents(s.cloud);
+  return s;
+}
+
+constexpr std::uint32_t kFirst = sim::kFirstFurnitureId;
+
+TEST(Extraction, DiningTableGivesOneHorizontalTopAndFourLegs) {
+  const sim::FurnitureModel table = sim::makeFurniture(FurnitureClass::DiningTable);
+  const Scene s = render({{table}}, V(1.5f, -1.9f, 1.2f), V(0, 0, 0.4f));
+  const auto tops = s.of(kFirst, ComponentType::Horizontal);
+  ASSERT_EQ(tops.size(), 1u);
+  EXPECT_NEAR(tops[0]->height, table.main_height, 0.02f);
+  EXPECT_EQ(s.of(kFirst, ComponentType::Leg).size(), 4u) << s.dump();
+  EXPECT_TRUE(s.of(kFirst, ComponentType::Vertical).empty()) << s.dump();
+}
+
+TEST(Extraction, ChairGivesSeatBackrestAndLegs) {
+  const sim::FurnitureModel chair = sim::makeFurniture(FurnitureClass::Chair);
+  const Scene s = render({{chair}}, V(1.1f, -1.5f, 1.2f), V(0, 0, 0.45f));
+  const auto seats = s.of(kFirst, ComponentType::Horizontal);
+  ASSERT_EQ(seats.size(), 1u);
+  EXPECT_NEAR(seats[0]->height, chair.main_height, 0.02f);
+  const auto backs = s.of(kFirst, ComponentType::Vertical);
+  ASSERT_GE(backs.size(), 1u);
+  EXPECT_GT(backs[0]->height, chair.main_height + 0.1f) << "the backrest stands above the seat";
+  EXPECT_GE(s.of(kFirst, ComponentType::Leg).size(), 3u) << s.dump();
+}
+
+TEST(Extraction, ChestOfDrawersGivesTopAndVerticalFrontAndSide) {
+  const sim::FurnitureModel chest = sim::makeFurniture(FurnitureClass::ChestOfDrawers);
+  const Scene s = render({{chest}}, V(1.4f, -1.8f, 1.5f), V(0, 0, 0.5f));
+  const auto tops = s.of(kFirst, ComponentType::Horizontal);
+  ASSERT_EQ(tops.size(), 1u);
+  EXPECT_NEAR(tops[0]->height, chest.main_height, 0.02f);
+  const auto sides = s.of(kFirst, ComponentType::Vertical);
+  ASSERT_GE(sides.size(), 2u) << "front and the visible side";
+  // They are different planes: their normals differ by about 90 degrees.
+  EXPECT_LT(std::abs(sides[0]->normal.dot(sides[1]->normal)), 0.3f);
+}
+
+TEST(Extraction, CouchsCurvedSeatIsOnePlaneNotFragments) {
+  const sim::FurnitureModel couch = sim::makeFurniture(FurnitureClass::Couch);
+  const Scene s = render({{couch}}, V(0.3f, -2.0f, 1.2f), V(0, 0, 0.4f));
+  std::vector<const Component*> seat;
+  for (const Component* c : s.of(kFirst, ComponentType::Horizontal))
+    if (std::abs(c->height - couch.main_height) < 0.05f) seat.push_back(c);
+  ASSERT_EQ(seat.size(), 1u);
+  const auto& box = std::find_if(couch.parts.begin(), couch.parts.end(), [](const auto& p) { return p.name == "seat"; })->box;
+  const float cushion = box.sizes().x() * box.sizes().y();
+  EXPECT_GT(seat[0]->area, 0.7f * cushion);
+}
+
+TEST(Extraction, PlanesAtTheSameHeightAreSeparated) {
+  // Two couches and a centre table whose top is at the couches' seat height (thesis Fig. 4.6).
+  sim::FurnitureModel couch = sim::makeFurniture(FurnitureClass::Couch);
+  sim::FurnitureModel table = sim::makeFurniture(FurnitureClass::CenterTable);
+  const float dz = couch.main_height - table.main_height;
+  table.mesh.transform(Eigen::Isometry3f(Eigen::Translation3f(0, 0, dz)));  // lift the table to the seat height
+  table.main_height += dz;
+  const Scene s = render({{couch, V(-1.2f, 0.8f, 0), 0.0f}, {couch, V(1.2f, 0.8f, 0), 0.0f}, {table, V(0, -0.4f, 0), 0.0f}},
+                         V(0, -2.6f, 1.5f), V(0, 0.2f, 0.3f), true, 7.0f);
+  for (std::uint32_t id : {kFirst, kFirst + 1, kFirst + 2}) {
+    std::size_t at_height = 0;
+    for (const Component* c : s.of(id, ComponentType::Horizontal))
+      at_height += std::abs(c->height - couch.main_height) < 0.04f && s.purity(*c) > 0.98;
+    EXPECT_EQ(at_height, 1u) << "object " << id;
+  }
+}
+
+TEST(Extraction, WallPointsAtTableHeightStayOutOfTheTablePlane) {
+  // A table 1 cm from the wall: the wall's points at the top's height must not join the top.
+  const sim::FurnitureModel table = sim::makeFurniture(FurnitureClass::DiningTable);
+  const float room = 5.0f, y = room / 2 - table.size.y() / 2 - 0.01f;
+  const Scene s = render({{table, V(0, y, 0), 0.0f}}, V(0.8f, y - 2.6f, 1.3f), V(0, y, 0.5f), true, room);
+  const auto tops = s.of(kFirst, ComponentType::Horizontal);
+  ASSERT_EQ(tops.size(), 1u);
+  EXPECT_GE(s.purity(*tops[0]), 0.98);
+  // Recall: the top's points (the table's points in its top slab) that the H component holds.
+  std::size_t truth = 0, found = 0;
+  std::vector<char> in(s.cloud.size(), 0);
+  for (int i : tops[0]->indices) in[std::size_t(i)] = 1;
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    const auto& p = s.cloud.points[i];
+    if (!p.allFinite() || s.cloud.label[i] != kFirst || p.z() < table.main_height - 0.03f) continue;
+    ++truth;
+    found += in[i];
+  }
+  ASSERT_GT(truth, 2000u);
+  EXPECT_GE(double(found) / double(truth), 0.90);
+}
+
+TEST(Extraction, WallsComeOutAsVerticalComponents) {
+  const Scene s = render({{sim::makeFurniture(FurnitureClass::Chair)}}, V(0.5f, -1.5f, 1.3f), V(0, 1.0f, 0.8f), true, 5.0f);
+  std::size_t wall_v = 0;
+  for (const Component& c : s.result.components) {
+    const std::uint32_t id = s.majority(c);
+    if (id < sim::kFirstWallId || id >= sim::kFirstWallId + 4) continue;
+    EXPECT_NE(c.type, ComponentType::Horizontal) << "wall component " << c.id << " at " << c.height;
+    wall_v += c.type == ComponentType::Vertical && c.indices.size() > 5000;
+  }
+  EXPECT_GE(wall_v, 1u);
+}
+
+TEST(Extraction, NoiseFreeFeaturesMatchTheGroundTruth) {
+  const sim::FurnitureModel table = sim::makeFurniture(FurnitureClass::DiningTable);
+  // From high above and aside, the whole top is visible.
+  const Scene s = render({{table}}, V(1.2f, -1.6f, 2.6f), V(0, 0, 0.5f), false);
+  const auto tops = s.of(kFirst, ComponentType::Horizontal);
+  ASSERT_EQ(tops.size(), 1u);
+  const auto& top = std::find_if(table.parts.begin(), table.parts.end(), [](const auto& p) { return p.name == "top"; })->box;
+  EXPECT_NEAR(tops[0]->height, table.main_height, 0.01f);
+  const float area = top.sizes().x() * top.sizes().y();
+  EXPECT_NEAR(tops[0]->area, area, 0.10f * area);
+  EXPECT_LT(tops[0]->height_std, 0.01f);
+  EXPECT_NEAR(tops[0]->box.size.x() * tops[0]->box.size.y(), area, 0.1f * area);
+}
+
+TEST(Extraction, NeverReturnsNanFeaturesAndKeepsIntermediates) {
+  for (int k = 0; k < 4; ++k) {
+    const sim::SimulatedScene sc = sim::simulateScene(sim::ScenesParams{}, sim::SensorParams{}, 70 + std::uint64_t(k),
+                                                      std::string(FG_SOURCE_DIR) + "/resources/meshes");
+    Cloud c = sc.view.cloud;
+    applyViewpoint(c);
+    const ExtractionResult r = extractComponents(c);
+    ASSERT_FALSE(r.histogram.empty());
+    ASSERT_FALSE(r.polyline.empty());
+    ASSERT_FALSE(r.peaks.empty());
+    EXPECT_EQ(r.peak_images.size(), r.peak_point_indices.size());
+    EXPECT_GT(r.vertical_image.width, 0);
+    for (const Component& comp : r.components) {
+      EXPECT_TRUE(std::isfinite(comp.height) && std::isfinite(comp.height_std) && std::isfinite(comp.area));
+      EXPECT_TRUE(comp.center.allFinite() && comp.eigenvalues.allFinite() && comp.eigenvectors.allFinite());
+      EXPECT_TRUE(comp.box.center.allFinite() && comp.box.size.allFinite() && std::isfinite(comp.box.yaw));
+      EXPECT_GE(comp.indices.size(), 3u);
+    }
+    // Every region cell of a peak image names a component of that peak.
+    for (const auto& img : r.peak_images)
+      for (int v : img.regions)
+        if (v >= 0) {
+          EXPECT_EQ(r.components[std::size_t(v)].type, ComponentType::Horizontal);
+        }
+  }
+}
+
+TEST(Extraction, DouglasPeuckerKeepsCornersAndDropsNoise) {
+  std::vector<Eigen::Vector2f> pts;
+  for (int i = 0; i <= 20; ++i) pts.emplace_back(float(i), i <= 10 ? float(i) : float(20 - i));  // a tent
+  pts[5].y() += 0.1f;                                                                                // noise
+  const auto keep = simplifyPolyline(pts, 0.5f);
+  EXPECT_EQ(keep, (std::vector<int>{0, 10, 20}));
+  const auto tight = simplifyPolyline(pts, 0.05f);  // the bump survives a tight tolerance
+  EXPECT_NE(std::find(tight.begin(), tight.end(), 5), tight.end());
+  EXPECT_NE(std::find(tight.begin(), tight.end(), 10), tight.end());
+}
+
+TEST(ExtractionReal, Office1DeskTopIsAHorizontalPlaneAtDeskHeight) {
+  // The desk is low in the view, partly covered by a monitor and a keyboard: its free top is ~0.1 m^2.
+  Cloud c = loadCloud(test::dataPath("real/office1.pcd"));
+  levelCloud(c);
+  const ExtractionResult r = extractComponents(c);
+  bool desk = false;
+  for (const Component& comp : r.components)
+    desk = desk || (comp.type == ComponentType::Horizontal && comp.height > 0.65f && comp.height < 0.85f && comp.area > 0.08f);
+  std::ostringstream os;
+  for (const Component& comp : r.components)
+    if (comp.type == ComponentType::Horizontal) os << "\n  H h " << comp.height << " area " << comp.area << " pts " << comp.indices.size();
+  EXPECT_TRUE(desk) << os.str();
+}
+
+TEST(ExtractionReal, MugSceneTableTopIsFoundAtItsHeight) {
+  // No floor in view: level on the table plane itself (it has nothing below it), then stand the
+  // table at a nominal 0.75 m (a manual pose, as METHOD.md offers when there is no floor).
+  Cloud c = loadCloud(test::dataPath("real/table_scene_mug_stereo_textured.pcd"));
+  // The camera looks steeply down (the table is 58 deg off its up axis) and a shelf lies below the
+  // table's plane: only explicitly relaxed parameters accept the table as the reference plane.
+  LevelParams lp;
+  lp.max_prior_angle_deg = 80;
+  lp.max_below_fraction = 0.4f;
+  levelCloud(c, lp);
+  transformPoints(c, Eigen::Isometry3f(Eigen::Translation3f(0, 0, 0.75f)));
+  const ExtractionResult r = extractComponents(c);
+  const Component* top = nullptr;
+  for (const Component& comp : r.components)
+    if (comp.type == ComponentType::Horizontal && (!top || comp.area > top->area)) top = &comp;
+  ASSERT_NE(top, nullptr);
+  EXPECT_NEAR(top->height, 0.75f, 0.02f);
+  EXPECT_GT(top->area, 0.2f);
+}
+
+}  // namespace
+}  // namespace fg
