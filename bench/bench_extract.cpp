@@ -85,8 +85,18 @@ void scorePlanes(const Frame& f, const std::vector<std::vector<int>>& planes, Qu
   }
 }
 
+fg::ExtractionTimings g_stage_sum;  // summed over the frames, for the stage breakdown
+int g_stage_n = 0;
+
 std::vector<std::vector<int>> ours(const fg::Cloud& c) {
   const fg::ExtractionResult r = fg::extractComponents(c);
+  g_stage_sum.histogram_ms += r.timings.histogram_ms;
+  g_stage_sum.peaks_ms += r.timings.peaks_ms;
+  g_stage_sum.horizontal_ms += r.timings.horizontal_ms;
+  g_stage_sum.vertical_ms += r.timings.vertical_ms;
+  g_stage_sum.features_ms += r.timings.features_ms;
+  g_stage_sum.total_ms += r.timings.total_ms;
+  ++g_stage_n;
   std::vector<std::vector<int>> planes;
   for (const auto& comp : r.components)
     if (comp.type == fg::ComponentType::Horizontal) planes.push_back(comp.indices);
@@ -233,6 +243,10 @@ int runExtractBenchmark(const Options& opt) {
               " plane's points from its majority object; recall: share of each furniture main surface's points in\n"
               " its best plane; both on the simulated scenes. PCL's planes are all planes, ours the H components.)\n",
               opt.repeat);
+  const double n = double(std::max(1, g_stage_n));
+  std::printf("\nours, mean per stage (ms): histogram %.2f, peaks %.2f, horizontal %.2f, vertical %.2f, features %.2f, total %.2f\n",
+              g_stage_sum.histogram_ms / n, g_stage_sum.peaks_ms / n, g_stage_sum.horizontal_ms / n,
+              g_stage_sum.vertical_ms / n, g_stage_sum.features_ms / n, g_stage_sum.total_ms / n);
   std::printf("\nper frame (ms):\n");
   for (std::size_t i = 0; i < frames.size(); ++i) {
     std::printf("  %-34s", frames[i].name.c_str());

@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <array>
-#include <map>
 #include <numeric>
 
 #include <Eigen/Eigenvalues>
@@ -24,10 +23,11 @@ double msSince(Clock::time_point t) { return std::chrono::duration<double, std::
 struct Grid {
   Eigen::Vector2f origin;
   float cell = 0.02f;
+  float inv = 50.0f;  // 1 / cell: a multiply per point, not a division
   int w = 0, h = 0;
   int cellOf(const Eigen::Vector3f& p) const {
-    const int u = std::clamp(int((p.x() - origin.x()) / cell), 0, w - 1);
-    const int v = std::clamp(int((p.y() - origin.y()) / cell), 0, h - 1);
+    const int u = std::clamp(int((p.x() - origin.x()) * inv), 0, w - 1);
+    const int v = std::clamp(int((p.y() - origin.y()) * inv), 0, h - 1);
     return v * w + u;
   }
   Eigen::Vector2f centre(int u, int v) const {
@@ -46,6 +46,7 @@ Grid gridFor(const Cloud& cloud, const std::vector<int>& idx, float cell) {
   // Never more than 2048 cells a side (a cloud in millimetres would otherwise ask for gigabytes).
   const float ext = std::max(hi.x() - lo.x(), hi.y() - lo.y());
   g.cell = std::max(cell, ext / 2040.0f);
+  g.inv = 1.0f / g.cell;
   g.origin = lo - Eigen::Vector2f::Constant(2 * g.cell);
   g.w = std::max(1, int((hi.x() - g.origin.x()) / g.cell) + 3);
   g.h = std::max(1, int((hi.y() - g.origin.y()) / g.cell) + 3);
@@ -93,31 +94,27 @@ std::pair<float, float> robustRange(const std::vector<float>& v) {
   return {lo + float(a) / scale, lo + float(b + 1) / scale};
 }
 
-/// Horizontal principal direction of a component's points (unit, in xy).
-Eigen::Vector2f majorDirection(const Cloud& cloud, const std::vector<int>& idx, const Eigen::Vector2f& mean) {
-  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-  for (int i : idx) {
-    const Eigen::Vector2d d = (cloud.points[std::size_t(i)].head<2>() - mean).cast<double>();
-    cov += d * d.transpose();
-  }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
-  Eigen::Vector2f dir = es.eigenvectors().col(1).cast<float>();
-  if (!dir.allFinite() || dir.norm() < 1e-6f) dir = Eigen::Vector2f::UnitX();
-  return dir.normalized();
-}
-
 /// A leg's horizontal cross-section: both extents at most `max_extent`. Measured like a minimum-area
 /// rectangle (orientations every 5 degrees; a square leg seen diagonally shows an L whose principal
 /// axis is its diagonal), each extent noise-robustly as the 5th-95th percentile range / 0.9 (the
 /// share of a uniform width that range spans).
 bool isLegLike(const Cloud& cloud, const std::vector<int>& idx, float max_extent) {
   if (idx.size() < 3) return false;
-  Eigen::Vector2f m = Eigen::Vector2f::Zero();
-  for (int i : idx) m += cloud.points[std::size_t(i)].head<2>();
+  // One pass: a structure whose bounding box is far larger than a leg is no leg (walls).
+  Eigen::Vector2f box_lo(1e30f, 1e30f), box_hi(-1e30f, -1e30f), m = Eigen::Vector2f::Zero();
+  for (int i : idx) {
+    const Eigen::Vector2f q = cloud.points[std::size_t(i)].head<2>();
+    box_lo = box_lo.cwiseMin(q);
+    box_hi = box_hi.cwiseMax(q);
+    m += q;
+  }
+  if ((box_hi - box_lo).minCoeff() > 2.5f * max_extent) return false;
   m /= float(idx.size());
+  // The orientation scan on at most 512 evenly spaced points.
+  const std::size_t step = std::max<std::size_t>(1, idx.size() / 512);
   std::vector<Eigen::Vector2f> d;
-  d.reserve(idx.size());
-  for (int i : idx) d.push_back(cloud.points[std::size_t(i)].head<2>() - m);
+  d.reserve(idx.size() / step + 1);
+  for (std::size_t k = 0; k < idx.size(); k += step) d.push_back(cloud.points[std::size_t(idx[k])].head<2>() - m);
   std::vector<float> a(d.size());
   auto extent = [&](const Eigen::Vector2f& dir) {
     for (std::size_t k = 0; k < d.size(); ++k) a[k] = d[k].dot(dir);
@@ -127,9 +124,6 @@ bool isLegLike(const Cloud& cloud, const std::vector<int>& idx, float max_extent
     std::nth_element(a.begin(), a.begin() + std::ptrdiff_t(hi), a.end());
     return (a[hi] - x0) / 0.9f;
   };
-  // A cheap first look: anything twice the size along x or y is no leg.
-  if (extent(Eigen::Vector2f::UnitX()) > 2.5f * max_extent || extent(Eigen::Vector2f::UnitY()) > 2.5f * max_extent)
-    return false;
   for (int deg = 0; deg < 90; deg += 5) {
     const float t = float(deg) * float(M_PI) / 180.0f;
     const Eigen::Vector2f u(std::cos(t), std::sin(t)), v(-u.y(), u.x());
@@ -225,65 +219,85 @@ std::vector<int> simplifyPolyline(const std::vector<Eigen::Vector2f>& pts, float
 void computeFeatures(const Cloud& cloud, Component& c, float area_cell) {
   const std::size_t n = c.indices.size();
   if (n == 0) return;
+  // Pass 1: mean and covariance (relative to the first point, for precision in float sums).
+  const Eigen::Vector3f ref = cloud.points[std::size_t(c.indices[0])];
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d sq = Eigen::Matrix3d::Zero();
   for (int i : c.indices) {
-    const Eigen::Vector3d p = cloud.points[std::size_t(i)].cast<double>();
-    sum += p;
-    sq += p * p.transpose();
+    const Eigen::Vector3d q = (cloud.points[std::size_t(i)] - ref).cast<double>();
+    sum += q;
+    sq.noalias() += q * q.transpose();
   }
-  const Eigen::Vector3d mean = sum / double(n);
-  Eigen::Matrix3d cov = sq / double(n) - mean * mean.transpose();
+  const Eigen::Vector3d mrel = sum / double(n);
+  Eigen::Matrix3d cov = sq / double(n) - mrel * mrel.transpose();
   cov = 0.5 * (cov + cov.transpose());
-  c.center = mean.cast<float>();
-  c.height = float(mean.z());
+  c.center = ref + mrel.cast<float>();
+  c.height = c.center.z();
   c.height_std = float(std::sqrt(std::max(0.0, cov(2, 2))));
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
   c.eigenvalues = es.eigenvalues().cwiseMax(0.0).cast<float>();
   c.eigenvectors = es.eigenvectors().cast<float>();
   if (!c.eigenvectors.allFinite()) c.eigenvectors.setIdentity();
-
-  // Oriented extent: the horizontal principal direction gives the box's yaw.
-  const Eigen::Vector2f m2 = c.center.head<2>();
-  const Eigen::Vector2f major = majorDirection(cloud, c.indices, m2);
+  // The horizontal principal direction: from the xy block of the same covariance.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es2(cov.topLeftCorner<2, 2>());
+  Eigen::Vector2f major = es2.eigenvectors().col(1).cast<float>();
+  if (!major.allFinite() || major.norm() < 1e-6f) major = Eigen::Vector2f::UnitX();
+  major.normalize();
   const Eigen::Vector2f minor(-major.y(), major.x());
-  std::vector<float> s(n), t(n), z(n);
+  const Eigen::Vector2f m2 = c.center.head<2>();
+  // Pass 2: ranges in the component's own axes (s along the principal axis, t across, z), and an
+  // evenly spaced sample of at most 4096 points for the robust extents.
+  const bool horizontal = c.type == ComponentType::Horizontal;
+  const std::size_t step = std::max<std::size_t>(1, n / 4096);
+  std::vector<float> s, t;
+  s.reserve(n / step + 1);
+  t.reserve(n / step + 1);
+  float s_lo = 1e30f, s_hi = -1e30f, b_lo = 1e30f, b_hi = -1e30f, zlo = 1e30f, zhi = -1e30f;
   for (std::size_t k = 0; k < n; ++k) {
-    const Eigen::Vector3f& p = cloud.points[std::size_t(c.indices[k])];
-    const Eigen::Vector2f d = p.head<2>() - m2;
-    s[k] = d.dot(major);
-    t[k] = d.dot(minor);
-    z[k] = p.z();
+    const Eigen::Vector3f& q = cloud.points[std::size_t(c.indices[k])];
+    const Eigen::Vector2f d = q.head<2>() - m2;
+    const float a = d.dot(major), b = horizontal ? d.dot(minor) : q.z();
+    s_lo = std::min(s_lo, a), s_hi = std::max(s_hi, a);
+    b_lo = std::min(b_lo, b), b_hi = std::max(b_hi, b);
+    zlo = std::min(zlo, q.z()), zhi = std::max(zhi, q.z());
+    if (k % step == 0) {
+      s.push_back(a);
+      t.push_back(d.dot(minor));
+    }
   }
-  // Area (§5.1.1): occupied cells of a grid in the component's own plane.
-  // A bitmap over the (s, t) or (s, z) range of the points: O(n), no sorting.
-  const std::vector<float>& second = c.type == ComponentType::Horizontal ? t : z;
-  const auto ra = std::minmax_element(s.begin(), s.end());
-  const auto rb = std::minmax_element(second.begin(), second.end());
+  // Pass 3: area (§5.1.1), occupied cells of a grid in the component's own plane, in a bitmap.
   const float inv = 1.0f / area_cell;
-  const std::size_t wa = std::size_t((*ra.second - *ra.first) * inv) + 1, wb = std::size_t((*rb.second - *rb.first) * inv) + 1;
+  const std::size_t wa = std::size_t((s_hi - s_lo) * inv) + 1, wb = std::size_t((b_hi - b_lo) * inv) + 1;
   std::size_t cells = 0;
+  auto coords = [&](std::size_t k) {
+    const Eigen::Vector3f& q = cloud.points[std::size_t(c.indices[k])];
+    const Eigen::Vector2f d = q.head<2>() - m2;
+    return std::make_pair(d.dot(major), horizontal ? d.dot(minor) : q.z());
+  };
   if (wa * wb <= (std::size_t(1) << 24)) {
     std::vector<std::uint8_t> bits(wa * wb, 0);
     for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t cell = std::size_t((s[k] - *ra.first) * inv) * wb + std::size_t((second[k] - *rb.first) * inv);
+      const auto [a, b] = coords(k);
+      const std::size_t cell = std::size_t((a - s_lo) * inv) * wb + std::size_t((b - b_lo) * inv);
       cells += bits[cell] == 0;
       bits[cell] = 1;
     }
   } else {  // a huge sparse extent (a cloud in millimetres): count distinct cells by sorting
     std::vector<std::int64_t> keys(n);
-    for (std::size_t k = 0; k < n; ++k)
-      keys[k] = (std::int64_t(std::floor(s[k] * inv)) << 32) ^ (std::int64_t(std::floor(second[k] * inv)) & 0xFFFFFFFF);
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto [a, b] = coords(k);
+      keys[k] = (std::int64_t(std::floor(a * inv)) << 32) ^ (std::int64_t(std::floor(b * inv)) & 0xFFFFFFFF);
+    }
     std::sort(keys.begin(), keys.end());
     cells = std::size_t(std::unique(keys.begin(), keys.end()) - keys.begin());
   }
   c.area = float(cells) * area_cell * area_cell;
+  // Oriented extent: the horizontal principal axis gives the box's yaw.
   const auto [s0, s1] = robustRange(s);
   const auto [t0, t1] = robustRange(t);
-  const auto zr = std::minmax_element(z.begin(), z.end());
   const Eigen::Vector2f mid = m2 + major * (0.5f * (s0 + s1)) + minor * (0.5f * (t0 + t1));
-  c.box.center = Eigen::Vector3f(mid.x(), mid.y(), 0.5f * (*zr.first + *zr.second));
-  c.box.size = Eigen::Vector3f(s1 - s0, t1 - t0, *zr.second - *zr.first);
+  c.box.center = Eigen::Vector3f(mid.x(), mid.y(), 0.5f * (zlo + zhi));
+  c.box.size = Eigen::Vector3f(s1 - s0, t1 - t0, zhi - zlo);
   c.box.yaw = std::atan2(major.y(), major.x());
   c.normal = c.type == ComponentType::Horizontal ? Eigen::Vector3f::UnitZ() : Eigen::Vector3f(minor.x(), minor.y(), 0);
 }
@@ -301,8 +315,12 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   auto t = Clock::now();
   const int nbins = std::max(1, int(std::ceil((p.max_height - p.floor_threshold) / p.bin_size)));
   r.histogram.assign(std::size_t(nbins), 0);
-  std::vector<int> above;
-  std::vector<int> bin_of;
+  // Per-point buffers are kept per thread between calls (capacity reused: no page faults on every
+  // frame at camera rate); each call clears them first.
+  thread_local std::vector<int> above, bin_of, by_bin, global_cell;
+  thread_local std::vector<char> in_plane;
+  above.clear();
+  bin_of.clear();
   above.reserve(cloud.size());
   bin_of.reserve(cloud.size());
   const float inv_bin = 1.0f / p.bin_size;
@@ -324,7 +342,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // Counting sort: the points of bin b are by_bin[start[b] .. start[b+1]).
   std::vector<int> start(std::size_t(nbins) + 1, 0);
   for (int b = 0; b < nbins; ++b) start[std::size_t(b) + 1] = start[std::size_t(b)] + int(r.histogram[std::size_t(b)]);
-  std::vector<int> by_bin(above.size());
+  by_bin.resize(above.size());
   {
     std::vector<int> fill(start.begin(), start.end() - 1);
     for (std::size_t k = 0; k < above.size(); ++k) by_bin[std::size_t(fill[std::size_t(bin_of[k])]++)] = above[k];
@@ -334,7 +352,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // ---- 3. Peaks: Douglas-Peucker on the normalised curve, local maxima bounded by their neighbours (§4.1.1-4.1.2).
   t = Clock::now();
   const std::uint32_t top = r.histogram.empty() ? 0 : *std::max_element(r.histogram.begin(), r.histogram.end());
-  std::vector<char> in_plane(cloud.size(), 0);  // point belongs to an H component
+  in_plane.assign(cloud.size(), 0);  // point belongs to an H component
   if (top > 0) {
     std::vector<Eigen::Vector2f> norm(static_cast<std::size_t>(nbins));
     for (int b = 0; b < nbins; ++b)
@@ -375,7 +393,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // hold only the band's share of the wall's height).
   const Grid hg = above.empty() ? Grid{} : gridFor(cloud, above, p.cell_size);
   std::vector<std::uint32_t> all_count(std::size_t(hg.w) * std::size_t(hg.h), 0);
-  std::vector<int> global_cell(cloud.size(), 0);  // cell of every point above the floor
+  global_cell.resize(cloud.size());  // cell of every point above the floor (set for those only)
   for (int i : above) {
     const int c = hg.cellOf(cloud.points[std::size_t(i)]);
     global_cell[std::size_t(i)] = c;
@@ -524,10 +542,13 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     const std::size_t ncell = r.vertical_image.counts.size();
     std::vector<float> zlo(ncell, 1e30f), zhi(ncell, -1e30f);
     std::vector<int> cell_of(rest.size());
+    thread_local std::vector<int> vcell;  // the vertical grid's cell of every point of `rest`
+    vcell.resize(cloud.size());
     for (std::size_t k = 0; k < rest.size(); ++k) {
       const Eigen::Vector3f& q = cloud.points[std::size_t(rest[k])];
       const int c = g.cellOf(q);
       cell_of[k] = c;
+      vcell[std::size_t(rest[k])] = c;
       auto& cnt = r.vertical_image.counts[std::size_t(c)];
       if (cnt < 65535) ++cnt;
       zlo[std::size_t(c)] = std::min(zlo[std::size_t(c)], q.z());
@@ -656,6 +677,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       groups += int(lines.size());
     }
     std::vector<int> comp_of_group(static_cast<std::size_t>(groups), -1);
+    std::vector<int> mark(ncell, -1);  // per cell: -1 free; used by the connectivity splits
     std::vector<std::vector<int>> group_points(static_cast<std::size_t>(groups));
     for (std::size_t k = 0; k < rest.size(); ++k) {
       const int gi = group_of_cell[std::size_t(cell_of[k])];
@@ -699,13 +721,12 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       }
       // Each piece is split again into its 8-connected groups of cells (the two back legs under a
       // backrest share its line, not its cells).
-      std::vector<int> mark(ncell, -1);
       const std::size_t n_pieces = group_points.size();
       for (std::size_t gi = 0; gi < n_pieces; ++gi) {
         if (group_points[gi].size() < std::size_t(p.min_component_points)) continue;
         std::vector<int> cells;
         for (int i : group_points[gi]) {
-          const int c = g.cellOf(cloud.points[std::size_t(i)]);
+          const int c = vcell[std::size_t(i)];
           if (mark[std::size_t(c)] == -1) {
             mark[std::size_t(c)] = -2;
             cells.push_back(c);
@@ -735,7 +756,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         }
         if (ncomp > 1) {
           std::vector<std::vector<int>> parts(static_cast<std::size_t>(ncomp));
-          for (int i : group_points[gi]) parts[std::size_t(mark[std::size_t(g.cellOf(cloud.points[std::size_t(i)]))])].push_back(i);
+          for (int i : group_points[gi]) parts[std::size_t(mark[std::size_t(vcell[std::size_t(i)])])].push_back(i);
           group_points[gi] = std::move(parts[0]);
           for (std::size_t k = 1; k < parts.size(); ++k) {
             group_points.push_back(std::move(parts[k]));
@@ -774,25 +795,32 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
           // What is below must be legs: 8-connected pieces of leg size.
           std::vector<std::vector<int>> legs;
           {
-            std::map<int, int> piece_of_cell;
-            std::vector<int> cells;
-            for (int i : below) cells.push_back(g.cellOf(cloud.points[std::size_t(i)]));
-            std::vector<int> uniq = cells;
-            std::sort(uniq.begin(), uniq.end());
-            uniq.erase(std::unique(uniq.begin(), uniq.end()), uniq.end());
+            // 8-connected pieces of the cells below, with the shared mark array (reset after use).
+            std::vector<int> cells(below.size());
+            std::vector<int> uniq;
+            for (std::size_t k = 0; k < below.size(); ++k) {
+              cells[k] = vcell[std::size_t(below[k])];
+              if (mark[std::size_t(cells[k])] == -1) {
+                mark[std::size_t(cells[k])] = -2;
+                uniq.push_back(cells[k]);
+              }
+            }
             int pieces = 0;
             for (int c0 : uniq) {
-              if (piece_of_cell.count(c0)) continue;
+              if (mark[std::size_t(c0)] != -2) continue;
               std::vector<int> stack{c0};
-              piece_of_cell[c0] = pieces;
+              mark[std::size_t(c0)] = pieces;
               while (!stack.empty()) {
                 const int c = stack.back();
                 stack.pop_back();
+                const int u = c % g.w, v = c / g.w;
                 for (int dv = -1; dv <= 1; ++dv)
                   for (int du = -1; du <= 1; ++du) {
-                    const int nc = c + dv * g.w + du;
-                    if (std::binary_search(uniq.begin(), uniq.end(), nc) && !piece_of_cell.count(nc)) {
-                      piece_of_cell[nc] = pieces;
+                    const int uu = u + du, vv = v + dv;
+                    if (uu < 0 || vv < 0 || uu >= g.w || vv >= g.h) continue;
+                    const int nc = vv * g.w + uu;
+                    if (mark[std::size_t(nc)] == -2) {
+                      mark[std::size_t(nc)] = pieces;
                       stack.push_back(nc);
                     }
                   }
@@ -800,7 +828,8 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
               ++pieces;
             }
             legs.resize(std::size_t(pieces));
-            for (std::size_t k = 0; k < below.size(); ++k) legs[std::size_t(piece_of_cell[cells[k]])].push_back(below[k]);
+            for (std::size_t k = 0; k < below.size(); ++k) legs[std::size_t(mark[std::size_t(cells[k])])].push_back(below[k]);
+            for (int c : uniq) mark[std::size_t(c)] = -1;
           }
           // Stray cells of lateral noise are not pieces.
           legs.erase(std::remove_if(legs.begin(), legs.end(),
