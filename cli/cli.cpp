@@ -26,6 +26,7 @@ int run(int argc, char** argv) {
     addInfoCommand(app, g);
     addLevelCommand(app, g);
     addExtractCommand(app, g);
+    addModelCommand(app, g);
     addSimulateCommand(app, g);
   } catch (const std::exception& e) {
     return fail(std::string("internal error: ") + e.what(), kInternal);

@@ -46,6 +46,7 @@ void addInfoCommand(CLI::App& app, const GlobalOptions& g);
 void addLevelCommand(CLI::App& app, const GlobalOptions& g);
 void addSimulateCommand(CLI::App& app, const GlobalOptions& g);
 void addExtractCommand(CLI::App& app, const GlobalOptions& g);
+void addModelCommand(CLI::App& app, const GlobalOptions& g);
 
 /// A data folder ("meshes", "models"): `given` if not empty, else the installed one, else the source tree's.
 std::string dataDir(const std::string& given, const std::string& what);

@@ -20,6 +20,8 @@ add_library(furnigraph_core SHARED
   src/depth.cpp
   src/level.cpp
   src/components.cpp
+  src/graph.cpp
+  src/model.cpp
   src/sim/mesh.cpp
   src/sim/furniture.cpp
   src/sim/sensor.cpp

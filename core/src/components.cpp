@@ -600,8 +600,12 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       }
       // Line fits on the cluster's cells: one line explaining most cells = one plane (a noisy far
       // wall is a thick band); otherwise several lines meeting (a corner, furniture against a wall).
+      // Two tolerances: "is it one line?" allows a noisy far wall's thickness (a band of twice the
+      // line width); splitting uses a band of one line width, so that the short sides of a piece of
+      // furniture are not eaten by its front and back.
       const float tol = std::max(2.0f, width_cells);
-      auto fitBest = [&](const std::vector<int>& set, Eigen::Vector3f& best) {
+      const float split_tol = std::max(1.5f, 0.5f * width_cells);
+      auto fitBest = [&](const std::vector<int>& set, Eigen::Vector3f& best, float band) {
         // Hypotheses are scored on at most 256 sampled cells, the winner on all of them.
         std::vector<int> sample;
         if (set.size() <= 256) {
@@ -618,15 +622,15 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
           const Eigen::Vector2f nrm = Eigen::Vector2f(-d.y(), d.x()).normalized();
           const Eigen::Vector3f line(nrm.x(), nrm.y(), -nrm.dot(a));
           std::size_t n = 0;
-          for (int c : sample) n += std::abs(line.x() * float(c % g.w) + line.y() * float(c / g.w) + line.z()) <= tol;
+          for (int c : sample) n += std::abs(line.x() * float(c % g.w) + line.y() * float(c / g.w) + line.z()) <= band;
           if (n > best_n) best_n = n, best = line;
         }
         std::size_t all = 0;
-        for (int c : set) all += std::abs(best.x() * float(c % g.w) + best.y() * float(c / g.w) + best.z()) <= tol;
+        for (int c : set) all += std::abs(best.x() * float(c % g.w) + best.y() * float(c / g.w) + best.z()) <= band;
         return all;
       };
       Eigen::Vector3f first(0, 0, 0);
-      if (!single && fitBest(cells, first) >= std::size_t(0.85 * double(cells.size()))) single = true;
+      if (!single && fitBest(cells, first, tol) >= std::size_t(0.85 * double(cells.size()))) single = true;
       if (single) {
         for (int c : cells) group_of_cell[std::size_t(c)] = groups;
         ++groups;
@@ -638,13 +642,13 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       std::vector<int> remaining(cells.begin(), cells.end());
       while (int(lines.size()) < p.max_lines && remaining.size() >= 8) {
         Eigen::Vector3f best(0, 0, 0);
-        if (fitBest(remaining, best) < 6) break;
+        if (fitBest(remaining, best, split_tol) < 6) break;
         // Refit by least squares (cv::fitLine) on its inliers.
         std::vector<cv::Point2f> in;
         std::vector<int> keep;
         for (int c : remaining) {
           const float x = float(c % g.w), y = float(c / g.w);
-          if (std::abs(best.x() * x + best.y() * y + best.z()) <= tol) in.emplace_back(x, y);
+          if (std::abs(best.x() * x + best.y() * y + best.z()) <= split_tol) in.emplace_back(x, y);
           else keep.push_back(c);
         }
         cv::Vec4f fl;
@@ -656,7 +660,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         bool dup = false;
         for (const auto& other : lines)
           dup = dup || (std::abs(other.head<2>().dot(line.head<2>())) > std::cos(0.35f) &&
-                        std::abs(other.x() * fl[2] + other.y() * fl[3] + other.z()) < 3.0f * tol);
+                        std::abs(other.x() * fl[2] + other.y() * fl[3] + other.z()) < 3.0f * split_tol);
         if (!dup) lines.push_back(line);
       }
       if (lines.empty()) {
@@ -791,7 +795,8 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
           if (hz < bb.min().z() + 0.1f || hz > bb.max().z() - 0.1f) continue;
           if (!grown.intersects(Eigen::AlignedBox2f(bb.min().head<2>(), bb.max().head<2>()))) continue;
           std::vector<int> below, above_h;
-          for (int i : pts) (cloud.points[std::size_t(i)].z() < hz ? below : above_h).push_back(i);
+          // Points just under the plane (its slab's edge faces, which join the legs) go with the part above.
+          for (int i : pts) (cloud.points[std::size_t(i)].z() < hz - p.vertical_gap ? below : above_h).push_back(i);
           // What is below must be legs: 8-connected pieces of leg size.
           std::vector<std::vector<int>> legs;
           {

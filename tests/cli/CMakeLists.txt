@@ -1,5 +1,10 @@
-find_package(Python3 REQUIRED COMPONENTS Interpreter)
+# Debian's python3 (it has python3-jsonschema from scripts/packages.txt), else any python3.
+find_program(FG_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT FG_PYTHON)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  set(FG_PYTHON ${Python3_EXECUTABLE})
+endif()
 add_test(NAME cli_end_to_end
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py $<TARGET_FILE:furnigraph-cli>
+         COMMAND ${FG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py $<TARGET_FILE:furnigraph-cli>
                  ${PROJECT_SOURCE_DIR}/tests/data)
 set_tests_properties(cli_end_to_end PROPERTIES LABELS cli TIMEOUT 900)

@@ -76,7 +76,7 @@ class Cli(unittest.TestCase):
         rc, out, _ = run("--version")
         self.assertEqual(rc, 0)
         self.assertRegex(out, r"furnigraph-cli \d+\.\d+\.\d+")
-        for cmd in ("info", "level", "extract", "simulate"):
+        for cmd in ("info", "level", "extract", "simulate", "model"):
             rc, out, _ = run(cmd, "--help")
             self.assertEqual(rc, 0, cmd)
             self.assertIn("--", out)
@@ -232,6 +232,71 @@ class Extract(unittest.TestCase):
         self.assertEqual(rc, 2)
         self.assertIn("no floor", err)
         self.assertFalse(os.path.exists(os.path.join(self.tmp, "m.json")))
+
+
+class Model(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="fg_model_")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def build(self, name="office_chair"):
+        out = os.path.join(self.tmp, name + ".fgm.json")
+        rc, text, err = run("model", "build", real("region_growing_rgb_tutorial.pcd"), "--name", name,
+                            "--class", "chair", "--out", out)
+        return rc, text, err, out
+
+    def test_build_show_and_schema(self):
+        rc, text, err, out = self.build()
+        self.assertEqual(rc, 0, err)
+        self.assertTrue(os.path.exists(os.path.join(self.tmp, "office_chair.pcd")))
+        rc, text, err = run("model", "show", out)
+        self.assertEqual(rc, 0, err)
+        self.assertIn("office_chair (chair)", text)
+        self.assertIn("subgraphs", text)
+        m = load_json(out)
+        self.assertEqual(m["format"], "furnigraph-model")
+        self.assertEqual(m["version"], 1)
+        self.assertEqual(sum(1 for n in m["nodes"] if n["main"]), 1)
+        self.assertIn("extraction", m["parameters"])
+        import jsonschema  # Debian's python3-jsonschema (scripts/packages.txt)
+        schema = load_json(os.path.join(DATA, "..", "..", "resources", "schema", "fgm-1.schema.json"))
+        jsonschema.validate(m, schema)
+        # Refuses to overwrite without --force, and the files are untouched.
+        before = slurp(out)
+        rc, _, err, _ = self.build()
+        self.assertEqual(rc, 2)
+        self.assertIn("--force", err)
+        self.assertEqual(slurp(out), before)
+
+    def test_broken_models_exit_2_with_the_json_path(self):
+        rc, _, err, out = self.build()
+        self.assertEqual(rc, 0, err)
+        m = load_json(out)
+        cases = {
+            "notjson.fgm.json": (None, "not JSON"),
+            "newer.fgm.json": (lambda d: d.update(version=7), "newer"),
+            "area.fgm.json": (lambda d: d["nodes"][0]["features"].update(area="big"), "nodes[0].features.area: expected a number"),
+            "dangling.fgm.json": (lambda d: d["edges"].append([0, 999]), "no node with id 999"),
+            "dup.fgm.json": (lambda d: d["nodes"][1].update(id=d["nodes"][0]["id"]), "duplicate id"),
+            "negweight.fgm.json": (lambda d: d["subgraphs"][0]["weights"].__setitem__(0, -1), "must not be negative"),
+            "nan.fgm.json": (lambda d: d["nodes"][0]["center"].__setitem__(0, None), "nodes[0].center[0]: expected a number"),
+        }
+        for name, (edit, message) in cases.items():
+            f = os.path.join(self.tmp, name)
+            if edit is None:
+                spit(f, "{ not json")
+            else:
+                d = json.loads(json.dumps(m))
+                edit(d)
+                spit(f, json.dumps(d))
+            rc, _, err = run("model", "show", f)
+            self.assertEqual(rc, 2, name)
+            lines = err.strip().splitlines()
+            self.assertEqual(len(lines), 1, err)
+            self.assertIn(name, lines[0])
+            self.assertIn(message, lines[0])
 
 
 class Simulate(unittest.TestCase):

@@ -1,0 +1,100 @@
+// The furniture graph (thesis §5.2, §5.3; METHOD.md "The furniture graph", "Similarity and weights"):
+// nodes are geometric components, edges join adjacent ones, one main node, opposite-side pairs,
+// four quadrant subgraphs (partial views) with their node weights.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "furnigraph/components.h"
+#include "furnigraph/params.h"
+
+namespace fg {
+
+/// The three features the similarity uses (§5.1.1), or their uncertainties ε (§5.3.2).
+struct Features {
+  float height = 0.0f;
+  float height_std = 0.0f;
+  float area = 0.0f;
+};
+
+/// Feature weights of one component type (Table 5.1).
+struct FeatureWeights {
+  float height = 0.0f, height_std = 0.0f, area = 0.0f;
+};
+
+/// Table 5.1 as printed (H sums to 1.05; see METHOD.md).
+std::array<FeatureWeights, 3> defaultFeatureWeights();  ///< indexed by ComponentType
+
+struct Node {
+  int id = 0;
+  ComponentType type = ComponentType::Horizontal;
+  std::string label;          ///< "seat", "leg_0", ... (user-editable)
+  bool main = false;
+  Features features;
+  Features uncertainty;       ///< ε per feature (§5.3.2)
+  Eigen::Vector3f center = Eigen::Vector3f::Zero();
+  Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  ///< V: outward (away from the furniture's centre)
+  Eigen::Vector3f eigenvalues = Eigen::Vector3f::Zero();
+  Eigen::Matrix3f eigenvectors = Eigen::Matrix3f::Identity();
+  OrientedBox box;
+  std::size_t points = 0;
+};
+
+struct Edge {
+  int a = 0, b = 0;
+  bool operator==(const Edge& o) const { return a == o.a && b == o.b; }
+};
+
+/// The four viewing quadrants around the front direction (Fig. 5.3).
+enum class Quadrant { FrontLeft, FrontRight, BackLeft, BackRight };
+const char* quadrantName(Quadrant q);  ///< "front_left", ...
+
+/// A partial view (§5.2.2): the nodes visible from one or more quadrants, with its own weights (§5.3.3).
+struct Subgraph {
+  std::vector<Quadrant> quadrants;  ///< identical subgraphs collapse into one
+  std::vector<int> nodes;           ///< node ids, ascending
+  std::vector<float> weights;       ///< one per node: its share of the subgraph's area
+  std::string name() const;         ///< "front_left+front_right"
+};
+
+struct FurnitureGraph {
+  std::vector<Node> nodes;
+  std::vector<Edge> edges;                        ///< a < b, sorted
+  std::vector<std::pair<int, int>> opposite;      ///< node id pairs, first < second
+  Eigen::Vector2f front = Eigen::Vector2f(0, -1); ///< the direction the furniture's front faces (xy, unit)
+  std::vector<float> weights;                     ///< whole graph: one per node, its share of the total area
+  std::vector<Subgraph> subgraphs;
+  std::array<FeatureWeights, 3> feature_weights = defaultFeatureWeights();
+
+  const Node* node(int id) const;
+  int mainNode() const;  ///< id of the main node, -1 if none
+};
+
+struct GraphParams {
+  float adjacency_distance = 0.05f;  ///< [m] point sets this close are adjacent (an edge)
+  float opposite_angle_deg = 150.0f; ///< [deg] V planes whose outward normals are at least this far apart are opposite
+  float default_height_eps = 0.02f;  ///< [m] ε of height when it cannot be measured
+  float default_std_eps = 0.01f;     ///< [m] ε of height_std
+  float default_area_eps = 0.10f;    ///< ε of area, as a share of the node's area
+
+  static std::vector<ParamSpec> describe();
+};
+
+/// Builds the graph of the components of a (merged, segmented) cloud: nodes, adjacency edges, the
+/// main node (the largest H), suggested opposite pairs, default uncertainties, then subgraphs and
+/// weights (updateSubgraphs).
+FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& components, const Eigen::Vector2f& front,
+                          const GraphParams& params = {});
+
+/// Recomputes the quadrant subgraphs (§5.2.2) and all node weights (§5.3.3) from the nodes, the
+/// opposite pairs and the front direction; call it after every edit.
+void updateSubgraphs(FurnitureGraph& graph);
+
+/// Node weights: each node's share of the total area of `nodes` (§5.3.3, Tables 5.2 and 5.3).
+std::vector<float> areaWeights(const FurnitureGraph& graph, const std::vector<int>& nodes);
+
+}  // namespace fg

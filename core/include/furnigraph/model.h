@@ -1,0 +1,45 @@
+// The model file, version 1 (docs/MODEL_FORMAT.md, resources/schema/fgm-1.schema.json): one JSON
+// file per piece of furniture (NAME.fgm.json) and its merged cloud (NAME.pcd) by relative path.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "furnigraph/graph.h"
+
+namespace fg {
+
+constexpr const char* kModelFormat = "furnigraph-model";
+constexpr int kModelVersion = 1;
+
+/// Where a model's data came from (one entry per source view).
+struct ModelSource {
+  std::string file;
+  Eigen::Isometry3f transform = Eigen::Isometry3f::Identity();  ///< final: the view's points -> the model frame
+  std::string registration;  ///< JSON text of the view's registration result ("" if none)
+};
+
+struct FurnitureModelFile {
+  std::string name;
+  std::string cls;            ///< furniture class ("chair", ...)
+  std::string cloud;          ///< merged cloud, relative to the model file ("" if none)
+  FurnitureGraph graph;
+  std::string parameters = "{}";  ///< JSON text: the parameters used (extraction, graph, ...)
+  std::string tool;           ///< "furnigraph 0.1.0"
+  std::string date;           ///< ISO 8601
+  std::vector<ModelSource> sources;
+};
+
+/// Reads and validates a model file; InputError names the file and the first problem with its
+/// JSON path ("nodes[3].features.area: expected a number"); newer versions are refused.
+FurnitureModelFile readModel(const std::string& path);
+/// Parses model JSON text (`source` names it in messages).
+FurnitureModelFile parseModel(const std::string& json, const std::string& source);
+/// The JSON text of a model.
+std::string modelToJson(const FurnitureModelFile& model);
+/// Writes atomically; refuses to replace an existing file unless `overwrite`.
+void writeModel(const FurnitureModelFile& model, const std::string& path, bool overwrite);
+
+}  // namespace fg

@@ -1,0 +1,204 @@
+// The furniture graph (thesis §5.2.1-5.2.2, §5.3.2-5.3.3).
+#include "furnigraph/graph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+namespace fg {
+namespace {
+
+constexpr float kDeg = float(M_PI / 180.0);
+
+/// Voxel key of a point at resolution `cell`.
+std::int64_t voxelKey(const Eigen::Vector3f& p, float inv) {
+  const auto x = std::int64_t(std::floor(p.x() * inv)), y = std::int64_t(std::floor(p.y() * inv)),
+             z = std::int64_t(std::floor(p.z() * inv));
+  return (x & 0x1FFFFF) | ((y & 0x1FFFFF) << 21) | ((z & 0x1FFFFF) << 42);
+}
+
+/// True when some point of `a` is within `d` of some point of `b` (voxel hash of b, 27 neighbours).
+bool within(const Cloud& cloud, const std::vector<int>& a, const std::vector<int>& b, float d) {
+  const float inv = 1.0f / d;
+  std::unordered_map<std::int64_t, std::vector<int>> grid;
+  grid.reserve(b.size() / 4 + 1);
+  for (int i : b) grid[voxelKey(cloud.points[std::size_t(i)], inv)].push_back(i);
+  const float d2 = d * d;
+  for (int i : a) {
+    const Eigen::Vector3f& p = cloud.points[std::size_t(i)];
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto it = grid.find(voxelKey(p + d * Eigen::Vector3f(float(dx), float(dy), float(dz)), inv));
+          if (it == grid.end()) continue;
+          for (int j : it->second)
+            if ((cloud.points[std::size_t(j)] - p).squaredNorm() <= d2) return true;
+        }
+  }
+  return false;
+}
+
+Eigen::Vector2f rotate(const Eigen::Vector2f& v, float deg) {
+  const float c = std::cos(deg * kDeg), s = std::sin(deg * kDeg);
+  return Eigen::Vector2f(c * v.x() - s * v.y(), s * v.x() + c * v.y());
+}
+
+}  // namespace
+
+std::array<FeatureWeights, 3> defaultFeatureWeights() {
+  // Table 5.1, as printed: H sums to 1.05 (METHOD.md keeps it; the similarity clamps).
+  return {FeatureWeights{0.65f, 0.15f, 0.25f}, FeatureWeights{0.5f, 0.2f, 0.3f}, FeatureWeights{0.5f, 0.2f, 0.3f}};
+}
+
+const char* quadrantName(Quadrant q) {
+  switch (q) {
+    case Quadrant::FrontLeft: return "front_left";
+    case Quadrant::FrontRight: return "front_right";
+    case Quadrant::BackLeft: return "back_left";
+    case Quadrant::BackRight: return "back_right";
+  }
+  return "?";
+}
+
+std::string Subgraph::name() const {
+  std::string n;
+  for (Quadrant q : quadrants) n += (n.empty() ? "" : "+") + std::string(quadrantName(q));
+  return n;
+}
+
+const Node* FurnitureGraph::node(int id) const {
+  for (const Node& n : nodes)
+    if (n.id == id) return &n;
+  return nullptr;
+}
+
+int FurnitureGraph::mainNode() const {
+  for (const Node& n : nodes)
+    if (n.main) return n.id;
+  return -1;
+}
+
+std::vector<ParamSpec> GraphParams::describe() {
+  ParamTable<GraphParams> t;
+  t.real("adjacency-distance", &GraphParams::adjacency_distance, "m", 0.001, 1, "point sets this close are adjacent (an edge)")
+      .real("opposite-angle", &GraphParams::opposite_angle_deg, "deg", 90, 180,
+            "V planes whose outward normals are at least this far apart are suggested as opposite")
+      .real("eps-height", &GraphParams::default_height_eps, "m", 0, 1, "default uncertainty of height")
+      .real("eps-height-std", &GraphParams::default_std_eps, "m", 0, 1, "default uncertainty of height_std")
+      .real("eps-area", &GraphParams::default_area_eps, "", 0, 1, "default uncertainty of area, share of the area");
+  return t.specs();
+}
+
+std::vector<float> areaWeights(const FurnitureGraph& g, const std::vector<int>& ids) {
+  // §5.3.3: "the weights for each vertex ... the percentage of its area in comparison to the total area".
+  double total = 0;
+  for (int id : ids)
+    if (const Node* n = g.node(id)) total += double(n->features.area);
+  std::vector<float> w;
+  for (int id : ids) {
+    const Node* n = g.node(id);
+    w.push_back(total > 0 && n ? float(double(n->features.area) / total) : 0.0f);
+  }
+  return w;
+}
+
+void updateSubgraphs(FurnitureGraph& g) {
+  std::vector<int> all;
+  for (const Node& n : g.nodes) all.push_back(n.id);
+  std::sort(all.begin(), all.end());
+  g.weights = areaWeights(g, all);
+  g.subgraphs.clear();
+  Eigen::Vector2f front = g.front.norm() > 1e-6f ? g.front.normalized() : Eigen::Vector2f(0, -1);
+  // Viewing directions (from the furniture towards the viewer) of the four quadrants. Left and
+  // right are as a viewer in front of the furniture, facing it, sees them (docs/MODEL_FORMAT.md):
+  // front_left is in front and to that viewer's left, back_left behind on the same side.
+  const std::pair<Quadrant, float> quads[4] = {{Quadrant::FrontLeft, -45.0f}, {Quadrant::FrontRight, 45.0f},
+                                               {Quadrant::BackLeft, -135.0f}, {Quadrant::BackRight, 135.0f}};
+  for (const auto& [q, deg] : quads) {
+    const Eigen::Vector2f view = rotate(front, deg);
+    std::vector<int> visible;
+    for (const Node& n : g.nodes) {
+      // H and L nodes are visible from every quadrant; a V plane when its outward normal faces the viewer.
+      if (n.type != ComponentType::Vertical || n.normal.head<2>().dot(view) > 0) visible.push_back(n.id);
+    }
+    // Of every opposite pair at most one is visible: the one facing the viewer more.
+    for (const auto& [a, b] : g.opposite) {
+      auto ia = std::find(visible.begin(), visible.end(), a), ib = std::find(visible.begin(), visible.end(), b);
+      if (ia == visible.end() || ib == visible.end()) continue;
+      const float da = g.node(a)->normal.head<2>().dot(view), db = g.node(b)->normal.head<2>().dot(view);
+      visible.erase(da >= db ? ib : ia);
+    }
+    std::sort(visible.begin(), visible.end());
+    auto same = std::find_if(g.subgraphs.begin(), g.subgraphs.end(), [&](const Subgraph& s) { return s.nodes == visible; });
+    if (same != g.subgraphs.end()) {
+      same->quadrants.push_back(q);  // identical subgraphs collapse (the dining table has one)
+    } else {
+      Subgraph s;
+      s.quadrants = {q};
+      s.nodes = visible;
+      g.subgraphs.push_back(s);
+    }
+  }
+  for (Subgraph& s : g.subgraphs) s.weights = areaWeights(g, s.nodes);
+}
+
+FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& comps, const Eigen::Vector2f& front,
+                          const GraphParams& p) {
+  validateParams(GraphParams::describe(), &p);
+  FurnitureGraph g;
+  g.front = front.norm() > 1e-6f ? front.normalized() : Eigen::Vector2f(0, -1);
+  // Nodes (§5.2.1).
+  Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+  std::size_t total = 0;
+  for (const Component& c : comps) {
+    centre += c.center * float(c.indices.size());
+    total += c.indices.size();
+  }
+  if (total) centre /= float(total);
+  int counts[3] = {0, 0, 0};
+  for (const Component& c : comps) {
+    Node n;
+    n.id = int(g.nodes.size());
+    n.type = c.type;
+    n.label = std::string(componentTypeName(c.type)) + "_" + std::to_string(counts[int(c.type)]++);
+    n.features = {c.height, c.height_std, c.area};
+    n.uncertainty = {p.default_height_eps, p.default_std_eps, p.default_area_eps * c.area};
+    n.center = c.center;
+    n.normal = c.normal;
+    if (c.type == ComponentType::Vertical && n.normal.head<2>().dot((c.center - centre).head<2>()) < 0) n.normal = -n.normal;
+    n.eigenvalues = c.eigenvalues;
+    n.eigenvectors = c.eigenvectors;
+    n.box = c.box;
+    n.points = c.indices.size();
+    g.nodes.push_back(n);
+  }
+  // The main node: the H node of largest area (METHOD.md).
+  int main = -1;
+  for (const Node& n : g.nodes)
+    if (n.type == ComponentType::Horizontal && (main < 0 || n.features.area > g.nodes[std::size_t(main)].features.area))
+      main = n.id;
+  if (main >= 0) g.nodes[std::size_t(main)].main = true;
+  // Edges: components whose point sets come within adjacency_distance (§5.2.1, METHOD.md).
+  for (std::size_t a = 0; a < comps.size(); ++a)
+    for (std::size_t b = a + 1; b < comps.size(); ++b) {
+      // Cheap rejection by the boxes' bounding spheres.
+      const float ra = 0.5f * comps[a].box.size.norm(), rb = 0.5f * comps[b].box.size.norm();
+      if ((comps[a].box.center - comps[b].box.center).norm() > ra + rb + p.adjacency_distance) continue;
+      const bool small_first = comps[a].indices.size() <= comps[b].indices.size();
+      if (within(cloud, small_first ? comps[a].indices : comps[b].indices, small_first ? comps[b].indices : comps[a].indices,
+                 p.adjacency_distance))
+        g.edges.push_back({int(a), int(b)});
+    }
+  // Suggested opposite pairs (§5.2.2): V planes whose outward normals point away from each other.
+  const float cos_opp = std::cos(p.opposite_angle_deg * kDeg);
+  for (const Node& a : g.nodes)
+    for (const Node& b : g.nodes)
+      if (a.id < b.id && a.type == ComponentType::Vertical && b.type == ComponentType::Vertical &&
+          a.normal.head<2>().normalized().dot(b.normal.head<2>().normalized()) <= cos_opp)
+        g.opposite.emplace_back(a.id, b.id);
+  updateSubgraphs(g);
+  return g;
+}
+
+}  // namespace fg

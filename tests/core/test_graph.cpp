@@ -1,0 +1,230 @@
+// The furniture graph (§5.2, §5.3) and the model file (docs/MODEL_FORMAT.md).
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "furnigraph/error.h"
+#include "furnigraph/graph.h"
+#include "furnigraph/model.h"
+#include "furnigraph/sim/generate.h"
+#include "test_util.h"
+
+namespace fg {
+namespace {
+
+Node makeNode(int id, ComponentType t, float area, const Eigen::Vector3f& normal, const char* label) {
+  Node n;
+  n.id = id;
+  n.type = t;
+  n.features = {0.5f, 0.01f, area};
+  n.uncertainty = {0.02f, 0.01f, 0.1f * area};
+  n.normal = normal;
+  n.label = label;
+  return n;
+}
+
+/// The chest of drawers of Table 5.2: two sides, front, back, top (the thesis' areas). Its front
+/// faces -y; "left" is the left of a viewer in front of it, facing it (-x).
+FurnitureGraph chestOfTable52() {
+  FurnitureGraph g;
+  g.nodes = {makeNode(0, ComponentType::Vertical, 1575.5f, {-1, 0, 0}, "side_left"),
+             makeNode(1, ComponentType::Vertical, 9155.5f, {0, -1, 0}, "front"),
+             makeNode(2, ComponentType::Vertical, 1575.5f, {1, 0, 0}, "side_right"),
+             makeNode(3, ComponentType::Vertical, 9155.5f, {0, 1, 0}, "back"),
+             makeNode(4, ComponentType::Horizontal, 1914.0f, {0, 0, 1}, "top")};
+  g.nodes[4].main = true;
+  g.edges = {{0, 4}, {1, 4}, {2, 4}, {3, 4}};
+  g.opposite = {{1, 3}, {0, 2}};
+  g.front = Eigen::Vector2f(0, -1);
+  updateSubgraphs(g);
+  return g;
+}
+
+TEST(Graph, ReproducesTable52ChestOfDrawersWeights) {
+  const FurnitureGraph g = chestOfTable52();
+  const float model[5] = {6.74f, 39.16f, 6.74f, 39.16f, 8.19f};
+  for (int k = 0; k < 5; ++k) EXPECT_NEAR(100 * g.weights[std::size_t(k)], model[k], 0.01f) << k;
+  ASSERT_EQ(g.subgraphs.size(), 4u);  // front and back, each seen from the left and from the right
+  const Subgraph* fl = nullptr;
+  for (const Subgraph& s : g.subgraphs)
+    if (s.name() == "front_left") fl = &s;
+  ASSERT_NE(fl, nullptr);
+  EXPECT_EQ(fl->nodes, (std::vector<int>{0, 1, 4}));  // left side, front, top: never the back
+  // Table 5.2's partial view: side 12.45 %, front 72.41 %, top 15.13 %.
+  EXPECT_NEAR(100 * fl->weights[0], 12.45f, 0.02f);
+  EXPECT_NEAR(100 * fl->weights[1], 72.41f, 0.02f);
+  EXPECT_NEAR(100 * fl->weights[2], 15.13f, 0.02f);
+  for (const Subgraph& s : g.subgraphs) {
+    const bool front = std::count(s.nodes.begin(), s.nodes.end(), 1), back = std::count(s.nodes.begin(), s.nodes.end(), 3);
+    EXPECT_FALSE(front && back) << "opposite sides are never seen together: " << s.name();
+  }
+}
+
+TEST(Graph, ReproducesTable53DiningTableWithOneCollapsedSubgraph) {
+  FurnitureGraph g;
+  g.nodes.push_back(makeNode(0, ComponentType::Horizontal, 8159, {0, 0, 1}, "table"));
+  for (int k = 1; k <= 4; ++k) g.nodes.push_back(makeNode(k, ComponentType::Leg, 947, {1, 0, 0}, "leg"));
+  g.nodes[0].main = true;
+  updateSubgraphs(g);
+  ASSERT_EQ(g.subgraphs.size(), 1u) << "the dining table has a single subgraph";
+  EXPECT_EQ(g.subgraphs[0].quadrants.size(), 4u);
+  // Table 5.3 prints 68.31 % and 7.92 %: 8159 / 11947 = 68.29 %, 947 / 11947 = 7.93 %.
+  EXPECT_NEAR(100 * g.subgraphs[0].weights[0], 68.31f, 0.05f);
+  for (int k = 1; k <= 4; ++k) EXPECT_NEAR(100 * g.subgraphs[0].weights[std::size_t(k)], 7.92f, 0.05f);
+}
+
+TEST(Graph, FeatureWeightsAreTable51AsPrinted) {
+  const auto w = defaultFeatureWeights();
+  EXPECT_FLOAT_EQ(w[0].height + w[0].height_std + w[0].area, 1.05f);
+  EXPECT_FLOAT_EQ(w[1].height + w[1].height_std + w[1].area, 1.0f);
+  EXPECT_FLOAT_EQ(w[2].height, 0.5f);
+}
+
+/// A merged, segmented noise-free cloud of `cls` from four views (exact poses; the object's own
+/// points by the id image: segmentation and registration come with the authoring issue).
+Cloud mergedObject(sim::FurnitureClass cls, std::uint64_t seed) {
+  sim::ViewsParams vp;
+  vp.count = 4;
+  vp.start_deg = 30;
+  sim::SensorParams sp;
+  sp.noise = false;
+  const sim::ViewSet set = sim::simulateViews(cls, vp, sp, seed);
+  Cloud merged;
+  for (const auto& v : set.views) {
+    Cloud c = v.cloud;
+    applyViewpoint(c);
+    for (std::size_t i = 0; i < c.size(); ++i)
+      if (c.points[i].allFinite() && c.label[i] == set.furniture_id) merged.points.push_back(c.points[i]);
+  }
+  merged.width = std::uint32_t(merged.size());
+  return merged;
+}
+
+TEST(Graph, ChairGraphHasTheSeatAsMainNodeJoinedToBackrestAndLegs) {
+  const Cloud c = mergedObject(sim::FurnitureClass::Chair, 4);
+  const ExtractionResult r = extractComponents(c);
+  const FurnitureGraph g = buildGraph(c, r.components, Eigen::Vector2f(0, -1));
+  std::ostringstream dump;
+  for (const Node& n : g.nodes)
+    dump << "\n  " << n.id << " " << componentTypeName(n.type) << " h " << n.features.height << " a " << n.features.area
+         << " pts " << n.points << " box " << n.box.size.transpose();
+  for (const Edge& e : g.edges) dump << "\n  edge " << e.a << "-" << e.b;
+  const Node* main = g.node(g.mainNode());
+  ASSERT_NE(main, nullptr);
+  EXPECT_EQ(main->type, ComponentType::Horizontal);
+  EXPECT_NEAR(main->features.height, 0.45f, 0.04f);
+  int legs = 0, backrest = 0;
+  for (const Edge& e : g.edges) {
+    const int other = e.a == main->id ? e.b : e.b == main->id ? e.a : -1;
+    if (other < 0) continue;
+    legs += g.node(other)->type == ComponentType::Leg;
+    backrest += g.node(other)->type == ComponentType::Vertical;
+  }
+  EXPECT_GE(legs, 3) << dump.str();
+  EXPECT_GE(backrest, 1) << dump.str();
+}
+
+TEST(Graph, ChestOfDrawersSuggestsFrontBackAndSideOppositePairs) {
+  const Cloud c = mergedObject(sim::FurnitureClass::ChestOfDrawers, 5);
+  const ExtractionResult r = extractComponents(c);
+  const FurnitureGraph g = buildGraph(c, r.components, Eigen::Vector2f(0, -1));
+  std::size_t v = 0;
+  std::ostringstream dump;
+  for (const Node& n : g.nodes) {
+    v += n.type == ComponentType::Vertical;
+    dump << "\n  " << n.id << " " << componentTypeName(n.type) << " h " << n.features.height << " a " << n.features.area
+         << " pts " << n.points << " box " << n.box.size.transpose() << " n " << n.normal.transpose();
+  }
+  ASSERT_GE(v, 4u) << dump.str();
+  EXPECT_GE(g.opposite.size(), 2u);
+  for (const auto& [a, b] : g.opposite)
+    EXPECT_LT(g.node(a)->normal.dot(g.node(b)->normal), -0.8f) << "opposite planes face away from each other";
+  EXPECT_GE(g.subgraphs.size(), 2u);
+}
+
+FurnitureModelFile sampleModel() {
+  FurnitureModelFile m;
+  m.name = "chest_t52";
+  m.cls = "chest_of_drawers";
+  m.cloud = "chest_t52.pcd";
+  m.graph = chestOfTable52();
+  m.parameters = R"({"extraction":{"bin-size":0.02}})";
+  m.tool = "furnigraph test";
+  m.date = "2026-12-12T00:00:00Z";
+  ModelSource s;
+  s.file = "view_00.pcd";
+  s.transform.translation() = Eigen::Vector3f(1, 2, 3);
+  s.registration = R"({"fitness":0.001,"converged":true})";
+  m.sources.push_back(s);
+  return m;
+}
+
+TEST(ModelFile, RoundTripIsIdentical) {
+  test::TempDir dir;
+  const FurnitureModelFile m = sampleModel();
+  writeModel(m, dir.file("m.fgm.json"), false);
+  const FurnitureModelFile back = readModel(dir.file("m.fgm.json"));
+  EXPECT_EQ(modelToJson(back), modelToJson(m));
+  EXPECT_THROW(writeModel(m, dir.file("m.fgm.json"), false), InputError) << "never overwrites without being asked";
+  writeModel(m, dir.file("m.fgm.json"), true);
+}
+
+struct Broken {
+  const char* name;
+  std::function<void(nlohmann::json&)> edit;
+  const char* message;
+};
+
+class BrokenModel : public ::testing::TestWithParam<Broken> {};
+
+TEST_P(BrokenModel, IsRefusedWithTheJsonPathOfTheProblem) {
+  nlohmann::json j = nlohmann::json::parse(modelToJson(sampleModel()));
+  GetParam().edit(j);
+  try {
+    (void)parseModel(j.dump(), "broken.fgm.json");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(GetParam().message), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("broken.fgm.json"), std::string::npos);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Table, BrokenModel,
+    ::testing::Values(
+        Broken{"WrongFormat", [](auto& j) { j["format"] = "something-else"; }, "format: expected \"furnigraph-model\""},
+        Broken{"NewerVersion", [](auto& j) { j["version"] = 2; }, "version 2 is newer than this FurniGraph reads (1)"},
+        Broken{"MissingNodes", [](auto& j) { j.erase("nodes"); }, "nodes: missing"},
+        Broken{"AreaNotANumber", [](auto& j) { j["nodes"][3]["features"]["area"] = "big"; }, "nodes[3].features.area: expected a number"},
+        Broken{"NanIsNull", [](auto& j) { j["nodes"][0]["center"][1] = nullptr; }, "nodes[0].center[1]: expected a number"},
+        Broken{"NegativeUncertainty", [](auto& j) { j["nodes"][2]["uncertainty"]["height"] = -1; }, "nodes[2].uncertainty.height: must not be negative"},
+        Broken{"DuplicateId", [](auto& j) { j["nodes"][1]["id"] = 0; }, "nodes[1].id: duplicate id 0"},
+        Broken{"UnknownType", [](auto& j) { j["nodes"][1]["type"] = "shelf"; }, "nodes[1].type: expected horizontal, vertical or leg"},
+        Broken{"DanglingEdge", [](auto& j) { j["edges"][2][1] = 42; }, "edges[2][1]: no node with id 42"},
+        Broken{"SelfEdge", [](auto& j) { j["edges"][0] = {4, 4}; }, "edges[0]: joins node 4 to itself"},
+        Broken{"DanglingOpposite", [](auto& j) { j["opposite"][0][0] = 9; }, "opposite[0][0]: no node with id 9"},
+        Broken{"NegativeWeight", [](auto& j) { j["subgraphs"][0]["weights"][1] = -0.2; }, "subgraphs[0].weights[1]: must not be negative"},
+        Broken{"WeightCount", [](auto& j) { j["subgraphs"][1]["weights"].erase(0); }, "subgraphs[1].weights: expected one weight per node"},
+        Broken{"TwoMains", [](auto& j) { j["nodes"][0]["main"] = true; }, "exactly one node must be the main node (found 2)"},
+        Broken{"MainNotHorizontal", [](auto& j) { j["nodes"][4]["main"] = false; j["nodes"][1]["main"] = true; }, "must be a horizontal plane"},
+        Broken{"FeatureWeightType", [](auto& j) { j["feature_weights"]["leg"]["area"] = "x"; }, "feature_weights.leg.area: expected a number"},
+        Broken{"BadTransform", [](auto& j) { j["provenance"]["sources"][0]["transform"][2] = {1, 2}; }, "provenance.sources[0].transform[2]: expected 4 numbers"}),
+    [](const auto& param_info) { return std::string(param_info.param.name); });
+
+TEST(ModelFile, NotJsonAndMissingFilesAreClearErrors) {
+  test::TempDir dir;
+  test::writeBytes(dir.file("bad.fgm.json"), "{ this is not json");
+  try {
+    (void)readModel(dir.file("bad.fgm.json"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.fgm.json: not JSON"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)readModel(dir.file("none.fgm.json")), InputError);
+}
+
+}  // namespace
+}  // namespace fg
