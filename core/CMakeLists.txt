@@ -22,6 +22,7 @@ add_library(furnigraph_core SHARED
   src/components.cpp
   src/graph.cpp
   src/model.cpp
+  src/segment.cpp
   src/sim/mesh.cpp
   src/sim/furniture.cpp
   src/sim/sensor.cpp
