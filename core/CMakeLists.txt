@@ -3,6 +3,20 @@
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # Only PCL components whose libraries do not link VTK (Debian's pcl_io does; see io.cpp).
 find_package(PCL 1.13 REQUIRED COMPONENTS common filters features sample_consensus segmentation search kdtree)
+# PCL's header-only "2d" component has VTK as an optional dependency, and "features" depends on
+# it: pcl_features' interface then lists 38 VTK targets although libpcl_features.so links none.
+# Core must not link VTK or Qt, so take them out of the PCL targets it uses.
+foreach(pcl_target pcl_common pcl_filters pcl_features pcl_sample_consensus pcl_segmentation pcl_search pcl_kdtree
+                   pcl_2d pcl_octree pcl_ml)
+  if(NOT TARGET ${pcl_target})
+    continue()
+  endif()
+  get_target_property(pcl_libs ${pcl_target} INTERFACE_LINK_LIBRARIES)
+  if(pcl_libs)
+    list(FILTER pcl_libs EXCLUDE REGEX "(^VTK::|libvtk|^Qt5::|libQt5)")
+    set_target_properties(${pcl_target} PROPERTIES INTERFACE_LINK_LIBRARIES "${pcl_libs}")
+  endif()
+endforeach()
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(liblzf REQUIRED)
 find_package(embree 3 REQUIRED)
@@ -42,6 +56,7 @@ target_link_libraries(furnigraph_core
           ${OpenCV_LIBS} liblzf::liblzf embree assimp::assimp nlohmann_json::nlohmann_json)
 # Never ${PCL_LIBRARIES}: PCL's config appends every VTK target to it.
 target_include_directories(furnigraph_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+target_link_options(furnigraph_core PRIVATE -Wl,--as-needed)
 furnigraph_warnings(furnigraph_core)
 
 # Installation: library, headers and an exported CMake package (find_package(FurniGraph)).

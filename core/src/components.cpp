@@ -682,6 +682,33 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     }
     std::vector<int> comp_of_group(static_cast<std::size_t>(groups), -1);
     std::vector<int> mark(ncell, -1);  // per cell: -1 free; used by the connectivity splits
+    // Numbers the 8-connected pieces of `cells` (each marked -2 beforehand): mark[c] = its piece.
+    // Returns the number of pieces; the caller resets the cells to -1.
+    auto labelPieces = [&](const std::vector<int>& cells) {
+      int pieces = 0;
+      for (int c0 : cells) {
+        if (mark[std::size_t(c0)] != -2) continue;
+        std::vector<int> stack{c0};
+        mark[std::size_t(c0)] = pieces;
+        while (!stack.empty()) {
+          const int c = stack.back();
+          stack.pop_back();
+          const int u = c % g.w, v = c / g.w;
+          for (int dv = -1; dv <= 1; ++dv)
+            for (int du = -1; du <= 1; ++du) {
+              const int uu = u + du, vv = v + dv;
+              if (uu < 0 || vv < 0 || uu >= g.w || vv >= g.h) continue;
+              const int nc = vv * g.w + uu;
+              if (mark[std::size_t(nc)] == -2) {
+                mark[std::size_t(nc)] = pieces;
+                stack.push_back(nc);
+              }
+            }
+        }
+        ++pieces;
+      }
+      return pieces;
+    };
     std::vector<std::vector<int>> group_points(static_cast<std::size_t>(groups));
     for (std::size_t k = 0; k < rest.size(); ++k) {
       const int gi = group_of_cell[std::size_t(cell_of[k])];
@@ -736,28 +763,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
             cells.push_back(c);
           }
         }
-        int ncomp = 0;
-        for (int c0 : cells) {
-          if (mark[std::size_t(c0)] != -2) continue;
-          std::vector<int> stack{c0};
-          mark[std::size_t(c0)] = ncomp;
-          while (!stack.empty()) {
-            const int c = stack.back();
-            stack.pop_back();
-            const int u = c % g.w, v = c / g.w;
-            for (int dv = -1; dv <= 1; ++dv)
-              for (int du = -1; du <= 1; ++du) {
-                const int uu = u + du, vv = v + dv;
-                if (uu < 0 || vv < 0 || uu >= g.w || vv >= g.h) continue;
-                const int nc = vv * g.w + uu;
-                if (mark[std::size_t(nc)] == -2) {
-                  mark[std::size_t(nc)] = ncomp;
-                  stack.push_back(nc);
-                }
-              }
-          }
-          ++ncomp;
-        }
+        const int ncomp = labelPieces(cells);
         if (ncomp > 1) {
           std::vector<std::vector<int>> parts(static_cast<std::size_t>(ncomp));
           for (int i : group_points[gi]) parts[std::size_t(mark[std::size_t(vcell[std::size_t(i)])])].push_back(i);
@@ -810,28 +816,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
                 uniq.push_back(cells[k]);
               }
             }
-            int pieces = 0;
-            for (int c0 : uniq) {
-              if (mark[std::size_t(c0)] != -2) continue;
-              std::vector<int> stack{c0};
-              mark[std::size_t(c0)] = pieces;
-              while (!stack.empty()) {
-                const int c = stack.back();
-                stack.pop_back();
-                const int u = c % g.w, v = c / g.w;
-                for (int dv = -1; dv <= 1; ++dv)
-                  for (int du = -1; du <= 1; ++du) {
-                    const int uu = u + du, vv = v + dv;
-                    if (uu < 0 || vv < 0 || uu >= g.w || vv >= g.h) continue;
-                    const int nc = vv * g.w + uu;
-                    if (mark[std::size_t(nc)] == -2) {
-                      mark[std::size_t(nc)] = pieces;
-                      stack.push_back(nc);
-                    }
-                  }
-              }
-              ++pieces;
-            }
+            const int pieces = labelPieces(uniq);
             legs.resize(std::size_t(pieces));
             for (std::size_t k = 0; k < below.size(); ++k) legs[std::size_t(mark[std::size_t(cells[k])])].push_back(below[k]);
             for (int c : uniq) mark[std::size_t(c)] = -1;

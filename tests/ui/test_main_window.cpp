@@ -22,7 +22,7 @@ class MainWindowTest : public QObject {
     QSignalSpy ok(&w, &MainWindow::cloudLoaded);
     QSignalSpy bad(&w, &MainWindow::loadFailed);
     w.openCloud(path);
-    for (int i = 0; i < 600 && ok.isEmpty() && bad.isEmpty(); ++i) QTest::qWait(50);
+    for (int i = 0; i < 3000 && ok.isEmpty() && bad.isEmpty(); ++i) QTest::qWait(50);
     return !ok.isEmpty();
   }
 
@@ -74,7 +74,7 @@ class MainWindowTest : public QObject {
     }
     QSignalSpy ok(&w, &MainWindow::cloudLoaded);
     w.openViews(views);
-    QVERIFY(ok.wait(60000));
+    QVERIFY(ok.wait(300000));  // returns at the signal; the sanitizer build needs minutes for eight views
     QCOMPARE(w.view()->shownPoints(), finite);
     QVERIFY(w.statusText().contains(QStringLiteral("8 views")));
     QVERIFY(fg::checkLevel(w.cloud()).level);
