@@ -13,7 +13,7 @@ foreach(pcl_target pcl_common pcl_filters pcl_features pcl_sample_consensus pcl_
   endif()
   get_target_property(pcl_libs ${pcl_target} INTERFACE_LINK_LIBRARIES)
   if(pcl_libs)
-    list(FILTER pcl_libs EXCLUDE REGEX "(^VTK::|libvtk|^Qt5::|libQt5)")
+    list(FILTER pcl_libs EXCLUDE REGEX "(^VTK[:][:]|libvtk|^Qt5[:][:]|libQt5)")
     set_target_properties(${pcl_target} PROPERTIES INTERFACE_LINK_LIBRARIES "${pcl_libs}")
   endif()
 endforeach()
