@@ -208,7 +208,7 @@ void MainWindow::finishJob() {
   cloud_ = std::move(r.cloud);
   file_ = r.path;
   level_ = r.level;
-  note_ = r.note.isEmpty() ? QString() : r.note;
+  note_ = r.note;
   sensor_ = r.sensor;
   view_->setSensorPose(sensor_);
   view_->setCloud(cloud_);

@@ -541,13 +541,11 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     fillImage(r.vertical_image, g);
     const std::size_t ncell = r.vertical_image.counts.size();
     std::vector<float> zlo(ncell, 1e30f), zhi(ncell, -1e30f);
-    std::vector<int> cell_of(rest.size());
     thread_local std::vector<int> vcell;  // the vertical grid's cell of every point of `rest`
     vcell.resize(cloud.size());
     for (std::size_t k = 0; k < rest.size(); ++k) {
       const Eigen::Vector3f& q = cloud.points[std::size_t(rest[k])];
       const int c = g.cellOf(q);
-      cell_of[k] = c;
       vcell[std::size_t(rest[k])] = c;
       auto& cnt = r.vertical_image.counts[std::size_t(c)];
       if (cnt < 65535) ++cnt;
@@ -711,7 +709,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     };
     std::vector<std::vector<int>> group_points(static_cast<std::size_t>(groups));
     for (std::size_t k = 0; k < rest.size(); ++k) {
-      const int gi = group_of_cell[std::size_t(cell_of[k])];
+      const int gi = group_of_cell[std::size_t(vcell[std::size_t(rest[k])])];
       if (gi >= 0) group_points[std::size_t(gi)].push_back(rest[k]);
     }
     // A structure is split where its height profile has a gap (a chair's back legs below its

@@ -1,36 +1,33 @@
 // The furniture graph (thesis §5.2.1-5.2.2, §5.3.2-5.3.3).
 #include "furnigraph/graph.h"
 
+#include "voxel.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <unordered_map>
 
 namespace fg {
+
+using detail::voxelKey;
 namespace {
 
 constexpr float kDeg = float(M_PI / 180.0);
-
-/// Voxel key of a point at resolution `cell`.
-std::int64_t voxelKey(const Eigen::Vector3f& p, float inv) {
-  const auto x = std::int64_t(std::floor(p.x() * inv)), y = std::int64_t(std::floor(p.y() * inv)),
-             z = std::int64_t(std::floor(p.z() * inv));
-  return (x & 0x1FFFFF) | ((y & 0x1FFFFF) << 21) | ((z & 0x1FFFFF) << 42);
-}
 
 /// True when some point of `a` is within `d` of some point of `b` (voxel hash of b, 27 neighbours).
 bool within(const Cloud& cloud, const std::vector<int>& a, const std::vector<int>& b, float d) {
   const float inv = 1.0f / d;
   std::unordered_map<std::int64_t, std::vector<int>> grid;
   grid.reserve(b.size() / 4 + 1);
-  for (int i : b) grid[voxelKey(cloud.points[std::size_t(i)], inv)].push_back(i);
+  for (int i : b) grid[voxelKey(cloud.points[std::size_t(i)], inv, 0, 0, 0)].push_back(i);
   const float d2 = d * d;
   for (int i : a) {
     const Eigen::Vector3f& p = cloud.points[std::size_t(i)];
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          const auto it = grid.find(voxelKey(p + d * Eigen::Vector3f(float(dx), float(dy), float(dz)), inv));
+          const auto it = grid.find(voxelKey(p, inv, dx, dy, dz));
           if (it == grid.end()) continue;
           for (int j : it->second)
             if ((cloud.points[std::size_t(j)] - p).squaredNorm() <= d2) return true;
@@ -104,9 +101,8 @@ std::vector<float> areaWeights(const FurnitureGraph& g, const std::vector<int>& 
 }
 
 void updateSubgraphs(FurnitureGraph& g) {
-  std::vector<int> all;
+  std::vector<int> all;  // in node order: g.weights[k] is nodes[k]'s weight
   for (const Node& n : g.nodes) all.push_back(n.id);
-  std::sort(all.begin(), all.end());
   g.weights = areaWeights(g, all);
   g.subgraphs.clear();
   Eigen::Vector2f front = g.front.norm() > 1e-6f ? g.front.normalized() : Eigen::Vector2f(0, -1);

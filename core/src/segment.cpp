@@ -10,8 +10,11 @@
 
 #include "furnigraph/components.h"
 #include "furnigraph/error.h"
+#include "voxel.h"
 
 namespace fg {
+
+using detail::voxelKey;
 
 std::vector<ParamSpec> SegmentParams::describe() {
   ParamTable<SegmentParams> t;
@@ -111,11 +114,7 @@ SegmentResult segmentObject(const Cloud& world, const Eigen::Vector3f& focus, co
   } else {
     // Clusters: connected voxels of cluster_tolerance (26-neighbourhood).
     const float inv = 1.0f / p.cluster_tolerance;
-    auto key = [&](const Eigen::Vector3f& q, int dx, int dy, int dz) {
-      const auto x = std::int64_t(std::floor(q.x() * inv)) + dx, y = std::int64_t(std::floor(q.y() * inv)) + dy,
-                 z = std::int64_t(std::floor(q.z() * inv)) + dz;
-      return (x & 0x1FFFFF) | ((y & 0x1FFFFF) << 21) | ((z & 0x1FFFFF) << 42);
-    };
+    auto key = [&](const Eigen::Vector3f& q, int dx, int dy, int dz) { return voxelKey(q, inv, dx, dy, dz); };
     std::unordered_map<std::int64_t, int> voxel;  // voxel -> index into `cells`
     std::vector<std::int64_t> cells;
     std::vector<int> cell_of(rest.size());

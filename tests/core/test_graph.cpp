@@ -76,6 +76,20 @@ TEST(Graph, ReproducesTable53DiningTableWithOneCollapsedSubgraph) {
   for (int k = 1; k <= 4; ++k) EXPECT_NEAR(100 * g.subgraphs[0].weights[std::size_t(k)], 7.92f, 0.05f);
 }
 
+TEST(Graph, WholeGraphWeightsFollowTheNodesWhateverTheirIds) {
+  // Ids need not equal positions (edited or hand-written files): weights[k] belongs to nodes[k].
+  FurnitureGraph g;
+  g.nodes = {makeNode(7, ComponentType::Leg, 1.0f, {1, 0, 0}, "leg"),
+             makeNode(2, ComponentType::Horizontal, 3.0f, {0, 0, 1}, "top")};
+  g.nodes[1].main = true;
+  updateSubgraphs(g);
+  ASSERT_EQ(g.weights.size(), 2u);
+  EXPECT_FLOAT_EQ(g.weights[0], 0.25f);
+  EXPECT_FLOAT_EQ(g.weights[1], 0.75f);
+  const auto back = parseModel(modelToJson(FurnitureModelFile{"m", "table", "", g, "{}", "t", "d", {}}), "m.fgm.json");
+  EXPECT_FLOAT_EQ(back.graph.weights[1], 0.75f);
+}
+
 TEST(Graph, FeatureWeightsAreTable51AsPrinted) {
   const auto w = defaultFeatureWeights();
   EXPECT_FLOAT_EQ(w[0].height + w[0].height_std + w[0].area, 1.05f);

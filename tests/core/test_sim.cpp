@@ -143,6 +143,26 @@ TEST(Sensor, NoiseDropsReturnsAtDepthEdgesAndGrazingAngles) {
         }
     }
   EXPECT_GT(missing_near_chair, 300u);
+
+  // Grazing incidence: a floor seen from 0.3 m up; beyond 82 degrees (about 2.1 m away) most
+  // returns are missing (they go from 75 degrees to none at 88), while the noise-free render has them.
+  WorldObject floor;
+  floor.id = 1;
+  floor.mesh = makeBox(V(-20, -20, -0.1f), V(20, 20, 0));
+  Renderer fr({floor});
+  const V eye(0, 0, 0.3f);
+  const Eigen::Isometry3f low = lookAt(eye, V(0, 3.0f, 0));
+  const RenderResult fc = fr.render(low, low, noiseFree(), 5), fn = fr.render(low, low, SensorParams{}, 5);
+  std::size_t grazing_clean = 0, grazing_kept = 0;
+  for (std::size_t i = 0; i < fc.cloud.size(); ++i) {
+    if (!fc.cloud.points[i].allFinite()) continue;
+    const V w = low * fc.cloud.points[i];
+    if (std::atan2((w - eye).head<2>().norm(), 0.3f) < 82.0f * float(M_PI) / 180.0f) continue;
+    ++grazing_clean;
+    grazing_kept += fn.cloud.points[i].allFinite();
+  }
+  ASSERT_GT(grazing_clean, 5000u);
+  EXPECT_LT(double(grazing_kept) / double(grazing_clean), 0.6);
 }
 
 TEST(Sensor, IdImageAgreesWithTheGeometry) {
