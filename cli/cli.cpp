@@ -27,6 +27,7 @@ int run(int argc, char** argv) {
     addLevelCommand(app, g);
     addExtractCommand(app, g);
     addModelCommand(app, g);
+    addAuthorCommands(app, g);
     addSimulateCommand(app, g);
   } catch (const std::exception& e) {
     return fail(std::string("internal error: ") + e.what(), kInternal);

@@ -31,6 +31,8 @@ struct BuildArgs {
   GraphParams graph;
 };
 
+}  // namespace
+
 void printModel(const FurnitureModelFile& m) {
   const FurnitureGraph& g = m.graph;
   std::printf("model       %s (%s)\n", m.name.c_str(), m.cls.c_str());
@@ -65,6 +67,8 @@ void printModel(const FurnitureModelFile& m) {
   }
 }
 
+namespace {
+
 void runShow(const ShowArgs& a, const GlobalOptions& g) {
   const FurnitureModelFile m = readModel(a.file);
   if (a.json) {
@@ -74,34 +78,12 @@ void runShow(const ShowArgs& a, const GlobalOptions& g) {
   if (!g.quiet) printModel(m);
 }
 
-std::string isoNow() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
-nlohmann::json paramsJson(const std::vector<ParamSpec>& specs, const void* params) {
-  nlohmann::json j = nlohmann::json::object();
-  for (const ParamSpec& s : specs) {
-    const double v = s.get(params);
-    if (s.kind == ParamSpec::Kind::Choice) j[s.name] = s.choices[std::size_t(v)];
-    else if (s.kind == ParamSpec::Kind::Bool) j[s.name] = v != 0;
-    else j[s.name] = v;
-  }
-  return j;
-}
-
 void runBuild(const BuildArgs& a, const GlobalOptions& g) {
   if (a.front.size() != 2 || std::hypot(a.front[0], a.front[1]) < 1e-6f)
     throw InputError("--front", "expected two numbers x,y of a non-zero direction");
-  const std::string stem = fs::path(a.out).filename().string();
-  if (stem.size() < 9 || stem.substr(stem.size() - 9) != ".fgm.json")
-    throw InputError(a.out, "a model file's name ends in .fgm.json");
   const std::string cloud_name = a.name + ".pcd";
   const fs::path cloud_path = fs::path(a.out).parent_path() / cloud_name;
-  if (!a.force && fs::exists(a.out)) throw InputError(a.out, "already exists (use --force to replace it)");
-  if (!a.force && fs::exists(cloud_path)) throw InputError(cloud_path.string(), "already exists (use --force to replace it)");
+  checkModelOutput(a.out, a.name, a.force);
   Cloud cloud = a.input.load(a.cloud);
   auto progress = makeProgress(g);
   const LevelResult lr = levelCloud(cloud, a.level, a.cloud, progress.get());
@@ -126,17 +108,7 @@ void runBuild(const BuildArgs& a, const GlobalOptions& g) {
   src.file = fs::absolute(a.cloud).string();
   src.transform = lr.transform;
   m.sources.push_back(src);
-  SaveOptions so;
-  so.overwrite = a.force;
-  so.pcd_encoding = PcdEncoding::BinaryCompressed;
-  savePcd(finite, cloud_path.string(), so);
-  try {
-    writeModel(m, a.out, a.force);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(cloud_path, ec);  // no partial output: the cloud goes with its model
-    throw;
-  }
+  writeModelAndCloud(m, finite, a.out, a.force);
   if (!g.quiet) {
     std::printf("%s: %s\n", a.cloud.c_str(), lr.summary.c_str());
     std::printf("wrote %s and %s\n\n", a.out.c_str(), cloud_path.string().c_str());

@@ -3,12 +3,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
+#include <filesystem>
 #include <iostream>
 #include <mutex>
 
 #include <unistd.h>
 
 #include "furnigraph/error.h"
+#include "furnigraph/model.h"
 
 namespace fg::cli {
 
@@ -142,6 +145,52 @@ nlohmann::json toJson(const Eigen::Isometry3f& m) {
     rows.push_back(row);
   }
   return rows;
+}
+
+nlohmann::json paramsJson(const std::vector<ParamSpec>& specs, const void* params) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const ParamSpec& s : specs) {
+    const double v = s.get(params);
+    if (s.kind == ParamSpec::Kind::Choice) j[s.name] = s.choices[std::size_t(v)];
+    else if (s.kind == ParamSpec::Kind::Bool) j[s.name] = v != 0;
+    else j[s.name] = v;
+  }
+  return j;
+}
+
+std::string isoNow() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+void checkModelOutput(const std::string& out, const std::string& name, bool force) {
+  namespace fs = std::filesystem;
+  const std::string file = fs::path(out).filename().string();
+  if (file.size() < 9 || file.substr(file.size() - 9) != ".fgm.json")
+    throw InputError(out, "a model file's name ends in .fgm.json");
+  if (name.empty() || name.find('/') != std::string::npos) throw InputError("--name", "expected a plain name");
+  const fs::path cloud_path = fs::path(out).parent_path() / (name + ".pcd");
+  std::error_code ec;
+  if (!force && fs::exists(out, ec)) throw InputError(out, "already exists (use --force to replace it)");
+  if (!force && fs::exists(cloud_path, ec)) throw InputError(cloud_path.string(), "already exists (use --force to replace it)");
+}
+
+void writeModelAndCloud(const FurnitureModelFile& m, const Cloud& cloud, const std::string& out, bool force) {
+  namespace fs = std::filesystem;
+  const fs::path cloud_path = fs::path(out).parent_path() / m.cloud;
+  SaveOptions so;
+  so.overwrite = force;
+  so.pcd_encoding = PcdEncoding::BinaryCompressed;
+  savePcd(cloud, cloud_path.string(), so);
+  try {
+    writeModel(m, out, force);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(cloud_path, ec);  // no partial output: the cloud goes with its model
+    throw;
+  }
 }
 
 }  // namespace fg::cli

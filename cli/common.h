@@ -13,7 +13,13 @@
 #include "furnigraph/params.h"
 #include "furnigraph/progress.h"
 
+namespace fg {
+struct FurnitureModelFile;
+}
+
 namespace fg::cli {
+
+using fg::FurnitureModelFile;
 
 struct GlobalOptions {
   bool quiet = false;
@@ -41,7 +47,21 @@ void writeJson(const nlohmann::json& doc, const std::string& path, bool overwrit
 nlohmann::json toJson(const Eigen::Vector3f& v);
 nlohmann::json toJson(const Eigen::Isometry3f& m);  ///< 4x4 row-major
 
+/// The values of a Params struct as a JSON object keyed by the parameters' names.
+nlohmann::json paramsJson(const std::vector<ParamSpec>& specs, const void* params);
+/// The current UTC time, ISO 8601.
+std::string isoNow();
+
+/// Refuses (InputError) a model path not ending in .fgm.json, or an existing model or NAME.pcd beside it without `force`.
+void checkModelOutput(const std::string& out, const std::string& name, bool force);
+/// Writes `cloud` as NAME.pcd beside `out`, then the model; removes the cloud again if the model cannot be written.
+void writeModelAndCloud(const FurnitureModelFile& m, const Cloud& cloud, const std::string& out, bool force);
+
+/// Prints a model readably (model show, model build, author).
+void printModel(const FurnitureModelFile& m);
+
 // Commands.
+void addAuthorCommands(CLI::App& app, const GlobalOptions& g);  ///< register, author
 void addInfoCommand(CLI::App& app, const GlobalOptions& g);
 void addLevelCommand(CLI::App& app, const GlobalOptions& g);
 void addSimulateCommand(CLI::App& app, const GlobalOptions& g);

@@ -2,11 +2,12 @@
 # It must never link Qt or VTK: a robot's own detector links FurniGraph::core alone.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # Only PCL components whose libraries do not link VTK (Debian's pcl_io does; see io.cpp).
-find_package(PCL 1.13 REQUIRED COMPONENTS common filters features sample_consensus segmentation search kdtree)
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters features sample_consensus segmentation search kdtree registration)
 # PCL's header-only "2d" component has VTK as an optional dependency, and "features" depends on
 # it: pcl_features' interface then lists 38 VTK targets although libpcl_features.so links none.
 # Core must not link VTK or Qt, so take them out of the PCL targets it uses.
 foreach(pcl_target pcl_common pcl_filters pcl_features pcl_sample_consensus pcl_segmentation pcl_search pcl_kdtree
+                   pcl_registration
                    pcl_2d pcl_octree pcl_ml)
   if(NOT TARGET ${pcl_target})
     continue()
@@ -37,12 +38,17 @@ add_library(furnigraph_core SHARED
   src/graph.cpp
   src/model.cpp
   src/segment.cpp
+  src/register.cpp
+  src/author.cpp
   src/sim/mesh.cpp
   src/sim/furniture.cpp
   src/sim/sensor.cpp
   src/sim/generate.cpp
 )
 add_library(FurniGraph::core ALIAS furnigraph_core)
+# GCC 12 reports false -Warray-bounds / -Wuse-after-free inside Eigen (umeyama, LM) as PCL's ICP
+# templates are instantiated in register.cpp.
+set_source_files_properties(src/register.cpp PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds;-Wno-use-after-free")
 set_target_properties(furnigraph_core PROPERTIES OUTPUT_NAME furnigraph_core EXPORT_NAME core
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_include_directories(furnigraph_core PUBLIC
@@ -52,7 +58,7 @@ target_include_directories(furnigraph_core PUBLIC
 # Public headers use Eigen only; PCL and OpenCV stay inside the .cpp files.
 target_link_libraries(furnigraph_core
   PUBLIC Eigen3::Eigen
-  PRIVATE pcl_common pcl_filters pcl_features pcl_sample_consensus pcl_segmentation pcl_search pcl_kdtree
+  PRIVATE pcl_common pcl_filters pcl_features pcl_sample_consensus pcl_segmentation pcl_search pcl_kdtree pcl_registration
           ${OpenCV_LIBS} liblzf::liblzf embree assimp::assimp nlohmann_json::nlohmann_json)
 # Never ${PCL_LIBRARIES}: PCL's config appends every VTK target to it.
 target_include_directories(furnigraph_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})

@@ -354,6 +354,76 @@ class Simulate(unittest.TestCase):
         self.assertEqual(os.listdir(self.tmp), [])
 
 
+class Author(unittest.TestCase):
+    """author and register on simulated views (the contract's own case: a chair, seed 3)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="fg_author_")
+        cls.sim = os.path.join(cls.tmp, "sim")
+        rc, _, err = run("simulate", "views", "--furniture", "chair", "--seed", "3", "--pose-error", "0.02",
+                         "--pose-error-deg", "1.5", "--out", cls.sim)
+        assert rc == 0, err
+        cls.views = sorted(os.path.join(cls.sim, f) for f in os.listdir(cls.sim) if f.endswith(".pcd"))
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def test_author_writes_a_valid_model_with_report_and_refuses_to_overwrite(self):
+        d = os.path.join(self.tmp, "models")
+        os.makedirs(d)
+        out, rep = os.path.join(d, "chair_c.fgm.json"), os.path.join(self.tmp, "report.json")
+        rc, text, err = run("author", "--name", "chair_c", "--class", "chair", "--out", out, "--report", rep, *self.views)
+        self.assertEqual(rc, 0, err)
+        self.assertIn("8 of 8 views registered", text)
+        m = load_json(out)
+        import jsonschema
+        jsonschema.validate(m, load_json(os.path.join(DATA, "..", "..", "resources", "schema", "fgm-1.schema.json")))
+        self.assertEqual(m["class"], "chair")
+        self.assertTrue(os.path.exists(os.path.join(d, "chair_c.pcd")))
+        types = sorted(n["type"] for n in m["nodes"])
+        self.assertEqual(types.count("horizontal"), 1, types)
+        self.assertGreaterEqual(types.count("vertical"), 1, types)
+        self.assertGreaterEqual(types.count("leg"), 3, types)
+        self.assertEqual(len(m["provenance"]["sources"]), 8)
+        self.assertEqual(m["provenance"]["sources"][0]["registration"]["verdict"], "accepted")
+        self.assertAlmostEqual(m["front"][1], -1.0, delta=0.1)  # facing the first view (in front of the chair)
+        r = load_json(rep)
+        self.assertEqual(len(r["views"]), 8)
+        self.assertTrue(all(v["registration"]["verdict"] == "accepted" for v in r["views"]))
+        self.assertTrue(any(u["measured"] for u in r["uncertainty"]))
+        before = slurp(out)
+        rc, _, err = run("author", "--name", "chair_c", "--class", "chair", "--out", out, *self.views)
+        self.assertEqual(rc, 2)
+        self.assertIn("--force", err)
+        self.assertEqual(slurp(out), before)
+
+    def test_register_writes_the_merged_cloud(self):
+        out = os.path.join(self.tmp, "merged.pcd")
+        rc, text, err = run("register", "--out", out, *self.views[:4])
+        self.assertEqual(rc, 0, err)
+        rc, text, err = run("info", out, "--json", "-")
+        self.assertGreater(json.loads(text)["points"], 10000)
+
+    def test_bad_views_and_arguments_exit_2_and_leave_nothing(self):
+        d = os.path.join(self.tmp, "bad")
+        os.makedirs(d)
+        for name in ("empty.pcd", "truncated.pcd"):
+            f = os.path.join(d, name)
+            spit(f, BAD[name])
+            out = os.path.join(d, "x.fgm.json")
+            rc, _, err = run("author", "--name", "x", "--class", "chair", "--out", out, self.views[0], f)
+            Cli.assertBadInput(self, rc, err, name)
+            rc, _, err = run("register", "--out", os.path.join(d, "m.pcd"), f, self.views[0])
+            Cli.assertBadInput(self, rc, err, name)
+        for args in (["--out", os.path.join(d, "x.json")], ["--out", os.path.join(d, "x.fgm.json"), "--roi", "1,1,1,0,0,0"]):
+            rc, _, err = run("author", "--name", "x", "--class", "chair", *args, self.views[0])
+            self.assertEqual(rc, 2, args)
+            self.assertEqual(len(err.strip().splitlines()), 1, err)
+        self.assertEqual(sorted(os.listdir(d)), ["empty.pcd", "truncated.pcd"])
+
+
 if __name__ == "__main__":
     CLI, DATA = sys.argv[1], sys.argv[2]
     unittest.main(argv=[sys.argv[0], "-v"])

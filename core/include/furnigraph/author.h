@@ -1,0 +1,84 @@
+// The authoring pipeline (thesis §3.4, §5.2–5.3; docs/AUTHORING.md): partial views of one piece of
+// furniture -> levelled -> object segmented -> registered (ICP) -> merged -> components -> graph
+// with its front, weights and uncertainties. The CLI's `author` and the GUI's workbench run this.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "furnigraph/components.h"
+#include "furnigraph/graph.h"
+#include "furnigraph/level.h"
+#include "furnigraph/register.h"
+#include "furnigraph/segment.h"
+
+namespace fg {
+
+struct AuthorParams {
+  LevelParams level = [] {
+    LevelParams p;
+    p.mode = LevelMode::Force;  // every view's floor is refitted: it fixes z, roll and pitch exactly
+    return p;
+  }();
+  SegmentParams segment;
+  RegistrationParams registration;
+  ExtractionParams extraction;
+  GraphParams graph;
+  float min_eps_share = 0.25f;        ///< a measured ε is at least this share of the default (one view is one sample)
+  float full_view_area_share = 0.85f; ///< a view sees a component fully when it has this share of its area
+  std::optional<Eigen::Vector2f> front;  ///< xy direction the front faces; default: towards the first view
+
+  static std::vector<ParamSpec> describe();  ///< the pipeline's own fields (min-eps-share, ...)
+};
+
+/// What happened to one view before registration.
+struct AuthorView {
+  std::string name;
+  Eigen::Isometry3f given_pose = Eigen::Isometry3f::Identity();  ///< the file's VIEWPOINT
+  LevelResult level;
+  bool has_object = false;
+  SegmentResult segment;
+  std::string problem;   ///< why the view has no object ("" if it has one)
+  Eigen::Isometry3f final_pose = Eigen::Isometry3f::Identity();  ///< sensor frame -> model frame, after ICP
+};
+
+/// How a node's uncertainty was found (§5.3.2).
+struct NodeUncertainty {
+  int node = 0;
+  int full_views = 0;   ///< views in which the component was fully visible
+  bool measured = false;///< false: the defaults
+};
+
+struct AuthorResult {
+  std::vector<AuthorView> views;     ///< in input order
+  Eigen::Vector3f focus = Eigen::Vector3f::Zero();
+  RegistrationResult registration;   ///< its `merged` is the model's cloud
+  ExtractionResult extraction;       ///< on the merged cloud
+  FurnitureGraph graph;
+  std::vector<NodeUncertainty> uncertainty;
+  double level_ms = 0, segment_ms = 0, register_ms = 0, extract_ms = 0, graph_ms = 0, total_ms = 0;
+};
+
+/// Runs the pipeline on `views` (the clouds as loaded: sensor frame and VIEWPOINT; they are
+/// levelled in place). `roi` (world frame) selects the object instead of the views' focus.
+/// Throws InputError (naming the view) when a view cannot be levelled, when no view has an object or
+/// none registers, and when the merged cloud has no horizontal plane; CancelledError on cancel.
+AuthorResult authorModel(std::vector<Cloud>& views, const std::vector<std::string>& names, const AuthorParams& params = {},
+                         const Eigen::AlignedBox3f* roi = nullptr, Progress* progress = nullptr);
+
+/// The first half of authorModel: levelled, segmented, registered and merged (`registration.merged`);
+/// no components, no graph.
+AuthorResult registerViewsOf(std::vector<Cloud>& views, const std::vector<std::string>& names,
+                             const AuthorParams& params = {}, const Eigen::AlignedBox3f* roi = nullptr,
+                             Progress* progress = nullptr);
+
+/// ε per node and feature (§5.3.2; METHOD.md): the largest difference between the feature measured in a
+/// single view where the component is fully visible and the merged model's; the defaults otherwise.
+/// `per_view` holds each view's components (in the model frame).
+std::vector<NodeUncertainty> measureUncertainty(FurnitureGraph& graph, const std::vector<std::vector<Component>>& per_view,
+                                                const AuthorParams& params);
+
+}  // namespace fg

@@ -1,0 +1,535 @@
+// Registration of partial views with PCL ICP (thesis §3.4; METHOD.md "Frames"; docs/AUTHORING.md).
+//
+// Every view arrives levelled: its floor was fitted and put at z = 0, which fixes z, roll and pitch
+// absolutely. ICP then refines what the floor cannot see (x, y, yaw) and whatever is left of the
+// rest, on voxel copies of the object plus the floor around it. Views are taken greedily (the one
+// whose sensor is nearest to a registered one next) against the model built so far; then every
+// view is registered once more against all the others, and judged: a view that does not converge,
+// moves further than a pose error can explain, or whose object does not overlap the others (a view
+// of the wrong object) is rejected and the rest goes on.
+#include "furnigraph/register.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+#include <pcl/common/io.h>
+#include <pcl/features/normal_3d_omp.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/registration/correspondence_rejection_surface_normal.h>
+#include <pcl/registration/gicp.h>
+#include <pcl/registration/icp.h>
+#include <pcl/registration/transformation_estimation_point_to_plane.h>
+#include <pcl/registration/warp_point_rigid_3d.h>
+
+#include "furnigraph/error.h"
+#include "voxel.h"
+
+namespace fg {
+
+std::vector<ParamSpec> RegistrationParams::describe() {
+  ParamTable<RegistrationParams> t;
+  t.choice("icp", &RegistrationParams::method, {"point-to-plane", "gicp", "point-to-point"}, "ICP variant (PCL)")
+      .real("icp-voxel", &RegistrationParams::voxel, "m", 0.002, 0.2, "leaf of the voxel copies ICP runs on")
+      .real("icp-floor-voxel", &RegistrationParams::floor_voxel, "m", 0.002, 1, "leaf of the floor points in ICP")
+      .integer("icp-max-points", &RegistrationParams::max_points, "", 0, 10000000,
+               "a view's object copy is made coarser until it has at most this many points (0: no limit)")
+      .real("normal-radius", &RegistrationParams::normal_radius, "m", 0.005, 0.5, "neighbourhood of the normals")
+      .real("floor-margin", &RegistrationParams::floor_margin, "m", 0, 5,
+            "floor points this close (xy) to the object join it in ICP")
+      .real("icp-floor", &RegistrationParams::floor_height, "m", 0, 0.5, "points below are floor")
+      .real("coarse-distance", &RegistrationParams::coarse_distance, "m", 0.005, 1,
+            "correspondence distance, first ICP stage")
+      .real("max-normal-angle", &RegistrationParams::max_normal_angle_deg, "deg", 1, 180,
+            "point-to-plane: matched points' normals (facing their sensors) differ by less")
+      .boolean("full-dof", &RegistrationParams::full_dof,
+               "point-to-plane in 6 degrees of freedom (default: x, y, yaw; the levelled floor fixes the rest)")
+      .real("fine-distance", &RegistrationParams::fine_distance, "m", 0.002, 1, "correspondence distance, second stage")
+      .integer("icp-iterations", &RegistrationParams::max_iterations, "", 1, 1000, "ICP iterations per stage")
+      .real("inlier-distance", &RegistrationParams::inlier_distance, "m", 0.001, 0.5,
+            "an object point this close to another view overlaps it")
+      .real("min-fitness", &RegistrationParams::min_fitness, "", 0, 1,
+            "share of a view's object points that must overlap the other views")
+      .real("min-fitness-sequential", &RegistrationParams::min_fitness_sequential, "", 0, 1,
+            "the same during the first pass, while the model grows")
+      .real("max-rmse", &RegistrationParams::max_rmse, "m", 0.0005, 1, "inlier RMSE above this rejects a view")
+      .real("max-correction", &RegistrationParams::max_translation, "m", 0.001, 10,
+            "a larger translation correction means ICP diverged")
+      .real("max-correction-deg", &RegistrationParams::max_rotation_deg, "deg", 0.01, 180,
+            "a larger rotation correction means ICP diverged")
+      .integer("global-rounds", &RegistrationParams::global_rounds, "", 0, 10,
+            "passes re-registering every view against all the others")
+      .boolean("remove-gauge", &RegistrationParams::remove_gauge,
+               "take out the views' mean x, y, yaw correction (their pose errors average out)")
+      .real("merge-voxel", &RegistrationParams::merge_voxel, "m", 0, 0.2, "leaf of the merged cloud (0 keeps every point)");
+  return t.specs();
+}
+
+const char* icpMethodName(IcpMethod m) {
+  switch (m) {
+    case IcpMethod::PointToPlane: return "point-to-plane";
+    case IcpMethod::Gicp: return "gicp";
+    case IcpMethod::PointToPoint: return "point-to-point";
+  }
+  return "?";
+}
+
+double rotationAngleDeg(const Eigen::Isometry3f& t) {
+  const double c = std::clamp((double(t.linear().trace()) - 1.0) / 2.0, -1.0, 1.0);
+  return std::acos(c) * 180.0 / M_PI;
+}
+
+namespace {
+
+using PN = pcl::PointNormal;
+using PNCloud = pcl::PointCloud<PN>;
+using XYZCloud = pcl::PointCloud<pcl::PointXYZ>;
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+std::string fmt(double v, int digits) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(digits);
+  os << v;
+  return os.str();
+}
+
+/// PCL ICP classes keep the iteration count protected; this exposes it.
+template <class Base>
+struct Counted : Base {
+  int iterations() const { return this->nr_iterations_; }
+};
+
+/// A view's voxel copy: object points first (object_count of them), then the floor around it.
+struct Prepared {
+  PNCloud::Ptr cloud{new PNCloud};
+  std::size_t object_count = 0;
+};
+
+/// One real point per voxel (the first): voxel centroids would move surfaces at edges and
+/// corners (a voxel across a box's edge holds one face in one view, both in another), by up to a
+/// quarter voxel, and bias ICP by millimetres even on noise-free views.
+XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf) {
+  XYZCloud::Ptr out(new XYZCloud);
+  std::unordered_map<std::int64_t, char> seen;
+  seen.reserve(pts.size() / 4);
+  const float inv = 1.0f / leaf;
+  for (const auto& p : pts)
+    if (seen.try_emplace(detail::voxelKey(p, inv, 0, 0, 0), 1).second) out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  return out;
+}
+
+Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
+  const Cloud& c = *v.cloud;
+  std::vector<Eigen::Vector3f> object, floor;
+  object.reserve(v.object.size());
+  Eigen::AlignedBox2f box;
+  for (int i : v.object) {
+    const Eigen::Vector3f& q = c.points[std::size_t(i)];
+    if (!q.allFinite() || q.z() < p.floor_height) continue;
+    object.push_back(q);
+    box.extend(q.head<2>());
+  }
+  Prepared out;
+  if (object.empty()) return out;
+  box.min().array() -= p.floor_margin;
+  box.max().array() += p.floor_margin;
+  for (const auto& q : c.points)
+    if (q.allFinite() && std::abs(q.z()) < p.floor_height && box.contains(q.head<2>())) floor.push_back(q);
+  XYZCloud::Ptr xyz = voxelized(object, p.voxel);
+  for (float leaf = p.voxel; p.max_points > 0 && xyz->size() > std::size_t(p.max_points);) {
+    leaf *= std::sqrt(float(xyz->size()) / float(p.max_points)) * 1.05f;  // surfaces: points ~ 1 / leaf^2
+    xyz = voxelized(object, leaf);
+  }
+  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne(2);
+  ne.setInputCloud(xyz);
+  ne.setRadiusSearch(p.normal_radius);
+  const Eigen::Vector3f s = v.sensor.translation();
+  ne.setViewPoint(s.x(), s.y(), s.z());
+  pcl::PointCloud<pcl::Normal> normals;
+  ne.compute(normals);
+  out.cloud->reserve(xyz->size());
+  // Horizontal surfaces (a table top) hold only z, roll and pitch, which the floor already fixes,
+  // and they outnumber the edges and legs that hold x, y and yaw: point-to-plane ICP would slide
+  // along them and stop early. Keep them sparse (the floor's leaf), like a normal-space sampling.
+  std::unordered_map<std::int64_t, char> coarse;
+  const float coarse_inv = 1.0f / std::max(p.floor_voxel, p.voxel);
+  for (std::size_t i = 0; i < xyz->size(); ++i) {
+    const auto& n = normals[i];
+    if (!std::isfinite(n.normal_x) || !std::isfinite(n.normal_y) || !std::isfinite(n.normal_z)) continue;
+    if (std::abs(n.normal_z) > 0.9f &&
+        !coarse.try_emplace(detail::voxelKey((*xyz)[i].getVector3fMap(), coarse_inv, 0, 0, 0), 1).second)
+      continue;
+    PN q;
+    q.x = (*xyz)[i].x, q.y = (*xyz)[i].y, q.z = (*xyz)[i].z;
+    q.normal_x = n.normal_x, q.normal_y = n.normal_y, q.normal_z = n.normal_z, q.curvature = n.curvature;
+    out.cloud->push_back(q);
+  }
+  out.object_count = out.cloud->size();
+  // The floor was fitted when the view was levelled: its normal is +z (sparse points, no estimate).
+  for (const auto& f : *voxelized(floor, p.floor_voxel)) {
+    PN q;
+    q.x = f.x, q.y = f.y, q.z = f.z;
+    q.normal_x = 0, q.normal_y = 0, q.normal_z = 1, q.curvature = 0;
+    out.cloud->push_back(q);
+  }
+  return out;
+}
+
+PNCloud::Ptr transformed(const Prepared& v, const Eigen::Isometry3f& t, bool object_only) {
+  PNCloud::Ptr out(new PNCloud);
+  const std::size_t n = object_only ? v.object_count : v.cloud->size();
+  out->resize(n);
+  const Eigen::Matrix3f R = t.linear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const PN& a = (*v.cloud)[i];
+    PN& b = (*out)[i];
+    b.getVector3fMap() = t * a.getVector3fMap();
+    b.getNormalVector3fMap() = R * a.getNormalVector3fMap();
+    b.curvature = a.curvature;
+  }
+  return out;
+}
+
+struct Aligned {
+  Eigen::Isometry3f delta = Eigen::Isometry3f::Identity();  ///< applied on top of the source's correction
+  bool converged = false;
+  int iterations = 0;
+  int state = 0;  ///< pcl::registration::DefaultConvergenceCriteria state of the last stage
+};
+
+template <class Reg, class Cl>
+Aligned runStages(Reg& reg, typename Cl::Ptr src, typename Cl::Ptr tgt, const RegistrationParams& p) {
+  reg.setInputSource(src);
+  reg.setInputTarget(tgt);
+  reg.setMaximumIterations(p.max_iterations);
+  // Stop on the transform's change only: PCL's default also stops when the MSE changes by less
+  // than 1e-5 (relative, the "euclidean fitness epsilon"), too early while ICP slides along planes.
+  reg.setTransformationEpsilon(1e-8);             // translation change^2 [m^2]: 0.1 mm
+  reg.setTransformationRotationEpsilon(1.0 - 1e-7);  // cosine: ~0.026 deg
+  reg.setEuclideanFitnessEpsilon(1e-12);
+  Aligned a;
+  Eigen::Matrix4f guess = Eigen::Matrix4f::Identity();
+  Cl out;
+  for (float dist : {p.coarse_distance, p.fine_distance}) {
+    reg.setMaxCorrespondenceDistance(dist);
+    reg.align(out, guess);
+    a.iterations += reg.iterations();
+    a.converged = reg.hasConverged();
+    if (auto cc = reg.getConvergeCriteria()) a.state = int(cc->getConvergenceState());
+    if (!a.converged) break;
+    guess = reg.getFinalTransformation();
+  }
+  a.delta.matrix() = guess;
+  return a;
+}
+
+Aligned align(PNCloud::Ptr src, PNCloud::Ptr tgt, const RegistrationParams& p) {
+  if (src->empty() || tgt->size() < 3) return {};
+  switch (p.method) {
+    case IcpMethod::PointToPlane: {
+      Counted<pcl::IterativeClosestPointWithNormals<PN, PN>> icp;
+      // Normals face each view's sensor: the two faces of a thin leg or a table top's edges, seen
+      // from opposite sides, must not be matched (it would shift the views by the leg's width).
+      auto normals = std::make_shared<pcl::registration::CorrespondenceRejectorSurfaceNormal>();
+      normals->setThreshold(std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f));
+      icp.addCorrespondenceRejector(normals);
+      if (!p.full_dof) {
+        // Levelled views: only x, y and yaw are left to find (point-to-plane, Levenberg-Marquardt).
+        using Estimation = pcl::registration::TransformationEstimationPointToPlane<PN, PN, float>;
+        auto te = std::make_shared<Estimation>();
+        te->setWarpFunction(std::make_shared<pcl::registration::WarpPointRigid3D<PN, PN, float>>());
+        icp.setTransformationEstimation(te);
+      }
+      return runStages<decltype(icp), PNCloud>(icp, src, tgt, p);
+    }
+    case IcpMethod::Gicp:
+    case IcpMethod::PointToPoint: {
+      XYZCloud::Ptr s(new XYZCloud), t(new XYZCloud);
+      pcl::copyPointCloud(*src, *s);
+      pcl::copyPointCloud(*tgt, *t);
+      if (p.method == IcpMethod::Gicp) {
+        Counted<pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>> gicp;
+        return runStages<decltype(gicp), XYZCloud>(gicp, s, t, p);
+      }
+      Counted<pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>> icp;
+      return runStages<decltype(icp), XYZCloud>(icp, s, t, p);
+    }
+  }
+  return {};
+}
+
+/// Share of `src`'s points within `dist` of `tgt`, and the RMSE of those inliers' distances to
+/// the target's tangent planes (point-to-point distances would measure the sampling, not the fit).
+std::pair<double, double> overlap(const PNCloud& src, PNCloud::Ptr tgt, float dist) {
+  if (src.empty() || tgt->empty()) return {0.0, 0.0};
+  pcl::KdTreeFLANN<PN> tree;
+  tree.setInputCloud(tgt);
+  std::vector<int> idx(1);
+  std::vector<float> d2(1);
+  std::size_t in = 0;
+  double sum = 0.0;
+  const float lim = dist * dist;
+  for (const PN& q : src) {
+    if (tree.nearestKSearch(q, 1, idx, d2) == 1 && d2[0] <= lim) {
+      ++in;
+      const PN& t = (*tgt)[std::size_t(idx[0])];
+      const double e = double(t.getNormalVector3fMap().dot(q.getVector3fMap() - t.getVector3fMap()));
+      sum += e * e;
+    }
+  }
+  return {double(in) / double(src.size()), in ? std::sqrt(sum / double(in)) : 0.0};
+}
+
+struct State {
+  std::vector<Eigen::Isometry3f> correction;
+  std::vector<ViewRegistration> reg;
+  std::vector<char> accepted;
+  std::size_t count() const { return std::size_t(std::count(accepted.begin(), accepted.end(), 1)); }
+};
+
+/// The model made of the accepted views other than `skip`: one point per voxel of `leaf`.
+PNCloud::Ptr modelOf(const std::vector<Prepared>& prep, const State& s, int skip, bool object_only, float leaf) {
+  PNCloud::Ptr m(new PNCloud);
+  std::unordered_map<std::int64_t, char> seen;
+  const float inv = 1.0f / leaf;
+  for (std::size_t k = 0; k < prep.size(); ++k) {
+    if (!s.accepted[k] || int(k) == skip) continue;
+    for (const PN& q : *transformed(prep[k], s.correction[k], object_only))
+      if (seen.try_emplace(detail::voxelKey(q.getVector3fMap(), inv, 0, 0, 0), 1).second) m->push_back(q);
+  }
+  return m;
+}
+
+/// Registers view k against `target` (its correction composed on top), then judges it.
+void registerOne(const std::vector<Prepared>& prep, State& s, std::size_t k, PNCloud::Ptr target,
+                 PNCloud::Ptr target_object, float min_fitness, const RegistrationParams& p, double& icp_ms) {
+  ViewRegistration& r = s.reg[k];
+  const auto t0 = Clock::now();
+  const Aligned a = align(transformed(prep[k], s.correction[k], false), target, p);
+  icp_ms += msSince(t0);
+  r.iterations += a.iterations;
+  r.converged = a.converged;
+  const Eigen::Isometry3f corr = a.delta * s.correction[k];
+  const double dt = corr.translation().norm(), dr = rotationAngleDeg(corr);
+  const auto [fit, rmse] = overlap(*transformed(prep[k], corr, true), target_object, p.inlier_distance);
+  r.fitness = fit;
+  r.rmse = rmse;
+  r.time_ms += msSince(t0);
+  if (!a.converged) {
+    r.reason = a.state == int(pcl::registration::DefaultConvergenceCriteria<float>::CONVERGENCE_CRITERIA_NO_CORRESPONDENCES)
+                   ? "ICP found no correspondences: the view does not overlap the others"
+                   : "ICP did not converge";
+  } else if (dt > double(p.max_translation) || dr > double(p.max_rotation_deg)) {
+    r.reason = "ICP moved it " + fmt(dt * 100, 1) + " cm / " + fmt(dr, 1) + " deg, more than a pose error (" +
+               fmt(p.max_translation * 100, 0) + " cm / " + fmt(p.max_rotation_deg, 0) + " deg): diverged";
+  } else if (fit < double(min_fitness)) {
+    r.reason = "only " + fmt(fit * 100, 0) + " % of its object points overlap the other views (at least " +
+               fmt(min_fitness * 100, 0) + " % needed): too little overlap, or another object";
+  } else if (rmse > double(p.max_rmse)) {
+    r.reason = "inlier RMSE " + fmt(rmse * 1000, 1) + " mm above " + fmt(p.max_rmse * 1000, 1) + " mm";
+  } else {
+    r.reason.clear();
+  }
+  if (r.reason.empty()) {
+    s.correction[k] = corr;
+    s.accepted[k] = 1;
+    r.verdict = ViewVerdict::Accepted;
+  } else {
+    s.accepted[k] = 0;
+    r.verdict = ViewVerdict::Rejected;
+  }
+}
+
+/// One whole attempt with view `anchor` fixed.
+State attempt(const std::vector<Prepared>& prep, const std::vector<RegistrationView>& views, const State& initial,
+              int anchor, const RegistrationParams& p, Progress* progress, double& icp_ms) {
+  State s = initial;
+  const std::size_t n = prep.size();
+  s.accepted[std::size_t(anchor)] = 1;
+  s.reg[std::size_t(anchor)].anchor = true;
+  s.reg[std::size_t(anchor)].verdict = ViewVerdict::Accepted;
+  s.reg[std::size_t(anchor)].converged = true;
+  std::vector<char> done(n, 0);
+  done[std::size_t(anchor)] = 1;
+  for (std::size_t k = 0; k < n; ++k)
+    if (prep[k].object_count == 0) done[k] = 1;
+  const std::size_t total = std::size_t(std::count(done.begin(), done.end(), 0)) * std::size_t(1 + p.global_rounds);
+  std::size_t step = 0;
+  // Greedy order: the view whose sensor is nearest to an already registered one.
+  for (;;) {
+    int next = -1;
+    float best = 1e30f;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (done[k]) continue;
+      for (std::size_t j = 0; j < n; ++j)
+        if (done[j] && prep[j].object_count > 0) {
+          const float d = (views[k].sensor.translation() - views[j].sensor.translation()).norm();
+          if (d < best) best = d, next = int(k);
+        }
+    }
+    if (next < 0) break;
+    reportProgress(progress, double(step++) / double(std::max<std::size_t>(total, 1)), "registering views");
+    done[std::size_t(next)] = 1;
+    registerOne(prep, s, std::size_t(next), modelOf(prep, s, next, false, p.voxel), modelOf(prep, s, next, true, p.voxel),
+                p.min_fitness_sequential, p, icp_ms);
+  }
+  for (int round = 0; round < p.global_rounds; ++round) {
+    for (std::size_t k = 0; k < n; ++k) {
+      if (int(k) == anchor || prep[k].object_count == 0) continue;
+      reportProgress(progress, double(step++) / double(std::max<std::size_t>(total, 1)), "global pass");
+      if (!s.accepted[k] && s.reg[k].reason.rfind("ICP moved", 0) == 0) continue;  // diverged: stays out
+      registerOne(prep, s, k, modelOf(prep, s, int(k), false, p.voxel), modelOf(prep, s, int(k), true, p.voxel), p.min_fitness, p,
+                  icp_ms);
+    }
+  }
+  // The anchor's own overlap with the others, for the report.
+  ViewRegistration& a = s.reg[std::size_t(anchor)];
+  std::tie(a.fitness, a.rmse) = overlap(*transformed(prep[std::size_t(anchor)], s.correction[std::size_t(anchor)], true),
+                                        modelOf(prep, s, anchor, true, p.voxel), p.inlier_distance);
+  return s;
+}
+
+/// Takes out the mean x, y, yaw correction of the accepted views: the anchor's own pose error
+/// would otherwise be every view's error, while the mean of eight independent errors is small.
+void removeGauge(State& s) {
+  Eigen::Vector2d t = Eigen::Vector2d::Zero();
+  double yaw = 0.0;
+  int n = 0;
+  for (std::size_t k = 0; k < s.correction.size(); ++k) {
+    if (!s.accepted[k]) continue;
+    const Eigen::Isometry3f& c = s.correction[k];
+    t += c.translation().head<2>().cast<double>();
+    yaw += std::atan2(double(c.linear()(1, 0)), double(c.linear()(0, 0)));
+    ++n;
+  }
+  if (n < 2) return;
+  Eigen::Isometry3f g = Eigen::Isometry3f::Identity();
+  g.linear() = Eigen::AngleAxisf(float(yaw / n), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  g.translation() = Eigen::Vector3f(float(t.x() / n), float(t.y() / n), 0.0f);
+  const Eigen::Isometry3f gi = g.inverse();
+  for (std::size_t k = 0; k < s.correction.size(); ++k) s.correction[k] = gi * s.correction[k];
+}
+
+}  // namespace
+
+RegistrationResult registerViews(const std::vector<RegistrationView>& views, const RegistrationParams& p,
+                                 Progress* progress) {
+  validateParams(RegistrationParams::describe(), &p);
+  const auto t0 = Clock::now();
+  RegistrationResult out;
+  const std::size_t n = views.size();
+  if (n == 0) throw InputError("", "no views to register");
+  if (n > 65535) throw InputError("", "too many views (at most 65535)");
+
+  reportProgress(progress, 0.0, "preparing views");
+  std::vector<Prepared> prep(n);
+  State init;
+  init.correction.assign(n, Eigen::Isometry3f::Identity());
+  init.reg.resize(n);
+  init.accepted.assign(n, 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    init.reg[k].name = views[k].name;
+    if (views[k].cloud) prep[k] = prepare(views[k], p);
+    init.reg[k].points = prep[k].cloud->size();
+    init.reg[k].object_points = prep[k].object_count;
+    if (prep[k].object_count == 0) init.reg[k].reason = "no object in this view";
+    else if (prep[k].object_count < 30) {
+      init.reg[k].reason = "too few object points (" + std::to_string(prep[k].object_count) + ")";
+      prep[k].object_count = 0;
+    }
+  }
+  out.prepare_ms = msSince(t0);
+
+  // Anchors: the first view with an object, then others if most views were rejected with it.
+  std::vector<int> candidates;
+  for (std::size_t k = 0; k < n; ++k)
+    if (prep[k].object_count > 0) candidates.push_back(int(k));
+  if (candidates.empty()) throw InputError(views[0].name, "no view holds an object to register");
+  State best;
+  int best_anchor = -1;
+  for (int anchor : candidates) {
+    if (out.attempts >= 3) break;
+    ++out.attempts;
+    State s = attempt(prep, views, init, anchor, p, progress, out.icp_ms);
+    const bool better = best_anchor < 0 || s.count() > best.count();
+    if (better) best = std::move(s), best_anchor = anchor;
+    if (2 * best.count() > candidates.size()) break;
+  }
+  if (p.remove_gauge) removeGauge(best);
+
+  // The merge: every accepted view's object points, corrected, one point per voxel (centroid).
+  reportProgress(progress, 0.97, "merging views");
+  const auto tm = Clock::now();
+  Cloud& m = out.merged;
+  bool color = true, label = true;
+  for (std::size_t k = 0; k < n; ++k)
+    if (best.accepted[k]) color = color && views[k].cloud->hasColor(), label = label && views[k].cloud->hasLabel();
+  std::unordered_map<std::int64_t, std::uint32_t> cell;
+  std::vector<Eigen::Vector3d> sum;
+  std::vector<std::uint32_t> count;
+  const float inv = p.merge_voxel > 0 ? 1.0f / p.merge_voxel : 0.0f;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!best.accepted[k]) continue;
+    const Cloud& c = *views[k].cloud;
+    for (int i : views[k].object) {
+      const Eigen::Vector3f q = best.correction[k] * c.points[std::size_t(i)];
+      if (!q.allFinite()) continue;
+      std::uint32_t slot;
+      if (inv > 0) {
+        const auto [it, fresh] = cell.try_emplace(detail::voxelKey(q, inv, 0, 0, 0), std::uint32_t(m.points.size()));
+        slot = it->second;
+        if (!fresh) {
+          sum[slot] += q.cast<double>();
+          ++count[slot];
+          continue;
+        }
+      } else {
+        slot = std::uint32_t(m.points.size());
+      }
+      (void)slot;
+      m.points.push_back(q);
+      sum.push_back(q.cast<double>());
+      count.push_back(1);
+      out.merged_view.push_back(std::uint16_t(k));
+      if (color) m.rgb.push_back(c.rgb[std::size_t(i)]);
+      if (label) m.label.push_back(c.label[std::size_t(i)]);
+    }
+  }
+  for (std::size_t i = 0; i < m.points.size(); ++i) m.points[i] = (sum[i] / double(count[i])).cast<float>();
+  m.width = std::uint32_t(m.points.size());
+  m.height = 1;
+  m.fields = {"x", "y", "z"};
+  if (color) m.fields.push_back("rgb");
+  if (label) m.fields.push_back("label");
+  out.merge_ms = msSince(tm);
+
+  for (std::size_t k = 0; k < n; ++k) {
+    ViewRegistration& r = best.reg[k];
+    r.correction = best.accepted[k] ? best.correction[k] : Eigen::Isometry3f::Identity();
+    r.correction_translation = r.correction.translation().norm();
+    r.correction_rotation_deg = rotationAngleDeg(r.correction);
+    if (!best.accepted[k]) {
+      r.verdict = ViewVerdict::Rejected;
+      if (r.reason.empty()) r.reason = "not registered";
+    }
+  }
+  out.views = std::move(best.reg);
+  out.accepted = best.count();
+  out.anchor = best_anchor;
+  out.time_ms = msSince(t0);
+  out.summary = std::to_string(out.accepted) + " of " + std::to_string(n) + " views registered (" +
+                icpMethodName(p.method) + " ICP), " + std::to_string(m.size()) + " merged points";
+  if (out.accepted < 1) throw InputError(views[0].name, "no view could be registered");
+  reportProgress(progress, 1.0, "registered");
+  return out;
+}
+
+}  // namespace fg
