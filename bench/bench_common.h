@@ -22,5 +22,6 @@ inline double percentile(std::vector<double> v, double q) {
 inline double median(const std::vector<double>& v) { return percentile(v, 0.5); }
 
 int runExtractBenchmark(const Options& opt);
+int runAuthorBenchmark(const Options& opt);
 
 }  // namespace fgbench

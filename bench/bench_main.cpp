@@ -1,5 +1,6 @@
 // furnigraph-bench: the project's code and the baselines side by side on the same frames.
 //   furnigraph-bench extract [--scenes N] [--repeat N] [--ours-only]   extraction vs PCL
+//   furnigraph-bench author [--repeat N]                               authoring pipeline, ours vs PCL ICP
 //   furnigraph-bench sim [Google Benchmark flags]                       simulator render time
 //   furnigraph-bench                                                    everything
 #include <cstring>
@@ -21,8 +22,15 @@ int main(int argc, char** argv) {
     const int rc = fgbench::runExtractBenchmark(o);
     if (what == "extract" || rc) return rc;
   }
+  if (what == "author") {
+    fgbench::Options o;
+    o.repeat = 1;
+    for (int i = 2; i < argc; ++i)
+      if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) o.repeat = std::atoi(argv[++i]);
+    return fgbench::runAuthorBenchmark(o);
+  }
   if (what != "sim" && what != "all") {
-    std::fprintf(stderr, "furnigraph-bench: unknown benchmark '%s' (extract, sim)\n", what.c_str());
+    std::fprintf(stderr, "furnigraph-bench: unknown benchmark '%s' (extract, author, sim)\n", what.c_str());
     return 2;
   }
   int bargc = 1;

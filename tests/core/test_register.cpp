@@ -9,39 +9,19 @@
 namespace fg {
 namespace {
 
-struct PoseError {
-  double translation = 0, rotation_deg = 0;
-};
+using PoseError = sim::PoseErrorAt;
 
-double yawOf(const Eigen::Matrix3f& r) { return std::atan2(double(r(1, 0)), double(r(0, 0))); }
-
-/// Each accepted view's error against its true pose, measured where it matters, at the object:
-/// the displacement of the views' focus by est * true^-1, and the rotation angle of that. Relative:
-/// after taking out the one x, y, yaw offset common to all views (the gauge: the views alone cannot
-/// tell where the world's origin is, only the VIEWPOINTs can, to within their mean error).
+/// Errors of the accepted views at the object (sim::poseErrorsAt), relative (gauge removed) and absolute.
 void poseErrors(const AuthorResult& r, const sim::ViewSet& set, std::vector<PoseError>& relative,
                 std::vector<PoseError>& absolute) {
-  Eigen::Vector2d t = Eigen::Vector2d::Zero();
-  double yaw = 0;
-  int n = 0;
-  std::vector<Eigen::Isometry3f> w;
+  std::vector<Eigen::Isometry3f> est, truth;
   for (std::size_t k = 0; k < r.views.size(); ++k) {
     if (r.registration.views[k].verdict != ViewVerdict::Accepted) continue;
-    w.push_back(r.views[k].final_pose * set.views[k].true_pose.inverse());  // world error of view k
-    t += (w.back() * r.focus - r.focus).head<2>().cast<double>();
-    yaw += yawOf(w.back().linear());
-    ++n;
+    est.push_back(r.views[k].final_pose);
+    truth.push_back(set.views[k].true_pose);
   }
-  // The common offset g, as a rotation about the focus and a shift.
-  Eigen::Isometry3f g = Eigen::Translation3f(r.focus + Eigen::Vector3f(float(t.x() / n), float(t.y() / n), 0)) *
-                        Eigen::AngleAxisf(float(yaw / n), Eigen::Vector3f::UnitZ()) * Eigen::Translation3f(-r.focus);
-  relative.clear();
-  absolute.clear();
-  for (const auto& e : w) {
-    absolute.push_back({double((e * r.focus - r.focus).norm()), rotationAngleDeg(e)});
-    const Eigen::Isometry3f er = g.inverse() * e;
-    relative.push_back({double((er * r.focus - r.focus).norm()), rotationAngleDeg(er)});
-  }
+  relative = sim::poseErrorsAt(est, truth, r.focus, true);
+  absolute = sim::poseErrorsAt(est, truth, r.focus, false);
 }
 
 std::vector<Cloud> cloudsOf(const sim::ViewSet& set) {

@@ -1,6 +1,8 @@
 // Partial views and scenes with ground truth (issue: virtual RGB-D sensor).
 #include "furnigraph/sim/generate.h"
 
+#include "furnigraph/register.h"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -357,6 +359,30 @@ std::string sceneGroundTruthJson(const SimulatedScene& s, const std::string& fil
   j["objects"] = nlohmann::json::array();
   for (const PlacedObject& o : s.room.objects) j["objects"].push_back(objectJson(o, &s.view.pixels));
   return j.dump(2) + "\n";
+}
+
+std::vector<PoseErrorAt> poseErrorsAt(const std::vector<Eigen::Isometry3f>& estimated,
+                                      const std::vector<Eigen::Isometry3f>& truth, const Eigen::Vector3f& point,
+                                      bool remove_gauge) {
+  std::vector<Eigen::Isometry3f> w;
+  Eigen::Vector2d t = Eigen::Vector2d::Zero();
+  double yaw = 0.0;
+  for (std::size_t k = 0; k < estimated.size() && k < truth.size(); ++k) {
+    w.push_back(estimated[k] * truth[k].inverse());  // the world-frame error of view k
+    t += (w.back() * point - point).head<2>().cast<double>();
+    yaw += std::atan2(double(w.back().linear()(1, 0)), double(w.back().linear()(0, 0)));
+  }
+  const double n = double(std::max<std::size_t>(w.size(), 1));
+  Eigen::Isometry3f g = Eigen::Isometry3f::Identity();
+  if (remove_gauge)  // the common offset: a rotation about the point and a shift
+    g = Eigen::Translation3f(point + Eigen::Vector3f(float(t.x() / n), float(t.y() / n), 0)) *
+        Eigen::AngleAxisf(float(yaw / n), Eigen::Vector3f::UnitZ()) * Eigen::Translation3f(-point);
+  std::vector<PoseErrorAt> out;
+  for (const auto& e : w) {
+    const Eigen::Isometry3f er = g.inverse() * e;
+    out.push_back({double((er * point - point).norm()), rotationAngleDeg(er)});
+  }
+  return out;
 }
 
 }  // namespace fg::sim

@@ -86,6 +86,18 @@ struct SimulatedScene {
 SimulatedScene simulateScene(const ScenesParams& params, const SensorParams& sensor, std::uint64_t seed,
                              const std::string& mesh_dir);
 
+/// Registration error of estimated sensor poses against the true ones, measured where it matters,
+/// at `point` (the object): the displacement of the point by est * true^-1 and that transform's
+/// rotation angle. With `remove_gauge`, after taking out the one x, y, yaw offset common to all
+/// views (views alone cannot tell where the world's origin is, only their VIEWPOINTs can).
+struct PoseErrorAt {
+  double translation = 0.0;   ///< [m]
+  double rotation_deg = 0.0;  ///< [deg]
+};
+std::vector<PoseErrorAt> poseErrorsAt(const std::vector<Eigen::Isometry3f>& estimated,
+                                      const std::vector<Eigen::Isometry3f>& truth, const Eigen::Vector3f& point,
+                                      bool remove_gauge);
+
 /// Ground truth as JSON text (see docs/SIMULATOR.md for the fields).
 std::string viewsGroundTruthJson(const ViewSet& set, const std::vector<std::string>& files, std::uint64_t seed);
 std::string sceneGroundTruthJson(const SimulatedScene& scene, const std::string& file, std::uint64_t seed);
