@@ -482,19 +482,14 @@ RegistrationResult registerViews(const std::vector<RegistrationView>& views, con
     for (int i : views[k].object) {
       const Eigen::Vector3f q = best.correction[k] * c.points[std::size_t(i)];
       if (!q.allFinite()) continue;
-      std::uint32_t slot;
       if (inv > 0) {
         const auto [it, fresh] = cell.try_emplace(detail::voxelKey(q, inv, 0, 0, 0), std::uint32_t(m.points.size()));
-        slot = it->second;
-        if (!fresh) {
-          sum[slot] += q.cast<double>();
-          ++count[slot];
+        if (!fresh) {  // the voxel has its point: add to its centroid
+          sum[it->second] += q.cast<double>();
+          ++count[it->second];
           continue;
         }
-      } else {
-        slot = std::uint32_t(m.points.size());
       }
-      (void)slot;
       m.points.push_back(q);
       sum.push_back(q.cast<double>());
       count.push_back(1);
