@@ -57,6 +57,12 @@ if(FURNIGRAPH_BUILD_TESTS)
 endif()
 
 install(DIRECTORY resources/meshes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furnigraph/meshes)
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furnigraph/models)
+# Regenerates the shipped models (docs/DETECTION.md): cmake --build build --target models
+add_custom_target(models COMMAND ${CMAKE_COMMAND} -E env FURNIGRAPH_CLI=$<TARGET_FILE:furnigraph-cli>
+                  ${PROJECT_SOURCE_DIR}/scripts/make-models
+                  ${PROJECT_SOURCE_DIR}/models DEPENDS furnigraph-cli WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                  COMMENT "Authoring the shipped models (scripts/make-models)" VERBATIM USES_TERMINAL)
 
 # Shipped furniture models (issue: detector core) are installed with the tool.
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furnigraph/models

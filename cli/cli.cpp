@@ -28,6 +28,7 @@ int run(int argc, char** argv) {
     addExtractCommand(app, g);
     addModelCommand(app, g);
     addAuthorCommands(app, g);
+    addDetectCommands(app, g);
     addSimulateCommand(app, g);
   } catch (const std::exception& e) {
     return fail(std::string("internal error: ") + e.what(), kInternal);

@@ -151,6 +151,7 @@ void addSimulateCommand(CLI::App& app, const GlobalOptions& g) {
       ->required();
   addCommon(views, *va);
   addParamOptions(views, sim::ViewsParams::describe(), &va->views, "Views");
+  views->add_option("--mesh", va->views.mesh, "with --parametric false: this catalog mesh (e.g. sofa2), not the class's first");
   views->callback([va, &g] { runViews(*va, g); });
 
   auto sa = std::make_shared<ScenesArgs>();

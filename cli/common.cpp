@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
@@ -159,7 +160,13 @@ nlohmann::json paramsJson(const std::vector<ParamSpec>& specs, const void* param
 }
 
 std::string isoNow() {
-  const std::time_t t = std::time(nullptr);
+  // SOURCE_DATE_EPOCH (reproducible builds) fixes the date: scripts/make-models uses it.
+  std::time_t t = std::time(nullptr);
+  if (const char* e = std::getenv("SOURCE_DATE_EPOCH")) {
+    char* end = nullptr;
+    const long long v = std::strtoll(e, &end, 10);
+    if (end != e && *end == '\0' && v >= 0) t = std::time_t(v);
+  }
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
   return buf;

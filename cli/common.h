@@ -67,6 +67,7 @@ void addLevelCommand(CLI::App& app, const GlobalOptions& g);
 void addSimulateCommand(CLI::App& app, const GlobalOptions& g);
 void addExtractCommand(CLI::App& app, const GlobalOptions& g);
 void addModelCommand(CLI::App& app, const GlobalOptions& g);
+void addDetectCommands(CLI::App& app, const GlobalOptions& g);  ///< detect, evaluate
 
 /// A data folder ("meshes", "models"): `given` if not empty, else the installed one, else the source tree's.
 std::string dataDir(const std::string& given, const std::string& what);

@@ -40,6 +40,9 @@ add_library(furnigraph_core SHARED
   src/segment.cpp
   src/register.cpp
   src/author.cpp
+  src/similarity.cpp
+  src/detect.cpp
+  src/evaluate.cpp
   src/sim/mesh.cpp
   src/sim/furniture.cpp
   src/sim/sensor.cpp

@@ -14,7 +14,9 @@ std::vector<ParamSpec> AuthorParams::describe() {
   t.real("min-eps-share", &AuthorParams::min_eps_share, "", 0, 1,
          "a measured uncertainty is at least this share of the default")
       .real("full-view-share", &AuthorParams::full_view_area_share, "", 0.1, 1,
-            "a view sees a component fully when it holds this share of its area");
+            "a view sees a component fully when it holds this share of its area")
+      .real("min-node-share", &AuthorParams::min_node_share, "", 0, 0.5,
+            "components with a smaller share of the merged components' points make no node (merge slivers)");
   return t.specs();
 }
 
@@ -199,7 +201,14 @@ AuthorResult run(std::vector<Cloud>& views, const std::vector<std::string>& name
   center /= float(std::max<std::size_t>(merged.size(), 1));
   Eigen::Vector2f front = p.front.value_or((sensors[0].translation() - center).head<2>());
   if (front.norm() < 1e-6f) front = Eigen::Vector2f(0, -1);
-  r.graph = buildGraph(merged, r.extraction.components, front.normalized(), p.graph);
+  // Slivers of the merge (a corner's edge split off as a "leg" of 135 of 280,000 points) are no
+  // parts of the furniture: components below min_node_share of the points make no node.
+  std::vector<Component> parts;
+  std::size_t in_components = 0;
+  for (const Component& c : r.extraction.components) in_components += c.indices.size();
+  for (const Component& c : r.extraction.components)
+    if (double(c.indices.size()) >= double(p.min_node_share) * double(in_components)) parts.push_back(c);
+  r.graph = buildGraph(merged, parts, front.normalized(), p.graph);
 
   std::vector<std::vector<Component>> per_view;
   for (std::size_t k = 0; k < n; ++k) {

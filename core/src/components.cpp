@@ -3,6 +3,7 @@
 #include "furnigraph/components.h"
 
 #include <algorithm>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <array>
@@ -124,10 +125,15 @@ bool isLegLike(const Cloud& cloud, const std::vector<int>& idx, float max_extent
     std::nth_element(a.begin(), a.begin() + std::ptrdiff_t(hi), a.end());
     return (a[hi] - x0) / 0.9f;
   };
+  // A leg's cross-section fits max_extent both ways; or, a little larger (a merged cloud's leg,
+  // blurred by noise and registration by a centimetre or two), it is compact: no longer than
+  // 1.5 max_extent and at most twice as long as wide (a plane's section is many times longer).
   for (int deg = 0; deg < 90; deg += 5) {
     const float t = float(deg) * float(M_PI) / 180.0f;
     const Eigen::Vector2f u(std::cos(t), std::sin(t)), v(-u.y(), u.x());
-    if (extent(u) <= max_extent && extent(v) <= max_extent) return true;
+    const float eu = extent(u), ev = extent(v);
+    const float big = std::max(eu, ev), small = std::min(eu, ev);
+    if (big <= max_extent || (big <= 1.5f * max_extent && big <= 2.0f * small)) return true;
   }
   return false;
 }
@@ -178,7 +184,11 @@ std::vector<ParamSpec> ExtractionParams::describe() {
             "a V/L candidate is split where its heights have a gap this large")
       .integer("min-component-points", &ExtractionParams::min_component_points, "", 3, 10000000, "smaller candidates are dropped")
       .real("min-vertical-height", &ExtractionParams::min_vertical_height, "m", 0, 3, "V/L candidates span this height at least")
+      .real("max-band", &ExtractionParams::max_band, "m", 0.02, 5,
+            "a peak band wider than this shrinks to the bins above half its height (small peaks on walls)")
       .real("leg-max-extent", &ExtractionParams::leg_max_extent, "m", 0.005, 1, "both horizontal extents below: a leg")
+      .real("leg-max-bottom", &ExtractionParams::leg_max_bottom, "m", 0, 3,
+            "a leg's lowest point is below this (it stands on the floor); thin uprights ending higher are dropped")
       .real("area-cell", &ExtractionParams::area_cell, "m", 0.002, 0.2, "grid cell of the area feature");
   return t.specs();
 }
@@ -372,10 +382,21 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       if (pk.bin_lo <= prev_hi) pk.bin_lo = prev_hi + 1;  // a valley bin belongs to one peak only
       prev_hi = pk.bin_hi;
       pk.bin_max = pk.bin_lo;
-      for (int b = pk.bin_lo; b <= pk.bin_hi; ++b) {
-        pk.points += r.histogram[std::size_t(b)];
+      for (int b = pk.bin_lo; b <= pk.bin_hi; ++b)
         if (r.histogram[std::size_t(b)] > r.histogram[std::size_t(pk.bin_max)]) pk.bin_max = b;
+      // A small peak on a high background (a chest's top among walls' points) sits between
+      // vertices far apart: its band would span half a metre, and the plane test would see the
+      // walls' heights in it. A band wider than max_band keeps the bins around the maximum that
+      // stand above half-way between the band's lower end and the maximum (docs/EXTRACTION.md).
+      if (float(pk.bin_hi - pk.bin_lo + 1) * p.bin_size > p.max_band) {
+        const float base = float(std::min(r.histogram[std::size_t(pk.bin_lo)], r.histogram[std::size_t(pk.bin_hi)]));
+        const float half = 0.5f * (base + float(r.histogram[std::size_t(pk.bin_max)]));
+        int lo = pk.bin_max, hi = pk.bin_max;
+        while (lo > pk.bin_lo && float(r.histogram[std::size_t(lo - 1)]) >= half) --lo;
+        while (hi < pk.bin_hi && float(r.histogram[std::size_t(hi + 1)]) >= half) ++hi;
+        pk.bin_lo = lo, pk.bin_hi = hi;
       }
+      for (int b = pk.bin_lo; b <= pk.bin_hi; ++b) pk.points += r.histogram[std::size_t(b)];
       pk.z_lo = p.floor_threshold + float(pk.bin_lo) * p.bin_size;
       pk.z_hi = p.floor_threshold + float(pk.bin_hi + 1) * p.bin_size;
       pk.z_max = p.floor_threshold + (float(pk.bin_max) + 0.5f) * p.bin_size;
@@ -864,6 +885,13 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     if (c.type == ComponentType::Horizontal && c.area < p.min_plane_area) c.indices.clear();
     // Leg or vertical plane (§5.3.2): a leg has a small horizontal cross-section both ways.
     if (c.type != ComponentType::Horizontal && isLegLike(cloud, c.indices, p.leg_max_extent)) c.type = ComponentType::Leg;
+    // A leg stands on the floor: a thin upright that ends higher is something else (a column of
+    // drawer handles, a lamp's stem) and is no component (docs/EXTRACTION.md).
+    if (c.type == ComponentType::Leg) {
+      float lowest = std::numeric_limits<float>::max();
+      for (int i : c.indices) lowest = std::min(lowest, cloud.points[std::size_t(i)].z());
+      if (lowest > p.leg_max_bottom) c.indices.clear();
+    }
   }
   r.components.erase(std::remove_if(r.components.begin(), r.components.end(),
                                     [](const Component& c) { return c.indices.size() < 3; }),

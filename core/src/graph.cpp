@@ -14,6 +14,8 @@ using detail::voxelKey;
 namespace {
 
 constexpr float kDeg = float(M_PI / 180.0);
+/// [m] a V plane whose top is this far above the main node's height shows its inner face.
+constexpr float kInnerFaceRise = 0.15f;
 
 /// True when some point of `a` is within `d` of some point of `b` (voxel hash of b, 27 neighbours).
 bool within(const Cloud& cloud, const std::vector<int>& a, const std::vector<int>& b, float d) {
@@ -111,12 +113,22 @@ void updateSubgraphs(FurnitureGraph& g) {
   // front_left is in front and to that viewer's left, back_left behind on the same side.
   const std::pair<Quadrant, float> quads[4] = {{Quadrant::FrontLeft, -45.0f}, {Quadrant::FrontRight, 45.0f},
                                                {Quadrant::BackLeft, -135.0f}, {Quadrant::BackRight, 135.0f}};
+  // A V plane whose outward normal faces away from a viewer still shows its inner face where it
+  // rises clear above the main surface: the backrest of a chair or a couch and a headboard are seen
+  // from the front (METHOD.md leaves this open; docs/AUTHORING.md "Partial views").
+  const Node* main = g.node(g.mainNode());
+  const float main_top = main ? main->features.height : 0.0f;
+  auto risesAboveMain = [&](const Node& n) {
+    return main && n.box.center.z() + 0.5f * n.box.size.z() > main_top + kInnerFaceRise;
+  };
   for (const auto& [q, deg] : quads) {
     const Eigen::Vector2f view = rotate(front, deg);
     std::vector<int> visible;
     for (const Node& n : g.nodes) {
-      // H and L nodes are visible from every quadrant; a V plane when its outward normal faces the viewer.
-      if (n.type != ComponentType::Vertical || n.normal.head<2>().dot(view) > 0) visible.push_back(n.id);
+      // H and L nodes are visible from every quadrant; a V plane when its outward normal faces the
+      // viewer or it rises above the main surface.
+      if (n.type != ComponentType::Vertical || n.normal.head<2>().dot(view) > 0 || risesAboveMain(n))
+        visible.push_back(n.id);
     }
     // Of every opposite pair at most one is visible: the one facing the viewer more.
     for (const auto& [a, b] : g.opposite) {
@@ -137,6 +149,21 @@ void updateSubgraphs(FurnitureGraph& g) {
     }
   }
   for (Subgraph& s : g.subgraphs) s.weights = areaWeights(g, s.nodes);
+}
+
+std::vector<Edge> componentEdges(const Cloud& cloud, const std::vector<Component>& comps, float distance) {
+  std::vector<Edge> edges;
+  for (std::size_t a = 0; a < comps.size(); ++a)
+    for (std::size_t b = a + 1; b < comps.size(); ++b) {
+      // Cheap rejection by the boxes' bounding spheres.
+      const float ra = 0.5f * comps[a].box.size.norm(), rb = 0.5f * comps[b].box.size.norm();
+      if ((comps[a].box.center - comps[b].box.center).norm() > ra + rb + distance) continue;
+      const bool small_first = comps[a].indices.size() <= comps[b].indices.size();
+      if (within(cloud, small_first ? comps[a].indices : comps[b].indices, small_first ? comps[b].indices : comps[a].indices,
+                 distance))
+        edges.push_back({int(a), int(b)});
+    }
+  return edges;
 }
 
 FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& comps, const Eigen::Vector2f& front,
@@ -176,16 +203,7 @@ FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& comp
       main = n.id;
   if (main >= 0) g.nodes[std::size_t(main)].main = true;
   // Edges: components whose point sets come within adjacency_distance (§5.2.1, METHOD.md).
-  for (std::size_t a = 0; a < comps.size(); ++a)
-    for (std::size_t b = a + 1; b < comps.size(); ++b) {
-      // Cheap rejection by the boxes' bounding spheres.
-      const float ra = 0.5f * comps[a].box.size.norm(), rb = 0.5f * comps[b].box.size.norm();
-      if ((comps[a].box.center - comps[b].box.center).norm() > ra + rb + p.adjacency_distance) continue;
-      const bool small_first = comps[a].indices.size() <= comps[b].indices.size();
-      if (within(cloud, small_first ? comps[a].indices : comps[b].indices, small_first ? comps[b].indices : comps[a].indices,
-                 p.adjacency_distance))
-        g.edges.push_back({int(a), int(b)});
-    }
+  g.edges = componentEdges(cloud, comps, p.adjacency_distance);
   // Suggested opposite pairs (§5.2.2): V planes whose outward normals point away from each other.
   const float cos_opp = std::cos(p.opposite_angle_deg * kDeg);
   for (const Node& a : g.nodes)

@@ -25,6 +25,8 @@
 #include <pcl/registration/gicp.h>
 #include <pcl/registration/icp.h>
 #include <pcl/registration/transformation_estimation_point_to_plane.h>
+#include <pcl/registration/transformation_estimation_point_to_plane_lls.h>
+#include <pcl/registration/transformation_estimation_svd.h>
 #include <pcl/registration/warp_point_rigid_3d.h>
 
 #include "furnigraph/error.h"
@@ -107,6 +109,21 @@ struct Counted : Base {
   int iterations() const { return this->nr_iterations_; }
 };
 
+/// A PCL transformation estimation that never hands ICP a non-finite step. Should a solver return
+/// one (degenerate matches), ICP would search its kd-tree with NaN points and PCL aborts on an
+/// assertion; a non-finite step becomes "no step", ICP stops there, and the view is judged on
+/// what it reached (and rejected if that is not good enough).
+template <template <class, class, class> class Estimation, class S, class T>
+struct FiniteStep : Estimation<S, T, float> {
+  using Base = Estimation<S, T, float>;
+  using Base::estimateRigidTransformation;
+  void estimateRigidTransformation(const pcl::PointCloud<S>& src, const pcl::PointCloud<T>& tgt,
+                                   const pcl::Correspondences& matches, typename Base::Matrix4& m) const override {
+    Base::estimateRigidTransformation(src, tgt, matches, m);
+    if (!m.allFinite()) m.setIdentity();
+  }
+};
+
 /// A view's voxel copy: object points first (object_count of them), then the floor around it.
 struct Prepared {
   PNCloud::Ptr cloud{new PNCloud};
@@ -174,7 +191,9 @@ Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
   }
   out.object_count = out.cloud->size();
   // The floor was fitted when the view was levelled: its normal is +z (sparse points, no estimate).
-  for (const auto& f : *voxelized(floor, p.floor_voxel)) {
+  // (The pointer is held: `for (x : *f())` would iterate a cloud its temporary pointer has freed.)
+  const XYZCloud::Ptr floor_points = voxelized(floor, p.floor_voxel);
+  for (const auto& f : *floor_points) {
     PN q;
     q.x = f.x, q.y = f.y, q.z = f.z;
     q.normal_x = 0, q.normal_y = 0, q.normal_z = 1, q.curvature = 0;
@@ -243,10 +262,12 @@ Aligned align(PNCloud::Ptr src, PNCloud::Ptr tgt, const RegistrationParams& p) {
       icp.addCorrespondenceRejector(normals);
       if (!p.full_dof) {
         // Levelled views: only x, y and yaw are left to find (point-to-plane, Levenberg-Marquardt).
-        using Estimation = pcl::registration::TransformationEstimationPointToPlane<PN, PN, float>;
-        auto te = std::make_shared<Estimation>();
+        auto te = std::make_shared<FiniteStep<pcl::registration::TransformationEstimationPointToPlane, PN, PN>>();
         te->setWarpFunction(std::make_shared<pcl::registration::WarpPointRigid3D<PN, PN, float>>());
         icp.setTransformationEstimation(te);
+      } else {
+        icp.setTransformationEstimation(
+            std::make_shared<FiniteStep<pcl::registration::TransformationEstimationPointToPlaneLLS, PN, PN>>());
       }
       return runStages<decltype(icp), PNCloud>(icp, src, tgt, p);
     }
@@ -260,6 +281,8 @@ Aligned align(PNCloud::Ptr src, PNCloud::Ptr tgt, const RegistrationParams& p) {
         return runStages<decltype(gicp), XYZCloud>(gicp, s, t, p);
       }
       Counted<pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>> icp;
+      icp.setTransformationEstimation(
+          std::make_shared<FiniteStep<pcl::registration::TransformationEstimationSVD, pcl::PointXYZ, pcl::PointXYZ>>());
       return runStages<decltype(icp), XYZCloud>(icp, s, t, p);
     }
   }
@@ -302,7 +325,8 @@ PNCloud::Ptr modelOf(const std::vector<Prepared>& prep, const State& s, int skip
   const float inv = 1.0f / leaf;
   for (std::size_t k = 0; k < prep.size(); ++k) {
     if (!s.accepted[k] || int(k) == skip) continue;
-    for (const PN& q : *transformed(prep[k], s.correction[k], object_only))
+    const PNCloud::Ptr view = transformed(prep[k], s.correction[k], object_only);
+    for (const PN& q : *view)
       if (seen.try_emplace(detail::voxelKey(q.getVector3fMap(), inv, 0, 0, 0), 1).second) m->push_back(q);
   }
   return m;

@@ -424,6 +424,120 @@ class Author(unittest.TestCase):
         self.assertEqual(sorted(os.listdir(d)), ["empty.pcd", "truncated.pcd"])
 
 
+MODELS = None  # the shipped models (set in main)
+
+
+class Detect(unittest.TestCase):
+    """detect and evaluate against the shipped models, on simulated scenes (the contract's case: seed 5)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="fg_detect_")
+        cls.sc = os.path.join(cls.tmp, "scenes")
+        rc, _, err = run("simulate", "scenes", "--count", "3", "--seed", "5", "--out", cls.sc)
+        assert rc == 0, err
+        cls.scenes = sorted(os.path.join(cls.sc, f) for f in os.listdir(cls.sc) if f.endswith(".pcd"))
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def test_shipped_models_validate_against_the_schema(self):
+        import jsonschema
+        schema = load_json(os.path.join(MODELS, "..", "resources", "schema", "fgm-1.schema.json"))
+        files = sorted(f for f in os.listdir(MODELS) if f.endswith(".fgm.json"))
+        classes = set()
+        for f in files:
+            m = load_json(os.path.join(MODELS, f))
+            jsonschema.validate(m, schema)
+            self.assertTrue(os.path.exists(os.path.join(MODELS, m["cloud"])), f)
+            classes.add(m["class"])
+        self.assertEqual(classes, {"dining_table", "chair", "couch", "center_table", "bed", "chest_of_drawers"})
+
+    def test_detect_json_explain_and_refuse_to_overwrite(self):
+        out = os.path.join(self.tmp, "det.json")
+        rc, text, err = run("detect", "--models", MODELS, "--json", out, "--explain", *self.scenes)
+        self.assertEqual(rc, 0, err)
+        self.assertIn("Table 6.1", text)
+        self.assertIn("Table 6.2", text)
+        doc = load_json(out)
+        self.assertEqual([s["file"] for s in doc["scenes"]], self.scenes)
+        found = 0
+        for s in doc["scenes"]:
+            self.assertGreaterEqual(s["time_ms"], 0)
+            ids = {c["id"] for c in s["components"]}
+            for g in s["graphs"]:
+                self.assertIn(g["main"], ids)
+                self.assertEqual(len(g["models"]), len(doc["models"]))
+                for m in g["models"]:
+                    self.assertTrue(0 <= m["main_similarity"]["s"] <= 1)
+                    self.assertEqual(m["candidate"], m["main_similarity"]["s"] >= 0.7)
+            for d in s["detections"]:
+                found += 1
+                self.assertGreaterEqual(d["score"], 0.5)
+                self.assertEqual(len(d["center"]), 3)
+                self.assertTrue(all(v >= 0 for v in d["size"]))
+                self.assertIn(d["main_component"], ids)
+                self.assertEqual(d["components"][0], d["main_component"])
+        self.assertGreater(found, 0)
+        before = slurp(out)
+        rc, _, err = run("detect", "--models", MODELS, "--json", out, self.scenes[0])
+        self.assertEqual(rc, 2)
+        self.assertIn("--force", err)
+        self.assertEqual(slurp(out), before)
+        # Raising the detection threshold to 1 leaves no detections; the same scene, same components.
+        rc, text, err = run("detect", "--models", MODELS, "--json", "-", "--detection-threshold", "1", self.scenes[0])
+        self.assertEqual(rc, 0, err)
+        strict = json.loads(text)["scenes"][0]
+        self.assertEqual(strict["detections"], [])
+        self.assertEqual(strict["components"], doc["scenes"][0]["components"])
+
+    def test_bad_scenes_and_libraries_exit_2_and_leave_nothing(self):
+        d = os.path.join(self.tmp, "bad")
+        os.makedirs(d)
+        out = os.path.join(d, "out.json")
+        for name in ("empty.pcd", "truncated.pcd", "all_nan.pcd"):
+            f = os.path.join(d, name)
+            spit(f, BAD[name])
+            # A bad scene after a good one: nothing is written.
+            rc, _, err = run("detect", "--models", MODELS, "--json", out, self.scenes[0], f)
+            Cli.assertBadInput(self, rc, err, name)
+            self.assertFalse(os.path.exists(out))
+        rc, _, err = run("detect", "--models", d, "--json", out, self.scenes[0])  # no model files
+        Cli.assertBadInput(self, rc, err, "bad")
+        rc, _, err = run("detect", "--models", os.path.join(d, "nowhere"), self.scenes[0])
+        Cli.assertBadInput(self, rc, err, "nowhere")
+        # A broken model file is reported and skipped; the others are used.
+        lib = os.path.join(self.tmp, "lib")
+        os.makedirs(lib)
+        shutil.copy(os.path.join(MODELS, "chair.fgm.json"), lib)
+        spit(os.path.join(lib, "broken.fgm.json"), "{ not json")
+        rc, text, err = run("detect", "--models", lib, "--json", os.path.join(self.tmp, "lib.json"), self.scenes[0])
+        self.assertEqual(rc, 0, err)
+        self.assertIn("broken.fgm.json", err)
+        self.assertIn("1 models", text)
+        self.assertFalse(os.path.exists(out))
+
+    def test_evaluate_prints_precision_recall_and_confusion(self):
+        out = os.path.join(self.tmp, "eval.json")
+        rc, text, err = run("evaluate", "--models", MODELS, "--json", out, self.sc)
+        self.assertEqual(rc, 0, err)
+        for word in ("precision", "recall", "F1", "Confusion", "median"):
+            self.assertIn(word, text)
+        doc = load_json(out)
+        self.assertEqual(len(doc["scenes"]), 3)
+        o = doc["overall"]
+        tp = sum(1 for s in doc["scenes"] for d in s["detections"] if d["verdict"] == "true_positive")
+        fp = sum(1 for s in doc["scenes"] for d in s["detections"] if d["verdict"] == "false_positive")
+        self.assertEqual((o["tp"], o["fp"]), (tp, fp))
+        self.assertEqual(o["fn"], sum(len(s["missed"]) for s in doc["scenes"]))
+        self.assertTrue(0 <= o["f1"] <= 1)
+        self.assertEqual(set(doc["classes"]), {"dining_table", "chair", "couch", "center_table", "bed", "chest_of_drawers"})
+        rc, _, err = run("evaluate", "--models", MODELS, os.path.join(self.tmp, "nowhere"))
+        Cli.assertBadInput(self, rc, err, "nowhere")
+
+
 if __name__ == "__main__":
     CLI, DATA = sys.argv[1], sys.argv[2]
+    MODELS = os.path.join(DATA, "..", "..", "models")
     unittest.main(argv=[sys.argv[0], "-v"])

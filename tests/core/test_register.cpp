@@ -48,9 +48,10 @@ AuthorResult authorSet(const sim::ViewSet& set, AuthorParams ap = {}) {
 
 class RegisterClass : public ::testing::TestWithParam<int> {};
 
-// The goal is 0.5 cm / 0.3 deg per view; measured now (docs/AUTHORING.md): 2-5 mm and
-// 0.1-0.6 deg on most views, up to 2 cm on some views of the couch and the bed. This test holds
-// what is reached, so that it fails when registration gets worse.
+// The goal is 0.5 cm / 0.3 deg per view; measured now (docs/AUTHORING.md): median 3-9 mm
+// and 0.15-0.45 deg, every view within 2.2 cm and 0.8 deg. This test holds what is reached, with a
+// margin (small changes of the segmentation move single views by a centimetre), so that it fails
+// when registration gets worse.
 TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
   const auto cls = sim::FurnitureClass(GetParam());
   sim::ViewsParams vp;
@@ -68,7 +69,7 @@ TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
     t.push_back(rel[k].translation);
     a.push_back(rel[k].rotation_deg);
   }
-  EXPECT_LE(median(t), 0.02) << sim::className(cls);
+  EXPECT_LE(median(t), 0.012) << sim::className(cls);
   EXPECT_LE(median(a), 0.5) << sim::className(cls);
   // The merged cloud is the furniture's: the id image says so.
   std::size_t mine = 0;

@@ -48,6 +48,7 @@ struct ExtractionParams {
   float bin_size = 0.02f;            ///< [m] height-histogram bin (thesis Fig. 4.3)
   float rdp_epsilon = 0.05f;         ///< Douglas-Peucker tolerance, share of the highest count (§4.1.2)
   int min_peak_points = 150;         ///< peaks with fewer points are dropped
+  float max_band = 0.30f;            ///< [m] a wider peak band shrinks to the bins above half its height
   float cell_size = 0.02f;           ///< [m] cell of the floor-projection images (§4.3.1)
   float min_plane_area = 0.01f;      ///< [m^2] smaller regions are noise or slivers (Fig. 4.7)
   float min_plane_width = 0.08f;     ///< [m] regions thinner than this are wall slivers, not planes
@@ -63,6 +64,7 @@ struct ExtractionParams {
   int min_component_points = 60;     ///< smaller candidates are dropped
   float min_vertical_height = 0.10f; ///< [m] V/L candidates must span this much height
   float leg_max_extent = 0.08f;      ///< [m] both horizontal extents below: a leg (§5.3.2)
+  float leg_max_bottom = 0.10f;      ///< [m] a leg's lowest point is below this (it stands on the floor)
   float area_cell = 0.01f;           ///< [m] grid cell of the area feature
 
   static std::vector<ParamSpec> describe();

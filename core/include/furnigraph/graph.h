@@ -84,6 +84,10 @@ struct GraphParams {
   static std::vector<ParamSpec> describe();
 };
 
+/// Adjacency (§5.2.1, METHOD.md): the pairs (a < b, indices into `components`) whose point sets
+/// come within `distance` of each other. Used for model graphs and for the scene graphs of detection.
+std::vector<Edge> componentEdges(const Cloud& cloud, const std::vector<Component>& components, float distance);
+
 /// Builds the graph of the components of a (merged, segmented) cloud: nodes, adjacency edges, the
 /// main node (the largest H), suggested opposite pairs, default uncertainties, then subgraphs and
 /// weights (updateSubgraphs).

@@ -117,7 +117,9 @@ std::vector<ParamSpec> ViewsParams::describe() {
       .real("room-size", &ViewsParams::room_size, "m", 3, 20, "side of the square room")
       .real("pose-error", &ViewsParams::pose_error_translation, "m", 0, 1, "VIEWPOINT translation error, up to")
       .real("pose-error-deg", &ViewsParams::pose_error_rotation_deg, "deg", 0, 45, "VIEWPOINT rotation error, up to")
-      .boolean("parametric", &ViewsParams::parametric, "parametric model (true) or the class's catalog mesh");
+      .boolean("parametric", &ViewsParams::parametric, "parametric model (true) or the class's catalog mesh")
+      .boolean("typical", &ViewsParams::typical,
+               "parametric model with the middle of every dimension range (the shipped models), not drawn from the seed");
   return t.specs();
 }
 
@@ -188,12 +190,14 @@ ViewSet simulateViews(FurnitureClass cls, const ViewsParams& p, const SensorPara
   f.id = kFirstFurnitureId;
   f.kind = "furniture";
   if (p.parametric) {
-    f.model = makeFurniture(cls, &model_rng);
+    f.model = makeFurniture(cls, p.typical ? nullptr : &model_rng);
   } else {
     std::string name;
     for (const CatalogEntry& e : readCatalog(mesh_dir))
-      if (e.cls == className(cls) && name.empty()) name = e.name;
-    if (name.empty()) throw InputError(mesh_dir, std::string("no catalog mesh of class ") + className(cls));
+      if (e.cls == className(cls) && (p.mesh.empty() ? name.empty() : e.name == p.mesh)) name = e.name;
+    if (name.empty())
+      throw InputError(mesh_dir, p.mesh.empty() ? std::string("no catalog mesh of class ") + className(cls)
+                                                : "no catalog mesh '" + p.mesh + "' of class " + className(cls));
     f.model = loadCatalogFurniture(mesh_dir, name);
   }
   const Eigen::AlignedBox3f b = f.model.mesh.bounds();

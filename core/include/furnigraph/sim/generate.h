@@ -46,6 +46,8 @@ struct ViewsParams {
   float pose_error_translation = 0.0f; ///< [m] VIEWPOINT error, up to this much (uniform)
   float pose_error_rotation_deg = 0.0f;///< [deg] VIEWPOINT rotation error, up to this much
   bool parametric = true;              ///< parametric model (true) or the class's catalog mesh
+  bool typical = false;                ///< parametric with the middle of every range (not drawn from the seed)
+  std::string mesh;                    ///< non-empty (parametric = false): this catalog mesh, not the class's first
   static std::vector<ParamSpec> describe();
 };
 

@@ -1,0 +1,333 @@
+// furnigraph-cli detect|evaluate: furniture in scenes against a model library (thesis chapter 6).
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+
+#include "common.h"
+#include "furnigraph/detect.h"
+#include "furnigraph/error.h"
+#include "furnigraph/evaluate.h"
+#include "furnigraph/level.h"
+
+namespace fs = std::filesystem;
+
+namespace fg::cli {
+namespace {
+
+struct DetectArgs {
+  std::vector<std::string> scenes;
+  std::string models, json, scenes_dir;
+  bool force = false, explain = false;
+  InputOptions input;
+  LevelParams level;
+  ExtractionParams extraction;
+  DetectionParams detection;
+  EvaluationParams evaluation;
+};
+
+void addCommon(CLI::App* c, DetectArgs& a) {
+  c->add_option("--models", a.models, "folder of model files (*.fgm.json)")->required();
+  c->add_flag("--force", a.force, "replace existing output files");
+  a.input.add(c);
+  addParamOptions(c, LevelParams::describe(), &a.level, "Levelling");
+  addParamOptions(c, ExtractionParams::describe(), &a.extraction, "Extraction");
+  addParamOptions(c, DetectionParams::describe(), &a.detection, "Detection");
+}
+
+ModelLibrary loadLibrary(const DetectArgs& a, const GlobalOptions& g) {
+  ModelLibrary lib = loadModelLibrary(a.models);
+  // A broken model file is reported and skipped; the rest is used (issue 6).
+  for (const auto& p : lib.problems) std::fprintf(stderr, "furnigraph-cli: skipped %s\n", p.message.c_str());
+  if (!g.quiet && a.json != "-") {
+    std::printf("%zu models from %s:", lib.models.size(), a.models.c_str());
+    for (const auto& m : lib.models) std::printf(" %s (%s)", m.name.c_str(), m.cls.c_str());
+    std::printf("\n");
+  }
+  return lib;
+}
+
+nlohmann::json similarityJson(const ComponentSimilarity& s) {
+  nlohmann::json terms = nlohmann::json::object();
+  const char* names[3] = {"height", "height_std", "area"};
+  for (int i = 0; i < 3; ++i) {
+    const auto& t = s.terms[std::size_t(i)];
+    terms[names[i]] = {{"model", t.model}, {"scene", t.scene}, {"eps", t.eps}, {"d", t.d}, {"weight", t.weight}};
+  }
+  return {{"s", s.s}, {"terms", terms}};
+}
+
+nlohmann::json matchesJson(const std::vector<NodeMatch>& nodes, const FurnitureGraph& model) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const NodeMatch& m : nodes) {
+    const Node* n = model.node(m.node);
+    out.push_back({{"node", m.node},
+                   {"label", n ? n->label : std::string()},
+                   {"type", n ? componentTypeName(n->type) : "?"},
+                   {"component", m.component >= 0 ? nlohmann::json(m.component) : nlohmann::json(nullptr)},
+                   {"weight", m.weight},
+                   {"similarity", m.similarity.s}});
+  }
+  return out;
+}
+
+nlohmann::json detectionJson(const Detection& d, const ModelLibrary& lib) {
+  return {{"class", d.cls},
+          {"model", d.model_name},
+          {"score", d.score},
+          {"center", toJson(d.box.center)},
+          {"size", toJson(d.box.size)},
+          {"yaw", d.box.yaw},
+          {"subgraph", d.subgraph},
+          {"main_component", d.components.empty() ? -1 : d.components.front()},
+          {"components", d.components},
+          {"assignment", matchesJson(d.assignment, lib.models[std::size_t(d.model)].graph)}};
+}
+
+/// Everything one scene's detection computed, as JSON: components, Table 6.1 and 6.2 content, detections.
+nlohmann::json sceneJson(const std::string& file, const std::string& level, const DetectionResult& r, const ModelLibrary& lib) {
+  nlohmann::json j;
+  j["file"] = file;
+  j["level"] = level;
+  j["time_ms"] = r.timings.total_ms;
+  j["timings_ms"] = {{"extract", r.timings.extract_ms}, {"graphs", r.timings.graphs_ms}, {"match", r.timings.match_ms}};
+  j["components"] = nlohmann::json::array();
+  for (std::size_t c = 0; c < r.components.size(); ++c) {
+    const Component& k = r.components[c];
+    j["components"].push_back({{"id", int(c)},
+                               {"type", componentTypeName(k.type)},
+                               {"points", k.indices.size()},
+                               {"height", k.height},
+                               {"height_std", k.height_std},
+                               {"area", k.area},
+                               {"center", toJson(k.center)},
+                               {"wall", bool(r.wall[c])},
+                               {"extracted", r.merged_from[c]}});
+  }
+  j["graphs"] = nlohmann::json::array();
+  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
+    nlohmann::json models = nlohmann::json::array();
+    for (const ModelComparison& mc : r.comparisons[gi]) {
+      const FurnitureModelFile& m = lib.models[std::size_t(mc.model)];
+      nlohmann::json e = {{"model", m.name},        {"class", m.cls},          {"main_similarity", similarityJson(mc.main)},
+                          {"candidate", mc.candidate}, {"score", mc.score}, {"rejection", mc.rejection}};
+      nlohmann::json subs = nlohmann::json::array();
+      for (const SubgraphScore& s : mc.subgraphs)
+        subs.push_back({{"name", s.name},
+                        {"score", s.score},
+                        {"rejection", s.rejection},
+                        {"nodes", matchesJson(s.nodes, m.graph)},
+                        {"unmatched", s.unmatched}});
+      e["subgraphs"] = subs;
+      e["best_subgraph"] = mc.best >= 0 ? nlohmann::json(mc.subgraphs[std::size_t(mc.best)].name) : nlohmann::json(nullptr);
+      models.push_back(e);
+    }
+    j["graphs"].push_back({{"main", r.graphs[gi].main}, {"components", r.graphs[gi].components}, {"models", models}});
+  }
+  j["detections"] = nlohmann::json::array();
+  for (const Detection& d : r.detections) j["detections"].push_back(detectionJson(d, lib));
+  j["suppressed"] = nlohmann::json::array();
+  for (const Detection& d : r.suppressed) j["suppressed"].push_back(detectionJson(d, lib));
+  return j;
+}
+
+/// Tables 6.1 and 6.2 of the thesis, for one scene.
+void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
+  const auto& comps = r.components;
+  std::printf("  Main-node similarity (Table 6.1; * = candidate):\n  %-6s", "");
+  for (const auto& m : lib.models) std::printf(" %14.14s", m.name.c_str());
+  std::printf("\n");
+  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
+    std::printf("  H%-5d", r.graphs[gi].main);
+    for (const ModelComparison& mc : r.comparisons[gi]) std::printf(" %13.4f%s", double(mc.main.s), mc.candidate ? "*" : " ");
+    std::printf("\n");
+  }
+  std::printf("  Graph comparison (Table 6.2):\n  %-6s %-22s %-9s %-40s %s\n", "main", "model (main sim.)", "subgraph",
+              "adjacent nodes (similarity)", "graph similarity");
+  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi)
+    for (const ModelComparison& mc : r.comparisons[gi]) {
+      if (!mc.candidate) continue;
+      const FurnitureModelFile& m = lib.models[std::size_t(mc.model)];
+      const SubgraphScore* s = mc.best >= 0 ? &mc.subgraphs[std::size_t(mc.best)] : (mc.subgraphs.empty() ? nullptr : &mc.subgraphs.front());
+      std::string adj;
+      if (s)
+        for (std::size_t k = 1; k < s->nodes.size(); ++k) {
+          const NodeMatch& nm = s->nodes[k];
+          if (nm.component < 0) continue;
+          char buf[96];
+          std::snprintf(buf, sizeof buf, "%s%d->%s %.3f ", comps[std::size_t(nm.component)].type == ComponentType::Leg ? "L"
+                                                              : comps[std::size_t(nm.component)].type == ComponentType::Vertical ? "V" : "H",
+                        nm.component, m.graph.node(nm.node)->label.c_str(), double(nm.similarity.s));
+          adj += buf;
+        }
+      char head[64];
+      std::snprintf(head, sizeof head, "%s %.4f", m.name.c_str(), double(mc.main.s));
+      std::printf("  H%-5d %-22s %-9.9s %-40s %s\n", r.graphs[gi].main, head, s ? s->name.c_str() : "-",
+                  adj.empty() ? "-" : adj.c_str(), mc.best >= 0 ? std::to_string(mc.score).substr(0, 6).c_str() : ("X: " + mc.rejection).c_str());
+    }
+}
+
+void printDetections(const std::string& file, const DetectionResult& r) {
+  std::printf("%s: %zu components, %zu scene graphs, %zu detections in %.0f ms\n", file.c_str(),
+              r.components.size(), r.graphs.size(), r.detections.size(), r.timings.total_ms);
+  for (const Detection& d : r.detections)
+    std::printf("  %-16s %-20s score %.3f  at (%5.2f, %5.2f, %4.2f)  size (%4.2f, %4.2f, %4.2f)  yaw %6.1f deg  [%s]\n",
+                d.cls.c_str(), d.model_name.c_str(), double(d.score), double(d.box.center.x()), double(d.box.center.y()),
+                double(d.box.center.z()), double(d.box.size.x()), double(d.box.size.y()), double(d.box.size.z()),
+                double(d.box.yaw) * 180.0 / M_PI, d.subgraph.c_str());
+}
+
+void checkOutput(const std::string& path, bool force) {
+  if (!path.empty() && path != "-" && !force && fs::exists(path))
+    throw InputError(path, "already exists (use --force to replace it)");
+}
+
+void runDetect(const DetectArgs& a, const GlobalOptions& g) {
+  checkOutput(a.json, a.force);
+  const ModelLibrary lib = loadLibrary(a, g);
+  auto progress = makeProgress(g);
+  nlohmann::json doc;
+  doc["models"] = lib.files;
+  doc["scenes"] = nlohmann::json::array();
+  // Every scene is processed before anything is written: a bad one stops the run with no output.
+  std::vector<std::pair<std::string, DetectionResult>> results;
+  for (const std::string& file : a.scenes) {
+    Cloud cloud = a.input.load(file);
+    const LevelResult lr = levelCloud(cloud, a.level, file, progress.get());
+    DetectionResult r = detectFurniture(cloud, lib, a.detection, a.extraction, progress.get());
+    doc["scenes"].push_back(sceneJson(file, lr.summary, r, lib));
+    if (!g.quiet && a.json != "-") {
+      progress.reset();
+      printDetections(file, r);
+      if (a.explain) printExplanation(r, lib);
+      progress = makeProgress(g);
+    }
+  }
+  progress.reset();
+  if (!a.json.empty()) writeJson(doc, a.json, a.force);
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5))];
+}
+
+void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
+  checkOutput(a.json, a.force);
+  std::error_code ec;
+  if (!fs::is_directory(a.scenes_dir, ec)) throw InputError(a.scenes_dir, "is not a folder of simulated scenes");
+  std::vector<std::string> truths;
+  for (const auto& e : fs::directory_iterator(a.scenes_dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.size() > 5 && n.compare(n.size() - 5, 5, ".json") == 0 && n.rfind("scene_", 0) == 0) truths.push_back(e.path().string());
+  }
+  if (ec) throw InputError(a.scenes_dir, "cannot read the folder: " + ec.message());
+  std::sort(truths.begin(), truths.end());
+  if (truths.empty()) throw InputError(a.scenes_dir, "holds no scene ground truth (scene_*.json; see simulate scenes)");
+  const ModelLibrary lib = loadLibrary(a, g);
+  std::vector<std::string> classes;
+  for (const auto& m : lib.models)
+    if (std::find(classes.begin(), classes.end(), m.cls) == classes.end()) classes.push_back(m.cls);
+  EvaluationTally tally;
+  for (const auto& c : classes) tally.per_class[c];
+  std::vector<double> times;
+  nlohmann::json per_scene = nlohmann::json::array();
+  std::size_t not_expected = 0;
+  for (const std::string& tp : truths) {
+    SceneTruth truth = readSceneTruth(tp);
+    const std::string file = (fs::path(tp).parent_path() / truth.file).string();
+    Cloud cloud = a.input.load(file);
+    levelCloud(cloud, a.level, file, nullptr);
+    const DetectionResult r = detectFurniture(cloud, lib, a.detection, a.extraction, nullptr);
+    markExpected(truth, cloud, a.evaluation);
+    const SceneJudgement j = judgeDetections(r.detections, truth, classes, a.evaluation);
+    tally.add(j, r.detections, truth);
+    times.push_back(r.timings.total_ms);
+    nlohmann::json dets = nlohmann::json::array();
+    for (std::size_t k = 0; k < r.detections.size(); ++k) {
+      const auto& jd = j.detections[k];
+      dets.push_back({{"class", r.detections[k].cls}, {"model", r.detections[k].model_name}, {"score", r.detections[k].score},
+                      {"center", toJson(r.detections[k].box.center)}, {"verdict", verdictName(jd.verdict)},
+                      {"truth", jd.truth >= 0 ? nlohmann::json(truth.objects[std::size_t(jd.truth)].instance) : nlohmann::json(nullptr)},
+                      {"truth_class", jd.truth_class}});
+    }
+    nlohmann::json missed = nlohmann::json::array();
+    for (int m : j.missed) missed.push_back(truth.objects[std::size_t(m)].cls + " (" + truth.objects[std::size_t(m)].instance + ")");
+    for (const auto& o : truth.objects) not_expected += o.kind == "furniture" && !o.expected;
+    per_scene.push_back({{"file", file}, {"time_ms", r.timings.total_ms}, {"detections", dets}, {"missed", missed}});
+    if (!g.quiet && a.json != "-") {
+      std::size_t tps = 0, fps = 0;
+      for (const auto& jd : j.detections) tps += jd.verdict == Verdict::TruePositive, fps += jd.verdict == Verdict::FalsePositive;
+      std::printf("  %-16s %2zu detections: %zu true, %zu false, %zu missed  %5.0f ms\n", fs::path(file).filename().c_str(),
+                  r.detections.size(), tps, fps, j.missed.size(), r.timings.total_ms);
+      for (std::size_t k = 0; k < r.detections.size(); ++k)
+        if (j.detections[k].verdict == Verdict::FalsePositive)
+          std::printf("      false: %s %.3f on %s\n", r.detections[k].cls.c_str(), double(r.detections[k].score),
+                      j.detections[k].truth >= 0 ? truth.objects[std::size_t(j.detections[k].truth)].instance.c_str() : "nothing");
+      for (int m : j.missed) std::printf("      missed: %s\n", truth.objects[std::size_t(m)].instance.c_str());
+    }
+  }
+  nlohmann::json doc;
+  doc["scenes_dir"] = a.scenes_dir;
+  doc["scenes"] = per_scene;
+  nlohmann::json cls = nlohmann::json::object();
+  for (const auto& [c, k] : tally.per_class)
+    cls[c] = {{"tp", k.tp}, {"fp", k.fp}, {"fn", k.fn}, {"precision", k.precision()}, {"recall", k.recall()}, {"f1", k.f1()}};
+  doc["classes"] = cls;
+  doc["overall"] = {{"tp", tally.overall.tp},
+                    {"fp", tally.overall.fp},
+                    {"fn", tally.overall.fn},
+                    {"precision", tally.overall.precision()},
+                    {"recall", tally.overall.recall()},
+                    {"f1", tally.overall.f1()}};
+  doc["confusion"] = tally.confusion;
+  doc["time_ms"] = {{"median", percentile(times, 0.5)}, {"p95", percentile(times, 0.95)}};
+  doc["not_expected"] = not_expected;
+  if (!a.json.empty()) writeJson(doc, a.json, a.force);
+  if (g.quiet || a.json == "-") return;
+  std::printf("\n%zu scenes, %zu pieces too little visible to count\n", truths.size(), not_expected);
+  std::printf("  %-18s %4s %4s %4s  %9s %7s %6s\n", "class", "TP", "FP", "FN", "precision", "recall", "F1");
+  for (const auto& [c, k] : tally.per_class)
+    std::printf("  %-18s %4zu %4zu %4zu  %9.3f %7.3f %6.3f\n", c.c_str(), k.tp, k.fp, k.fn, k.precision(), k.recall(), k.f1());
+  const ClassCounts& o = tally.overall;
+  std::printf("  %-18s %4zu %4zu %4zu  %9.3f %7.3f %6.3f\n", "overall", o.tp, o.fp, o.fn, o.precision(), o.recall(), o.f1());
+  std::vector<std::string> cols = classes;
+  cols.push_back("missed");
+  std::printf("\nConfusion (rows: what a detection hit, or the class missed; columns: detected class)\n  %-18s", "");
+  for (const auto& c : cols) std::printf(" %8.8s", c.c_str());
+  std::printf("\n");
+  for (const auto& [row, m] : tally.confusion) {
+    std::printf("  %-18.18s", row.c_str());
+    for (const auto& c : cols) {
+      const auto it = m.find(c);
+      std::printf(" %8zu", it == m.end() ? std::size_t(0) : it->second);
+    }
+    std::printf("\n");
+  }
+  std::printf("\ntime per scene: median %.0f ms, p95 %.0f ms\n", percentile(times, 0.5), percentile(times, 0.95));
+}
+
+}  // namespace
+
+void addDetectCommands(CLI::App& app, const GlobalOptions& g) {
+  {
+    auto a = std::make_shared<DetectArgs>();
+    CLI::App* c = app.add_subcommand("detect", "Detect furniture in scenes against a library of models");
+    c->add_option("SCENES", a->scenes, "scenes (PCD, PLY, depth PNG); levelled automatically")->required();
+    c->add_option("--json", a->json, "write the detections and every similarity as JSON (- = stdout)");
+    c->add_flag("--explain", a->explain, "print the similarity tables (thesis Tables 6.1 and 6.2) per scene");
+    addCommon(c, *a);
+    c->callback([a, &g] { runDetect(*a, g); });
+  }
+  {
+    auto a = std::make_shared<DetectArgs>();
+    CLI::App* c = app.add_subcommand("evaluate", "Detection on simulated scenes against their ground truth: precision, recall, F1");
+    c->add_option("SCENES_DIR", a->scenes_dir, "folder made by 'simulate scenes' (scene_*.pcd + scene_*.json)")->required();
+    c->add_option("--json", a->json, "write the per-scene verdicts and the totals as JSON (- = stdout)");
+    addCommon(c, *a);
+    addParamOptions(c, EvaluationParams::describe(), &a->evaluation, "Evaluation");
+    c->callback([a, &g] { runEvaluate(*a, g); });
+  }
+}
+
+}  // namespace fg::cli

@@ -1,0 +1,124 @@
+// Detection of furniture in a scene by graphs of geometric components (thesis chapter 6;
+// METHOD.md "Detection"): every scene H component against every model's main node (Table 6.1),
+// the candidates' scene graphs against the models' subgraphs (eq. 5.11, Table 6.2), the best model
+// above a threshold, duplicates suppressed. Decisions the method leaves open: docs/DETECTION.md.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "furnigraph/components.h"
+#include "furnigraph/model.h"
+#include "furnigraph/params.h"
+#include "furnigraph/progress.h"
+#include "furnigraph/similarity.h"
+
+namespace fg {
+
+/// The models a detector compares with: every `*.fgm.json` of a folder.
+struct ModelLibrary {
+  std::vector<FurnitureModelFile> models;
+  std::vector<std::string> files;  ///< one per model
+  struct Problem {
+    std::string file, message;  ///< message: the reader's one line ("FILE: nodes[3]...: ...")
+  };
+  std::vector<Problem> problems;  ///< broken files, skipped
+};
+
+/// Loads every *.fgm.json in `dir` (sorted by name). A broken file is listed in `problems` and
+/// skipped. InputError when `dir` is not a readable folder or holds no model that loads.
+ModelLibrary loadModelLibrary(const std::string& dir);
+
+struct DetectionParams {
+  float candidate_threshold = 0.7f;  ///< a scene H whose similarity to a main node reaches this is a candidate (Table 6.1)
+  float detection_threshold = 0.5f;  ///< graph similarity a detection needs (eq. 5.11)
+  float adjacency_distance = 0.05f;  ///< [m] components this close join a scene graph (as in the models)
+  float wall_height = 1.6f;          ///< [m] V components reaching this high and ...
+  float wall_length = 1.5f;          ///< [m] ... at least this long are walls: in no scene graph
+  float merge_height = 0.03f;        ///< [m] adjacent H components this close in height are one surface split by occlusion
+  float suppress_overlap = 0.3f;     ///< a detection whose floor box overlaps a better one's by this share (IoU) is a duplicate
+  float zero_guard = 1e-3f;          ///< model features below this divide by it (eq. 5.3)
+
+  static std::vector<ParamSpec> describe();
+};
+
+/// A scene graph (chapter 6): a scene H component and the components adjacent to it.
+struct SceneGraph {
+  int main = -1;                ///< index into the scene's components
+  std::vector<int> components;  ///< adjacent components (indices into DetectionResult::components), ascending; walls excluded
+  int secondary_to = -1;        ///< >= 0: the larger H of the same piece (they share a component); no detection starts here
+};
+
+/// One model node matched by a scene component in a subgraph comparison.
+struct NodeMatch {
+  int node = -1;        ///< model node id
+  int component = -1;   ///< scene component index, -1: no scene component for this node
+  float weight = 0.0f;  ///< w_F of the node in the subgraph (§5.3.3)
+  ComponentSimilarity similarity;  ///< s_Gc (zero when unmatched)
+};
+
+/// One subgraph of a model against a scene graph (eq. 5.11).
+struct SubgraphScore {
+  int subgraph = -1;
+  std::string name;         ///< "front_left+front_right"
+  float score = 0.0f;       ///< s_F = Σ w_j s_j
+  std::string rejection;    ///< non-empty: ruled out ("no match for leg")
+  std::vector<NodeMatch> nodes;     ///< every node of the subgraph, the main node first
+  std::vector<int> unmatched;       ///< scene components of the graph no node took
+};
+
+/// A scene graph against one model: Table 6.1's entry and, for candidates, Table 6.2's rows.
+struct ModelComparison {
+  int model = -1;                    ///< index into the library
+  ComponentSimilarity main;          ///< the scene H against the model's main node (Table 6.1)
+  bool candidate = false;            ///< main.s >= candidate_threshold
+  std::vector<SubgraphScore> subgraphs;  ///< candidates only: one per subgraph
+  int best = -1;                     ///< index into subgraphs of the best one not ruled out, -1 none
+  float score = 0.0f;                ///< the best subgraph's score (0 if none)
+  std::string rejection;             ///< why no subgraph counts, when every one is ruled out
+};
+
+struct Detection {
+  int graph = -1;              ///< index into DetectionResult::graphs
+  int model = -1;              ///< index into the library
+  std::string cls, model_name;
+  float score = 0.0f;          ///< graph similarity of the best subgraph
+  std::string subgraph;        ///< its name
+  std::vector<NodeMatch> assignment;  ///< model node -> scene component
+  std::vector<int> components; ///< the matched scene components (main first)
+  OrientedBox box;             ///< of the matched components' points (z from their lowest to highest point)
+};
+
+struct DetectionTimings {
+  double extract_ms = 0, graphs_ms = 0, match_ms = 0, total_ms = 0;
+};
+
+struct DetectionResult {
+  ExtractionResult extraction;          ///< the scene's components and their intermediate products
+  /// The components the scene graphs use: the extraction's, with adjacent H components at one
+  /// height (a table top cut in pieces by a chair in front of it) merged into one.
+  std::vector<Component> components;
+  std::vector<std::vector<int>> merged_from;  ///< per component: the extraction's component ids it holds
+  std::vector<Edge> adjacency;          ///< between components (indices into `components`)
+  std::vector<char> wall;               ///< per component: a wall, in no scene graph
+  std::vector<SceneGraph> graphs;       ///< one per scene H component
+  std::vector<std::vector<ModelComparison>> comparisons;  ///< [graph][model]
+  std::vector<Detection> detections;    ///< best first
+  std::vector<Detection> suppressed;    ///< duplicates of a better detection
+  DetectionTimings timings;
+};
+
+/// Extracts the components of a levelled scene and detects furniture in it.
+DetectionResult detectFurniture(const Cloud& scene, const ModelLibrary& library, const DetectionParams& params = {},
+                                const ExtractionParams& extraction = {}, Progress* progress = nullptr);
+
+/// Everything after the extraction (merging, scene graphs, similarities, detections) on
+/// `result.extraction`: what a change of a threshold re-runs. `extraction` gives the area grid.
+void matchScene(const Cloud& scene, const ModelLibrary& library, const DetectionParams& params,
+                const ExtractionParams& extraction, DetectionResult& result);
+
+/// Compares a scene graph with one model (Table 6.1 entry and, if a candidate, every subgraph).
+ModelComparison compareWithModel(const std::vector<Component>& components, const SceneGraph& graph,
+                                 const FurnitureGraph& model, const DetectionParams& params);
+
+}  // namespace fg

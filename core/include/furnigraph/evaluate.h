@@ -1,0 +1,92 @@
+// Judging detections against a simulated scene's ground truth (docs/SIMULATOR.md "Ground truth
+// JSON"; the rules are in docs/DETECTION.md "Evaluation"): true and false positives, misses, and
+// the per-class counts behind precision, recall, F1 and the confusion matrix.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "furnigraph/detect.h"
+
+namespace fg {
+
+struct TruthObject {
+  std::uint32_t id = 0;
+  std::string kind;      ///< "furniture", "distractor", "clutter" (floor and walls are not kept)
+  std::string cls;       ///< class name; "distractor:<name>" for distractors, "clutter"
+  std::string instance;
+  OrientedBox box;       ///< world frame
+  float main_height = 0.0f;  ///< [m] of its main surface (0: unknown, a catalog mesh)
+  Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();  ///< local -> world
+  bool has_main_part = false;       ///< parametric pieces: the part that gives the main H component
+  Eigen::AlignedBox3f main_part;    ///< its local box
+  std::size_t pixels = 0;    ///< returns in the scene
+  std::size_t main_pixels = 0;  ///< returns on the top of the main part (counted from the cloud's labels)
+  bool expected = false;     ///< visible enough that a detector should find it
+};
+
+struct SceneTruth {
+  std::string file;  ///< the scene's PCD, as the JSON names it
+  std::vector<TruthObject> objects;
+};
+
+struct EvaluationParams {
+  std::size_t min_pixels = 1500;      ///< an object with fewer returns need not be found
+  std::size_t min_main_pixels = 300;  ///< ... nor one whose main surface shows fewer (parametric pieces)
+  float margin = 0.15f;               ///< [m] a detection's centre this far outside a true box still hits it
+
+  static std::vector<ParamSpec> describe();
+};
+
+/// Reads a simulator scene's ground truth (scene_NNN.json). InputError names the file and the problem.
+SceneTruth readSceneTruth(const std::string& path);
+
+/// Counts the main-surface returns of every object from the labels of the (levelled) scene and
+/// decides which objects are expected.
+void markExpected(SceneTruth& truth, const Cloud& scene, const EvaluationParams& params);
+
+enum class Verdict { TruePositive, FalsePositive, Ignored };
+const char* verdictName(Verdict v);  ///< "true_positive", "false_positive", "ignored"
+
+struct JudgedDetection {
+  Verdict verdict = Verdict::FalsePositive;
+  int truth = -1;          ///< the object it hits (index into SceneTruth::objects), -1 none
+  std::string truth_class; ///< that object's class, "background" when none
+};
+
+struct SceneJudgement {
+  std::vector<JudgedDetection> detections;  ///< one per detection
+  std::vector<int> missed;                  ///< expected objects of the library's classes no detection found
+};
+
+/// Greedy by score: a detection hits the object whose (margin-grown) floor box holds its centre,
+/// the nearest if several; the first correct-class detection of an expected object is a true
+/// positive, of an object not expected it is ignored, anything else is a false positive.
+SceneJudgement judgeDetections(const std::vector<Detection>& detections, const SceneTruth& truth,
+                               const std::vector<std::string>& library_classes, const EvaluationParams& params);
+
+/// Counts over scenes.
+struct ClassCounts {
+  std::size_t tp = 0, fp = 0, fn = 0;
+  double precision() const { return tp + fp ? double(tp) / double(tp + fp) : (fn ? 0.0 : 1.0); }
+  double recall() const { return tp + fn ? double(tp) / double(tp + fn) : 1.0; }
+  double f1() const {
+    const double p = precision(), r = recall();
+    return p + r > 0 ? 2 * p * r / (p + r) : 0.0;
+  }
+};
+
+struct EvaluationTally {
+  std::map<std::string, ClassCounts> per_class;  ///< the library's classes
+  ClassCounts overall;
+  /// confusion[true class][detected class]: true class "background"/"distractor"/"clutter" for
+  /// false positives on no object, detected class "missed" for misses.
+  std::map<std::string, std::map<std::string, std::size_t>> confusion;
+  void add(const SceneJudgement& j, const std::vector<Detection>& detections, const SceneTruth& truth);
+};
+
+}  // namespace fg

@@ -1,0 +1,351 @@
+// Detection (thesis chapter 6; METHOD.md "Detection"; docs/DETECTION.md).
+#include "furnigraph/detect.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <numeric>
+#include <system_error>
+
+#include <opencv2/imgproc.hpp>
+
+#include "furnigraph/error.h"
+
+namespace fs = std::filesystem;
+
+namespace fg {
+
+std::vector<ParamSpec> DetectionParams::describe() {
+  ParamTable<DetectionParams> t;
+  t.real("candidate-threshold", &DetectionParams::candidate_threshold, "", 0, 1,
+         "a scene H component whose similarity to a model's main node reaches this is a candidate (Table 6.1)")
+      .real("detection-threshold", &DetectionParams::detection_threshold, "", 0, 1,
+            "graph similarity (eq. 5.11) a detection needs")
+      .real("scene-adjacency", &DetectionParams::adjacency_distance, "m", 0.001, 1,
+            "scene components this close join a scene graph")
+      .real("wall-height", &DetectionParams::wall_height, "m", 0.1, 10,
+            "V components reaching this high and at least wall-length long are walls (in no scene graph)")
+      .real("wall-length", &DetectionParams::wall_length, "m", 0.1, 50, "see wall-height")
+      .real("merge-height", &DetectionParams::merge_height, "m", 0, 0.5,
+            "adjacent H components this close in height are one surface split by occlusion")
+      .real("suppress-overlap", &DetectionParams::suppress_overlap, "", 0, 1,
+            "a detection whose floor box overlaps a better one's by this share (IoU) is a duplicate")
+      .real("zero-guard", &DetectionParams::zero_guard, "", 1e-9, 1, "model features below this divide by it (eq. 5.3)");
+  return t.specs();
+}
+
+ModelLibrary loadModelLibrary(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) throw InputError(dir, "no such folder");
+  if (!fs::is_directory(dir, ec)) throw InputError(dir, "is not a folder (a model library is a folder of *.fgm.json)");
+  std::vector<std::string> paths;
+  fs::directory_iterator it(dir, ec), end;
+  if (ec) throw InputError(dir, "cannot read the folder: " + ec.message());
+  for (; it != end; it.increment(ec)) {
+    if (ec) throw InputError(dir, "cannot read the folder: " + ec.message());
+    const std::string name = it->path().filename().string();
+    if (name.size() > 9 && name.compare(name.size() - 9, 9, ".fgm.json") == 0) paths.push_back(it->path().string());
+  }
+  std::sort(paths.begin(), paths.end());
+  ModelLibrary lib;
+  for (const std::string& p : paths) {
+    try {
+      lib.models.push_back(readModel(p));
+      lib.files.push_back(p);
+    } catch (const InputError& e) {
+      lib.problems.push_back({p, e.what()});
+    }
+  }
+  if (paths.empty()) throw InputError(dir, "holds no model files (*.fgm.json)");
+  if (lib.models.empty())
+    throw InputError(dir, "no model file loads (" + std::to_string(lib.problems.size()) + " broken; first: " +
+                              lib.problems.front().message + ")");
+  return lib;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+Features featuresOf(const Component& c) { return {c.height, c.height_std, c.area}; }
+
+const char* typePhrase(ComponentType t) {
+  switch (t) {
+    case ComponentType::Horizontal: return "horizontal plane";
+    case ComponentType::Vertical: return "vertical plane";
+    case ComponentType::Leg: return "leg";
+  }
+  return "?";
+}
+
+/// The floor rectangle (cv::RotatedRect, world x/y as the image's x/y) of a box.
+cv::RotatedRect floorRect(const OrientedBox& b) {
+  return cv::RotatedRect(cv::Point2f(b.center.x(), b.center.y()), cv::Size2f(b.size.x(), b.size.y()),
+                         b.yaw * float(180.0 / M_PI));
+}
+
+float floorIoU(const OrientedBox& a, const OrientedBox& b) {
+  const cv::RotatedRect ra = floorRect(a), rb = floorRect(b);
+  std::vector<cv::Point2f> poly;
+  const int kind = cv::rotatedRectangleIntersection(ra, rb, poly);
+  if (kind == cv::INTERSECT_NONE || poly.size() < 3) return 0.0f;
+  std::vector<cv::Point2f> hull;
+  cv::convexHull(poly, hull);
+  const double inter = cv::contourArea(hull);
+  const double uni = double(ra.size.area()) + double(rb.size.area()) - inter;
+  return uni > 0 ? float(inter / uni) : 0.0f;
+}
+
+/// The oriented box of the given components' points: the minimum-area floor rectangle, and z from
+/// the lowest to the highest point.
+OrientedBox boxOf(const Cloud& cloud, const std::vector<Component>& comps, const std::vector<int>& which) {
+  std::vector<cv::Point2f> xy;
+  float zlo = std::numeric_limits<float>::max(), zhi = -zlo;
+  for (int c : which)
+    for (int i : comps[std::size_t(c)].indices) {
+      const Eigen::Vector3f& p = cloud.points[std::size_t(i)];
+      xy.emplace_back(p.x(), p.y());
+      zlo = std::min(zlo, p.z());
+      zhi = std::max(zhi, p.z());
+    }
+  OrientedBox b;
+  if (xy.empty()) return b;
+  const cv::RotatedRect r = cv::minAreaRect(xy);
+  float yaw = r.angle * float(M_PI / 180.0), sx = r.size.width, sy = r.size.height;
+  // One of the two equivalent descriptions: yaw in (-90, 90] degrees.
+  while (yaw > float(M_PI / 2)) yaw -= float(M_PI);
+  while (yaw <= -float(M_PI / 2)) yaw += float(M_PI);
+  b.center = Eigen::Vector3f(r.center.x, r.center.y, 0.5f * (zlo + zhi));
+  b.size = Eigen::Vector3f(sx, sy, zhi - zlo);
+  b.yaw = yaw;
+  return b;
+}
+
+}  // namespace
+
+ModelComparison compareWithModel(const std::vector<Component>& comps, const SceneGraph& graph,
+                                 const FurnitureGraph& model, const DetectionParams& p) {
+  ModelComparison mc;
+  const Node* main = model.node(model.mainNode());
+  if (!main) {
+    mc.rejection = "the model has no main node";
+    return mc;
+  }
+  const Component& h = comps[std::size_t(graph.main)];
+  const auto& fw = model.feature_weights;
+  mc.main = componentSimilarity(main->features, main->uncertainty, featuresOf(h), fw[std::size_t(ComponentType::Horizontal)],
+                                p.zero_guard);
+  mc.candidate = mc.main.s >= p.candidate_threshold;
+  if (!mc.candidate) return mc;
+
+  std::vector<Subgraph> subs = model.subgraphs;
+  if (subs.empty()) {  // a model without partial views: its whole graph
+    Subgraph whole;
+    for (const Node& n : model.nodes) whole.nodes.push_back(n.id);
+    whole.weights = model.weights.size() == whole.nodes.size() ? model.weights : areaWeights(model, whole.nodes);
+    subs.push_back(whole);
+  }
+  for (std::size_t si = 0; si < subs.size(); ++si) {
+    const Subgraph& sg = subs[si];
+    SubgraphScore ss;
+    ss.subgraph = int(si);
+    ss.name = sg.quadrants.empty() ? "whole" : sg.name();
+    auto weightOf = [&](int id) {
+      for (std::size_t k = 0; k < sg.nodes.size(); ++k)
+        if (sg.nodes[k] == id && k < sg.weights.size()) return sg.weights[k];
+      return 0.0f;
+    };
+    NodeMatch mm;
+    mm.node = main->id;
+    mm.component = graph.main;
+    mm.weight = weightOf(main->id);
+    mm.similarity = mc.main;
+    ss.nodes.push_back(mm);
+    // Every other scene component is matched one-to-one to a node of its type (the best total of
+    // w_j s_j); a component with no node of its type at all rules the subgraph out (Table 6.2).
+    for (ComponentType t : {ComponentType::Horizontal, ComponentType::Vertical, ComponentType::Leg}) {
+      std::vector<int> rows, cols;
+      for (int c : graph.components)
+        if (comps[std::size_t(c)].type == t) rows.push_back(c);
+      for (int id : sg.nodes) {
+        const Node* n = model.node(id);
+        if (n && n->id != main->id && n->type == t) cols.push_back(id);
+      }
+      if (!rows.empty() && cols.empty() && ss.rejection.empty())
+        ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows.front()) + ")";
+      std::vector<ComponentSimilarity> sims(rows.size() * cols.size());
+      std::vector<float> gain(rows.size() * cols.size(), 0.0f);
+      for (std::size_t r = 0; r < rows.size(); ++r)
+        for (std::size_t c = 0; c < cols.size(); ++c) {
+          const Node* n = model.node(cols[c]);
+          sims[r * cols.size() + c] = componentSimilarity(n->features, n->uncertainty, featuresOf(comps[std::size_t(rows[r])]),
+                                                          fw[std::size_t(t)], p.zero_guard);
+          gain[r * cols.size() + c] = weightOf(n->id) * sims[r * cols.size() + c].s;
+        }
+      const std::vector<int> asg = assignMaxGain(gain, int(rows.size()), int(cols.size()));
+      for (std::size_t c = 0; c < cols.size(); ++c) {
+        NodeMatch m;
+        m.node = cols[c];
+        m.weight = weightOf(cols[c]);
+        for (std::size_t r = 0; r < rows.size(); ++r)
+          if (asg[r] == int(c)) m.component = rows[r], m.similarity = sims[r * cols.size() + c];
+        ss.nodes.push_back(m);
+      }
+      for (std::size_t r = 0; r < rows.size(); ++r)
+        if (asg[r] < 0) ss.unmatched.push_back(rows[r]);
+    }
+    // Eq. 5.11: s_F = Σ_j w_Fj s_Gc,j (unmatched nodes contribute zero).
+    double score = 0.0;
+    for (const NodeMatch& m : ss.nodes) score += double(m.weight) * double(m.similarity.s);
+    ss.score = float(score);
+    mc.subgraphs.push_back(ss);
+  }
+  for (std::size_t k = 0; k < mc.subgraphs.size(); ++k) {
+    const SubgraphScore& s = mc.subgraphs[k];
+    if (s.rejection.empty() && (mc.best < 0 || s.score > mc.subgraphs[std::size_t(mc.best)].score)) mc.best = int(k);
+  }
+  if (mc.best >= 0) mc.score = mc.subgraphs[std::size_t(mc.best)].score;
+  else if (!mc.subgraphs.empty()) mc.rejection = mc.subgraphs.front().rejection;
+  return mc;
+}
+
+void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionParams& p, const ExtractionParams& ep,
+                DetectionResult& r) {
+  validateParams(DetectionParams::describe(), &p);
+  const auto t0 = Clock::now();
+  // H fragments: adjacent H components at one height are one surface that something in front of
+  // it cut (union-find over the adjacency of the extraction's components).
+  {
+    const std::vector<Component>& ex = r.extraction.components;
+    const std::vector<Edge> edges = componentEdges(scene, ex, p.adjacency_distance);
+    std::vector<int> parent(ex.size());
+    std::iota(parent.begin(), parent.end(), 0);
+    auto find = [&](int a) {
+      while (parent[std::size_t(a)] != a) a = parent[std::size_t(a)] = parent[std::size_t(parent[std::size_t(a)])];
+      return a;
+    };
+    for (const Edge& e : edges) {
+      const Component &a = ex[std::size_t(e.a)], &b = ex[std::size_t(e.b)];
+      if (a.type == ComponentType::Horizontal && b.type == ComponentType::Horizontal &&
+          std::abs(a.height - b.height) <= p.merge_height) {
+        const int ra = find(e.a), rb = find(e.b);
+        parent[std::size_t(std::max(ra, rb))] = std::min(ra, rb);
+      }
+    }
+    r.components.clear();
+    r.merged_from.clear();
+    std::vector<int> slot(ex.size(), -1);
+    for (std::size_t c = 0; c < ex.size(); ++c) {
+      const int root = find(int(c));
+      if (slot[std::size_t(root)] < 0) {
+        slot[std::size_t(root)] = int(r.components.size());
+        r.components.push_back(ex[c]);
+        r.merged_from.push_back({int(c)});
+      } else {
+        Component& m = r.components[std::size_t(slot[std::size_t(root)])];
+        m.indices.insert(m.indices.end(), ex[c].indices.begin(), ex[c].indices.end());
+        r.merged_from[std::size_t(slot[std::size_t(root)])].push_back(int(c));
+      }
+    }
+    for (std::size_t c = 0; c < r.components.size(); ++c) {
+      r.components[c].id = int(c);
+      if (r.merged_from[c].size() > 1) computeFeatures(scene, r.components[c], ep.area_cell);
+    }
+  }
+  const std::vector<Component>& comps = r.components;
+  r.adjacency = componentEdges(scene, comps, p.adjacency_distance);
+  r.wall.assign(comps.size(), 0);
+  for (std::size_t c = 0; c < comps.size(); ++c) {
+    const Component& k = comps[c];
+    const float top = k.box.center.z() + 0.5f * k.box.size.z();
+    r.wall[c] = k.type == ComponentType::Vertical && top >= p.wall_height &&
+                std::max(k.box.size.x(), k.box.size.y()) >= p.wall_length;
+  }
+  // Scene graphs (chapter 6): each H component with the components adjacent to it.
+  r.graphs.clear();
+  for (std::size_t c = 0; c < comps.size(); ++c) {
+    if (comps[c].type != ComponentType::Horizontal) continue;
+    SceneGraph g;
+    g.main = int(c);
+    for (const Edge& e : r.adjacency) {
+      const int other = e.a == int(c) ? e.b : e.b == int(c) ? e.a : -1;
+      if (other >= 0 && !r.wall[std::size_t(other)]) g.components.push_back(other);
+    }
+    std::sort(g.components.begin(), g.components.end());
+    r.graphs.push_back(g);
+  }
+  // The main node of a piece is its largest H (METHOD.md): an H whose graph shares a component
+  // with the graph of a larger H (a couch's arm top and its seat share the arm) is a secondary
+  // surface of that piece and starts no detection.
+  for (SceneGraph& g : r.graphs)
+    for (const SceneGraph& o : r.graphs) {
+      if (&o == &g || comps[std::size_t(o.main)].area <= comps[std::size_t(g.main)].area) continue;
+      const bool touches = std::find(o.components.begin(), o.components.end(), g.main) != o.components.end();
+      bool shares = touches;
+      for (int c : g.components)
+        shares = shares || std::find(o.components.begin(), o.components.end(), c) != o.components.end();
+      if (shares && (g.secondary_to < 0 || comps[std::size_t(o.main)].area > comps[std::size_t(g.secondary_to)].area))
+        g.secondary_to = o.main;
+    }
+  r.timings.graphs_ms = msSince(t0);
+  const auto t1 = Clock::now();
+  r.comparisons.assign(r.graphs.size(), {});
+  std::vector<Detection> found;
+  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
+    int best = -1;
+    for (std::size_t m = 0; m < lib.models.size(); ++m) {
+      ModelComparison mc = compareWithModel(comps, r.graphs[gi], lib.models[m].graph, p);
+      mc.model = int(m);
+      r.comparisons[gi].push_back(mc);
+      if (mc.best < 0 || mc.score < p.detection_threshold) continue;
+      if (best < 0 || mc.score > r.comparisons[gi][std::size_t(best)].score) best = int(m);
+    }
+    if (best < 0 || r.graphs[gi].secondary_to >= 0) continue;
+    const ModelComparison& mc = r.comparisons[gi][std::size_t(best)];
+    const SubgraphScore& ss = mc.subgraphs[std::size_t(mc.best)];
+    Detection d;
+    d.graph = int(gi);
+    d.model = best;
+    d.cls = lib.models[std::size_t(best)].cls;
+    d.model_name = lib.models[std::size_t(best)].name;
+    d.score = mc.score;
+    d.subgraph = ss.name;
+    d.assignment = ss.nodes;
+    for (const NodeMatch& m : ss.nodes)
+      if (m.component >= 0) d.components.push_back(m.component);
+    d.box = boxOf(scene, comps, d.components);
+    found.push_back(std::move(d));
+  }
+  // Duplicates: a detection sharing a component with a better one, or whose floor box overlaps
+  // a better one's by suppress_overlap (IoU), is the same piece seen through another H component.
+  std::stable_sort(found.begin(), found.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
+  r.detections.clear();
+  r.suppressed.clear();
+  for (Detection& d : found) {
+    bool dup = false;
+    for (const Detection& k : r.detections) {
+      for (int c : d.components) dup = dup || std::find(k.components.begin(), k.components.end(), c) != k.components.end();
+      dup = dup || floorIoU(d.box, k.box) >= p.suppress_overlap;
+    }
+    (dup ? r.suppressed : r.detections).push_back(std::move(d));
+  }
+  r.timings.match_ms = msSince(t1);
+  r.timings.total_ms = r.timings.extract_ms + r.timings.graphs_ms + r.timings.match_ms;
+}
+
+DetectionResult detectFurniture(const Cloud& scene, const ModelLibrary& lib, const DetectionParams& p,
+                                const ExtractionParams& ep, Progress* progress) {
+  validateParams(DetectionParams::describe(), &p);
+  DetectionResult r;
+  const auto t0 = Clock::now();
+  r.extraction = extractComponents(scene, ep, progress);
+  r.timings.extract_ms = msSince(t0);
+  reportProgress(progress, 0.95, "matching");
+  matchScene(scene, lib, p, ep, r);
+  reportProgress(progress, 1.0, "done");
+  return r;
+}
+
+}  // namespace fg

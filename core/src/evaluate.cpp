@@ -1,0 +1,174 @@
+// Detections against ground truth (docs/DETECTION.md "Evaluation").
+#include "furnigraph/evaluate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "furnigraph/error.h"
+
+namespace fg {
+
+std::vector<ParamSpec> EvaluationParams::describe() {
+  ParamTable<EvaluationParams> t;
+  t.integer("min-pixels", &EvaluationParams::min_pixels, "", 0, 1e9, "an object with fewer returns need not be found")
+      .integer("min-main-pixels", &EvaluationParams::min_main_pixels, "", 0, 1e9,
+               "nor one whose main surface shows fewer returns")
+      .real("hit-margin", &EvaluationParams::margin, "m", 0, 5,
+            "a detection's centre this far outside a true box still hits it");
+  return t.specs();
+}
+
+const char* verdictName(Verdict v) {
+  switch (v) {
+    case Verdict::TruePositive: return "true_positive";
+    case Verdict::FalsePositive: return "false_positive";
+    case Verdict::Ignored: return "ignored";
+  }
+  return "?";
+}
+
+SceneTruth readSceneTruth(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot open the ground truth");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ss.str());
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path, std::string("not JSON: ") + e.what());
+  }
+  SceneTruth t;
+  try {
+    if (j.value("format", std::string()) != "furnigraph-sim-scene")
+      throw InputError(path, "not a simulator scene ground truth (format is not \"furnigraph-sim-scene\")");
+    t.file = j.at("file").get<std::string>();
+    const auto& objs = j.at("objects");
+    for (std::size_t k = 0; k < objs.size(); ++k) {
+      const auto& o = objs[k];
+      TruthObject x;
+      x.kind = o.at("kind").get<std::string>();
+      if (x.kind == "floor" || x.kind == "wall") continue;
+      x.id = o.at("id").get<std::uint32_t>();
+      x.cls = o.at("class").get<std::string>();
+      x.instance = o.value("instance", std::string());
+      const auto c = o.at("center"), s = o.at("size");
+      x.box.center = Eigen::Vector3f(c.at(0).get<float>(), c.at(1).get<float>(), c.at(2).get<float>());
+      x.box.size = Eigen::Vector3f(s.at(0).get<float>(), s.at(1).get<float>(), s.at(2).get<float>());
+      x.box.yaw = o.at("yaw").get<float>();
+      x.main_height = o.value("main_height", 0.0f);
+      const auto& pose = o.at("pose");
+      const auto q = pose.at("rotation_wxyz"), tr = pose.at("translation");
+      x.pose.linear() = Eigen::Quaternionf(q.at(0).get<float>(), q.at(1).get<float>(), q.at(2).get<float>(), q.at(3).get<float>())
+                            .normalized()
+                            .toRotationMatrix();
+      x.pose.translation() = Eigen::Vector3f(tr.at(0).get<float>(), tr.at(1).get<float>(), tr.at(2).get<float>());
+      for (const auto& part : o.at("parts")) {
+        if (part.value("component", std::string()) != "horizontal" || x.has_main_part) continue;
+        const auto lo = part.at("min_local"), hi = part.at("max_local");
+        x.main_part = Eigen::AlignedBox3f(Eigen::Vector3f(lo.at(0).get<float>(), lo.at(1).get<float>(), lo.at(2).get<float>()),
+                                          Eigen::Vector3f(hi.at(0).get<float>(), hi.at(1).get<float>(), hi.at(2).get<float>()));
+        x.has_main_part = true;
+      }
+      x.pixels = o.value("pixels", std::size_t(0));
+      if (!x.box.center.allFinite() || !x.box.size.allFinite() || !std::isfinite(x.box.yaw))
+        throw InputError(path, "objects[" + std::to_string(k) + "]: non-finite box");
+      t.objects.push_back(x);
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path, std::string("bad ground truth: ") + e.what());
+  }
+  return t;
+}
+
+void markExpected(SceneTruth& truth, const Cloud& scene, const EvaluationParams& p) {
+  for (TruthObject& o : truth.objects) {
+    // The main part's top face: within 3 cm of it in height and 3 cm inside its edges (the seat,
+    // not the backrest at the seat's height seen from behind, nor a chest's front below its top).
+    o.main_pixels = 0;
+    if (scene.hasLabel() && o.has_main_part) {
+      Eigen::AlignedBox3f top = o.main_part;
+      top.min().z() = top.max().z() - 0.03f;
+      top.max().z() += 0.03f;
+      top.min().head<2>().array() += 0.03f;
+      top.max().head<2>().array() -= 0.03f;
+      const Eigen::Isometry3f to_local = o.pose.inverse();
+      for (std::size_t i = 0; i < scene.size(); ++i)
+        o.main_pixels += scene.label[i] == o.id && scene.points[i].allFinite() && top.contains(to_local * scene.points[i]);
+    }
+    o.expected = o.kind == "furniture" && o.pixels >= p.min_pixels &&
+                 (!o.has_main_part || !scene.hasLabel() || o.main_pixels >= p.min_main_pixels);
+  }
+}
+
+namespace {
+
+/// Is `xy` inside the box's floor rectangle grown by `margin`? Returns the distance to its centre, or -1.
+float hit(const OrientedBox& b, const Eigen::Vector2f& xy, float margin) {
+  const Eigen::Vector2f d = xy - b.center.head<2>();
+  const float c = std::cos(b.yaw), s = std::sin(b.yaw);
+  const float lx = c * d.x() + s * d.y(), ly = -s * d.x() + c * d.y();
+  if (std::abs(lx) > 0.5f * b.size.x() + margin || std::abs(ly) > 0.5f * b.size.y() + margin) return -1.0f;
+  return d.norm();
+}
+
+}  // namespace
+
+SceneJudgement judgeDetections(const std::vector<Detection>& dets, const SceneTruth& truth,
+                               const std::vector<std::string>& classes, const EvaluationParams& p) {
+  SceneJudgement j;
+  j.detections.resize(dets.size());
+  std::vector<int> order(dets.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return dets[std::size_t(a)].score > dets[std::size_t(b)].score; });
+  std::vector<char> found(truth.objects.size(), 0);
+  for (int di : order) {
+    const Detection& d = dets[std::size_t(di)];
+    JudgedDetection& out = j.detections[std::size_t(di)];
+    float best = -1.0f;
+    for (std::size_t k = 0; k < truth.objects.size(); ++k) {
+      const float h = hit(truth.objects[k].box, d.box.center.head<2>(), p.margin);
+      if (h >= 0 && (best < 0 || h < best)) best = h, out.truth = int(k);
+    }
+    out.truth_class = out.truth >= 0 ? truth.objects[std::size_t(out.truth)].cls : "background";
+    out.verdict = Verdict::FalsePositive;
+    if (out.truth >= 0) {
+      const TruthObject& o = truth.objects[std::size_t(out.truth)];
+      if (o.kind == "furniture" && o.cls == d.cls && !found[std::size_t(out.truth)]) {
+        found[std::size_t(out.truth)] = 1;
+        out.verdict = o.expected ? Verdict::TruePositive : Verdict::Ignored;
+      }
+    }
+  }
+  for (std::size_t k = 0; k < truth.objects.size(); ++k) {
+    const TruthObject& o = truth.objects[k];
+    if (o.expected && !found[k] && std::find(classes.begin(), classes.end(), o.cls) != classes.end()) j.missed.push_back(int(k));
+  }
+  return j;
+}
+
+void EvaluationTally::add(const SceneJudgement& j, const std::vector<Detection>& dets, const SceneTruth& truth) {
+  for (std::size_t k = 0; k < dets.size(); ++k) {
+    const JudgedDetection& jd = j.detections[k];
+    if (jd.verdict == Verdict::Ignored) continue;
+    ClassCounts& c = per_class[dets[k].cls];
+    std::string row = jd.truth_class;
+    if (jd.truth >= 0 && truth.objects[std::size_t(jd.truth)].kind != "furniture") row = truth.objects[std::size_t(jd.truth)].kind;
+    ++confusion[row][dets[k].cls];
+    if (jd.verdict == Verdict::TruePositive) ++c.tp, ++overall.tp;
+    else ++c.fp, ++overall.fp;
+  }
+  for (int m : j.missed) {
+    const TruthObject& o = truth.objects[std::size_t(m)];
+    ++per_class[o.cls].fn;
+    ++overall.fn;
+    ++confusion[o.cls]["missed"];
+  }
+}
+
+}  // namespace fg

@@ -1,0 +1,332 @@
+// Similarity (eq. 5.2-5.5, 5.11), the assignment, detection (chapter 6) and its evaluation.
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "furnigraph/cloud.h"
+#include "furnigraph/detect.h"
+#include "furnigraph/error.h"
+#include "furnigraph/evaluate.h"
+#include "furnigraph/similarity.h"
+#include "furnigraph/sim/generate.h"
+#include "furnigraph/sim/sensor.h"
+#include "test_util.h"
+
+namespace fs = std::filesystem;
+
+namespace fg {
+namespace {
+
+const FeatureWeights kH = defaultFeatureWeights()[0];
+
+TEST(Similarity, Table51WeightsAsPrinted) {
+  const auto w = defaultFeatureWeights();
+  EXPECT_NEAR(w[0].height + w[0].height_std + w[0].area, 1.05f, 1e-6f);  // H, as the thesis prints it
+  EXPECT_NEAR(w[1].height + w[1].height_std + w[1].area, 1.0f, 1e-6f);
+  EXPECT_NEAR(w[2].height + w[2].height_std + w[2].area, 1.0f, 1e-6f);
+  EXPECT_FLOAT_EQ(w[0].height, 0.65f);
+  EXPECT_FLOAT_EQ(w[1].area, 0.3f);
+}
+
+TEST(Similarity, InsideTheUncertaintyIsOne) {
+  const Features model{0.75f, 0.01f, 1.2f}, eps{0.02f, 0.01f, 0.12f};
+  const ComponentSimilarity s = componentSimilarity(model, eps, {0.76f, 0.015f, 1.1f}, kH);
+  EXPECT_FLOAT_EQ(s.s, 1.0f);
+  for (const auto& t : s.terms) EXPECT_FLOAT_EQ(t.d, 0.0f);
+}
+
+TEST(Similarity, HandComputedCase) {
+  // Model top 0.75 m, std 0.01, area 1.2; scene 0.70, 0.03, 0.6 (eq. 5.3: model in the denominator).
+  const Features model{0.75f, 0.01f, 1.2f}, eps{0.02f, 0.01f, 0.12f};
+  const ComponentSimilarity s = componentSimilarity(model, eps, {0.70f, 0.03f, 0.6f}, kH);
+  const float dh = (0.05f - 0.02f) / 0.75f;   // 0.04
+  const float ds = 1.0f;                      // (0.02 - 0.01) / 0.01 = 1, clamped at 1
+  const float da = (0.6f - 0.12f) / 1.2f;     // 0.4
+  EXPECT_NEAR(s.terms[0].d, dh, 1e-5f);
+  EXPECT_NEAR(s.terms[1].d, ds, 1e-5f);
+  EXPECT_NEAR(s.terms[2].d, da, 1e-5f);
+  EXPECT_NEAR(s.s, 1.0f - 0.65f * dh - 0.15f * ds - 0.25f * da, 1e-5f);
+}
+
+TEST(Similarity, FarIsZeroAndClamped) {
+  // Every term saturates at 1: 1 - 1.05 would be negative; s is clamped to 0.
+  const ComponentSimilarity s = componentSimilarity({0.4f, 0.01f, 0.2f}, {0.02f, 0.01f, 0.02f}, {2.0f, 0.5f, 5.0f}, kH);
+  for (const auto& t : s.terms) EXPECT_FLOAT_EQ(t.d, 1.0f);
+  EXPECT_FLOAT_EQ(s.s, 0.0f);
+}
+
+TEST(Similarity, ZeroModelFeatureIsGuarded) {
+  // A model height_std of 0 divides by the guard, not by zero: no NaN, no infinity.
+  const ComponentSimilarity s = componentSimilarity({0.5f, 0.0f, 0.3f}, {0.02f, 0.0f, 0.03f}, {0.5f, 0.0005f, 0.3f}, kH, 1e-3f);
+  EXPECT_TRUE(std::isfinite(s.s));
+  EXPECT_NEAR(s.terms[1].d, 0.5f, 1e-5f);  // 0.0005 / 0.001
+  const ComponentSimilarity nan = componentSimilarity({0.5f, 0.01f, 0.3f}, {0.02f, 0.01f, 0.03f}, {NAN, 0.01f, 0.3f}, kH);
+  EXPECT_FLOAT_EQ(nan.terms[0].d, 1.0f);  // a NaN feature is as different as can be
+  EXPECT_TRUE(std::isfinite(nan.s));
+}
+
+/// Best total gain by trying every injective assignment (the oracle).
+float bruteForce(const std::vector<float>& g, int rows, int cols) {
+  std::vector<int> perm(std::size_t(std::max(rows, cols)));
+  std::iota(perm.begin(), perm.end(), 0);
+  float best = 0;
+  do {
+    float sum = 0;
+    for (int r = 0; r < rows; ++r)
+      if (perm[std::size_t(r)] < cols) sum += g[std::size_t(r * cols + perm[std::size_t(r)])];
+    best = std::max(best, sum);
+  } while (std::next_permutation(perm.begin(), perm.end()));
+  return best;
+}
+
+TEST(Assignment, MatchesBruteForceOnRandomMatrices) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0, 1);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int rows = 1 + int(rng() % 6), cols = 1 + int(rng() % 6);
+    std::vector<float> g(std::size_t(rows * cols));
+    for (float& x : g) x = u(rng) < 0.2f ? 0.0f : u(rng);
+    const std::vector<int> a = assignMaxGain(g, rows, cols);
+    ASSERT_EQ(a.size(), std::size_t(rows));
+    float sum = 0;
+    std::vector<int> used;
+    for (int r = 0; r < rows; ++r) {
+      if (a[std::size_t(r)] < 0) continue;
+      ASSERT_LT(a[std::size_t(r)], cols);
+      EXPECT_EQ(std::count(used.begin(), used.end(), a[std::size_t(r)]), 0) << "one-to-one";
+      used.push_back(a[std::size_t(r)]);
+      EXPECT_GT(g[std::size_t(r * cols + a[std::size_t(r)])], 0.0f) << "a zero-gain pair is no match";
+      sum += g[std::size_t(r * cols + a[std::size_t(r)])];
+    }
+    EXPECT_NEAR(sum, bruteForce(g, rows, cols), 1e-4f) << rows << "x" << cols << " trial " << trial;
+  }
+}
+
+// ---- Detection on a rendered scene: the thesis' chapter 6 worked example.
+
+ModelLibrary typicalModels() {
+  ModelLibrary lib;
+  for (const char* name : {"dining_table", "chair", "bed", "couch", "chest_of_drawers", "center_table"}) {
+    const std::string path = std::string(FG_SOURCE_DIR) + "/models/" + name + ".fgm.json";
+    lib.models.push_back(readModel(path));
+    lib.files.push_back(path);
+  }
+  return lib;
+}
+
+int modelIndex(const ModelLibrary& lib, const std::string& cls) {
+  for (std::size_t m = 0; m < lib.models.size(); ++m)
+    if (lib.models[m].cls == cls) return int(m);
+  return -1;
+}
+
+/// A room with a dining table and a chair (the scene of Fig. 6.1), seen from one robot pose.
+Cloud tableAndChairScene(const Eigen::Vector3f& eye) {
+  sim::Room room = sim::makeRoom(Eigen::Vector2f(-3, -3), Eigen::Vector2f(3, 3));
+  sim::PlacedObject table, chair;
+  table.id = 100, table.kind = "furniture", table.model = sim::makeFurniture(sim::FurnitureClass::DiningTable);
+  table.pose.translation() = Eigen::Vector3f(0.4f, 0.6f, 0);
+  chair.id = 101, chair.kind = "furniture", chair.model = sim::makeFurniture(sim::FurnitureClass::Chair);
+  chair.pose = Eigen::Translation3f(-1.1f, -0.2f, 0) * Eigen::AngleAxisf(0.4f, Eigen::Vector3f::UnitZ());
+  room.objects.push_back(table);
+  room.objects.push_back(chair);
+  sim::Renderer renderer(room.worldObjects());
+  const Eigen::Isometry3f pose = sim::lookAt(eye, Eigen::Vector3f(-0.3f, 0.3f, 0.4f));
+  Cloud c = renderer.render(pose, pose, sim::SensorParams{}, 3).cloud;
+  applyViewpoint(c);
+  return c;
+}
+
+/// The graph whose main H holds most of the points inside `box` (xy), -1 if none.
+int graphAt(const DetectionResult& r, const Eigen::AlignedBox2f& box) {
+  for (std::size_t g = 0; g < r.graphs.size(); ++g)
+    if (box.contains(r.components[std::size_t(r.graphs[g].main)].center.head<2>())) return int(g);
+  return -1;
+}
+
+TEST(Detect, Chapter6WorkedExample) {
+  const ModelLibrary lib = typicalModels();
+  const Cloud scene = tableAndChairScene(Eigen::Vector3f(-0.6f, -2.6f, 1.3f));
+  DetectionParams p;
+  // Table 6.1 lets the chest of drawers in as a candidate for the table's top (0.80 > 0.7). The
+  // shipped chest is taller than the thesis' (0.95 m against a 0.75 m table), so its main-node
+  // similarity is lower: a lower candidate threshold lets it in to be ruled out by the graph.
+  p.candidate_threshold = 0.55f;
+  const DetectionResult r = detectFurniture(scene, lib, p);
+  const int gt = graphAt(r, Eigen::AlignedBox2f(Eigen::Vector2f(-0.4f, 0.1f), Eigen::Vector2f(1.2f, 1.1f)));
+  const int gc = graphAt(r, Eigen::AlignedBox2f(Eigen::Vector2f(-1.4f, -0.5f), Eigen::Vector2f(-0.8f, 0.1f)));
+  ASSERT_GE(gt, 0) << "no H component on the table";
+  ASSERT_GE(gc, 0) << "no H component on the chair";
+
+  // The table's H: candidate for the table and the chest of drawers; the leg rules the chest out.
+  const auto& table_row = r.comparisons[std::size_t(gt)];
+  const ModelComparison& t_table = table_row[std::size_t(modelIndex(lib, "dining_table"))];
+  const ModelComparison& t_chest = table_row[std::size_t(modelIndex(lib, "chest_of_drawers"))];
+  EXPECT_TRUE(t_table.candidate);
+  EXPECT_TRUE(t_chest.candidate) << t_chest.main.s;
+  EXPECT_LT(t_chest.best, 0);
+  EXPECT_NE(t_chest.rejection.find("no match for leg"), std::string::npos) << t_chest.rejection;
+  EXPECT_GT(t_table.score, p.detection_threshold);
+
+  // The chair's H: candidate for chair, centre table and couch; the backrest rules the centre
+  // table out, and the chair beats the couch.
+  const auto& chair_row = r.comparisons[std::size_t(gc)];
+  const ModelComparison& c_chair = chair_row[std::size_t(modelIndex(lib, "chair"))];
+  const ModelComparison& c_centre = chair_row[std::size_t(modelIndex(lib, "center_table"))];
+  const ModelComparison& c_couch = chair_row[std::size_t(modelIndex(lib, "couch"))];
+  EXPECT_TRUE(c_chair.candidate);
+  EXPECT_TRUE(c_centre.candidate) << c_centre.main.s;
+  EXPECT_TRUE(c_couch.candidate) << c_couch.main.s;
+  EXPECT_LT(c_centre.best, 0);
+  EXPECT_NE(c_centre.rejection.find("no match for vertical plane"), std::string::npos) << c_centre.rejection;
+  EXPECT_GT(c_chair.score, c_couch.score);
+
+  // The detections: exactly a dining table and a chair, with boxes around them.
+  ASSERT_EQ(r.detections.size(), 2u);
+  std::vector<std::string> classes;
+  for (const Detection& d : r.detections) classes.push_back(d.cls);
+  std::sort(classes.begin(), classes.end());
+  EXPECT_EQ(classes, (std::vector<std::string>{"chair", "dining_table"}));
+  for (const Detection& d : r.detections) {
+    const Eigen::Vector2f want = d.cls == "chair" ? Eigen::Vector2f(-1.1f, -0.2f) : Eigen::Vector2f(0.4f, 0.6f);
+    EXPECT_LT((d.box.center.head<2>() - want).norm(), 0.25f) << d.cls;
+    EXPECT_TRUE(d.box.size.allFinite());
+    EXPECT_GT(d.box.size.z(), 0.3f) << d.cls;
+    EXPECT_EQ(d.components.front(), r.graphs[std::size_t(d.graph)].main);
+  }
+}
+
+TEST(Detect, EmptyRoomHasNoDetections) {
+  const ModelLibrary lib = typicalModels();
+  sim::Room room = sim::makeRoom(Eigen::Vector2f(-3, -3), Eigen::Vector2f(3, 3));
+  sim::Renderer renderer(room.worldObjects());
+  const Eigen::Isometry3f pose = sim::lookAt(Eigen::Vector3f(0, -2.5f, 1.2f), Eigen::Vector3f(0, 0.5f, 0.3f));
+  Cloud c = renderer.render(pose, pose, sim::SensorParams{}, 9).cloud;
+  applyViewpoint(c);
+  const DetectionResult r = detectFurniture(c, lib);
+  EXPECT_TRUE(r.detections.empty());
+  for (std::size_t k = 0; k < r.components.size(); ++k)
+    if (r.components[k].type == ComponentType::Vertical && r.components[k].box.size.z() > 2.0f) EXPECT_TRUE(r.wall[k]);
+}
+
+TEST(Detect, ThresholdsRerunTheMatchingOnly) {
+  const ModelLibrary lib = typicalModels();
+  const Cloud scene = tableAndChairScene(Eigen::Vector3f(-0.6f, -2.6f, 1.3f));
+  DetectionResult r = detectFurniture(scene, lib);
+  const std::size_t before = r.detections.size();
+  ASSERT_GT(before, 0u);
+  const auto components = r.extraction.components.size();
+  DetectionParams strict;
+  strict.detection_threshold = 0.999f;
+  matchScene(scene, lib, strict, ExtractionParams{}, r);
+  EXPECT_EQ(r.extraction.components.size(), components);
+  EXPECT_TRUE(r.detections.empty());
+  matchScene(scene, lib, DetectionParams{}, ExtractionParams{}, r);
+  EXPECT_EQ(r.detections.size(), before);
+}
+
+TEST(ModelLibrary, BrokenFilesAreListedAndTheRestLoads) {
+  test::TempDir dir;
+  const std::string good = std::string(FG_SOURCE_DIR) + "/models/chair.fgm.json";
+  fs::copy_file(good, dir.path() / "chair.fgm.json");
+  std::ofstream(dir.path() / "broken.fgm.json") << "{ not json";
+  std::ofstream(dir.path() / "notes.txt") << "not a model";
+  const ModelLibrary lib = loadModelLibrary(dir.path().string());
+  ASSERT_EQ(lib.models.size(), 1u);
+  EXPECT_EQ(lib.models[0].cls, "chair");
+  ASSERT_EQ(lib.problems.size(), 1u);
+  EXPECT_NE(lib.problems[0].message.find("broken.fgm.json"), std::string::npos) << lib.problems[0].message;
+  fs::remove(dir.path() / "chair.fgm.json");
+  EXPECT_THROW(loadModelLibrary(dir.path().string()), InputError);  // nothing loads
+  EXPECT_THROW(loadModelLibrary((dir.path() / "nowhere").string()), InputError);
+  EXPECT_THROW(loadModelLibrary(good), InputError);  // a file, not a folder
+}
+
+// ---- Judging detections against ground truth.
+
+TEST(Evaluate, TruePositivesFalsePositivesMissesAndIgnored) {
+  SceneTruth truth;
+  auto object = [](std::uint32_t id, const char* kind, const char* cls, Eigen::Vector2f c, bool expected) {
+    TruthObject o;
+    o.id = id, o.kind = kind, o.cls = cls, o.instance = std::string(cls) + "_" + std::to_string(id);
+    o.box.center = Eigen::Vector3f(c.x(), c.y(), 0.4f);
+    o.box.size = Eigen::Vector3f(1.0f, 0.6f, 0.8f);
+    o.box.yaw = 0.5f;
+    o.expected = expected;
+    return o;
+  };
+  truth.objects = {object(100, "furniture", "dining_table", {0, 0}, true),
+                   object(101, "furniture", "chair", {3, 0}, true),
+                   object(102, "furniture", "chair", {-3, 0}, false),
+                   object(103, "distractor", "distractor:desk", {0, 3}, false),
+                   object(104, "furniture", "bed", {0, -3}, true)};
+  auto det = [](const char* cls, Eigen::Vector2f c, float score) {
+    Detection d;
+    d.cls = cls, d.score = score;
+    d.box.center = Eigen::Vector3f(c.x(), c.y(), 0.4f);
+    return d;
+  };
+  const std::vector<Detection> dets = {det("dining_table", {0.1f, 0.05f}, 0.9f),  // TP
+                                       det("dining_table", {-0.1f, 0.0f}, 0.6f),  // duplicate: FP
+                                       det("couch", {3.0f, 0.1f}, 0.7f),          // wrong class on the chair: FP
+                                       det("chair", {-3.0f, 0.0f}, 0.8f),         // barely visible chair: ignored
+                                       det("chest_of_drawers", {0, 3}, 0.7f),     // on the distractor: FP
+                                       det("chair", {5, 5}, 0.7f)};               // on nothing: FP
+  const std::vector<std::string> classes = {"dining_table", "chair", "bed", "couch", "chest_of_drawers"};
+  const SceneJudgement j = judgeDetections(dets, truth, classes, EvaluationParams{});
+  ASSERT_EQ(j.detections.size(), dets.size());
+  EXPECT_EQ(j.detections[0].verdict, Verdict::TruePositive);
+  EXPECT_EQ(j.detections[1].verdict, Verdict::FalsePositive);
+  EXPECT_EQ(j.detections[2].verdict, Verdict::FalsePositive);
+  EXPECT_EQ(j.detections[2].truth_class, "chair");
+  EXPECT_EQ(j.detections[3].verdict, Verdict::Ignored);
+  EXPECT_EQ(j.detections[4].verdict, Verdict::FalsePositive);
+  EXPECT_EQ(j.detections[5].verdict, Verdict::FalsePositive);
+  EXPECT_EQ(j.detections[5].truth_class, "background");
+  // Missed: the chair at (3, 0) (only a couch hit it) and the bed.
+  ASSERT_EQ(j.missed.size(), 2u);
+  EXPECT_EQ(truth.objects[std::size_t(j.missed[0])].id, 101u);
+  EXPECT_EQ(truth.objects[std::size_t(j.missed[1])].id, 104u);
+  EvaluationTally t;
+  t.add(j, dets, truth);
+  EXPECT_EQ(t.overall.tp, 1u);
+  EXPECT_EQ(t.overall.fp, 4u);
+  EXPECT_EQ(t.overall.fn, 2u);
+  EXPECT_EQ(t.per_class["dining_table"].tp, 1u);
+  EXPECT_EQ(t.per_class["dining_table"].fp, 1u);
+  EXPECT_NEAR(t.per_class["dining_table"].f1(), 2 * 0.5 * 1.0 / 1.5, 1e-9);
+  EXPECT_EQ(t.confusion["distractor"]["chest_of_drawers"], 1u);
+  EXPECT_EQ(t.confusion["chair"]["couch"], 1u);
+  EXPECT_EQ(t.confusion["bed"]["missed"], 1u);
+}
+
+TEST(Evaluate, ReadsTheSimulatorsGroundTruth) {
+  test::TempDir dir;
+  const sim::SimulatedScene s = sim::simulateScene(sim::ScenesParams{}, sim::SensorParams{}, 5, std::string(FG_SOURCE_DIR) + "/resources/meshes");
+  const std::string path = (dir.path() / "scene_000.json").string();
+  std::ofstream(path) << sim::sceneGroundTruthJson(s, "scene_000.pcd", 5);
+  SceneTruth t = readSceneTruth(path);
+  EXPECT_EQ(t.file, "scene_000.pcd");
+  std::size_t furniture = 0;
+  for (const auto& o : s.room.objects) furniture += o.kind == "furniture";
+  std::size_t read = 0;
+  for (const auto& o : t.objects) read += o.kind == "furniture";
+  EXPECT_EQ(read, furniture);
+  Cloud c = s.view.cloud;
+  applyViewpoint(c);
+  markExpected(t, c, EvaluationParams{});
+  for (const auto& o : t.objects) {
+    if (o.kind != "furniture") EXPECT_FALSE(o.expected);
+    if (o.has_main_part && o.expected) EXPECT_GE(o.main_pixels, EvaluationParams{}.min_main_pixels);
+  }
+  std::ofstream(dir.path() / "bad.json") << R"({"format": "furnigraph-sim-scene", "objects": 3})";
+  EXPECT_THROW(readSceneTruth((dir.path() / "bad.json").string()), InputError);
+  EXPECT_THROW(readSceneTruth((dir.path() / "none.json").string()), InputError);
+}
+
+}  // namespace
+}  // namespace fg
