@@ -518,6 +518,14 @@ class Detect(unittest.TestCase):
         self.assertIn("1 models", text)
         self.assertFalse(os.path.exists(out))
 
+    def test_real_clouds_run_and_the_people_are_no_furniture(self):
+        for name in ("office1.pcd", "region_growing_rgb_tutorial.pcd", "five_people.pcd", "tum/TUM_depth.png"):
+            rc, text, err = run("detect", "--models", MODELS, "--json", "-", real(name))
+            self.assertEqual(rc, 0, f"{name}: {err}")
+            scene = json.loads(text)["scenes"][0]
+            if name == "five_people.pcd":
+                self.assertEqual(scene["detections"], [], "five people are no furniture")
+
     def test_evaluate_prints_precision_recall_and_confusion(self):
         out = os.path.join(self.tmp, "eval.json")
         rc, text, err = run("evaluate", "--models", MODELS, "--json", out, self.sc)
