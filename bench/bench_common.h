@@ -23,5 +23,6 @@ inline double median(const std::vector<double>& v) { return percentile(v, 0.5); 
 
 int runExtractBenchmark(const Options& opt);
 int runAuthorBenchmark(const Options& opt);
+int runDetectBenchmark(const Options& opt);
 
 }  // namespace fgbench

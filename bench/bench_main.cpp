@@ -1,8 +1,10 @@
 // furnigraph-bench: the project's code and the baselines side by side on the same frames.
 //   furnigraph-bench extract [--scenes N] [--repeat N] [--ours-only]   extraction vs PCL
 //   furnigraph-bench author [--repeat N]                               authoring pipeline, ours vs PCL ICP
+//   furnigraph-bench detect [--scenes N] [--repeat N]                  detection per frame, 6 / 50 / 200 models
 //   furnigraph-bench sim [Google Benchmark flags]                       simulator render time
 //   furnigraph-bench                                                    everything
+#include <cstdio>
 #include <cstring>
 #include <string>
 
@@ -12,6 +14,16 @@
 
 int main(int argc, char** argv) {
   const std::string what = argc > 1 && argv[1][0] != '-' ? argv[1] : "all";
+  for (int i = 1; i < argc; ++i)
+    if (what != "sim" && (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h"))) {
+      std::printf(
+          "furnigraph-bench: our code and the baselines side by side (docs/PERFORMANCE.md)\n"
+          "  furnigraph-bench extract [--scenes N] [--repeat N] [--ours-only]   extraction vs PCL\n"
+          "  furnigraph-bench author [--repeat N]                               authoring, ours vs PCL ICP\n"
+          "  furnigraph-bench detect [--scenes N] [--repeat N]                  detection per frame, 6/50/200 models\n"
+          "  furnigraph-bench sim [Google Benchmark flags]                       simulator render time\n");
+      return 0;
+    }
   if (what == "extract" || what == "all") {
     fgbench::Options o;
     for (int i = 2; i < argc; ++i) {
@@ -29,8 +41,17 @@ int main(int argc, char** argv) {
       if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) o.repeat = std::atoi(argv[++i]);
     return fgbench::runAuthorBenchmark(o);
   }
+  if (what == "detect") {
+    fgbench::Options o;
+    o.repeat = 3;
+    for (int i = 2; i < argc; ++i) {
+      if (!std::strcmp(argv[i], "--scenes") && i + 1 < argc) o.scenes = std::atoi(argv[++i]);
+      else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) o.repeat = std::atoi(argv[++i]);
+    }
+    return fgbench::runDetectBenchmark(o);
+  }
   if (what != "sim" && what != "all") {
-    std::fprintf(stderr, "furnigraph-bench: unknown benchmark '%s' (extract, author, sim)\n", what.c_str());
+    std::fprintf(stderr, "furnigraph-bench: unknown benchmark '%s' (extract, author, detect, sim)\n", what.c_str());
     return 2;
   }
   int bargc = 1;

@@ -98,27 +98,32 @@ float floorIoU(const OrientedBox& a, const OrientedBox& b) {
   return uni > 0 ? float(inter / uni) : 0.0f;
 }
 
-/// The oriented box of the given components' points: the minimum-area floor rectangle, and z from
-/// the lowest to the highest point.
-OrientedBox boxOf(const Cloud& cloud, const std::vector<Component>& comps, const std::vector<int>& which) {
+/// The oriented box of the given components: the minimum-area floor rectangle around the corners
+/// of their own boxes (robust 1st-99th percentile extents, computeFeatures), and z from the lowest
+/// to the highest of them. A few points, not all of theirs: a detection's box costs microseconds.
+OrientedBox boxOf(const std::vector<Component>& comps, const std::vector<int>& which) {
   std::vector<cv::Point2f> xy;
   float zlo = std::numeric_limits<float>::max(), zhi = -zlo;
-  for (int c : which)
-    for (int i : comps[std::size_t(c)].indices) {
-      const Eigen::Vector3f& p = cloud.points[std::size_t(i)];
-      xy.emplace_back(p.x(), p.y());
-      zlo = std::min(zlo, p.z());
-      zhi = std::max(zhi, p.z());
-    }
+  for (int c : which) {
+    const OrientedBox& b = comps[std::size_t(c)].box;
+    const float cy = std::cos(b.yaw), sy = std::sin(b.yaw);
+    for (float u : {-0.5f, 0.5f})
+      for (float v : {-0.5f, 0.5f}) {
+        const float lx = u * b.size.x(), ly = v * b.size.y();
+        xy.emplace_back(b.center.x() + cy * lx - sy * ly, b.center.y() + sy * lx + cy * ly);
+      }
+    zlo = std::min(zlo, b.center.z() - 0.5f * b.size.z());
+    zhi = std::max(zhi, b.center.z() + 0.5f * b.size.z());
+  }
   OrientedBox b;
   if (xy.empty()) return b;
   const cv::RotatedRect r = cv::minAreaRect(xy);
-  float yaw = r.angle * float(M_PI / 180.0), sx = r.size.width, sy = r.size.height;
+  float yaw = r.angle * float(M_PI / 180.0);
   // One of the two equivalent descriptions: yaw in (-90, 90] degrees.
   while (yaw > float(M_PI / 2)) yaw -= float(M_PI);
   while (yaw <= -float(M_PI / 2)) yaw += float(M_PI);
   b.center = Eigen::Vector3f(r.center.x, r.center.y, 0.5f * (zlo + zhi));
-  b.size = Eigen::Vector3f(sx, sy, zhi - zlo);
+  b.size = Eigen::Vector3f(r.size.width, r.size.height, zhi - zlo);
   b.yaw = yaw;
   return b;
 }
@@ -217,9 +222,11 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
   const auto t0 = Clock::now();
   // H fragments: adjacent H components at one height are one surface that something in front of
   // it cut (union-find over the adjacency of the extraction's components).
+  std::vector<int> slot;  // extraction component -> merged component
+  std::vector<Edge> edges;
   {
     const std::vector<Component>& ex = r.extraction.components;
-    const std::vector<Edge> edges = componentEdges(scene, ex, p.adjacency_distance);
+    edges = componentEdges(scene, ex, p.adjacency_distance);
     std::vector<int> parent(ex.size());
     std::iota(parent.begin(), parent.end(), 0);
     auto find = [&](int a) {
@@ -236,17 +243,20 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     }
     r.components.clear();
     r.merged_from.clear();
-    std::vector<int> slot(ex.size(), -1);
+    std::vector<int> root_slot(ex.size(), -1);
+    slot.assign(ex.size(), -1);
     for (std::size_t c = 0; c < ex.size(); ++c) {
       const int root = find(int(c));
-      if (slot[std::size_t(root)] < 0) {
-        slot[std::size_t(root)] = int(r.components.size());
+      int& rs = root_slot[std::size_t(root)];
+      slot[c] = rs >= 0 ? rs : int(r.components.size());
+      if (rs < 0) {
+        rs = int(r.components.size());
         r.components.push_back(ex[c]);
         r.merged_from.push_back({int(c)});
       } else {
-        Component& m = r.components[std::size_t(slot[std::size_t(root)])];
+        Component& m = r.components[std::size_t(rs)];
         m.indices.insert(m.indices.end(), ex[c].indices.begin(), ex[c].indices.end());
-        r.merged_from[std::size_t(slot[std::size_t(root)])].push_back(int(c));
+        r.merged_from[std::size_t(rs)].push_back(int(c));
       }
     }
     for (std::size_t c = 0; c < r.components.size(); ++c) {
@@ -255,7 +265,13 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     }
   }
   const std::vector<Component>& comps = r.components;
-  r.adjacency = componentEdges(scene, comps, p.adjacency_distance);
+  // A merged component's points are its parts' points: its edges are theirs.
+  r.adjacency.clear();
+  for (const Edge& e : edges) {
+    Edge m{std::min(slot[std::size_t(e.a)], slot[std::size_t(e.b)]), std::max(slot[std::size_t(e.a)], slot[std::size_t(e.b)])};
+    if (m.a != m.b && std::find(r.adjacency.begin(), r.adjacency.end(), m) == r.adjacency.end()) r.adjacency.push_back(m);
+  }
+  std::sort(r.adjacency.begin(), r.adjacency.end(), [](const Edge& x, const Edge& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
   r.wall.assign(comps.size(), 0);
   for (std::size_t c = 0; c < comps.size(); ++c) {
     const Component& k = comps[c];
@@ -315,7 +331,7 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     d.assignment = ss.nodes;
     for (const NodeMatch& m : ss.nodes)
       if (m.component >= 0) d.components.push_back(m.component);
-    d.box = boxOf(scene, comps, d.components);
+    d.box = boxOf(comps, d.components);
     found.push_back(std::move(d));
   }
   // Duplicates: a detection sharing a component with a better one, or whose floor box overlaps

@@ -17,22 +17,30 @@ constexpr float kDeg = float(M_PI / 180.0);
 /// [m] a V plane whose top is this far above the main node's height shows its inner face.
 constexpr float kInnerFaceRise = 0.15f;
 
-/// True when some point of `a` is within `d` of some point of `b` (voxel hash of b, 27 neighbours).
-bool within(const Cloud& cloud, const std::vector<int>& a, const std::vector<int>& b, float d) {
-  const float inv = 1.0f / d;
-  std::unordered_map<std::int64_t, std::vector<int>> grid;
-  grid.reserve(b.size() / 4 + 1);
-  for (int i : b) grid[voxelKey(cloud.points[std::size_t(i)], inv, 0, 0, 0)].push_back(i);
-  const float d2 = d * d;
-  for (int i : a) {
-    const Eigen::Vector3f& p = cloud.points[std::size_t(i)];
+/// A component's points hashed into voxels of the adjacency distance.
+using VoxelPoints = std::unordered_map<std::int64_t, std::vector<int>>;
+
+VoxelPoints voxelsOf(const Cloud& cloud, const std::vector<int>& idx, float inv) {
+  VoxelPoints g;
+  g.reserve(idx.size() / 8 + 1);
+  for (int i : idx) g[voxelKey(cloud.points[std::size_t(i)], inv, 0, 0, 0)].push_back(i);
+  return g;
+}
+
+/// True when some point of `a` is within `d` of some point of `b`: only voxels of `a` with a
+/// voxel of `b` among their 27 neighbours are looked at, and their points compared.
+bool within(const Cloud& cloud, const VoxelPoints& a, const VoxelPoints& b, float d) {
+  const float inv = 1.0f / d, d2 = d * d;
+  for (const auto& [key, pts] : a) {
+    const Eigen::Vector3f& p0 = cloud.points[std::size_t(pts.front())];
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          const auto it = grid.find(voxelKey(p, inv, dx, dy, dz));
-          if (it == grid.end()) continue;
-          for (int j : it->second)
-            if ((cloud.points[std::size_t(j)] - p).squaredNorm() <= d2) return true;
+          const auto it = b.find(voxelKey(p0, inv, dx, dy, dz));
+          if (it == b.end()) continue;
+          for (int i : pts)
+            for (int j : it->second)
+              if ((cloud.points[std::size_t(j)] - cloud.points[std::size_t(i)]).squaredNorm() <= d2) return true;
         }
   }
   return false;
@@ -153,14 +161,21 @@ void updateSubgraphs(FurnitureGraph& g) {
 
 std::vector<Edge> componentEdges(const Cloud& cloud, const std::vector<Component>& comps, float distance) {
   std::vector<Edge> edges;
+  const float inv = 1.0f / distance;
+  std::vector<VoxelPoints> voxels(comps.size());
+  std::vector<char> built(comps.size(), 0);
+  auto grid = [&](std::size_t c) -> const VoxelPoints& {
+    if (!built[c]) voxels[c] = voxelsOf(cloud, comps[c].indices, inv), built[c] = 1;
+    return voxels[c];
+  };
   for (std::size_t a = 0; a < comps.size(); ++a)
     for (std::size_t b = a + 1; b < comps.size(); ++b) {
       // Cheap rejection by the boxes' bounding spheres.
       const float ra = 0.5f * comps[a].box.size.norm(), rb = 0.5f * comps[b].box.size.norm();
       if ((comps[a].box.center - comps[b].box.center).norm() > ra + rb + distance) continue;
-      const bool small_first = comps[a].indices.size() <= comps[b].indices.size();
-      if (within(cloud, small_first ? comps[a].indices : comps[b].indices, small_first ? comps[b].indices : comps[a].indices,
-                 distance))
+      if (comps[a].indices.empty() || comps[b].indices.empty()) continue;
+      const VoxelPoints &ga = grid(a), &gb = grid(b);
+      if (ga.size() <= gb.size() ? within(cloud, ga, gb, distance) : within(cloud, gb, ga, distance))
         edges.push_back({int(a), int(b)});
     }
   return edges;

@@ -86,7 +86,7 @@ struct Detection {
   std::string subgraph;        ///< its name
   std::vector<NodeMatch> assignment;  ///< model node -> scene component
   std::vector<int> components; ///< the matched scene components (main first)
-  OrientedBox box;             ///< of the matched components' points (z from their lowest to highest point)
+  OrientedBox box;             ///< around the matched components' own boxes (z from the lowest to the highest)
 };
 
 struct DetectionTimings {

@@ -1,0 +1,85 @@
+// furnigraph-bench detect: the whole detection per 640x480 frame (extraction + scene graphs +
+// matching) and how it grows with the library: 6 models (the typical pieces), 50 and 200 (the 19
+// shipped models, cycled, their features scaled by up to +-15 % so that no two are alike). PCL has
+// no furniture detector; its plane segmentation, the stage it does have, is compared in
+// `furnigraph-bench extract`.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "bench_common.h"
+#include "furnigraph/cloud.h"
+#include "furnigraph/detect.h"
+#include "furnigraph/level.h"
+#include "furnigraph/sim/generate.h"
+
+namespace fgbench {
+namespace {
+
+fg::ModelLibrary scaled(const fg::ModelLibrary& base, std::size_t n, std::uint32_t seed) {
+  fg::ModelLibrary lib;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.85f, 1.15f);
+  for (std::size_t k = 0; k < n; ++k) {
+    fg::FurnitureModelFile m = base.models[k % base.models.size()];
+    if (k >= base.models.size()) {
+      m.name += "_" + std::to_string(k);
+      for (fg::Node& node : m.graph.nodes) {
+        node.features.height *= u(rng);
+        node.features.area *= u(rng);
+      }
+    }
+    lib.models.push_back(std::move(m));
+    lib.files.push_back(base.files[k % base.files.size()]);
+  }
+  return lib;
+}
+
+}  // namespace
+
+int runDetectBenchmark(const Options& opt) {
+  const std::string dir = opt.source_dir + "/models";
+  const fg::ModelLibrary shipped = fg::loadModelLibrary(dir);
+  fg::ModelLibrary typical;
+  for (const char* name : {"dining_table", "chair", "couch", "center_table", "bed", "chest_of_drawers"}) {
+    typical.models.push_back(fg::readModel(dir + "/" + name + ".fgm.json"));
+    typical.files.push_back(dir + "/" + name + ".fgm.json");
+  }
+  std::vector<fg::Cloud> frames;
+  for (int k = 0; k < opt.scenes; ++k) {
+    const auto s = fg::sim::simulateScene(fg::sim::ScenesParams{}, fg::sim::SensorParams{}, 1000 + std::uint64_t(k),
+                                          opt.source_dir + "/resources/meshes");
+    fg::Cloud c = s.view.cloud;
+    fg::levelCloud(c);
+    frames.push_back(std::move(c));
+  }
+  std::printf("furnigraph-bench detect: %d simulated 640x480 scenes, %d repeat(s), single thread\n\n", opt.scenes,
+              opt.repeat);
+  std::printf("| library | per frame (median) | p95 | extraction | graphs | matching | detections per frame |\n"
+              "|---|---|---|---|---|---|---|\n");
+  const std::pair<const char*, fg::ModelLibrary> libs[] = {
+      {"6 models (typical pieces)", typical}, {"50 models", scaled(shipped, 50, 1)}, {"200 models", scaled(shipped, 200, 2)}};
+  double median6 = 0, median200 = 0;
+  for (const auto& [name, lib] : libs) {
+    std::vector<double> total, ex, gr, ma;
+    std::size_t found = 0;
+    for (int r = 0; r < opt.repeat; ++r)
+      for (const fg::Cloud& c : frames) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const fg::DetectionResult d = fg::detectFurniture(c, lib);
+        total.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        ex.push_back(d.timings.extract_ms), gr.push_back(d.timings.graphs_ms), ma.push_back(d.timings.match_ms);
+        found += d.detections.size();
+      }
+    std::printf("| %-26s | %7.2f ms | %7.2f ms | %6.2f ms | %5.2f ms | %6.2f ms | %4.2f |\n", name, median(total),
+                percentile(total, 0.95), median(ex), median(gr), median(ma), double(found) / double(total.size()));
+    if (lib.models.size() == 6) median6 = median(total);
+    if (lib.models.size() == 200) median200 = median(total);
+  }
+  std::printf("\ngoals: <= 10 ms median with 6 models (%s), <= 20 ms with 200 (%s)\n", median6 <= 10 ? "met" : "missed",
+              median200 <= 20 ? "met" : "missed");
+  return 0;
+}
+
+}  // namespace fgbench
