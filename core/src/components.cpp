@@ -184,6 +184,10 @@ std::vector<ParamSpec> ExtractionParams::describe() {
             "a V/L candidate is split where its heights have a gap this large")
       .integer("min-component-points", &ExtractionParams::min_component_points, "", 3, 10000000, "smaller candidates are dropped")
       .real("min-vertical-height", &ExtractionParams::min_vertical_height, "m", 0, 3, "V/L candidates span this height at least")
+      .real("wall-cell", &ExtractionParams::wall_cell, "m", 0.01, 1,
+            "cell of the floor grid that finds tall vertical structure for the peak histogram")
+      .real("wall-cell-std", &ExtractionParams::wall_cell_std, "m", 0, 5,
+            "a cell whose heights spread more is vertical structure, left out of the peak histogram (0: none)")
       .real("max-band", &ExtractionParams::max_band, "m", 0.02, 5,
             "a peak band wider than this shrinks to the bins above half its height (small peaks on walls)")
       .real("leg-max-extent", &ExtractionParams::leg_max_extent, "m", 0.005, 1, "both horizontal extents below: a leg")
@@ -361,15 +365,42 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
 
   // ---- 3. Peaks: Douglas-Peucker on the normalised curve, local maxima bounded by their neighbours (§4.1.1-4.1.2).
   t = Clock::now();
-  const std::uint32_t top = r.histogram.empty() ? 0 : *std::max_element(r.histogram.begin(), r.histogram.end());
+  // The peaks are found on the histogram of the points outside tall vertical structure: a wall's
+  // points spread over every height and bury a small plane's peak (a chair's seat 3 m away holds
+  // 400 points; a wall adds 2,500 to every bin). A cell of `wall_cell` whose points' heights
+  // spread by more than `wall_cell_std` is such structure (docs/EXTRACTION.md).
+  r.peak_histogram = r.histogram;
+  if (p.wall_cell_std > 0 && !above.empty()) {
+    const Grid wg = gridFor(cloud, above, p.wall_cell);
+    std::vector<float> n(std::size_t(wg.w) * std::size_t(wg.h), 0.0f), sz(n.size(), 0.0f), szz(n.size(), 0.0f);
+    std::vector<int> cell_of(above.size());
+    for (std::size_t k = 0; k < above.size(); ++k) {
+      const Eigen::Vector3f& q = cloud.points[std::size_t(above[k])];
+      const int c = wg.cellOf(q);
+      cell_of[k] = c;
+      n[std::size_t(c)] += 1.0f;
+      sz[std::size_t(c)] += q.z();
+      szz[std::size_t(c)] += q.z() * q.z();
+    }
+    const float max_var = p.wall_cell_std * p.wall_cell_std;
+    std::vector<char> tall(n.size(), 0);
+    for (std::size_t c = 0; c < n.size(); ++c)
+      if (n[c] > 1) {
+        const float m = sz[c] / n[c];
+        tall[c] = szz[c] / n[c] - m * m > max_var;
+      }
+    for (std::size_t k = 0; k < above.size(); ++k)
+      if (tall[std::size_t(cell_of[k])]) --r.peak_histogram[std::size_t(bin_of[k])];
+  }
+  const std::uint32_t top = r.peak_histogram.empty() ? 0 : *std::max_element(r.peak_histogram.begin(), r.peak_histogram.end());
   in_plane.assign(cloud.size(), 0);  // point belongs to an H component
   if (top > 0) {
     std::vector<Eigen::Vector2f> norm(static_cast<std::size_t>(nbins));
     for (int b = 0; b < nbins; ++b)
-      norm[std::size_t(b)] = Eigen::Vector2f((float(b) + 0.5f) / float(nbins), float(r.histogram[std::size_t(b)]) / float(top));
+      norm[std::size_t(b)] = Eigen::Vector2f((float(b) + 0.5f) / float(nbins), float(r.peak_histogram[std::size_t(b)]) / float(top));
     const std::vector<int> keep = simplifyPolyline(norm, p.rdp_epsilon);
     for (int k : keep)
-      r.polyline.emplace_back(p.floor_threshold + (float(k) + 0.5f) * p.bin_size, float(r.histogram[std::size_t(k)]));
+      r.polyline.emplace_back(p.floor_threshold + (float(k) + 0.5f) * p.bin_size, float(r.peak_histogram[std::size_t(k)]));
     int prev_hi = -1;
     for (std::size_t j = 0; j < keep.size(); ++j) {
       const float y = norm[std::size_t(keep[j])].y();
@@ -383,20 +414,20 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       prev_hi = pk.bin_hi;
       pk.bin_max = pk.bin_lo;
       for (int b = pk.bin_lo; b <= pk.bin_hi; ++b)
-        if (r.histogram[std::size_t(b)] > r.histogram[std::size_t(pk.bin_max)]) pk.bin_max = b;
+        if (r.peak_histogram[std::size_t(b)] > r.peak_histogram[std::size_t(pk.bin_max)]) pk.bin_max = b;
       // A small peak on a high background (a chest's top among walls' points) sits between
       // vertices far apart: its band would span half a metre, and the plane test would see the
       // walls' heights in it. A band wider than max_band keeps the bins around the maximum that
       // stand above half-way between the band's lower end and the maximum (docs/EXTRACTION.md).
       if (float(pk.bin_hi - pk.bin_lo + 1) * p.bin_size > p.max_band) {
-        const float base = float(std::min(r.histogram[std::size_t(pk.bin_lo)], r.histogram[std::size_t(pk.bin_hi)]));
-        const float half = 0.5f * (base + float(r.histogram[std::size_t(pk.bin_max)]));
+        const float base = float(std::min(r.peak_histogram[std::size_t(pk.bin_lo)], r.peak_histogram[std::size_t(pk.bin_hi)]));
+        const float half = 0.5f * (base + float(r.peak_histogram[std::size_t(pk.bin_max)]));
         int lo = pk.bin_max, hi = pk.bin_max;
-        while (lo > pk.bin_lo && float(r.histogram[std::size_t(lo - 1)]) >= half) --lo;
-        while (hi < pk.bin_hi && float(r.histogram[std::size_t(hi + 1)]) >= half) ++hi;
+        while (lo > pk.bin_lo && float(r.peak_histogram[std::size_t(lo - 1)]) >= half) --lo;
+        while (hi < pk.bin_hi && float(r.peak_histogram[std::size_t(hi + 1)]) >= half) ++hi;
         pk.bin_lo = lo, pk.bin_hi = hi;
       }
-      for (int b = pk.bin_lo; b <= pk.bin_hi; ++b) pk.points += r.histogram[std::size_t(b)];
+      for (int b = pk.bin_lo; b <= pk.bin_hi; ++b) pk.points += r.peak_histogram[std::size_t(b)];
       pk.z_lo = p.floor_threshold + float(pk.bin_lo) * p.bin_size;
       pk.z_hi = p.floor_threshold + float(pk.bin_hi + 1) * p.bin_size;
       pk.z_max = p.floor_threshold + (float(pk.bin_max) + 0.5f) * p.bin_size;

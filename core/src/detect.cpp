@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <numeric>
 #include <system_error>
@@ -27,6 +28,12 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .real("wall-height", &DetectionParams::wall_height, "m", 0.1, 10,
             "V components reaching this high and at least wall-length long are walls (in no scene graph)")
       .real("wall-length", &DetectionParams::wall_length, "m", 0.1, 50, "see wall-height")
+      .real("min-area-share", &DetectionParams::min_area_share, "", 0, 10,
+            "the matched scene components' area must be at least this share of the subgraph's area")
+      .real("min-match", &DetectionParams::min_match, "", 0, 1,
+            "a scene component and a model node less similar than this are no match")
+      .boolean("unmatched-rules-out", &DetectionParams::unmatched_rules_out,
+               "a scene component no node matches rules the subgraph out (not only one whose type it lacks)")
       .real("merge-height", &DetectionParams::merge_height, "m", 0, 0.5,
             "adjacent H components this close in height are one surface split by occlusion")
       .real("suppress-overlap", &DetectionParams::suppress_overlap, "", 0, 1,
@@ -187,7 +194,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
           const Node* n = model.node(cols[c]);
           sims[r * cols.size() + c] = componentSimilarity(n->features, n->uncertainty, featuresOf(comps[std::size_t(rows[r])]),
                                                           fw[std::size_t(t)], p.zero_guard);
-          gain[r * cols.size() + c] = weightOf(n->id) * sims[r * cols.size() + c].s;
+          // A pair below min_match is no match (a couch's arm top is not a bed's 0.5 % sliver).
+          if (sims[r * cols.size() + c].s >= p.min_match) gain[r * cols.size() + c] = weightOf(n->id) * sims[r * cols.size() + c].s;
         }
       const std::vector<int> asg = assignMaxGain(gain, int(rows.size()), int(cols.size()));
       for (std::size_t c = 0; c < cols.size(); ++c) {
@@ -199,12 +207,29 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
         ss.nodes.push_back(m);
       }
       for (std::size_t r = 0; r < rows.size(); ++r)
-        if (asg[r] < 0) ss.unmatched.push_back(rows[r]);
+        if (asg[r] < 0) {
+          ss.unmatched.push_back(rows[r]);
+          if (p.unmatched_rules_out && ss.rejection.empty())
+            ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows[r]) + ")";
+        }
     }
     // Eq. 5.11: s_F = Σ_j w_Fj s_Gc,j (unmatched nodes contribute zero).
-    double score = 0.0;
-    for (const NodeMatch& m : ss.nodes) score += double(m.weight) * double(m.similarity.s);
+    double score = 0.0, seen = 0.0, model_area = 0.0;
+    for (const NodeMatch& m : ss.nodes) {
+      score += double(m.weight) * double(m.similarity.s);
+      model_area += double(model.node(m.node)->features.area);
+      if (m.component >= 0) seen += double(comps[std::size_t(m.component)].area);
+    }
     ss.score = float(score);
+    ss.area_share = model_area > 0 ? float(seen / model_area) : 0.0f;
+    // The similarity saturates (d <= 1): a box's 0.04 m^2 top at a bed's height is 0.75 similar
+    // to a 2.5 m^2 mattress. What the scene shows must be a fair share of what the subgraph holds.
+    if (ss.rejection.empty() && ss.area_share < p.min_area_share) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "shows %.0f %% of the model's area (at least %.0f %%)", 100.0 * ss.area_share,
+                    100.0 * p.min_area_share);
+      ss.rejection = buf;
+    }
     mc.subgraphs.push_back(ss);
   }
   for (std::size_t k = 0; k < mc.subgraphs.size(); ++k) {

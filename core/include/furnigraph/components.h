@@ -48,6 +48,8 @@ struct ExtractionParams {
   float bin_size = 0.02f;            ///< [m] height-histogram bin (thesis Fig. 4.3)
   float rdp_epsilon = 0.05f;         ///< Douglas-Peucker tolerance, share of the highest count (§4.1.2)
   int min_peak_points = 150;         ///< peaks with fewer points are dropped
+  float wall_cell = 0.05f;           ///< [m] floor grid cell that finds tall vertical structure
+  float wall_cell_std = 0.20f;       ///< [m] a cell whose heights spread more is left out of the peak histogram (0: none)
   float max_band = 0.30f;            ///< [m] a wider peak band shrinks to the bins above half its height
   float cell_size = 0.02f;           ///< [m] cell of the floor-projection images (§4.3.1)
   float min_plane_area = 0.01f;      ///< [m^2] smaller regions are noise or slivers (Fig. 4.7)
@@ -98,7 +100,8 @@ struct ExtractionResult {
   float histogram_z0 = 0.0f;                    ///< lower edge of bin 0
   float bin_size = 0.02f;
   std::vector<std::uint32_t> histogram;         ///< points per bin
-  std::vector<Eigen::Vector2f> polyline;        ///< simplified curve: (bin centre z, count)
+  std::vector<std::uint32_t> peak_histogram;    ///< the same without tall vertical structure: the peaks are found on it
+  std::vector<Eigen::Vector2f> polyline;        ///< simplified peak_histogram: (bin centre z, count)
   std::vector<HistogramPeak> peaks;
   std::vector<ProjectionImage> peak_images;     ///< one per kept peak, same order as the kept peaks
   ProjectionImage vertical_image;               ///< 2D histogram of the non-H points

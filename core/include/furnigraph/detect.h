@@ -35,6 +35,9 @@ struct DetectionParams {
   float adjacency_distance = 0.05f;  ///< [m] components this close join a scene graph (as in the models)
   float wall_height = 1.6f;          ///< [m] V components reaching this high and ...
   float wall_length = 1.5f;          ///< [m] ... at least this long are walls: in no scene graph
+  float min_area_share = 0.10f;      ///< the matched components' area must be this share of the subgraph's area
+  float min_match = 0.0f;            ///< a scene component and a model node less similar than this are no match
+  bool unmatched_rules_out = false;  ///< a scene component no node matches rules the subgraph out (Table 6.2's "no match")
   float merge_height = 0.03f;        ///< [m] adjacent H components this close in height are one surface split by occlusion
   float suppress_overlap = 0.3f;     ///< a detection whose floor box overlaps a better one's by this share (IoU) is a duplicate
   float zero_guard = 1e-3f;          ///< model features below this divide by it (eq. 5.3)
@@ -62,6 +65,7 @@ struct SubgraphScore {
   int subgraph = -1;
   std::string name;         ///< "front_left+front_right"
   float score = 0.0f;       ///< s_F = Σ w_j s_j
+  float area_share = 0.0f;  ///< matched scene components' area / the subgraph's nodes' area
   std::string rejection;    ///< non-empty: ruled out ("no match for leg")
   std::vector<NodeMatch> nodes;     ///< every node of the subgraph, the main node first
   std::vector<int> unmatched;       ///< scene components of the graph no node took
