@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <numeric>
 #include <system_error>
 
 #include <opencv2/imgproc.hpp>
@@ -246,57 +245,13 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
   validateParams(DetectionParams::describe(), &p);
   const auto t0 = Clock::now();
   // H fragments: adjacent H components at one height are one surface that something in front of
-  // it cut (union-find over the adjacency of the extraction's components).
-  std::vector<int> slot;  // extraction component -> merged component
-  std::vector<Edge> edges;
-  {
-    const std::vector<Component>& ex = r.extraction.components;
-    edges = componentEdges(scene, ex, p.adjacency_distance);
-    std::vector<int> parent(ex.size());
-    std::iota(parent.begin(), parent.end(), 0);
-    auto find = [&](int a) {
-      while (parent[std::size_t(a)] != a) a = parent[std::size_t(a)] = parent[std::size_t(parent[std::size_t(a)])];
-      return a;
-    };
-    for (const Edge& e : edges) {
-      const Component &a = ex[std::size_t(e.a)], &b = ex[std::size_t(e.b)];
-      if (a.type == ComponentType::Horizontal && b.type == ComponentType::Horizontal &&
-          std::abs(a.height - b.height) <= p.merge_height) {
-        const int ra = find(e.a), rb = find(e.b);
-        parent[std::size_t(std::max(ra, rb))] = std::min(ra, rb);
-      }
-    }
-    r.components.clear();
-    r.merged_from.clear();
-    std::vector<int> root_slot(ex.size(), -1);
-    slot.assign(ex.size(), -1);
-    for (std::size_t c = 0; c < ex.size(); ++c) {
-      const int root = find(int(c));
-      int& rs = root_slot[std::size_t(root)];
-      slot[c] = rs >= 0 ? rs : int(r.components.size());
-      if (rs < 0) {
-        rs = int(r.components.size());
-        r.components.push_back(ex[c]);
-        r.merged_from.push_back({int(c)});
-      } else {
-        Component& m = r.components[std::size_t(rs)];
-        m.indices.insert(m.indices.end(), ex[c].indices.begin(), ex[c].indices.end());
-        r.merged_from[std::size_t(rs)].push_back(int(c));
-      }
-    }
-    for (std::size_t c = 0; c < r.components.size(); ++c) {
-      r.components[c].id = int(c);
-      if (r.merged_from[c].size() > 1) computeFeatures(scene, r.components[c], ep.area_cell);
-    }
-  }
+  // it cut (the models' graphs are built the same way, buildGraph).
+  MergedComponents merged = mergeSurfaceFragments(scene, r.extraction.components, p.adjacency_distance, p.merge_height,
+                                                  ep.area_cell);
+  r.components = std::move(merged.components);
+  r.merged_from = std::move(merged.merged_from);
+  r.adjacency = std::move(merged.edges);
   const std::vector<Component>& comps = r.components;
-  // A merged component's points are its parts' points: its edges are theirs.
-  r.adjacency.clear();
-  for (const Edge& e : edges) {
-    Edge m{std::min(slot[std::size_t(e.a)], slot[std::size_t(e.b)]), std::max(slot[std::size_t(e.a)], slot[std::size_t(e.b)])};
-    if (m.a != m.b && std::find(r.adjacency.begin(), r.adjacency.end(), m) == r.adjacency.end()) r.adjacency.push_back(m);
-  }
-  std::sort(r.adjacency.begin(), r.adjacency.end(), [](const Edge& x, const Edge& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
   r.wall.assign(comps.size(), 0);
   for (std::size_t c = 0; c < comps.size(); ++c) {
     const Component& k = comps[c];

@@ -93,6 +93,9 @@ std::vector<ParamSpec> GraphParams::describe() {
             "V planes whose outward normals are at least this far apart are suggested as opposite")
       .real("eps-height", &GraphParams::default_height_eps, "m", 0, 1, "default uncertainty of height")
       .real("eps-height-std", &GraphParams::default_std_eps, "m", 0, 1, "default uncertainty of height_std")
+      .real("merge-height", &GraphParams::merge_height, "m", 0, 0.5,
+            "adjacent H components this close in height are one node")
+      .real("graph-area-cell", &GraphParams::area_cell, "m", 0.001, 0.5, "grid cell of a merged node's area")
       .real("eps-area", &GraphParams::default_area_eps, "", 0, 1, "default uncertainty of area, share of the area");
   return t.specs();
 }
@@ -181,9 +184,56 @@ std::vector<Edge> componentEdges(const Cloud& cloud, const std::vector<Component
   return edges;
 }
 
-FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& comps, const Eigen::Vector2f& front,
+MergedComponents mergeSurfaceFragments(const Cloud& cloud, const std::vector<Component>& ex, float distance,
+                                       float max_dh, float area_cell) {
+  MergedComponents out;
+  const std::vector<Edge> edges = componentEdges(cloud, ex, distance);
+  std::vector<int> parent(ex.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int a) {
+    while (parent[std::size_t(a)] != a) a = parent[std::size_t(a)] = parent[std::size_t(parent[std::size_t(a)])];
+    return a;
+  };
+  for (const Edge& e : edges) {
+    const Component &a = ex[std::size_t(e.a)], &b = ex[std::size_t(e.b)];
+    if (a.type == ComponentType::Horizontal && b.type == ComponentType::Horizontal && std::abs(a.height - b.height) <= max_dh) {
+      const int ra = find(e.a), rb = find(e.b);
+      parent[std::size_t(std::max(ra, rb))] = std::min(ra, rb);
+    }
+  }
+  std::vector<int> root_slot(ex.size(), -1), slot(ex.size(), -1);
+  for (std::size_t c = 0; c < ex.size(); ++c) {
+    int& rs = root_slot[std::size_t(find(int(c)))];
+    if (rs < 0) {
+      rs = int(out.components.size());
+      out.components.push_back(ex[c]);
+      out.merged_from.push_back({int(c)});
+    } else {
+      Component& m = out.components[std::size_t(rs)];
+      m.indices.insert(m.indices.end(), ex[c].indices.begin(), ex[c].indices.end());
+      out.merged_from[std::size_t(rs)].push_back(int(c));
+    }
+    slot[c] = rs;
+  }
+  for (std::size_t c = 0; c < out.components.size(); ++c) {
+    out.components[c].id = int(c);
+    if (out.merged_from[c].size() > 1) computeFeatures(cloud, out.components[c], area_cell);
+  }
+  // A merged component's points are its parts' points: its edges are theirs.
+  for (const Edge& e : edges) {
+    const Edge m{std::min(slot[std::size_t(e.a)], slot[std::size_t(e.b)]), std::max(slot[std::size_t(e.a)], slot[std::size_t(e.b)])};
+    if (m.a != m.b && std::find(out.edges.begin(), out.edges.end(), m) == out.edges.end()) out.edges.push_back(m);
+  }
+  std::sort(out.edges.begin(), out.edges.end(), [](const Edge& x, const Edge& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
+  return out;
+}
+
+FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& parts, const Eigen::Vector2f& front,
                           const GraphParams& p) {
   validateParams(GraphParams::describe(), &p);
+  // Fragments of one surface are one node, as in the scenes a model is compared with (detect.h).
+  MergedComponents merged = mergeSurfaceFragments(cloud, parts, p.adjacency_distance, p.merge_height, p.area_cell);
+  const std::vector<Component>& comps = merged.components;
   FurnitureGraph g;
   g.front = front.norm() > 1e-6f ? front.normalized() : Eigen::Vector2f(0, -1);
   // Nodes (§5.2.1).
@@ -218,7 +268,7 @@ FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& comp
       main = n.id;
   if (main >= 0) g.nodes[std::size_t(main)].main = true;
   // Edges: components whose point sets come within adjacency_distance (§5.2.1, METHOD.md).
-  g.edges = componentEdges(cloud, comps, p.adjacency_distance);
+  g.edges = std::move(merged.edges);
   // Suggested opposite pairs (§5.2.2): V planes whose outward normals point away from each other.
   const float cos_opp = std::cos(p.opposite_angle_deg * kDeg);
   for (const Node& a : g.nodes)

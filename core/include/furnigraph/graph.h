@@ -76,6 +76,8 @@ struct FurnitureGraph {
 
 struct GraphParams {
   float adjacency_distance = 0.05f;  ///< [m] point sets this close are adjacent (an edge)
+  float merge_height = 0.03f;        ///< [m] adjacent H components this close in height are one node (mergeSurfaceFragments)
+  float area_cell = 0.01f;           ///< [m] grid cell of a merged node's area (as the extraction's area-cell)
   float opposite_angle_deg = 150.0f; ///< [deg] V planes whose outward normals are at least this far apart are opposite
   float default_height_eps = 0.02f;  ///< [m] ε of height when it cannot be measured
   float default_std_eps = 0.01f;     ///< [m] ε of height_std
@@ -88,9 +90,22 @@ struct GraphParams {
 /// come within `distance` of each other. Used for model graphs and for the scene graphs of detection.
 std::vector<Edge> componentEdges(const Cloud& cloud, const std::vector<Component>& components, float distance);
 
-/// Builds the graph of the components of a (merged, segmented) cloud: nodes, adjacency edges, the
-/// main node (the largest H), suggested opposite pairs, default uncertainties, then subgraphs and
-/// weights (updateSubgraphs).
+/// Components with adjacent H fragments merged (mergeSurfaceFragments).
+struct MergedComponents {
+  std::vector<Component> components;           ///< ids renumbered 0..n-1
+  std::vector<std::vector<int>> merged_from;   ///< per component: the input indices it holds
+  std::vector<Edge> edges;                     ///< adjacency between the merged components
+};
+
+/// Adjacent H components whose heights differ by at most `max_height_difference` are one surface
+/// cut in pieces (by something in front of it, or the extraction's region test at its edges): they
+/// become one component, features recomputed (`area_cell`). The edges come from the parts'.
+MergedComponents mergeSurfaceFragments(const Cloud& cloud, const std::vector<Component>& components,
+                                       float adjacency_distance, float max_height_difference, float area_cell);
+
+/// Builds the graph of the components of a (merged, segmented) cloud: H fragments merged
+/// (mergeSurfaceFragments), nodes, adjacency edges, the main node (the largest H), suggested
+/// opposite pairs, default uncertainties, then subgraphs and weights (updateSubgraphs).
 FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& components, const Eigen::Vector2f& front,
                           const GraphParams& params = {});
 
