@@ -129,7 +129,8 @@ class Cli(unittest.TestCase):
             spit(f, data)
             out = self.path("out_" + name + ".pcd")
             js = self.path("out_" + name + ".json")
-            for args in (["info", f, "--json", js], ["level", f, "--out", out, "--json", js], ["extract", f, "--json", js]):
+            for args in (["info", f, "--json", js], ["level", f, "--out", out, "--json", js], ["extract", f, "--json", js],
+                         ["detect", "--models", MODELS, "--json", js, f]):
                 rc, _, err = run(*args)
                 self.assertBadInput(rc, err, name)
                 self.assertFalse(os.path.exists(out), f"{args}: output left behind")
@@ -297,6 +298,18 @@ class Model(unittest.TestCase):
             self.assertEqual(len(lines), 1, err)
             self.assertIn(name, lines[0])
             self.assertIn(message, lines[0])
+            # A library of only this broken file: detect names it and the problem, writes nothing.
+            lib = os.path.join(self.tmp, "lib_" + name)
+            os.makedirs(lib)
+            shutil.copy(f, lib)
+            js = os.path.join(self.tmp, "det_" + name + ".json")
+            rc, _, err = run("detect", "--models", lib, "--json", js, real("five_people.pcd"))
+            self.assertEqual(rc, 2, name)
+            lines = err.strip().splitlines()
+            self.assertEqual(len(lines), 1, err)
+            self.assertIn(name, lines[0])
+            self.assertIn(message, lines[0])
+            self.assertFalse(os.path.exists(js))
 
 
 class Simulate(unittest.TestCase):
