@@ -194,12 +194,24 @@ MergedComponents mergeSurfaceFragments(const Cloud& cloud, const std::vector<Com
     while (parent[std::size_t(a)] != a) a = parent[std::size_t(a)] = parent[std::size_t(parent[std::size_t(a)])];
     return a;
   };
-  for (const Edge& e : edges) {
-    const Component &a = ex[std::size_t(e.a)], &b = ex[std::size_t(e.b)];
-    if (a.type == ComponentType::Horizontal && b.type == ComponentType::Horizontal && std::abs(a.height - b.height) <= max_dh) {
-      const int ra = find(e.a), rb = find(e.b);
-      parent[std::size_t(std::max(ra, rb))] = std::min(ra, rb);
-    }
+  // Closest heights first, and a group's heights must stay within max_dh of each other: chains of
+  // small steps (a seat at 0.45 m, its rim, an arm top at 0.59 m) are no single surface.
+  std::vector<Edge> hh;
+  for (const Edge& e : edges)
+    if (ex[std::size_t(e.a)].type == ComponentType::Horizontal && ex[std::size_t(e.b)].type == ComponentType::Horizontal)
+      hh.push_back(e);
+  auto dh = [&](const Edge& e) { return std::abs(ex[std::size_t(e.a)].height - ex[std::size_t(e.b)].height); };
+  std::stable_sort(hh.begin(), hh.end(), [&](const Edge& x, const Edge& y) { return dh(x) < dh(y); });
+  std::vector<float> lo(ex.size()), hi(ex.size());
+  for (std::size_t c = 0; c < ex.size(); ++c) lo[c] = hi[c] = ex[c].height;
+  for (const Edge& e : hh) {
+    const int ra = find(e.a), rb = find(e.b);
+    if (ra == rb) continue;
+    const float l = std::min(lo[std::size_t(ra)], lo[std::size_t(rb)]), h = std::max(hi[std::size_t(ra)], hi[std::size_t(rb)]);
+    if (h - l > max_dh) continue;
+    const int root = std::min(ra, rb);
+    parent[std::size_t(std::max(ra, rb))] = root;
+    lo[std::size_t(root)] = l, hi[std::size_t(root)] = h;
   }
   std::vector<int> root_slot(ex.size(), -1), slot(ex.size(), -1);
   for (std::size_t c = 0; c < ex.size(); ++c) {

@@ -1,5 +1,7 @@
 // Registration and the authoring pipeline on simulated views (ground truth: the true sensor poses
 // and the id image).
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "furnigraph/author.h"
@@ -46,6 +48,64 @@ AuthorResult authorSet(const sim::ViewSet& set, AuthorParams ap = {}) {
   return authorModel(clouds, namesOf(clouds.size()), ap);
 }
 
+/// The graph a class's model must have (§5.2, Figs. 5.2, 5.4, 5.5; docs/AUTHORING.md): the main
+/// node at the piece's main surface, the parts of its class, partial views as the class allows.
+void expectClassGraph(const FurnitureGraph& g, const sim::ViewSet& set, sim::FurnitureClass cls) {
+  const char* name = sim::className(cls);
+  const Node* main = g.node(g.mainNode());
+  ASSERT_NE(main, nullptr) << name;
+  EXPECT_EQ(main->type, ComponentType::Horizontal) << name;
+  // 4 cm: a couch whose arms are only 12 cm above its seat gets the arm tops into the seat's H
+  // region (0.507 m for a 0.471 m seat; docs/EXTRACTION.md, an open defect).
+  EXPECT_NEAR(main->features.height, set.room.objects.back().model.main_height, 0.04f) << name;
+  int h = 0, v = 0, legs = 0;
+  for (const Node& n : g.nodes) (n.type == ComponentType::Horizontal ? h : n.type == ComponentType::Vertical ? v : legs)++;
+  for (const Subgraph& sg : g.subgraphs) {
+    float sum = 0;
+    for (float w : sg.weights) sum += w;
+    EXPECT_NEAR(sum, 1.0f, 1e-4f) << name << " " << sg.name();
+    EXPECT_NE(std::find(sg.nodes.begin(), sg.nodes.end(), main->id), sg.nodes.end()) << name << ": main node in every view";
+    for (const auto& [a, b] : g.opposite)
+      EXPECT_FALSE(std::count(sg.nodes.begin(), sg.nodes.end(), a) && std::count(sg.nodes.begin(), sg.nodes.end(), b))
+          << name << ": opposite sides " << a << "|" << b << " together in " << sg.name();
+  }
+  switch (cls) {
+    case sim::FurnitureClass::DiningTable:
+    case sim::FurnitureClass::CenterTable:
+      // A top and four legs; seen alike from everywhere: one subgraph (Table 5.3).
+      EXPECT_EQ(h, 1) << name;
+      EXPECT_EQ(legs, 4) << name;
+      EXPECT_EQ(v, 0) << name;
+      EXPECT_EQ(g.subgraphs.size(), 1u) << name;
+      break;
+    case sim::FurnitureClass::Chair:
+      // Seat, backrest, legs (Fig. 5.2b); the backrest rises above the seat: seen from every side.
+      EXPECT_GE(legs, 3) << name;
+      EXPECT_GE(v, 1) << name;
+      for (const Subgraph& sg : g.subgraphs)
+        EXPECT_TRUE(std::any_of(sg.nodes.begin(), sg.nodes.end(),
+                                [&](int id) { return g.node(id)->type == ComponentType::Vertical; }))
+            << name << ": no backrest in " << sg.name();
+      break;
+    case sim::FurnitureClass::ChestOfDrawers:
+      // Top, front, back, two sides (Fig. 5.5): front|back and the sides are opposite, four views.
+      EXPECT_EQ(h, 1) << name;
+      EXPECT_EQ(v, 4) << name;
+      EXPECT_EQ(legs, 0) << name;
+      EXPECT_EQ(g.opposite.size(), 2u) << name;
+      EXPECT_EQ(g.subgraphs.size(), 4u) << name;
+      for (const Subgraph& sg : g.subgraphs) EXPECT_EQ(sg.nodes.size(), 3u) << name << " " << sg.name();
+      break;
+    case sim::FurnitureClass::Couch:
+    case sim::FurnitureClass::Bed:
+      // A seat or mattress with the planes around it; not all of them seen from everywhere.
+      EXPECT_GE(v, 3) << name;
+      EXPECT_GE(g.opposite.size(), 1u) << name;
+      EXPECT_GE(g.subgraphs.size(), 2u) << name;
+      break;
+  }
+}
+
 class RegisterClass : public ::testing::TestWithParam<int> {};
 
 // The goal is 0.5 cm / 0.3 deg per view; measured now (docs/AUTHORING.md): median 3-9 mm
@@ -75,6 +135,7 @@ TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
   std::size_t mine = 0;
   for (std::uint32_t id : r.registration.merged.label) mine += id == set.furniture_id;
   EXPECT_GE(double(mine) / double(r.registration.merged.size()), 0.97);
+  expectClassGraph(r.graph, set, cls);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllClasses, RegisterClass, ::testing::Range(0, 6),
