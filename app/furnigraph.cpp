@@ -2,6 +2,7 @@
 //   furnigraph [CLOUD] [--screenshot OUT.png [--size WxH]]
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <string>
 
 #include <sys/stat.h>
@@ -51,14 +52,28 @@ int main(int argc, char** argv) {
   QCommandLineOption camera(QStringLiteral("camera"), QStringLiteral("camera: perspective, top, front, side, sensor"),
                             QStringLiteral("NAME"));
   QCommandLineOption color(QStringLiteral("color"), QStringLiteral("colour by: height, rgb"), QStringLiteral("BY"));
-  parser.addOptions({shot, size, force, view_only, camera, color});
+  QCommandLineOption run_all(QStringLiteral("run-all"),
+                             QStringLiteral("run the authoring pipeline on the opened views (as Run all does)"));
+  QCommandLineOption model(QStringLiteral("model"), QStringLiteral("open a model file (NAME.fgm.json) for editing"),
+                           QStringLiteral("FILE"));
+  parser.addOptions({shot, size, force, view_only, camera, color, run_all, model});
   parser.process(app);
 
   fg::ui::MainWindow window;
   const QStringList files = parser.positionalArguments();
   if (!parser.isSet(shot)) {
     window.show();
-    if (!files.isEmpty()) window.openViews(files);
+    if (parser.isSet(model)) window.openModelFrom(parser.value(model));
+    if (!files.isEmpty()) {
+      window.openViews(files);
+      if (parser.isSet(run_all)) {
+        auto once = std::make_shared<QMetaObject::Connection>();
+        *once = QObject::connect(&window, &fg::ui::MainWindow::cloudLoaded, &window, [&window, once] {
+          QObject::disconnect(*once);
+          window.session()->run(fg::ui::Stage::Graphed);
+        });
+      }
+    }
     return QApplication::exec();
   }
 
@@ -77,6 +92,18 @@ int main(int argc, char** argv) {
       loop.quit();
     });
     window.openViews(files);
+    loop.exec();
+  }
+  if (error.isEmpty() && parser.isSet(model)) error = window.openModelFrom(parser.value(model));
+  if (error.isEmpty() && parser.isSet(run_all) && !files.isEmpty()) {
+    QEventLoop loop;
+    fg::ui::AuthorSession* s = window.session();
+    QObject::connect(s, &fg::ui::AuthorSession::finished, &loop, [&] { loop.quit(); });
+    QObject::connect(s, &fg::ui::AuthorSession::failed, &loop, [&](const QString& m) {
+      error = m;
+      loop.quit();
+    });
+    s->run(fg::ui::Stage::Graphed);
     loop.exec();
   }
   if (!error.isEmpty()) {
@@ -105,6 +132,7 @@ int main(int argc, char** argv) {
     window.setColorMode(by == QStringLiteral("rgb") ? fg::ui::ColorMode::Rgb : fg::ui::ColorMode::Height);
   }
   QApplication::processEvents();
+  window.view()->renderImage();  // the 3D view's frame is current before the window is grabbed
   try {
     const QImage image = parser.isSet(view_only) ? window.view()->renderImage() : window.grab().toImage();
     fg::ui::saveImage(image, parser.value(shot), parser.isSet(force));

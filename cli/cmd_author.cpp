@@ -43,21 +43,7 @@ void addOptions(CLI::App* c, AuthorArgs& a) {
   addParamOptions(c, RegistrationParams::describe(), &a.params.registration, "Registration");
 }
 
-nlohmann::json registrationJson(const ViewRegistration& r) {
-  return {{"verdict", r.verdict == ViewVerdict::Accepted ? "accepted" : "rejected"},
-          {"reason", r.reason},
-          {"anchor", r.anchor},
-          {"converged", r.converged},
-          {"iterations", r.iterations},
-          {"fitness", r.fitness},
-          {"rmse", r.rmse},
-          {"correction", toJson(r.correction)},
-          {"correction_translation", r.correction_translation},
-          {"correction_rotation_deg", r.correction_rotation_deg},
-          {"points", r.points},
-          {"object_points", r.object_points},
-          {"time_ms", r.time_ms}};
-}
+nlohmann::json registrationJson(const ViewRegistration& r) { return nlohmann::json::parse(viewRegistrationJson(r)); }
 
 nlohmann::json reportJson(const AuthorResult& r) {
   nlohmann::json views = nlohmann::json::array();
@@ -157,28 +143,9 @@ void runAuthor(const AuthorArgs& a, const GlobalOptions& g) {
   if (!a.front.empty()) args.params.front = Eigen::Vector2f(a.front[0], a.front[1]);
   const AuthorResult r = run(args, g, true);
 
-  FurnitureModelFile m;
-  m.name = a.name;
-  m.cls = a.cls;
-  m.cloud = a.name + ".pcd";
-  m.graph = r.graph;
-  const AuthorParams& p = args.params;
-  m.parameters = nlohmann::json{{"level", paramsJson(LevelParams::describe(), &p.level)},
-                                {"segment", paramsJson(SegmentParams::describe(), &p.segment)},
-                                {"registration", paramsJson(RegistrationParams::describe(), &p.registration)},
-                                {"extraction", paramsJson(ExtractionParams::describe(), &p.extraction)},
-                                {"graph", paramsJson(GraphParams::describe(), &p.graph)},
-                                {"author", paramsJson(AuthorParams::describe(), &p)}}
-                     .dump();
-  m.tool = std::string("furnigraph ") + FURNIGRAPH_VERSION;
-  m.date = isoNow();
-  for (std::size_t k = 0; k < r.views.size(); ++k) {
-    ModelSource src;
-    src.file = fs::absolute(a.views[k]).string();
-    src.transform = r.views[k].final_pose;
-    src.registration = registrationJson(r.registration.views[k]).dump();
-    m.sources.push_back(src);
-  }
+  std::vector<std::string> files;
+  for (const std::string& v : a.views) files.push_back(fs::absolute(v).string());
+  const FurnitureModelFile m = makeModelFile(r, r.graph, args.params, a.name, a.cls, files);
   writeModelAndCloud(m, r.registration.merged, a.out, a.force);
   if (!a.report.empty()) {
     nlohmann::json rep = reportJson(r);

@@ -159,19 +159,6 @@ nlohmann::json paramsJson(const std::vector<ParamSpec>& specs, const void* param
   return j;
 }
 
-std::string isoNow() {
-  // SOURCE_DATE_EPOCH (reproducible builds) fixes the date: scripts/make-models uses it.
-  std::time_t t = std::time(nullptr);
-  if (const char* e = std::getenv("SOURCE_DATE_EPOCH")) {
-    char* end = nullptr;
-    const long long v = std::strtoll(e, &end, 10);
-    if (end != e && *end == '\0' && v >= 0) t = std::time_t(v);
-  }
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 void checkModelOutput(const std::string& out, const std::string& name, bool force) {
   namespace fs = std::filesystem;
   const std::string file = fs::path(out).filename().string();
@@ -182,22 +169,6 @@ void checkModelOutput(const std::string& out, const std::string& name, bool forc
   std::error_code ec;
   if (!force && fs::exists(out, ec)) throw InputError(out, "already exists (use --force to replace it)");
   if (!force && fs::exists(cloud_path, ec)) throw InputError(cloud_path.string(), "already exists (use --force to replace it)");
-}
-
-void writeModelAndCloud(const FurnitureModelFile& m, const Cloud& cloud, const std::string& out, bool force) {
-  namespace fs = std::filesystem;
-  const fs::path cloud_path = fs::path(out).parent_path() / m.cloud;
-  SaveOptions so;
-  so.overwrite = force;
-  so.pcd_encoding = PcdEncoding::BinaryCompressed;
-  savePcd(cloud, cloud_path.string(), so);
-  try {
-    writeModel(m, out, force);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(cloud_path, ec);  // no partial output: the cloud goes with its model
-    throw;
-  }
 }
 
 }  // namespace fg::cli

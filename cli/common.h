@@ -49,13 +49,9 @@ nlohmann::json toJson(const Eigen::Isometry3f& m);  ///< 4x4 row-major
 
 /// The values of a Params struct as a JSON object keyed by the parameters' names.
 nlohmann::json paramsJson(const std::vector<ParamSpec>& specs, const void* params);
-/// The current UTC time, ISO 8601.
-std::string isoNow();
 
 /// Refuses (InputError) a model path not ending in .fgm.json, or an existing model or NAME.pcd beside it without `force`.
 void checkModelOutput(const std::string& out, const std::string& name, bool force);
-/// Writes `cloud` as NAME.pcd beside `out`, then the model; removes the cloud again if the model cannot be written.
-void writeModelAndCloud(const FurnitureModelFile& m, const Cloud& cloud, const std::string& out, bool force);
 
 /// Prints a model readably (model show, model build, author).
 void printModel(const FurnitureModelFile& m);

@@ -36,7 +36,9 @@ add_library(furnigraph_core SHARED
   src/level.cpp
   src/components.cpp
   src/graph.cpp
+  src/graph_edit.cpp
   src/model.cpp
+  src/author_model.cpp
   src/segment.cpp
   src/register.cpp
   src/author.cpp

@@ -3,7 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include <QMouseEvent>
+#include <QElapsedTimer>
+#include <QTimer>
+
 #include <vtkActor.h>
+#include <vtkCellData.h>
+#include <vtkPointPicker.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
 #include <vtkGenericOpenGLRenderWindow.h>
@@ -43,26 +49,77 @@ CloudView::CloudView(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   actor_->GetProperty()->SetPointSize(2.0f);
   actor_->VisibilityOff();
   renderer_->AddActor(actor_);
+  auto lines = [this](vtkSmartPointer<vtkPolyData>& poly, vtkSmartPointer<vtkActor>& actor, float width) {
+    poly = vtkSmartPointer<vtkPolyData>::New();
+    auto m = vtkSmartPointer<vtkPolyDataMapper>::New();
+    m->SetInputData(poly);
+    actor = vtkSmartPointer<vtkActor>::New();
+    actor->SetMapper(m);
+    actor->GetProperty()->SetLineWidth(width);
+    actor->GetProperty()->LightingOff();
+    actor->SetPickable(false);
+    actor->VisibilityOff();
+    renderer_->AddActor(actor);
+  };
+  lines(overlay_poly_, overlay_actor_, 2.0f);
+  lines(arrow_poly_, arrow_actor_, 4.0f);
 }
 
 CloudView::~CloudView() = default;
 
-void CloudView::setCloud(const Cloud& cloud) {
-  auto pts = vtkSmartPointer<vtkPoints>::New();
-  pts->SetDataTypeToFloat();
-  pts->Allocate(vtkIdType(cloud.size()));
-  z_.clear();
-  rgb_.clear();
-  lo_ = Eigen::Vector3f::Constant(1e30f);
-  hi_ = -lo_;
+std::shared_ptr<const PreparedCloud> CloudView::prepare(const Cloud& cloud) {
+  auto out = std::make_shared<PreparedCloud>();
+  out->points.reserve(cloud.size());
+  out->index.reserve(cloud.size());
+  if (cloud.hasColor()) out->rgb.reserve(cloud.size());
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = Eigen::Vector3f::Constant(-1e30f);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const auto& p = cloud.points[i];
     if (!p.allFinite()) continue;
+    out->points.push_back(p);
+    out->index.push_back(int(i));
+    if (cloud.hasColor()) out->rgb.push_back(cloud.rgb[i]);
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  out->lo = lo;
+  out->hi = hi;
+  return out;
+}
+
+void CloudView::setCloud(const Cloud& cloud) { setPrepared(prepare(cloud)); }
+
+void CloudView::setPrepared(std::shared_ptr<const PreparedCloud> cloud) {
+  src_ = cloud ? std::move(cloud) : std::make_shared<const PreparedCloud>();
+  src_custom_.clear();
+  lo_ = src_->lo;
+  hi_ = src_->hi;
+  finite_ = src_->points.size();
+  if ((mode_ == ColorMode::Rgb && src_->rgb.empty()) || mode_ == ColorMode::Custom) mode_ = ColorMode::Height;
+  rebuild();
+}
+
+void CloudView::rebuild() {
+  // Level of detail: above the budget every k-th finite point is drawn. The budget follows the
+  // frame time (refresh): it starts small and doubles while frames are fast, so a GPU soon draws
+  // every point and a software renderer stays interactive (docs/WORKBENCH.md).
+  const std::size_t n = src_->points.size();
+  const std::size_t stride = budget_ > 0 && n > budget_ ? (n + budget_ - 1) / budget_ : 1;
+  stride_ = stride;
+  auto pts = vtkSmartPointer<vtkPoints>::New();
+  pts->SetDataTypeToFloat();
+  pts->Allocate(vtkIdType(n / stride + 1));
+  z_.clear();
+  rgb_.clear();
+  custom_.clear();
+  shown_index_.clear();
+  for (std::size_t j = 0; j < n; j += stride) {
+    const Eigen::Vector3f& p = src_->points[j];
     pts->InsertNextPoint(p.x(), p.y(), p.z());
     z_.push_back(p.z());
-    if (cloud.hasColor()) rgb_.push_back(cloud.rgb[i]);
-    lo_ = lo_.cwiseMin(p);
-    hi_ = hi_.cwiseMax(p);
+    shown_index_.push_back(src_->index[j]);
+    if (!src_->rgb.empty()) rgb_.push_back(src_->rgb[j]);
+    if (!src_custom_.empty()) custom_.push_back(src_custom_[j]);
   }
   shown_ = z_.size();
   auto verts = vtkSmartPointer<vtkCellArray>::New();
@@ -71,24 +128,28 @@ void CloudView::setCloud(const Cloud& cloud) {
   poly_->Initialize();
   poly_->SetPoints(pts);
   poly_->SetVerts(verts);
-  if (mode_ == ColorMode::Rgb && rgb_.empty()) mode_ = ColorMode::Height;
   updateColors();
   actor_->SetVisibility(shown_ > 0);
 }
 
 void CloudView::clear() {
+  src_ = std::make_shared<const PreparedCloud>();
+  src_custom_.clear();
+  finite_ = 0;
   poly_->Initialize();
   z_.clear();
   rgb_.clear();
+  custom_.clear();
+  shown_index_.clear();
   shown_ = 0;
   actor_->VisibilityOff();
-  renderWindow()->Render();
+  refresh();
 }
 
 void CloudView::setColorMode(ColorMode mode) {
-  mode_ = (mode == ColorMode::Rgb && rgb_.empty()) ? ColorMode::Height : mode;
+  mode_ = ((mode == ColorMode::Rgb && rgb_.empty()) || (mode == ColorMode::Custom && custom_.empty())) ? ColorMode::Height : mode;
   updateColors();
-  renderWindow()->Render();
+  refresh();
 }
 
 void CloudView::updateColors() {
@@ -109,10 +170,11 @@ void CloudView::updateColors() {
   }
   for (std::size_t i = 0; i < shown_; ++i) {
     unsigned char c[3];
-    if (mode_ == ColorMode::Rgb) {
-      c[0] = static_cast<unsigned char>(rgb_[i] >> 16);
-      c[1] = static_cast<unsigned char>(rgb_[i] >> 8);
-      c[2] = static_cast<unsigned char>(rgb_[i]);
+    if (mode_ == ColorMode::Rgb || mode_ == ColorMode::Custom) {
+      const std::uint32_t v = mode_ == ColorMode::Rgb ? rgb_[i] : custom_[i];
+      c[0] = static_cast<unsigned char>(v >> 16);
+      c[1] = static_cast<unsigned char>(v >> 8);
+      c[2] = static_cast<unsigned char>(v);
     } else {
       heightColor((z_[i] - zlo) / (zhi - zlo), c);
     }
@@ -122,7 +184,7 @@ void CloudView::updateColors() {
   poly_->Modified();
 }
 
-void CloudView::setCameraPreset(Preset preset) {
+void CloudView::setCameraPreset(Preset preset, double zoom) {
   vtkCamera* cam = renderer_->GetActiveCamera();
   cam->SetViewAngle(30.0);
   const Eigen::Vector3f c = shown_ ? Eigen::Vector3f(0.5f * (lo_ + hi_)) : Eigen::Vector3f::Zero();
@@ -149,7 +211,7 @@ void CloudView::setCameraPreset(Preset preset) {
       cam->SetViewUp(up.x(), up.y(), up.z());
       cam->SetViewAngle(45.0);  // about a Kinect's vertical field of view
       renderer_->ResetCameraClippingRange();
-      renderWindow()->Render();
+      refresh();
       return;
     }
     case Preset::Perspective:
@@ -158,12 +220,158 @@ void CloudView::setCameraPreset(Preset preset) {
       break;
   }
   renderer_->ResetCamera();
-  cam->Zoom(1.6);  // ResetCamera fits the bounding sphere; the cloud fills the view better closer
+  cam->Zoom(zoom);  // ResetCamera fits the bounding sphere; a room fills the view better closer
   renderer_->ResetCameraClippingRange();
-  renderWindow()->Render();
+  refresh();
+}
+
+void CloudView::setCustomColors(const std::vector<std::uint32_t>& rgb) {
+  src_custom_.resize(src_->index.size());
+  for (std::size_t j = 0; j < src_->index.size(); ++j) {
+    const std::size_t k = std::size_t(src_->index[j]);
+    src_custom_[j] = k < rgb.size() ? rgb[k] : 0x808080u;
+  }
+  custom_.resize(shown_);
+  for (std::size_t i = 0; i < shown_; ++i) custom_[i] = src_custom_[i * stride_];
+  mode_ = ColorMode::Custom;
+  updateColors();
+}
+
+namespace {
+
+void addLine(vtkPoints* pts, vtkCellArray* cells, vtkUnsignedCharArray* colors, const Eigen::Vector3f& a,
+             const Eigen::Vector3f& b, const QColor& c) {
+  const vtkIdType ia = pts->InsertNextPoint(a.x(), a.y(), a.z()), ib = pts->InsertNextPoint(b.x(), b.y(), b.z());
+  const vtkIdType ids[2] = {ia, ib};
+  cells->InsertNextCell(2, ids);
+  const unsigned char rgb[3] = {static_cast<unsigned char>(c.red()), static_cast<unsigned char>(c.green()),
+                                static_cast<unsigned char>(c.blue())};
+  colors->InsertNextTypedTuple(rgb);
+}
+
+}  // namespace
+
+void CloudView::setOverlays(const std::vector<BoxOverlay>& boxes) {
+  auto pts = vtkSmartPointer<vtkPoints>::New();
+  auto cells = vtkSmartPointer<vtkCellArray>::New();
+  auto colors = vtkSmartPointer<vtkUnsignedCharArray>::New();
+  colors->SetNumberOfComponents(3);
+  for (const BoxOverlay& o : boxes) {
+    const float c = std::cos(o.box.yaw), sn = std::sin(o.box.yaw);
+    Eigen::Vector3f corner[8];
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3f h(k & 1 ? 0.5f : -0.5f, k & 2 ? 0.5f : -0.5f, k & 4 ? 0.5f : -0.5f);
+      const Eigen::Vector3f l = h.cwiseProduct(o.box.size);
+      corner[k] = o.box.center + Eigen::Vector3f(c * l.x() - sn * l.y(), sn * l.x() + c * l.y(), l.z());
+    }
+    for (int k = 0; k < 8; ++k)
+      for (int bit : {1, 2, 4})
+        if (!(k & bit)) addLine(pts, cells, colors, corner[k], corner[k | bit], o.color);
+  }
+  overlay_poly_->Initialize();
+  overlay_poly_->SetPoints(pts);
+  overlay_poly_->SetLines(cells);
+  overlay_poly_->GetCellData()->SetScalars(colors);
+  overlay_poly_->Modified();
+  overlay_actor_->SetVisibility(!boxes.empty());
+}
+
+void CloudView::setArrow(const Eigen::Vector3f& from, const Eigen::Vector3f& to, const QColor& color) {
+  auto pts = vtkSmartPointer<vtkPoints>::New();
+  auto cells = vtkSmartPointer<vtkCellArray>::New();
+  auto colors = vtkSmartPointer<vtkUnsignedCharArray>::New();
+  colors->SetNumberOfComponents(3);
+  addLine(pts, cells, colors, from, to, color);
+  const Eigen::Vector3f d = to - from;
+  const float len = d.norm();
+  if (len > 1e-6f) {
+    const Eigen::Vector3f u = d / len;
+    Eigen::Vector3f side = u.cross(Eigen::Vector3f::UnitZ());
+    if (side.norm() < 1e-3f) side = Eigen::Vector3f::UnitX();
+    side.normalize();
+    const float head = 0.25f * len;
+    addLine(pts, cells, colors, to, to - head * u + 0.5f * head * side, color);
+    addLine(pts, cells, colors, to, to - head * u - 0.5f * head * side, color);
+  }
+  arrow_poly_->Initialize();
+  arrow_poly_->SetPoints(pts);
+  arrow_poly_->SetLines(cells);
+  arrow_poly_->GetCellData()->SetScalars(colors);
+  arrow_poly_->Modified();
+  arrow_actor_->VisibilityOn();
+}
+
+void CloudView::clearArrow() { arrow_actor_->VisibilityOff(); }
+
+void CloudView::refresh() {
+  // One render on the next turn of the event loop, however many changes come before it: the
+  // caller does not wait for the frame, and a burst of changes costs one frame.
+  if (render_pending_) return;
+  render_pending_ = true;
+  // A short delay lets the event loop run what is due (input, timers) between the caller and the frame.
+  QTimer::singleShot(10, this, [this] {
+    render_pending_ = false;
+    QElapsedTimer t;
+    t.start();
+    renderWindow()->Render();
+    last_frame_ms_ = double(t.nsecsElapsed()) / 1e6;
+    // Adapt the point budget to the frame time (see rebuild()).
+    if (last_frame_ms_ < kFastFrameMs && shown_ < finite_ && budget_ < kMaxBudget) {
+      budget_ *= 2;
+      rebuild();
+      refresh();  // the next, more detailed frame on the next turn
+    } else if (last_frame_ms_ > kSlowFrameMs && budget_ > kMinBudget) {
+      budget_ = std::max(kMinBudget, budget_ / 2);
+      if (shown_ > budget_) {
+        rebuild();
+        refresh();
+      }
+    }
+  });
+}
+
+int CloudView::pickPoint(const QPoint& pos) {
+  if (shown_ == 0) return -1;
+  auto picker = vtkSmartPointer<vtkPointPicker>::New();
+  picker->SetTolerance(0.005);
+  const double ratio = devicePixelRatioF();
+  const double x = pos.x() * ratio, y = (height() - pos.y() - 1) * ratio;
+  if (!picker->Pick(x, y, 0, renderer_)) return -1;
+  const vtkIdType id = picker->GetPointId();
+  if (picker->GetDataSet() != poly_.Get() || id < 0 || std::size_t(id) >= shown_index_.size()) return -1;
+  return shown_index_[std::size_t(id)];
+}
+
+void CloudView::showEvent(QShowEvent* event) {
+  QVTKOpenGLNativeWidget::showEvent(event);
+  if (warmed_up_) return;
+  warmed_up_ = true;
+  // The first frame with points compiles the point shaders (~60 ms with a software renderer): do
+  // it once at start-up, with one point, instead of in the first load's frame.
+  QTimer::singleShot(0, this, [this] {
+    if (shown_ > 0) return;  // a cloud came first: its frame compiles them
+    Cloud one;
+    one.points = {Eigen::Vector3f::Zero()};
+    one.width = 1;
+    setCloud(one);  // one point at the origin, drawn for one frame
+    renderWindow()->Render();
+    clear();
+  });
+}
+
+void CloudView::mousePressEvent(QMouseEvent* event) {
+  press_pos_ = event->pos();
+  QVTKOpenGLNativeWidget::mousePressEvent(event);
+}
+
+void CloudView::mouseReleaseEvent(QMouseEvent* event) {
+  QVTKOpenGLNativeWidget::mouseReleaseEvent(event);
+  if (event->button() == Qt::LeftButton && (event->pos() - press_pos_).manhattanLength() <= 3)
+    emit pointPicked(pickPoint(event->pos()));
 }
 
 QImage CloudView::renderImage() {
+  render_pending_ = false;
   renderWindow()->Render();
   return grabFramebuffer();
 }

@@ -5,6 +5,16 @@
 #include <QAction>
 #include <QActionGroup>
 #include <QApplication>
+#include <QCloseEvent>
+#include <QComboBox>
+#include <QDockWidget>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QInputDialog>
+#include <QPushButton>
+#include <QTableView>
+#include <QTabWidget>
+#include <QVBoxLayout>
 #include <QDragEnterEvent>
 #include <QDropEvent>
 #include <QFileDialog>
@@ -14,12 +24,24 @@
 #include <QMessageBox>
 #include <QMimeData>
 #include <QSettings>
+#include <QJsonArray>
+#include <QJsonDocument>
+#include <QJsonObject>
+#include <QSaveFile>
+#include <QStandardItemModel>
+#include <QDir>
+#include <QLineEdit>
 #include <QStatusBar>
 #include <QToolBar>
 #include <QtConcurrent/QtConcurrentRun>
 
 #include "cloud_view.h"
 #include "furnigraph/error.h"
+#include "furnigraph/model.h"
+#include "graph_editor.h"
+#include "item_models.h"
+#include "pipeline_panel.h"
+#include "plots.h"
 #include "furnigraph/io.h"
 #include "screenshot.h"
 
@@ -32,6 +54,8 @@ LoadedCloud loadJob(const QString& path) {
   const auto t0 = std::chrono::steady_clock::now();
   try {
     r.cloud = loadCloud(path.toStdString());
+    r.view_paths = QStringList{path};
+    r.views.push_back(r.cloud);
     // Show world coordinates (PCL's convention: VIEWPOINT is the sensor's pose in the world).
     r.sensor = r.cloud.viewpoint;
     if (!r.sensor.isIdentity()) {
@@ -39,6 +63,7 @@ LoadedCloud loadJob(const QString& path) {
       r.note = QObject::tr("VIEWPOINT applied");
     }
     r.level = checkLevel(r.cloud);
+    r.display = CloudView::prepare(r.cloud);
   } catch (const std::exception& e) {
     r.error = QString::fromStdString(e.what());
   }
@@ -52,16 +77,473 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   setWindowTitle(QStringLiteral("FurniGraph"));
   setAcceptDrops(true);
   view_ = new CloudView(this);
+  view_->setMinimumSize(480, 360);  // the docks give way to the 3D view, not the other way round
   setCentralWidget(view_);
   status_ = new QLabel(this);
   statusBar()->addPermanentWidget(status_, 1);
+  session_ = new AuthorSession(this);
   buildMenus();
-  connect(&watcher_, &QFutureWatcher<LoadedCloud>::finished, this, &MainWindow::finishJob);
+  buildDocks();
+  connect(&watcher_, &QFutureWatcher<std::shared_ptr<LoadedCloud>>::finished, this, &MainWindow::finishJob);
   status_->setText(tr("Open a point cloud (File > Open, or drop a file here)"));
   resize(1280, 800);
 }
 
-MainWindow::~MainWindow() { watcher_.waitForFinished(); }
+MainWindow::~MainWindow() {
+  watcher_.waitForFinished();
+  session_->cancel();
+  session_->waitForRun();
+}
+
+namespace {
+
+QTableView* makeTable(QAbstractItemModel* model, QWidget* parent) {
+  auto* t = new QTableView(parent);
+  t->setModel(model);
+  t->setSelectionBehavior(QAbstractItemView::SelectRows);
+  t->setAlternatingRowColors(true);
+  t->verticalHeader()->hide();
+  t->verticalHeader()->setDefaultSectionSize(22);
+  t->horizontalHeader()->setStretchLastSection(true);
+  t->setEditTriggers(QAbstractItemView::DoubleClicked | QAbstractItemView::EditKeyPressed | QAbstractItemView::AnyKeyPressed);
+  return t;
+}
+
+QDockWidget* dock(QMainWindow* w, const QString& title, const QString& name, QWidget* content, Qt::DockWidgetArea area) {
+  auto* d = new QDockWidget(title, w);
+  d->setObjectName(name);
+  d->setWidget(content);
+  w->addDockWidget(area, d);
+  return d;
+}
+
+}  // namespace
+
+void MainWindow::buildDocks() {
+  setDockNestingEnabled(true);
+  // Views (left, top) and the pipeline (left, below).
+  views_model_ = new ViewsModel(session_, this);
+  views_view_ = makeTable(views_model_, this);
+  views_view_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  QDockWidget* views = dock(this, tr("Views"), QStringLiteral("views_dock"), views_view_, Qt::LeftDockWidgetArea);
+  pipeline_ = new PipelinePanel(session_, this);
+  QDockWidget* pipe = dock(this, tr("Pipeline"), QStringLiteral("pipeline_dock"), pipeline_, Qt::LeftDockWidgetArea);
+  splitDockWidget(views, pipe, Qt::Vertical);
+
+  // Components (bottom) with their edit buttons.
+  components_model_ = new ComponentsModel(session_, this);
+  auto* comp = new QWidget(this);
+  auto* cl = new QVBoxLayout(comp);
+  cl->setContentsMargins(2, 2, 2, 2);
+  components_view_ = makeTable(components_model_, comp);
+  cl->addWidget(components_view_, 1);
+  auto* buttons = new QHBoxLayout;
+  auto button = [&](const QString& text, const QString& tip, auto fn) {
+    auto* b = new QPushButton(text, comp);
+    b->setToolTip(tip);
+    connect(b, &QPushButton::clicked, this, fn);
+    buttons->addWidget(b);
+  };
+  button(tr("Set main"), tr("The selected horizontal node becomes the main node (M)"), [this] { graph_->setMainToSelection(); });
+  button(tr("Merge two"), tr("Merge the two selected nodes of one type (J)"), [this] { graph_->mergeSelection(); });
+  button(tr("Delete"), tr("Remove the selected nodes (Del)"), [this] { graph_->removeSelection(); });
+  button(tr("Edge"), tr("Add or remove the edge between the two selected nodes (E)"), [this] { graph_->toggleEdgeOfSelection(); });
+  button(tr("Opposite"), tr("Mark or unmark the two selected V planes as opposite sides (O)"),
+         [this] { graph_->toggleOppositeOfSelection(); });
+  button(tr("Front here"), tr("The front faces along the selected V plane's outward normal"), [this] { graph_->setFrontToSelection(); });
+  buttons->addStretch(1);
+  cl->addLayout(buttons);
+  QDockWidget* comps = dock(this, tr("Components"), QStringLiteral("components_dock"), comp, Qt::BottomDockWidgetArea);
+
+  // Graph editor with its weight tables (right).
+  graph_ = new GraphEditor(session_, this);
+  subgraph_model_ = new SubgraphModel(session_, this);
+  feature_model_ = new FeatureWeightsModel(session_, this);
+  auto* tabs = new QTabWidget(this);
+  tabs->addTab(graph_, tr("Graph"));
+  tabs->addTab(makeTable(subgraph_model_, tabs), tr("Subgraph weights"));
+  tabs->addTab(makeTable(feature_model_, tabs), tr("Feature weights"));
+  QDockWidget* graph = dock(this, tr("Graph"), QStringLiteral("graph_dock"), tabs, Qt::RightDockWidgetArea);
+
+  // Plots (right, below the graph).
+  histogram_ = new HistogramPlot(this);
+  projections_ = new ProjectionView(this);
+  auto* plots = new QTabWidget(this);
+  plots->addTab(histogram_, tr("Height histogram"));
+  plots->addTab(projections_, tr("Projection images"));
+  QDockWidget* plot = dock(this, tr("Plots"), QStringLiteral("plots_dock"), plots, Qt::RightDockWidgetArea);
+  splitDockWidget(graph, plot, Qt::Vertical);
+  resizeDocks({views, pipe}, {220, 520}, Qt::Vertical);
+  resizeDocks({views, graph}, {340, 360}, Qt::Horizontal);
+  resizeDocks({comps}, {200}, Qt::Vertical);
+
+  QMenu* panels = menuBar()->addMenu(tr("&Panels"));
+  for (QDockWidget* d : {views, pipe, comps, graph, plot}) panels->addAction(d->toggleViewAction());
+
+  // Wiring: runs, the display, the shared selection, refusals, the dirty marker.
+  connect(pipeline_, &PipelinePanel::runRequested, this, &MainWindow::requestRun);
+  connect(session_, &AuthorSession::finished, this, &MainWindow::onRunFinished);
+  connect(session_, &AuthorSession::failed, this, [this](const QString& m) {
+    QApplication::restoreOverrideCursor();
+    if (pending_) {
+      pending_.reset();
+      emit loadFailed(m);
+    }
+    onRunFinished(session_->stage());
+    showError(m);
+  });
+  connect(session_, &AuthorSession::cancelled, this, [this] {
+    pending_.reset();
+    statusBar()->showMessage(tr("Cancelled: the session is as it was before the run"), 8000);
+  });
+  connect(session_, &AuthorSession::graphChanged, this, [this] {
+    // Node ids are renumbered by removals and merges: keep only ids that still exist.
+    QList<int> keep;
+    for (int id : selected_)
+      if (session_->graph().node(id)) keep.push_back(id);
+    selected_ = keep;
+    graph_->setSelectedNodes(selected_);
+    if (mode_ == DisplayMode::ComponentsByType || mode_ == DisplayMode::ComponentsEach) updateDisplay();
+  });
+  connect(views_model_, &ViewsModel::visibilityChanged, this, [this] { updateDisplay(); });
+  connect(graph_, &GraphEditor::selectionChangedByUser, this, &MainWindow::selectNodes);
+  connect(graph_, &GraphEditor::editRefused, this, [this](const QString& m) { showError(m); });
+  connect(components_model_, &ComponentsModel::editRefused, this, [this](const QString& m) { showError(m); });
+  connect(components_view_->selectionModel(), &QItemSelectionModel::selectionChanged, this, [this] {
+    if (syncing_selection_) return;
+    QList<int> ids;
+    for (const QModelIndex& i : components_view_->selectionModel()->selectedRows()) ids.push_back(i.data(Qt::UserRole).toInt());
+    std::sort(ids.begin(), ids.end());
+    selectNodes(ids);
+  });
+  connect(components_model_, &QAbstractItemModel::modelReset, this, [this] { selectNodes(selected_); });
+  connect(view_, &CloudView::pointPicked, this, [this](int i) {
+    if (i >= 0 && std::size_t(i) < display_.node_of_point.size() && display_.node_of_point[std::size_t(i)] >= 0)
+      selectNodes({display_.node_of_point[std::size_t(i)]});
+    else if (!display_.node_of_point.empty())
+      selectNodes({});
+  });
+  connect(histogram_, &HistogramPlot::peakHovered, this, [this](int k) {
+    const auto& peaks = session_->result().extraction.peak_point_indices;
+    highlight_ = k >= 0 && std::size_t(k) < peaks.size() ? peaks[std::size_t(k)] : std::vector<int>{};
+    if (mode_ == DisplayMode::ViewsLoaded || mode_ == DisplayMode::ViewsRegistered || mode_ == DisplayMode::Segmentation) return;
+    updateDisplay();
+  });
+  connect(session_, &AuthorSession::dirtyChanged, this, &MainWindow::updateTitle);
+  connect(session_, &AuthorSession::stageChanged, this, [this] {
+    for (int k = 0; k < mode_box_->count(); ++k) {
+      auto* item = qobject_cast<QStandardItemModel*>(mode_box_->model())->item(k);
+      item->setEnabled(modeAvailable(*session_, DisplayMode(mode_box_->itemData(k).toInt())));
+    }
+  });
+}
+
+void MainWindow::setDisplayMode(DisplayMode mode) {
+  if (!modeAvailable(*session_, mode)) mode = naturalMode(*session_);
+  const bool changed = mode != mode_;
+  mode_ = mode;
+  const int k = mode_box_->findData(int(mode));
+  if (k >= 0) mode_box_->setCurrentIndex(k);
+  updateDisplay(changed);
+}
+
+void MainWindow::updateDisplay(bool reset_camera) {
+  if (mode_ == DisplayMode::ViewsLoaded) {
+    // The loaded cloud as it is (it may have been levelled by Tools > Level), optionally without hidden views.
+    bool all = true;
+    for (int k = 0; k < session_->viewCount(); ++k) all = all && views_model_->visible(k);
+    display_ = Display{};
+    if (all || cloud_.label.size() != cloud_.size()) {
+      if (cloud_display_) view_->setPrepared(cloud_display_);
+      else view_->setCloud(cloud_);
+    } else {
+      Cloud shown;
+      for (std::size_t i = 0; i < cloud_.size(); ++i)
+        if (views_model_->visible(int(cloud_.label[i]))) {
+          shown.points.push_back(cloud_.points[i]);
+          if (cloud_.hasColor()) shown.rgb.push_back(cloud_.rgb[i]);
+        }
+      shown.width = std::uint32_t(shown.size());
+      view_->setCloud(shown);
+    }
+    setColorMode(color_group_->checkedAction() == color_group_->actions().at(1) ? ColorMode::Rgb : ColorMode::Height);
+    view_->setOverlays({});
+    view_->clearArrow();
+  } else {
+    display_ = buildDisplay(*session_, views_model_, mode_, selected_, highlight_.empty() ? nullptr : &highlight_);
+    view_->setCloud(display_.cloud);
+    if (!display_.colors.empty()) view_->setCustomColors(display_.colors);
+    else view_->setColorMode(ColorMode::Height);
+    view_->setOverlays(display_.boxes);
+    if (display_.arrow) view_->setArrow(display_.arrow_from, display_.arrow_to, QColor(80, 160, 255));
+    else view_->clearArrow();
+  }
+  // One piece of furniture: the whole of it in view (a room is framed closer, see finishJob).
+  if (reset_camera) view_->setCameraPreset(CloudView::Preset::Perspective, mode_ == DisplayMode::ViewsLoaded ? 1.6 : 1.05);
+  else view_->refresh();
+}
+
+void MainWindow::selectNodes(const QList<int>& ids) {
+  if (syncing_selection_) return;
+  syncing_selection_ = true;
+  selected_ = ids;
+  graph_->setSelectedNodes(ids);
+  QItemSelection sel;
+  for (int row = 0; row < components_model_->rowCount(); ++row)
+    if (ids.contains(components_model_->index(row, 0).data(Qt::UserRole).toInt()))
+      sel.select(components_model_->index(row, 0), components_model_->index(row, ComponentsModel::ColumnCount - 1));
+  components_view_->selectionModel()->select(sel, QItemSelectionModel::ClearAndSelect);
+  if (!ids.isEmpty()) components_view_->scrollTo(components_model_->index(ids.first(), 0));
+  if (mode_ == DisplayMode::ComponentsByType || mode_ == DisplayMode::ComponentsEach) updateDisplay();
+  syncing_selection_ = false;
+}
+
+bool MainWindow::confirmDiscard(const QString& what) {
+  if (!session_->dirty() || !interactive_) return true;
+  return QMessageBox::question(this, tr("FurniGraph"),
+                               tr("The model has unsaved changes. %1 discards them. Continue?").arg(what),
+                               QMessageBox::Discard | QMessageBox::Cancel, QMessageBox::Cancel) == QMessageBox::Discard;
+}
+
+void MainWindow::requestRun(Stage target) {
+  if (session_->busy()) return;
+  if (session_->stage() < Stage::Graphed && session_->hasGraph() && session_->undoStack()->count() > 0 &&
+      !confirmDiscard(tr("Re-running the pipeline")))
+    return;
+  QApplication::setOverrideCursor(Qt::BusyCursor);
+  status_->setText(tr("Running the pipeline on %1 views…").arg(session_->viewCount()));
+  session_->run(target);
+  if (!session_->busy()) QApplication::restoreOverrideCursor();
+}
+
+void MainWindow::onRunFinished(Stage reached) {
+  if (QApplication::overrideCursor()) QApplication::restoreOverrideCursor();
+  const AuthorResult& r = session_->result();
+  const bool extracted = session_->shownStage() >= Stage::Extracted;
+  histogram_->setExtraction(extracted ? &r.extraction : nullptr);
+  projections_->setExtraction(extracted ? &r.extraction : nullptr);
+  highlight_.clear();
+  const bool was_views = mode_ == DisplayMode::ViewsLoaded;
+  mode_ = naturalMode(*session_);
+  const int k = mode_box_->findData(int(mode_));
+  if (k >= 0) mode_box_->setCurrentIndex(k);
+  updateDisplay(was_views);
+  views_view_->resizeColumnsToContents();
+  components_view_->resizeColumnsToContents();
+  QString text = tr("%1 · %2 views").arg(stageName(reached)).arg(session_->viewCount());
+  if (reached >= Stage::Registered)
+    text += tr(" (%1 accepted) · merged %2 points").arg(r.registration.accepted).arg(r.registration.merged.size());
+  if (reached >= Stage::Extracted) text += tr(" · %1 components").arg(r.extraction.components.size());
+  if (reached >= Stage::Graphed) text += tr(" · graph %1 nodes, %2 edges").arg(session_->graph().nodes.size()).arg(session_->graph().edges.size());
+  text += tr(" · last run %1 ms (register %2, extract %3, graph %4)")
+              .arg(session_->lastRunMs(), 0, 'f', 0)
+              .arg(r.register_ms, 0, 'f', 0)
+              .arg(r.extract_ms, 0, 'f', 0)
+              .arg(r.graph_ms, 0, 'f', 0);
+  status_->setText(text);
+  updateTitle();
+  if (pending_) continueProject();
+}
+
+void MainWindow::updateTitle() {
+  QString name = session_->modelPath().isEmpty() ? session_->modelName() : QFileInfo(session_->modelPath()).fileName();
+  if (!session_->hasGraph()) name = file_.isEmpty() ? QString() : QFileInfo(file_).fileName();
+  setWindowTitle(name.isEmpty() ? QStringLiteral("FurniGraph") : QStringLiteral("FurniGraph — %1[*]").arg(name));
+  setWindowModified(session_->dirty());
+}
+
+QString MainWindow::saveModelTo(const QString& path, bool overwrite) {
+  try {
+    session_->saveModel(path, overwrite);
+  } catch (const std::exception& e) {
+    const QString m = QString::fromStdString(e.what());
+    showError(m);
+    return m;
+  }
+  last_model_dir_ = QFileInfo(path).absolutePath();
+  statusBar()->showMessage(tr("Saved %1").arg(path), 8000);
+  updateTitle();
+  return {};
+}
+
+void MainWindow::saveModelDialog(bool ask_path) {
+  if (!session_->hasGraph()) {
+    showError(tr("There is no model to save yet: run the pipeline (Run all) or open a model."));
+    return;
+  }
+  QString path = session_->modelPath();
+  if (ask_path || path.isEmpty()) {
+    bool ok = false;
+    const QString name = QInputDialog::getText(this, tr("Save model"), tr("Model name (NAME.fgm.json and NAME.pcd):"),
+                                               QLineEdit::Normal, session_->modelName(), &ok);
+    if (!ok || name.isEmpty()) return;
+    const QStringList classes = {QStringLiteral("dining_table"), QStringLiteral("chair"), QStringLiteral("couch"),
+                                 QStringLiteral("center_table"), QStringLiteral("bed"), QStringLiteral("chest_of_drawers")};
+    const QString cls = QInputDialog::getItem(this, tr("Save model"), tr("Furniture class:"), classes,
+                                              std::max(0, int(classes.indexOf(session_->modelClass()))), true, &ok);
+    if (!ok || cls.isEmpty()) return;
+    session_->setModelName(name, cls);
+    const QString dir = last_model_dir_.isEmpty() ? QDir::currentPath() : last_model_dir_;
+    path = QFileDialog::getSaveFileName(this, tr("Save model"), QDir(dir).filePath(name + QStringLiteral(".fgm.json")),
+                                        tr("FurniGraph models (*.fgm.json)"));
+    if (path.isEmpty()) return;
+    if (!path.endsWith(QStringLiteral(".fgm.json"))) path += QStringLiteral(".fgm.json");
+  }
+  // The file dialog asked before replacing the model; NAME.pcd beside it goes with it.
+  saveModelTo(path, true);
+}
+
+QString MainWindow::openModelFrom(const QString& path) {
+  try {
+    session_->openModel(path);
+  } catch (const std::exception& e) {
+    const QString m = QString::fromStdString(e.what());
+    showError(m);
+    return m;
+  }
+  selected_.clear();
+  highlight_.clear();
+  histogram_->setExtraction(nullptr);
+  projections_->setExtraction(nullptr);
+  mode_ = naturalMode(*session_);
+  if (modeAvailable(*session_, DisplayMode::ComponentsByType)) mode_ = DisplayMode::ComponentsByType;
+  else if (modeAvailable(*session_, DisplayMode::Merged)) mode_ = DisplayMode::Merged;
+  const int k = mode_box_->findData(int(mode_));
+  if (k >= 0) mode_box_->setCurrentIndex(k);
+  if (mode_ != DisplayMode::ViewsLoaded) updateDisplay(true);
+  status_->setText(tr("Model %1: %2 nodes, %3 edges").arg(path).arg(session_->graph().nodes.size()).arg(session_->graph().edges.size()));
+  updateTitle();
+  return {};
+}
+
+void MainWindow::openModelDialog() {
+  if (!confirmDiscard(tr("Opening a model"))) return;
+  const QString path = QFileDialog::getOpenFileName(this, tr("Open model"), last_model_dir_,
+                                                    tr("FurniGraph models (*.fgm.json);;All files (*)"));
+  if (!path.isEmpty()) openModelFrom(path);
+}
+
+QString MainWindow::saveProjectTo(const QString& path, bool overwrite) {
+  try {
+    if (session_->viewCount() == 0) throw InputError(path.toStdString(), "no views to save in a project (open views first)");
+    if (!overwrite && QFileInfo::exists(path)) throw InputError(path.toStdString(), "already exists (use --force to replace it)");
+    const QDir dir = QFileInfo(path).absoluteDir();
+    QJsonArray views;
+    for (const QString& v : session_->viewPaths()) views.append(dir.relativeFilePath(QFileInfo(v).absoluteFilePath()));
+    QJsonObject o;
+    o[QStringLiteral("format")] = QStringLiteral("furnigraph-project");
+    o[QStringLiteral("version")] = 1;
+    o[QStringLiteral("views")] = views;
+    o[QStringLiteral("parameters")] = QJsonDocument::fromJson(QByteArray::fromStdString(authorParamsJson(session_->params()))).object();
+    o[QStringLiteral("stage")] = int(session_->stage());
+    o[QStringLiteral("name")] = session_->modelName();
+    o[QStringLiteral("class")] = session_->modelClass();
+    o[QStringLiteral("model_file")] = session_->modelPath().isEmpty() ? QString() : dir.relativeFilePath(session_->modelPath());
+    o[QStringLiteral("unsaved_edits")] = session_->dirty();
+    if (session_->hasGraph()) {
+      FurnitureModelFile m;
+      m.name = session_->modelName().toStdString();
+      m.cls = session_->modelClass().toStdString();
+      m.graph = session_->graph();
+      m.tool = "furnigraph project";
+      m.date = isoNow();
+      o[QStringLiteral("graph")] = QJsonDocument::fromJson(QByteArray::fromStdString(modelToJson(m))).object();
+    }
+    // Atomic: a temporary file beside it, then rename (a failed save leaves the old project).
+    QSaveFile f(path);
+    if (!f.open(QIODevice::WriteOnly)) throw InputError(path.toStdString(), "cannot be written: " + f.errorString().toStdString());
+    f.write(QJsonDocument(o).toJson());
+    if (!f.commit()) throw InputError(path.toStdString(), "cannot be written: " + f.errorString().toStdString());
+  } catch (const std::exception& e) {
+    const QString m = QString::fromStdString(e.what());
+    showError(m);
+    return m;
+  }
+  statusBar()->showMessage(tr("Saved project %1").arg(path), 8000);
+  return {};
+}
+
+QString MainWindow::openProjectFrom(const QString& path) {
+  auto fail = [&](const std::string& problem) {
+    const QString m = QString::fromStdString(InputError(path.toStdString(), problem).what());
+    showError(m);
+    emit loadFailed(m);
+    return m;
+  };
+  if (session_->busy() || watcher_.isRunning()) return fail("still working; try again when the current run is done");
+  QFile f(path);
+  if (!f.open(QIODevice::ReadOnly)) return fail("cannot be read: " + f.errorString().toStdString());
+  QJsonParseError err{};
+  const QJsonDocument doc = QJsonDocument::fromJson(f.readAll(), &err);
+  if (doc.isNull() || !doc.isObject()) return fail("is not a project file: " + err.errorString().toStdString());
+  const QJsonObject o = doc.object();
+  if (o.value(QStringLiteral("format")).toString() != QStringLiteral("furnigraph-project"))
+    return fail("format: expected \"furnigraph-project\"");
+  if (o.value(QStringLiteral("version")).toInt() != 1) return fail("version: only version 1 is known");
+  auto p = std::make_unique<PendingProject>();
+  p->path = path;
+  const QDir dir = QFileInfo(path).absoluteDir();
+  QStringList views;
+  for (const QJsonValue& v : o.value(QStringLiteral("views")).toArray()) views << dir.absoluteFilePath(v.toString());
+  if (views.isEmpty()) return fail("views: expected at least one view");
+  try {
+    p->params = AuthorParams{};
+    authorParamsFromJson(QJsonDocument(o.value(QStringLiteral("parameters")).toObject()).toJson().toStdString(), p->params,
+                         path.toStdString());
+    if (o.contains(QStringLiteral("graph"))) {
+      const FurnitureModelFile m = parseModel(QJsonDocument(o.value(QStringLiteral("graph")).toObject()).toJson().toStdString(),
+                                              path.toStdString() + " graph");
+      p->graph = m.graph;
+      p->has_graph = true;
+    }
+  } catch (const std::exception& e) {
+    const QString m = QString::fromStdString(e.what());
+    showError(m);
+    emit loadFailed(m);
+    return m;
+  }
+  p->stage = Stage(std::clamp(o.value(QStringLiteral("stage")).toInt(1), 1, 4));
+  p->name = o.value(QStringLiteral("name")).toString(QStringLiteral("model"));
+  p->cls = o.value(QStringLiteral("class")).toString(QStringLiteral("chair"));
+  const QString mf = o.value(QStringLiteral("model_file")).toString();
+  p->model_path = mf.isEmpty() ? QString() : dir.absoluteFilePath(mf);
+  p->dirty = o.value(QStringLiteral("unsaved_edits")).toBool(true);
+  pending_ = std::move(p);
+  openViews(views);  // continues in finishJob -> continueProject
+  return {};
+}
+
+void MainWindow::continueProject() {
+  if (!pending_) return;
+  PendingProject& p = *pending_;
+  if (!p.started) {  // the views are loaded: set the parameters and run to the saved stage
+    p.started = true;
+    session_->setParams(p.params);
+    session_->setModelName(p.name, p.cls);
+    if (p.stage > Stage::Loaded) {
+      session_->run(p.stage);
+      return;  // continues in onRunFinished
+    }
+  }
+  if (p.has_graph && session_->stage() >= Stage::Graphed) {
+    session_->restoreGraph(p.graph, p.model_path, p.dirty);
+    updateDisplay();
+  }
+  const QString path = p.path;
+  pending_.reset();
+  updateTitle();
+  status_->setText(tr("Project %1 restored · %2").arg(QFileInfo(path).fileName(), stageName(session_->stage())));
+  emit projectRestored(path);
+}
+
+void MainWindow::closeEvent(QCloseEvent* event) {
+  if (!confirmDiscard(tr("Closing"))) {
+    event->ignore();
+    return;
+  }
+  session_->cancel();
+  event->accept();
+}
 
 void MainWindow::buildMenus() {
   QMenu* file = menuBar()->addMenu(tr("&File"));
@@ -79,13 +561,52 @@ void MainWindow::buildMenus() {
   file->addAction(tr("Save s&creenshot..."), this, &MainWindow::saveScreenshotDialog)
       ->setShortcut(QKeySequence(Qt::CTRL | Qt::Key_P));
   file->addSeparator();
+  file->addAction(tr("Open &project..."), this, [this] {
+    if (!confirmDiscard(tr("Opening a project"))) return;
+    const QString path = QFileDialog::getOpenFileName(this, tr("Open project"), QString(),
+                                                      tr("FurniGraph projects (*.fgproj.json);;All files (*)"));
+    if (!path.isEmpty()) openProjectFrom(path);
+  });
+  file->addAction(tr("Save pro&ject as..."), this, [this] {
+    QString path = QFileDialog::getSaveFileName(this, tr("Save project"), QStringLiteral("session.fgproj.json"),
+                                                tr("FurniGraph projects (*.fgproj.json)"));
+    if (path.isEmpty()) return;
+    if (!path.endsWith(QStringLiteral(".fgproj.json"))) path += QStringLiteral(".fgproj.json");
+    saveProjectTo(path, true);  // the dialog asked before replacing
+  });
+  file->addSeparator();
+  file->addAction(tr("Open &model..."), this, &MainWindow::openModelDialog)
+      ->setShortcut(QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_O));
+  file->addAction(tr("Save &model"), this, [this] { saveModelDialog(false); })->setShortcut(QKeySequence::Save);
+  file->addAction(tr("Save model &as..."), this, [this] { saveModelDialog(true); })
+      ->setShortcut(QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_S));
+  file->addSeparator();
   file->addAction(tr("&Quit"), this, &QWidget::close)->setShortcut(QKeySequence::Quit);
+
+  QMenu* edit = menuBar()->addMenu(tr("&Edit"));
+  QAction* undo = session_->undoStack()->createUndoAction(this, tr("&Undo"));
+  undo->setShortcut(QKeySequence::Undo);
+  QAction* redo = session_->undoStack()->createRedoAction(this, tr("&Redo"));
+  redo->setShortcut(QKeySequence::Redo);
+  edit->addAction(undo);
+  edit->addAction(redo);
 
   QMenu* viewm = menuBar()->addMenu(tr("&View"));
   color_group_ = new QActionGroup(this);
   QAction* by_height = viewm->addAction(tr("Colour by &height"), this, [this] { setColorMode(ColorMode::Height); });
   QAction* by_rgb = viewm->addAction(tr("Colour by &RGB"), this, [this] { setColorMode(ColorMode::Rgb); });
-  for (QAction* a : {by_height, by_rgb}) {
+  QAction* by_view = viewm->addAction(tr("Colour by &view"), this, [this] {
+    if (mode_ != DisplayMode::ViewsLoaded) return;
+    std::vector<std::uint32_t> c(cloud_.size(), 0x3070c0u);
+    for (std::size_t i = 0; i < cloud_.label.size() && i < c.size(); ++i) {
+      const QColor q = ViewsModel::paletteColor(int(cloud_.label[i]));
+      c[i] = (std::uint32_t(q.red()) << 16) | (std::uint32_t(q.green()) << 8) | std::uint32_t(q.blue());
+    }
+    view_->setCustomColors(c);
+    view_->refresh();
+  });
+  by_view->setShortcut(QKeySequence(Qt::Key_V));
+  for (QAction* a : {by_height, by_rgb, by_view}) {
     a->setCheckable(true);
     color_group_->addAction(a);
   }
@@ -94,7 +615,7 @@ void MainWindow::buildMenus() {
   by_rgb->setShortcut(QKeySequence(Qt::Key_C));
   viewm->addSeparator();
   auto preset = [this, viewm](const QString& name, CloudView::Preset p, const QKeySequence& key) {
-    viewm->addAction(name, this, [this, p] { view_->setCameraPreset(p); })->setShortcut(key);
+    viewm->addAction(name, this, [this, p] { view_->setCameraPreset(p, mode_ == DisplayMode::ViewsLoaded ? 1.6 : 1.05); })->setShortcut(key);
   };
   preset(tr("&Reset view"), CloudView::Preset::Perspective, QKeySequence(Qt::Key_R));
   preset(tr("&Top"), CloudView::Preset::Top, QKeySequence(Qt::Key_7));
@@ -110,25 +631,39 @@ void MainWindow::buildMenus() {
   bar->setObjectName(QStringLiteral("main_toolbar"));
   bar->addAction(open);
   bar->addSeparator();
+  bar->addAction(undo);
+  bar->addAction(redo);
+  bar->addSeparator();
+  mode_box_ = new QComboBox(this);
+  mode_box_->setToolTip(tr("What the 3D view shows"));
+  for (DisplayMode m : {DisplayMode::ViewsLoaded, DisplayMode::ViewsRegistered, DisplayMode::Segmentation,
+                        DisplayMode::Merged, DisplayMode::ComponentsByType, DisplayMode::ComponentsEach})
+    mode_box_->addItem(displayModeName(m), int(m));
+  connect(mode_box_, qOverload<int>(&QComboBox::activated), this,
+          [this](int k) { setDisplayMode(DisplayMode(mode_box_->itemData(k).toInt())); });
+  bar->addWidget(mode_box_);
   bar->addAction(by_height);
   bar->addAction(by_rgb);
+  bar->addAction(by_view);
 }
 
 bool MainWindow::busy() const { return watcher_.isRunning(); }
 
 void MainWindow::setColorMode(ColorMode mode) {
   view_->setColorMode(mode);  // falls back to height when the cloud has no colour
-  color_group_->actions().at(view_->colorMode() == ColorMode::Rgb ? 1 : 0)->setChecked(true);
+  const int k = view_->colorMode() == ColorMode::Rgb ? 1 : view_->colorMode() == ColorMode::Custom ? 2 : 0;
+  color_group_->actions().at(k)->setChecked(true);
 }
 
 void MainWindow::startJob(std::function<LoadedCloud()> job) {
+  // The result travels as a pointer: QFuture::result() copies, and 8 views are 80 MB.
   if (watcher_.isRunning()) {
     showError(tr("Still working on the previous file; try again when it is done."));
     return;
   }
   status_->setText(tr("Working..."));
   QApplication::setOverrideCursor(Qt::BusyCursor);
-  watcher_.setFuture(QtConcurrent::run(std::move(job)));
+  watcher_.setFuture(QtConcurrent::run([job = std::move(job)] { return std::make_shared<LoadedCloud>(job()); }));
 }
 
 void MainWindow::openCloud(const QString& path) {
@@ -143,9 +678,10 @@ void MainWindow::openViews(const QStringList& paths) {
     const auto t0 = std::chrono::steady_clock::now();
     try {
       for (int k = 0; k < paths.size(); ++k) {
-        const Cloud raw = loadCloud(paths[k].toStdString());
+        Cloud raw = loadCloud(paths[k].toStdString());
         if (k == 0) all.sensor = raw.viewpoint;
         Cloud c = finitePoints(raw);
+        all.views.push_back(std::move(raw));
         applyViewpoint(c);
         all.cloud.points.insert(all.cloud.points.end(), c.points.begin(), c.points.end());
         if (c.hasColor()) all.cloud.rgb.insert(all.cloud.rgb.end(), c.rgb.begin(), c.rgb.end());
@@ -156,7 +692,9 @@ void MainWindow::openViews(const QStringList& paths) {
       all.cloud.height = 1;
       all.cloud.fields = {"x", "y", "z"};
       all.level = checkLevel(all.cloud);
+      all.display = CloudView::prepare(all.cloud);
       all.note = QObject::tr("%1 views, VIEWPOINTs applied").arg(paths.size());
+      all.view_paths = paths;
     } catch (const std::exception& e) {
       all.error = QString::fromStdString(e.what());
     }
@@ -186,6 +724,7 @@ void MainWindow::levelCurrent() {
       r.note = QString::fromStdString(lr.summary);
       r.sensor = Pose::fromMatrix(lr.transform);  // the sensor frame's origin, after levelling
       r.level = checkLevel(copy);
+      r.display = CloudView::prepare(copy);
       r.cloud = std::move(copy);
     } catch (const std::exception& e) {
       r.error = QString::fromStdString(e.what());
@@ -197,8 +736,11 @@ void MainWindow::levelCurrent() {
 
 void MainWindow::finishJob() {
   QApplication::restoreOverrideCursor();
-  LoadedCloud r = watcher_.result();
+  const std::shared_ptr<LoadedCloud> result = watcher_.result();
+  // (Its clouds are moved out below; what the future keeps afterwards is empty.)
+  LoadedCloud& r = *result;
   if (!r.error.isEmpty()) {
+    pending_.reset();  // a project whose views cannot be read is not restored
     status_->setText(statusText());
     showError(r.error);
     emit loadFailed(r.error);
@@ -206,23 +748,31 @@ void MainWindow::finishJob() {
   }
   const bool same_file = r.path == file_;
   cloud_ = std::move(r.cloud);
+  cloud_display_ = std::move(r.display);
   file_ = r.path;
   level_ = r.level;
   note_ = r.note;
   sensor_ = r.sensor;
   view_->setSensorPose(sensor_);
-  view_->setCloud(cloud_);
-  color_group_->actions().at(view_->colorMode() == ColorMode::Rgb ? 1 : 0)->setChecked(true);
-  view_->setCameraPreset(level_.level ? CloudView::Preset::Perspective : CloudView::Preset::Sensor);
+  if (!r.view_paths.isEmpty()) {
+    session_->setViews(r.view_paths, std::move(r.views));
+    mode_ = DisplayMode::ViewsLoaded;
+    selected_.clear();
+  }
+  if (mode_ == DisplayMode::ViewsLoaded) {
+    updateDisplay();
+    view_->setCameraPreset(level_.level ? CloudView::Preset::Perspective : CloudView::Preset::Sensor);
+  }
   setWindowTitle(QStringLiteral("FurniGraph — %1").arg(QFileInfo(file_).fileName()));
   status_->setText(statusText() + QStringLiteral("  ·  %1 ms").arg(r.ms, 0, 'f', 0));
   if (!same_file) addRecent(file_);
   emit cloudLoaded(file_);
+  if (pending_) continueProject();
 }
 
 QString MainWindow::statusText() const {
   if (file_.isEmpty()) return tr("No cloud");
-  std::size_t finite = view_->shownPoints();
+  std::size_t finite = view_->finitePoints();
   QString s = QStringLiteral("%1  ·  %2 points (%3 finite)")
                   .arg(QFileInfo(file_).fileName())
                   .arg(cloud_.size())

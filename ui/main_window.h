@@ -5,13 +5,20 @@
 #include <QMainWindow>
 #include <QString>
 
+#include <memory>
+
 #include "furnigraph/cloud.h"
 #include "cloud_view.h"
 #include "furnigraph/level.h"
+#include "display.h"
+#include "session.h"
 
 class QLabel;
 class QActionGroup;
+class QComboBox;
 class QMenu;
+class QTableView;
+class QTabWidget;
 
 namespace fg::ui {
 
@@ -25,7 +32,19 @@ struct LoadedCloud {
   QString note;   ///< what was done (e.g. "levelled on the floor ...")
   Pose sensor;    ///< the VIEWPOINT the file had (the points are shown in the world frame)
   double ms = 0;
+  QStringList view_paths;   ///< the files of a load (not of levelling)
+  std::vector<Cloud> views; ///< each as loaded (sensor frame, VIEWPOINT): the authoring session's views
+  std::shared_ptr<const PreparedCloud> display;  ///< `cloud` prepared for the 3D view (off the GUI thread)
 };
+
+class GraphEditor;
+class HistogramPlot;
+class PipelinePanel;
+class ProjectionView;
+class ViewsModel;
+class ComponentsModel;
+class SubgraphModel;
+class FeatureWeightsModel;
 
 class MainWindow : public QMainWindow {
   Q_OBJECT
@@ -48,6 +67,33 @@ class MainWindow : public QMainWindow {
   void setColorMode(ColorMode mode);
 
   CloudView* view() const { return view_; }
+  AuthorSession* session() const { return session_; }
+  GraphEditor* graphEditor() const { return graph_; }
+  PipelinePanel* pipeline() const { return pipeline_; }
+  HistogramPlot* histogram() const { return histogram_; }
+  ProjectionView* projections() const { return projections_; }
+  QTableView* componentsTable() const { return components_view_; }
+  QTableView* viewsTable() const { return views_view_; }
+  ViewsModel* viewsModel() const { return views_model_; }
+  ComponentsModel* componentsModel() const { return components_model_; }
+  SubgraphModel* subgraphModel() const { return subgraph_model_; }
+  FeatureWeightsModel* featureWeightsModel() const { return feature_model_; }
+  /// The 3D view's display mode (View > Show).
+  void setDisplayMode(DisplayMode mode);
+  DisplayMode displayMode() const { return mode_; }
+  const Display& display() const { return display_; }
+  /// Selects nodes in the graph editor, the components table and the 3D view together.
+  void selectNodes(const QList<int>& ids);
+  QList<int> selectedNodes() const { return selected_; }
+  /// Saves the model (asks for name and class when interactive); "" or the error shown.
+  QString saveModelTo(const QString& path, bool overwrite);
+  QString openModelFrom(const QString& path);
+  /// Project files (.fgproj.json) save and restore the whole session: the views, the parameters,
+  /// how far the pipeline ran, the edited graph, the model's name, class and file. Opening re-runs
+  /// the (deterministic) pipeline to the saved stage, then puts the edited graph back; it emits
+  /// projectRestored or loadFailed. Returns "" or the error (shown).
+  QString saveProjectTo(const QString& path, bool overwrite);
+  QString openProjectFrom(const QString& path);
   const Cloud& cloud() const { return cloud_; }
   QString currentFile() const { return file_; }
   QString statusText() const;
@@ -55,8 +101,10 @@ class MainWindow : public QMainWindow {
  signals:
   void cloudLoaded(const QString& path);
   void loadFailed(const QString& message);
+  void projectRestored(const QString& path);
 
  protected:
+  void closeEvent(QCloseEvent* event) override;
   void dragEnterEvent(QDragEnterEvent* event) override;
   void dropEvent(QDropEvent* event) override;
 
@@ -69,18 +117,58 @@ class MainWindow : public QMainWindow {
   void updateRecentMenu();
   void saveScreenshotDialog();
   void saveCloudDialog();
+  void buildDocks();
+  void updateDisplay(bool reset_camera = false);
+  void requestRun(Stage target);
+  void onRunFinished(Stage reached);
+  void updateTitle();
+  void saveModelDialog(bool ask_path);
+  void openModelDialog();
+  bool confirmDiscard(const QString& what);
 
   CloudView* view_ = nullptr;
   QLabel* status_ = nullptr;
   QMenu* recent_ = nullptr;
   QActionGroup* color_group_ = nullptr;
-  QFutureWatcher<LoadedCloud> watcher_;
+  QFutureWatcher<std::shared_ptr<LoadedCloud>> watcher_;
   Cloud cloud_;
+  std::shared_ptr<const PreparedCloud> cloud_display_;  ///< cloud_ as the 3D view draws it
   QString file_;
   LevelCheck level_;
   Pose sensor_;  ///< the sensor's pose in the frame of cloud_
   QString note_;
   bool interactive_ = true;
+
+  AuthorSession* session_ = nullptr;
+  PipelinePanel* pipeline_ = nullptr;
+  GraphEditor* graph_ = nullptr;
+  HistogramPlot* histogram_ = nullptr;
+  ProjectionView* projections_ = nullptr;
+  ViewsModel* views_model_ = nullptr;
+  ComponentsModel* components_model_ = nullptr;
+  SubgraphModel* subgraph_model_ = nullptr;
+  FeatureWeightsModel* feature_model_ = nullptr;
+  QTableView* views_view_ = nullptr;
+  QTableView* components_view_ = nullptr;
+  QComboBox* mode_box_ = nullptr;
+  DisplayMode mode_ = DisplayMode::ViewsLoaded;
+  Display display_;
+  QList<int> selected_;
+  std::vector<int> highlight_;  ///< merged-cloud points drawn white (a hovered peak)
+  bool syncing_selection_ = false;
+  QString last_model_dir_;
+  struct PendingProject {
+    QString path;
+    AuthorParams params;
+    Stage stage = Stage::Loaded;
+    QString name, cls, model_path;
+    bool has_graph = false;
+    FurnitureGraph graph;
+    bool dirty = false;
+    bool started = false;  ///< the pipeline run was started
+  };
+  std::unique_ptr<PendingProject> pending_;  ///< a project being restored (views loading, pipeline running)
+  void continueProject();
 };
 
 }  // namespace fg::ui

@@ -176,30 +176,45 @@ AuthorResult run(std::vector<Cloud>& views, const std::vector<std::string>& name
     r.views[k].final_pose = reg.correction * sensors[k];
   }
   r.register_ms = msSince(tr);
-  if (!model) {
-    r.total_ms = msSince(t0);
-    return r;
+  if (model) {
+    SubProgress se(progress, 0.8, 0.9);
+    extractModelComponents(r, p, &se);
+    SubProgress sg(progress, 0.9, 1.0);
+    buildModelGraph(r, views, p, &sg);
   }
+  r.total_ms = msSince(t0);
+  reportProgress(progress, 1.0, "done");
+  return r;
+}
 
-  // 4. Components of the merged cloud.
+}  // namespace
+
+void extractModelComponents(AuthorResult& r, const AuthorParams& p, Progress* progress) {
+  // 4. Components of the merged cloud (chapter 4).
   const auto te = Clock::now();
-  const Cloud& merged = r.registration.merged;
-  {
-    SubProgress sp(progress, 0.8, 0.9);
-    r.extraction = extractComponents(merged, p.extraction, &sp);
-  }
+  r.extraction = extractComponents(r.registration.merged, p.extraction, progress);
   r.extract_ms = msSince(te);
+  r.graph = FurnitureGraph{};
+  r.uncertainty.clear();
   if (std::none_of(r.extraction.components.begin(), r.extraction.components.end(),
                    [](const Component& c) { return c.type == ComponentType::Horizontal; }))
-    throw InputError(names[0], "the merged views hold no horizontal plane: a model needs a main horizontal plane");
+    throw InputError(r.views.empty() ? std::string() : r.views[0].name,
+                     "the merged views hold no horizontal plane: a model needs a main horizontal plane");
+}
 
+void buildModelGraph(AuthorResult& r, const std::vector<Cloud>& views, const AuthorParams& p, Progress* progress) {
   // 5. The graph (§5.2): front towards the first view unless given; uncertainties from single views (§5.3.2).
+  if (views.size() != r.views.size() || r.registration.views.size() != r.views.size())
+    throw InputError("", "the views do not match the registration");
   const auto tg = Clock::now();
-  reportProgress(progress, 0.9, "building the graph");
+  reportProgress(progress, 0.0, "building the graph");
+  const Cloud& merged = r.registration.merged;
   Eigen::Vector3f center = Eigen::Vector3f::Zero();
   for (const auto& q : merged.points) center += q;
   center /= float(std::max<std::size_t>(merged.size(), 1));
-  Eigen::Vector2f front = p.front.value_or((sensors[0].translation() - center).head<2>());
+  const Eigen::Vector2f toward_first = r.views.empty() ? Eigen::Vector2f(0, -1)
+      : Eigen::Vector2f((r.views[0].level.transform.translation() - center).head<2>());
+  Eigen::Vector2f front = p.front.value_or(toward_first);
   if (front.norm() < 1e-6f) front = Eigen::Vector2f(0, -1);
   // Slivers of the merge (a corner's edge split off as a "leg" of 135 of 280,000 points) are no
   // parts of the furniture: components below min_node_share of the points make no node.
@@ -211,22 +226,19 @@ AuthorResult run(std::vector<Cloud>& views, const std::vector<std::string>& name
   r.graph = buildGraph(merged, parts, front.normalized(), p.graph);
 
   std::vector<std::vector<Component>> per_view;
+  const std::size_t n = views.size();
   for (std::size_t k = 0; k < n; ++k) {
     if (r.registration.views[k].verdict != ViewVerdict::Accepted) continue;
-    reportProgress(progress, 0.9 + 0.09 * double(k) / double(n), "measuring uncertainties");
+    reportProgress(progress, 0.1 + 0.89 * double(k) / double(n), "measuring uncertainties");
+    const std::vector<int>& object = r.views[k].segment.object;
     Cloud obj;
-    obj.points.reserve(rv[k].object.size());
-    for (int i : rv[k].object) obj.points.push_back(r.registration.views[k].correction * views[k].points[std::size_t(i)]);
+    obj.points.reserve(object.size());
+    for (int i : object) obj.points.push_back(r.registration.views[k].correction * views[k].points[std::size_t(i)]);
     obj.width = std::uint32_t(obj.points.size());
     per_view.push_back(extractComponents(obj, p.extraction).components);
   }
   r.uncertainty = measureUncertainty(r.graph, per_view, p);
   r.graph_ms = msSince(tg);
-  r.total_ms = msSince(t0);
-  reportProgress(progress, 1.0, "done");
-  return r;
 }
-
-}  // namespace
 
 }  // namespace fg

@@ -225,8 +225,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     // to a 2.5 m^2 mattress. What the scene shows must be a fair share of what the subgraph holds.
     if (ss.rejection.empty() && ss.area_share < p.min_area_share) {
       char buf[96];
-      std::snprintf(buf, sizeof buf, "shows %.0f %% of the model's area (at least %.0f %%)", 100.0 * ss.area_share,
-                    100.0 * p.min_area_share);
+      std::snprintf(buf, sizeof buf, "shows %.0f %% of the model's area (at least %.0f %%)", 100.0 * double(ss.area_share),
+                    100.0 * double(p.min_area_share));
       ss.rejection = buf;
     }
     mc.subgraphs.push_back(ss);

@@ -271,6 +271,7 @@ FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& part
     n.eigenvectors = c.eigenvectors;
     n.box = c.box;
     n.points = c.indices.size();
+    n.indices = std::make_shared<const std::vector<int>>(c.indices);
     g.nodes.push_back(n);
   }
   // The main node: the H node of largest area (METHOD.md).

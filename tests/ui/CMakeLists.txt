@@ -10,3 +10,16 @@ target_compile_definitions(furnigraph_ui_tests PRIVATE
 add_test(NAME ui_main_window COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh $<TARGET_FILE:furnigraph_ui_tests>)
 set_tests_properties(ui_main_window PROPERTIES LABELS ui TIMEOUT 300
                      ENVIRONMENT "QT_LOGGING_RULES=qt.qpa.*=false")
+
+add_executable(furnigraph_workbench_tests test_workbench.cpp)
+set_target_properties(furnigraph_workbench_tests PROPERTIES AUTOMOC ON)
+target_link_libraries(furnigraph_workbench_tests PRIVATE furnigraph_ui Qt5::Test)
+target_compile_definitions(furnigraph_workbench_tests PRIVATE
+  FG_DEMO_DIR="${PROJECT_SOURCE_DIR}/resources/demo/chair_views"
+  FG_BASELINE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/baselines"
+  FG_CLI_EXE="$<TARGET_FILE:furnigraph-cli>")
+add_dependencies(furnigraph_workbench_tests furnigraph-cli)
+add_test(NAME ui_workbench COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh $<TARGET_FILE:furnigraph_workbench_tests>)
+# Alone: it reports how long the GUI thread is held while 2.4 M points load and the pipeline runs.
+set_tests_properties(ui_workbench PROPERTIES LABELS ui TIMEOUT 600 RUN_SERIAL TRUE
+                     ENVIRONMENT "QT_LOGGING_RULES=qt.qpa.*=false")

@@ -38,7 +38,7 @@ class MainWindowTest : public QObject {
     const QString demo = QStringLiteral(FG_DEMO_CLOUD);
     QVERIFY(openAndWait(w, demo));
     const fg::Cloud expected = fg::loadCloud(demo.toStdString());
-    QCOMPARE(w.view()->shownPoints(), fg::computeStats(expected).finite);
+    QCOMPARE(w.view()->finitePoints(), fg::computeStats(expected).finite);
     QVERIFY(w.statusText().contains(QStringLiteral("view_00.pcd")));
     QVERIFY(w.statusText().contains(QStringLiteral("307200 points")));
     // A robot's view: shown in the world frame, where it is level.
@@ -59,7 +59,9 @@ class MainWindowTest : public QObject {
     const QImage rgb = w.view()->renderImage();
     QVERIFY(rgb != height);
     w.view()->setCameraPreset(fg::ui::CloudView::Preset::Top);
-    QVERIFY(fg::ui::nonBackgroundFraction(w.view()->renderImage()) > 0.10);
+    const QImage top = w.view()->renderImage();
+    top.save(QStringLiteral("top_view.actual.png"));
+    QVERIFY2(fg::ui::nonBackgroundFraction(top) > 0.10, qPrintable(QString::number(fg::ui::nonBackgroundFraction(top))));
   }
 
   void opensSeveralViewsInTheWorldFrame() {
@@ -75,7 +77,9 @@ class MainWindowTest : public QObject {
     QSignalSpy ok(&w, &MainWindow::cloudLoaded);
     w.openViews(views);
     QVERIFY(ok.wait(300000));  // returns at the signal; the sanitizer build needs minutes for eight views
-    QCOMPARE(w.view()->shownPoints(), finite);
+    QCOMPARE(w.view()->finitePoints(), finite);
+    // Drawn: every point, or every k-th within the point budget (level of detail).
+    QVERIFY(w.view()->shownPoints() <= finite && w.view()->shownPoints() + 1 >= std::min(finite, w.view()->pointBudget()) / 2);
     QVERIFY(w.statusText().contains(QStringLiteral("8 views")));
     QVERIFY(fg::checkLevel(w.cloud()).level);
   }
@@ -85,7 +89,7 @@ class MainWindowTest : public QObject {
     w.setInteractive(false);
     w.show();
     QVERIFY(openAndWait(w, data("real/office1.pcd")));
-    const std::size_t shown = w.view()->shownPoints();
+    const std::size_t shown = w.view()->finitePoints();
     QTemporaryDir dir;
     const QString bad = dir.filePath(QStringLiteral("truncated.pcd"));
     QFile f(bad);
@@ -97,7 +101,7 @@ class MainWindowTest : public QObject {
     QCOMPARE(failed.size(), 1);
     QVERIFY(failed.first().first().toString().contains(QStringLiteral("truncated.pcd")));
     QVERIFY(w.currentFile().endsWith(QStringLiteral("office1.pcd")));
-    QCOMPARE(w.view()->shownPoints(), shown);
+    QCOMPARE(w.view()->finitePoints(), shown);
   }
 
   void levelsAnUnlevelledCloud() {

@@ -12,6 +12,7 @@
 #include "furnigraph/components.h"
 #include "furnigraph/graph.h"
 #include "furnigraph/level.h"
+#include "furnigraph/model.h"
 #include "furnigraph/register.h"
 #include "furnigraph/segment.h"
 
@@ -75,6 +76,28 @@ AuthorResult authorModel(std::vector<Cloud>& views, const std::vector<std::strin
 AuthorResult registerViewsOf(std::vector<Cloud>& views, const std::vector<std::string>& names,
                              const AuthorParams& params = {}, const Eigen::AlignedBox3f* roi = nullptr,
                              Progress* progress = nullptr);
+
+/// The second half of authorModel, stage by stage, on the result of registerViewsOf (the GUI re-runs
+/// only what a parameter change touches). Step 4: the components of `r.registration.merged`
+/// (r.extraction; the graph is cleared). Throws InputError when there is no horizontal plane.
+void extractModelComponents(AuthorResult& r, const AuthorParams& params, Progress* progress = nullptr);
+/// Step 5: the graph of r.extraction (front, nodes, edges, subgraphs, weights) and the uncertainties
+/// measured in the single views. `views` are the levelled clouds registerViewsOf left.
+void buildModelGraph(AuthorResult& r, const std::vector<Cloud>& views, const AuthorParams& params,
+                     Progress* progress = nullptr);
+
+/// JSON text of every parameter of the pipeline: {"level":{...},"segment":..,"registration":..,
+/// "extraction":..,"graph":..,"author":..} (the model file's `parameters`).
+std::string authorParamsJson(const AuthorParams& params);
+/// Sets the parameters found in such JSON text (unknown keys are errors, missing keys keep their value).
+void authorParamsFromJson(const std::string& json, AuthorParams& params, const std::string& source);
+/// JSON text of one view's registration (the model file's sources[].registration).
+std::string viewRegistrationJson(const ViewRegistration& r);
+/// The model file of an authoring run: `graph` (the run's or an edited one), the parameters, one
+/// source per view (`view_files` as they should be recorded), the tool and today's date.
+FurnitureModelFile makeModelFile(const AuthorResult& r, const FurnitureGraph& graph, const AuthorParams& params,
+                                 const std::string& name, const std::string& cls,
+                                 const std::vector<std::string>& view_files);
 
 /// ε per node and feature (§5.3.2; METHOD.md): the largest difference between the feature measured in a
 /// single view where the component is fully visible and the merged model's; the defaults otherwise.

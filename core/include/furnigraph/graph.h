@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,9 @@ struct Node {
   Eigen::Matrix3f eigenvectors = Eigen::Matrix3f::Identity();
   OrientedBox box;
   std::size_t points = 0;
+  /// Its points in the cloud the graph was built from (in memory only, not in the model file; the
+  /// workbench draws them). Shared: copies of a graph (undo snapshots) do not copy the points.
+  std::shared_ptr<const std::vector<int>> indices;
 };
 
 struct Edge {

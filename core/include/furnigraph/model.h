@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 
+#include "furnigraph/cloud.h"
 #include "furnigraph/graph.h"
 
 namespace fg {
@@ -41,5 +42,13 @@ FurnitureModelFile parseModel(const std::string& json, const std::string& source
 std::string modelToJson(const FurnitureModelFile& model);
 /// Writes atomically; refuses to replace an existing file unless `overwrite`.
 void writeModel(const FurnitureModelFile& model, const std::string& path, bool overwrite);
+
+/// Writes the model and its merged cloud (`model.cloud`, beside `path`, binary-compressed PCD), both
+/// atomically; neither replaces an existing file unless `overwrite`; if the model cannot be written
+/// the cloud is removed again (no partial output).
+void writeModelAndCloud(const FurnitureModelFile& model, const Cloud& cloud, const std::string& path, bool overwrite);
+
+/// Now in ISO 8601 UTC ("2026-12-15T08:00:00Z"); SOURCE_DATE_EPOCH, when set, fixes it (reproducible models).
+std::string isoNow();
 
 }  // namespace fg

@@ -1,0 +1,426 @@
+// The authoring workbench (issue 7), Qt Test under Xvfb:
+//  - the item models without a window (QAbstractItemModelTester; edits through setData are undoable);
+//  - a scripted end-to-end run: open the demo chair views, Run all, check the graph; remove an edge,
+//    mark an opposite pair, change a weight and a type; undo all, redo all; save; reopen; the model
+//    equals the one saved; the CLI reads it;
+//  - Cancel during registration leaves the session as it was;
+//  - the GUI thread's longest stall while the 8-view, 2.4-million-point demo is loaded and run;
+//  - render tests of the 3D view and the graph editor against committed baselines.
+#include <chrono>
+
+#include <QAbstractItemModelTester>
+#include <QDir>
+#include <QElapsedTimer>
+#include <QProcess>
+#include <QPushButton>
+#include <QSignalSpy>
+#include <QSurfaceFormat>
+#include <QTableView>
+#include <QTemporaryDir>
+#include <QTimer>
+#include <QVTKOpenGLNativeWidget.h>
+#include <QtTest>
+
+#include "furnigraph/graph_edit.h"
+#include "furnigraph/model.h"
+#include "graph_editor.h"
+#include "item_models.h"
+#include "main_window.h"
+#include "pipeline_panel.h"
+#include "plots.h"
+#include "screenshot.h"
+#include "session.h"
+
+using namespace fg;
+using namespace fg::ui;
+
+namespace {
+
+QStringList demoViews() {
+  QStringList out;
+  for (const QFileInfo& f : QDir(QStringLiteral(FG_DEMO_DIR)).entryInfoList({QStringLiteral("view_*.pcd")}, QDir::Files, QDir::Name))
+    out << f.absoluteFilePath();
+  return out;
+}
+
+std::string graphJson(const FurnitureGraph& g) {
+  FurnitureModelFile m;
+  m.name = "x";
+  m.cls = "chair";
+  m.graph = g;
+  m.tool = "t";
+  m.date = "d";
+  return modelToJson(m);
+}
+
+Node makeNode(int id, ComponentType t, float h, float area, Eigen::Vector3f c, Eigen::Vector3f normal) {
+  Node n;
+  n.id = id;
+  n.type = t;
+  n.features = {h, 0.01f, area};
+  n.uncertainty = {0.02f, 0.01f, 0.1f * area};
+  n.center = c;
+  n.normal = normal;
+  n.points = 1000;
+  n.box.center = c;
+  n.box.size = Eigen::Vector3f(0.3f, 0.3f, 0.3f);
+  n.label = "n" + std::to_string(id);
+  return n;
+}
+
+FurnitureGraph smallGraph() {
+  FurnitureGraph g;
+  g.nodes = {makeNode(0, ComponentType::Horizontal, 0.45f, 0.2f, {0, 0, 0.45f}, {0, 0, 1}),
+             makeNode(1, ComponentType::Vertical, 0.7f, 0.1f, {0, 0.2f, 0.7f}, {0, 1, 0}),
+             makeNode(2, ComponentType::Leg, 0.2f, 0.02f, {0.2f, 0.2f, 0.2f}, {1, 0, 0})};
+  g.nodes[0].main = true;
+  g.edges = {{0, 1}, {0, 2}};
+  updateSubgraphs(g);
+  return g;
+}
+
+/// Mean absolute difference per channel (0..255) and the share of pixels differing by more than 64.
+std::pair<double, double> imageDifference(const QImage& a, const QImage& b) {
+  const QImage x = a.convertToFormat(QImage::Format_RGB32), y = b.convertToFormat(QImage::Format_RGB32);
+  if (x.size() != y.size()) return {255.0, 1.0};
+  double sum = 0;
+  std::size_t big = 0;
+  for (int r = 0; r < x.height(); ++r) {
+    const QRgb* p = reinterpret_cast<const QRgb*>(x.constScanLine(r));
+    const QRgb* q = reinterpret_cast<const QRgb*>(y.constScanLine(r));
+    for (int c = 0; c < x.width(); ++c) {
+      const int d = std::abs(qRed(p[c]) - qRed(q[c])) + std::abs(qGreen(p[c]) - qGreen(q[c])) + std::abs(qBlue(p[c]) - qBlue(q[c]));
+      sum += d / 3.0;
+      big += d / 3 > 64;
+    }
+  }
+  const double n = double(x.width()) * x.height();
+  return {sum / n, double(big) / n};
+}
+
+/// Compares with tests/ui/baselines/NAME.png; writes the actual image beside the test binary on
+/// failure (and creates a missing baseline there, to be reviewed and committed).
+bool matchesBaseline(const QImage& actual, const QString& name, QString* why) {
+  const QString base = QStringLiteral(FG_BASELINE_DIR "/") + name + QStringLiteral(".png");
+  const QString out = QDir::current().filePath(name + QStringLiteral(".actual.png"));
+  QImage expected(base);
+  if (expected.isNull()) {
+    actual.save(out);
+    *why = QStringLiteral("no baseline %1 (the actual image is %2)").arg(base, out);
+    return false;
+  }
+  const auto [mean, share] = imageDifference(actual, expected);
+  if (mean <= 6.0 && share <= 0.03) return true;
+  actual.save(out);
+  *why = QStringLiteral("%1 differs from %2: mean %3/255, %4 % of pixels by > 64 (actual: %5)")
+             .arg(name, base)
+             .arg(mean, 0, 'f', 2)
+             .arg(100 * share, 0, 'f', 2)
+             .arg(out);
+  return false;
+}
+
+bool waitRun(AuthorSession* s, int ms = 300000) {
+  QSignalSpy done(s, &AuthorSession::finished), failed(s, &AuthorSession::failed), cancelled(s, &AuthorSession::cancelled);
+  QElapsedTimer t;
+  t.start();
+  while (s->busy() && t.elapsed() < ms) QTest::qWait(20);
+  QTest::qWait(20);
+  return !done.isEmpty() && failed.isEmpty() && cancelled.isEmpty();
+}
+
+bool openViewsAndWait(MainWindow& w, const QStringList& paths) {
+  QSignalSpy ok(&w, &MainWindow::cloudLoaded);
+  w.openViews(paths);
+  return ok.wait(300000);
+}
+
+}  // namespace
+
+class WorkbenchTest : public QObject {
+  Q_OBJECT
+ private slots:
+  void itemModelsPassTheTesterAndEditsAreUndoable() {
+    AuthorSession s;
+    ComponentsModel comps(&s);
+    SubgraphModel subs(&s);
+    FeatureWeightsModel fw(&s);
+    ViewsModel views(&s);
+    QAbstractItemModelTester t1(&comps, QAbstractItemModelTester::FailureReportingMode::QtTest);
+    QAbstractItemModelTester t2(&subs, QAbstractItemModelTester::FailureReportingMode::QtTest);
+    QAbstractItemModelTester t3(&fw, QAbstractItemModelTester::FailureReportingMode::QtTest);
+    QAbstractItemModelTester t4(&views, QAbstractItemModelTester::FailureReportingMode::QtTest);
+    QCOMPARE(comps.rowCount(), 0);
+    s.setGraph(smallGraph());
+    QCOMPARE(comps.rowCount(), 3);
+    QCOMPARE(comps.index(0, ComponentsModel::Id).data().toString(), QStringLiteral("0 ★"));
+    QCOMPARE(comps.index(2, ComponentsModel::Type).data().toString(), QStringLiteral("leg"));
+    QCOMPARE(comps.index(1, ComponentsModel::Height).data().toString(), QStringLiteral("0.700"));
+    // The whole graph's three weights and one row per (subgraph, node).
+    std::size_t rows = s.graph().nodes.size();
+    for (const Subgraph& sg : s.graph().subgraphs) rows += sg.nodes.size();
+    QCOMPARE(subs.rowCount(), int(rows));
+    QCOMPARE(fw.index(0, 0).data(Qt::EditRole).toDouble(), double(defaultFeatureWeights()[0].height));
+
+    const std::string before = graphJson(s.graph());
+    QVERIFY(comps.setData(comps.index(2, ComponentsModel::Type), QStringLiteral("vertical")));
+    QCOMPARE(s.graph().nodes[2].type, ComponentType::Vertical);
+    QVERIFY(!comps.setData(comps.index(2, ComponentsModel::Type), QStringLiteral("sofa")));
+    QVERIFY(comps.lastError().contains(QStringLiteral("sofa")));
+    // The only horizontal node is the main node: it keeps its type.
+    QVERIFY(!comps.setData(comps.index(0, ComponentsModel::Type), QStringLiteral("leg")));
+    QVERIFY(comps.setData(comps.index(1, ComponentsModel::EpsArea), 0.05));
+    QCOMPARE(s.graph().nodes[1].uncertainty.area, 0.05f);
+    QVERIFY(comps.setData(comps.index(1, ComponentsModel::Label), QStringLiteral("backrest")));
+    QVERIFY(subs.setData(subs.index(0, SubgraphModel::Weight), 50.0));
+    QCOMPARE(s.graph().weights[0], 0.5f);
+    QVERIFY(fw.setData(fw.index(2, 1), 0.3));
+    QCOMPARE(s.graph().feature_weights[2].height_std, 0.3f);
+    QVERIFY(!fw.setData(fw.index(2, 1), -1.0));
+    QCOMPARE(s.undoStack()->count(), 5);
+    while (s.undoStack()->canUndo()) s.undoStack()->undo();
+    QCOMPARE(graphJson(s.graph()), before);
+
+    // Views: two tiny clouds; visibility is checkable and reported.
+    Cloud a, b;
+    a.points = {Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(1, 0, 0)};
+    b.points = {Eigen::Vector3f(0, 1, 0)};
+    a.width = 2, b.width = 1;
+    std::vector<Cloud> clouds{a, b};
+    s.setViews({QStringLiteral("/x/a.pcd"), QStringLiteral("/x/b.pcd")}, clouds);
+    QCOMPARE(views.rowCount(), 2);
+    QCOMPARE(views.index(0, ViewsModel::Name).data().toString(), QStringLiteral("a.pcd"));
+    QCOMPARE(views.index(0, ViewsModel::Points).data().toULongLong(), 2ull);
+    QSignalSpy vis(&views, &ViewsModel::visibilityChanged);
+    QVERIFY(views.setData(views.index(1, 0), Qt::Unchecked, Qt::CheckStateRole));
+    QVERIFY(!views.visible(1));
+    QCOMPARE(vis.size(), 1);
+  }
+
+  void sessionKeepsWhatAParameterChangeDoesNotTouch() {
+    AuthorSession s;
+    Cloud a;
+    a.points = {Eigen::Vector3f(0, 0, 0)};
+    s.setViews({QStringLiteral("a.pcd")}, {a});
+    QCOMPARE(s.stage(), Stage::Loaded);
+    s.setParam(ParamGroup::Extraction, "bin-size", 0.03);
+    QCOMPARE(s.params().extraction.bin_size, 0.03f);
+    QVERIFY_EXCEPTION_THROWN(s.setParam(ParamGroup::Extraction, "no-such", 1), InputError);
+    QCOMPARE(stageOf(ParamGroup::Registration), Stage::Registered);
+    QCOMPARE(stageOf(ParamGroup::Extraction), Stage::Extracted);
+    QCOMPARE(stageOf(ParamGroup::Graph), Stage::Graphed);
+  }
+
+  void endToEndAuthoringEditingSavingAndReopening() {
+    MainWindow w;
+    w.setInteractive(false);
+    w.resize(1600, 1000);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    const QStringList views = demoViews();
+    QCOMPARE(views.size(), 8);
+
+    // The GUI thread's longest stall while 8 views (2.46 M points) load and the pipeline runs.
+    QElapsedTimer clock;
+    qint64 last = 0, worst = 0;
+    QTimer tick;
+    tick.setInterval(5);
+    clock.start();
+    connect(&tick, &QTimer::timeout, [&] {
+      const qint64 now = clock.elapsed();
+      worst = std::max(worst, now - last);
+      last = now;
+    });
+    tick.start();
+    QVERIFY(openViewsAndWait(w, views));
+    QCOMPARE(w.session()->viewCount(), 8);
+    QTest::qWait(200);  // the views' first frame (drawn on the next turn of the event loop) belongs to loading
+    const qint64 load_worst = worst;
+    worst = 0;
+    last = clock.elapsed();
+    QVERIFY(w.pipeline()->runAllButton()->isEnabled());
+    QTest::mouseClick(w.pipeline()->runAllButton(), Qt::LeftButton);
+    QVERIFY(w.session()->busy());
+    QVERIFY(waitRun(w.session()));
+    tick.stop();
+    qInfo("GUI thread: longest stall %lld ms while loading 8 views, %lld ms while running the pipeline (%.0f ms)",
+          load_worst, worst, w.session()->lastRunMs());
+    // The figures go to docs/WORKBENCH.md; speed goals are not timed tests (the machine may be
+    // busy). What is asserted is the design: no step of loading or of the run holds the GUI thread
+    // for a large share of its work (a pipeline on the GUI thread would stall it for seconds).
+    QVERIFY2(worst < 1000, qPrintable(QStringLiteral("the GUI thread stalled %1 ms during the run").arg(worst)));
+    QVERIFY2(load_worst < 1000, qPrintable(QStringLiteral("the GUI thread stalled %1 ms while loading").arg(load_worst)));
+
+    // The chair's graph: a main H seat, a V backrest, legs; the display shows it by type.
+    AuthorSession* s = w.session();
+    const FurnitureGraph g0 = s->graph();
+    int h = 0, v = 0, l = 0;
+    for (const Node& n : g0.nodes) (n.type == ComponentType::Horizontal ? h : n.type == ComponentType::Vertical ? v : l)++;
+    QVERIFY(h >= 1 && v >= 1 && l >= 3);
+    QVERIFY(g0.node(g0.mainNode()));
+    QCOMPARE(g0.node(g0.mainNode())->type, ComponentType::Horizontal);
+    QCOMPARE(w.displayMode(), DisplayMode::ComponentsByType);
+    QCOMPARE(w.componentsModel()->rowCount(), int(g0.nodes.size()));
+    QVERIFY(w.histogram()->seriesCount() >= 4);
+    QVERIFY(!w.projections()->image().isNull());
+    QVERIFY(s->dirty());
+    QVERIFY(w.windowTitle().contains(QStringLiteral("[*]")));
+    // Hovering a histogram peak lights its points in the 3D view.
+    const auto& peak0 = s->result().extraction.peak_point_indices.at(0);
+    w.histogram()->hoverPeak(0);
+    QCOMPARE(std::size_t(std::count(w.display().colors.begin(), w.display().colors.end(), 0xffffffu)), peak0.size());
+    w.histogram()->hoverPeak(-1);
+    QCOMPARE(std::count(w.display().colors.begin(), w.display().colors.end(), 0xffffffu), 0);
+    // Frame times of the components display (for docs/PERFORMANCE.md).
+    std::vector<double> frames;
+    for (int k = 0; k < 5; ++k) {
+      QElapsedTimer ft;
+      ft.start();
+      w.view()->renderImage();
+      frames.push_back(double(ft.nsecsElapsed()) / 1e6);
+    }
+    std::sort(frames.begin(), frames.end());
+    qInfo("3D view: %zu points, median frame %.1f ms (render + read back)", w.display().cloud.size(), frames[2]);
+
+    // Shared selection: picking a node in the graph selects its table row and lights its points.
+    const int main = g0.mainNode();
+    w.selectNodes({main});
+    QCOMPARE(w.componentsTable()->selectionModel()->selectedRows().size(), 1);
+    QCOMPARE(w.graphEditor()->selectedNodes(), QList<int>{main});
+    std::size_t lit = 0;
+    for (int id : w.display().node_of_point) lit += id == main;
+    QCOMPARE(lit, std::size_t(g0.node(main)->indices->size()));
+
+    // Edits: remove an edge, mark an opposite pair, change a weight and a type.
+    const Edge e = g0.edges.front();
+    w.graphEditor()->setSelectedNodes({e.a, e.b});
+    QCOMPARE(w.graphEditor()->toggleEdgeOfSelection(), QString());
+    QVERIFY(std::find(s->graph().edges.begin(), s->graph().edges.end(), e) == s->graph().edges.end());
+    int leg = -1, back = -1;
+    for (const Node& n : s->graph().nodes) {
+      if (n.type == ComponentType::Leg && leg < 0) leg = n.id;
+      if (n.type == ComponentType::Vertical && back < 0) back = n.id;
+    }
+    QVERIFY(leg >= 0 && back >= 0);
+    ComponentsModel* cm = w.componentsModel();
+    QVERIFY(cm->setData(cm->index(leg, ComponentsModel::Type), QStringLiteral("vertical")));
+    QCOMPARE(s->graph().node(leg)->type, ComponentType::Vertical);
+    w.graphEditor()->setSelectedNodes({std::min(leg, back), std::max(leg, back)});
+    QCOMPARE(w.graphEditor()->toggleOppositeOfSelection(), QString());
+    QCOMPARE(s->graph().opposite.size(), g0.opposite.size() + 1);
+    QVERIFY(w.subgraphModel()->setData(w.subgraphModel()->index(0, SubgraphModel::Weight), 40.0));
+    QCOMPARE(s->graph().weights[0], 0.4f);
+    // A refused edit is reported and changes nothing.
+    QSignalSpy refused(w.graphEditor(), &GraphEditor::editRefused);
+    w.graphEditor()->setSelectedNodes({main, leg});
+    QVERIFY(!w.graphEditor()->toggleOppositeOfSelection().isEmpty());
+    QCOMPARE(refused.size(), 1);
+    QCOMPARE(s->undoStack()->count(), 4);
+    const std::string edited = graphJson(s->graph());
+
+    while (s->undoStack()->canUndo()) s->undoStack()->undo();
+    QCOMPARE(graphJson(s->graph()), graphJson(g0));
+    while (s->undoStack()->canRedo()) s->undoStack()->redo();
+    QCOMPARE(graphJson(s->graph()), edited);
+
+    // Save; it never replaces without being asked; reopen; the CLI reads it.
+    QTemporaryDir dir;
+    s->setModelName(QStringLiteral("demo_chair"), QStringLiteral("chair"));
+    const QString path = dir.filePath(QStringLiteral("demo_chair.fgm.json"));
+    QCOMPARE(w.saveModelTo(path, false), QString());
+    QVERIFY(QFile::exists(dir.filePath(QStringLiteral("demo_chair.pcd"))));
+    QVERIFY(!s->dirty());
+    QVERIFY(!w.saveModelTo(path, false).isEmpty());  // exists: never replaced without being asked
+    const FurnitureModelFile saved = readModel(path.toStdString());
+    QCOMPARE(graphJson(saved.graph), edited);
+    QCOMPARE(saved.sources.size(), std::size_t(8));
+    // A project restores the whole session: views, parameters, the edited graph, the model file.
+    s->setParam(ParamGroup::Graph, "opposite-angle", 150.0);  // unchanged value: nothing goes stale
+    const QString project = dir.filePath(QStringLiteral("session.fgproj.json"));
+    QCOMPARE(w.saveProjectTo(project, false), QString());
+    QVERIFY(!w.saveProjectTo(project, false).isEmpty());
+    {
+      MainWindow w2;
+      w2.setInteractive(false);
+      QSignalSpy restored(&w2, &MainWindow::projectRestored);
+      QCOMPARE(w2.openProjectFrom(project), QString());
+      QVERIFY(restored.wait(300000));
+      QCOMPARE(w2.session()->viewCount(), 8);
+      QCOMPARE(w2.session()->stage(), Stage::Graphed);
+      QCOMPARE(graphJson(w2.session()->graph()), edited);
+      QCOMPARE(authorParamsJson(w2.session()->params()), authorParamsJson(s->params()));
+      QCOMPARE(w2.session()->modelPath(), path);
+      QVERIFY(!w2.session()->dirty());
+      for (const Node& n : w2.session()->graph().nodes) QVERIFY2(n.indices != nullptr, "every node has its points back");
+    }
+    QCOMPARE(w.openModelFrom(path), QString());
+    QCOMPARE(graphJson(s->graph()), edited);
+    QCOMPARE(s->result().registration.merged.size(), w.session()->result().registration.merged.size());
+    QVERIFY(s->result().registration.merged.size() > 1000);
+    QProcess cli;
+    cli.start(QStringLiteral(FG_CLI_EXE), {QStringLiteral("model"), QStringLiteral("show"), path});
+    QVERIFY(cli.waitForFinished(60000));
+    QCOMPARE(cli.exitCode(), 0);
+    QVERIFY(QString::fromUtf8(cli.readAllStandardOutput()).contains(QStringLiteral("demo_chair")));
+    // A broken model is refused with the reader's message; the session keeps its model.
+    const QString broken = dir.filePath(QStringLiteral("broken.fgm.json"));
+    QFile f(broken);
+    QVERIFY(f.open(QIODevice::WriteOnly));
+    f.write("{\"format\": \"furnigraph-model\"");
+    f.close();
+    QVERIFY(w.openModelFrom(broken).contains(QStringLiteral("broken.fgm.json")));
+    QCOMPARE(graphJson(s->graph()), edited);
+  }
+
+  void cancelDuringRegistrationLeavesTheSessionAsItWas() {
+    MainWindow w;
+    w.setInteractive(false);
+    w.show();
+    QVERIFY(openViewsAndWait(w, demoViews()));
+    AuthorSession* s = w.session();
+    QSignalSpy cancelled(s, &AuthorSession::cancelled);
+    QSignalSpy progress(s, &AuthorSession::progress);
+    s->run(Stage::Graphed);
+    QVERIFY(progress.wait(60000));  // it is under way
+    QVERIFY(w.pipeline()->cancelButton()->isEnabled());
+    QTest::mouseClick(w.pipeline()->cancelButton(), Qt::LeftButton);
+    QVERIFY(cancelled.wait(60000));
+    QCOMPARE(s->stage(), Stage::Loaded);
+    QVERIFY(!s->hasGraph());
+    QVERIFY(s->result().registration.merged.empty());
+    QVERIFY(s->levelledViews().empty());
+    QVERIFY(!s->busy());
+    QVERIFY(w.pipeline()->runAllButton()->isEnabled());
+  }
+
+  void rendersTheComponentsAndTheGraphLikeTheBaselines() {
+    MainWindow w;
+    w.setInteractive(false);
+    w.resize(1600, 1000);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    w.view()->setPointBudget(std::size_t(1) << 24);  // every point: the image must not depend on frame times
+    QVERIFY(openViewsAndWait(w, demoViews()));
+    w.session()->run(Stage::Graphed);
+    QVERIFY(waitRun(w.session()));
+    QCOMPARE(w.view()->shownPoints(), w.view()->finitePoints());
+    w.view()->setCameraPreset(CloudView::Preset::Perspective, 1.05);
+    QTest::qWait(100);
+    const QImage view = w.view()->renderImage();
+    const QImage graph = w.graphEditor()->grab().toImage();
+    QVERIFY(nonBackgroundFraction(view) > 0.05);
+    QString why;
+    QVERIFY2(matchesBaseline(view, QStringLiteral("components_3d"), &why), qPrintable(why));
+    QVERIFY2(matchesBaseline(graph, QStringLiteral("graph_editor"), &why), qPrintable(why));
+  }
+};
+
+int main(int argc, char** argv) {
+  QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName(QStringLiteral("FurniGraphTest"));
+  WorkbenchTest t;
+  return QTest::qExec(&t, argc, argv);
+}
+
+#include "test_workbench.moc"
