@@ -11,6 +11,10 @@
 #include <QApplication>
 #include <QCommandLineParser>
 #include <QEventLoop>
+#include <QFile>
+#include <QFileInfo>
+#include <QDateTime>
+#include <QMessageBox>
 #include <QMap>
 #include <QSurfaceFormat>
 #include <QTimer>
@@ -56,13 +60,35 @@ int main(int argc, char** argv) {
                              QStringLiteral("run the authoring pipeline on the opened views (as Run all does)"));
   QCommandLineOption model(QStringLiteral("model"), QStringLiteral("open a model file (NAME.fgm.json) for editing"),
                            QStringLiteral("FILE"));
-  parser.addOptions({shot, size, force, view_only, camera, color, run_all, model});
+  QCommandLineOption project(QStringLiteral("project"), QStringLiteral("open a project file (NAME.fgproj.json)"),
+                             QStringLiteral("FILE"));
+  QCommandLineOption recover(QStringLiteral("recover"),
+                             QStringLiteral("restore the session autosaved before an abnormal end, without asking"));
+  parser.addOptions({shot, size, force, view_only, camera, color, run_all, model, project, recover});
   parser.process(app);
 
   fg::ui::MainWindow window;
   const QStringList files = parser.positionalArguments();
   if (!parser.isSet(shot)) {
     window.show();
+    // A recovery file left behind: the last session did not end normally (crash, kill).
+    const QString recovery = fg::ui::MainWindow::recoveryPath();
+    if (QFileInfo::exists(recovery) && files.isEmpty() && !parser.isSet(project) && !parser.isSet(model)) {
+      const QString when = QFileInfo(recovery).lastModified().toString(Qt::ISODate);
+      if (parser.isSet(recover) ||
+          QMessageBox::question(&window, QStringLiteral("FurniGraph"),
+                                QStringLiteral("FurniGraph did not close normally. Restore the session autosaved at %1?").arg(when),
+                                QMessageBox::Yes | QMessageBox::No, QMessageBox::Yes) == QMessageBox::Yes) {
+        // Restore from a copy: the running session autosaves to the same file.
+        const QString copy = recovery + QStringLiteral(".restoring.fgproj.json");
+        QFile::remove(copy);
+        QFile::copy(recovery, copy);
+        window.openProjectFrom(copy);
+      } else {
+        QFile::remove(recovery);
+      }
+    }
+    if (parser.isSet(project)) window.openProjectFrom(parser.value(project));
     if (parser.isSet(model)) window.openModelFrom(parser.value(model));
     if (!files.isEmpty()) {
       window.openViews(files);
@@ -93,6 +119,16 @@ int main(int argc, char** argv) {
     });
     window.openViews(files);
     loop.exec();
+  }
+  if (error.isEmpty() && parser.isSet(project)) {
+    QEventLoop loop;
+    QObject::connect(&window, &fg::ui::MainWindow::projectRestored, &loop, [&] { loop.quit(); });
+    QObject::connect(&window, &fg::ui::MainWindow::loadFailed, &loop, [&](const QString& m) {
+      error = m;
+      loop.quit();
+    });
+    error = window.openProjectFrom(parser.value(project));
+    if (error.isEmpty()) loop.exec();
   }
   if (error.isEmpty() && parser.isSet(model)) error = window.openModelFrom(parser.value(model));
   if (error.isEmpty() && parser.isSet(run_all) && !files.isEmpty()) {

@@ -24,6 +24,8 @@
 #include <QMessageBox>
 #include <QMimeData>
 #include <QSettings>
+#include <QStandardPaths>
+#include <QTimer>
 #include <QJsonArray>
 #include <QJsonDocument>
 #include <QJsonObject>
@@ -84,6 +86,14 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   session_ = new AuthorSession(this);
   buildMenus();
   buildDocks();
+  autosave_timer_ = new QTimer(this);
+  bool ok = false;
+  const int every = qEnvironmentVariableIntValue("FURNIGRAPH_AUTOSAVE_MS", &ok);
+  autosave_timer_->setInterval(ok && every > 0 ? every : 60000);
+  connect(autosave_timer_, &QTimer::timeout, this, [this] {
+    if (session_->viewCount() > 0 && !session_->busy() && !pending_) autosave();
+  });
+  autosave_timer_->start();
   connect(&watcher_, &QFutureWatcher<std::shared_ptr<LoadedCloud>>::finished, this, &MainWindow::finishJob);
   status_->setText(tr("Open a point cloud (File > Open, or drop a file here)"));
   resize(1280, 800);
@@ -91,8 +101,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
 
 MainWindow::~MainWindow() {
   watcher_.waitForFinished();
-  session_->cancel();
-  session_->waitForRun();
+  session_->cancel();  // the session's destructor waits for the run to stop
 }
 
 namespace {
@@ -423,7 +432,28 @@ void MainWindow::openModelDialog() {
   if (!path.isEmpty()) openModelFrom(path);
 }
 
-QString MainWindow::saveProjectTo(const QString& path, bool overwrite) {
+void MainWindow::setInteractive(bool on) {
+  interactive_ = on;
+  if (on) autosave_timer_->start();
+  else autosave_timer_->stop();
+}
+
+QString MainWindow::recoveryPath() {
+  const QByteArray env = qgetenv("FURNIGRAPH_RECOVERY_FILE");
+  if (!env.isEmpty()) return QString::fromLocal8Bit(env);
+  return QDir(QStandardPaths::writableLocation(QStandardPaths::AppDataLocation)).filePath(QStringLiteral("recovery.fgproj.json"));
+}
+
+QString MainWindow::autosave() {
+  if (session_->viewCount() == 0) return tr("nothing to save: no views");
+  QDir().mkpath(QFileInfo(recoveryPath()).absolutePath());
+  const QString err = saveProjectTo(recoveryPath(), true, true);
+  if (err.isEmpty()) statusBar()->showMessage(tr("Session autosaved for recovery"), 3000);
+  else statusBar()->showMessage(tr("Autosave failed: %1").arg(err), 10000);
+  return err;
+}
+
+QString MainWindow::saveProjectTo(const QString& path, bool overwrite, bool quiet) {
   try {
     if (session_->viewCount() == 0) throw InputError(path.toStdString(), "no views to save in a project (open views first)");
     if (!overwrite && QFileInfo::exists(path)) throw InputError(path.toStdString(), "already exists (use --force to replace it)");
@@ -456,10 +486,10 @@ QString MainWindow::saveProjectTo(const QString& path, bool overwrite) {
     if (!f.commit()) throw InputError(path.toStdString(), "cannot be written: " + f.errorString().toStdString());
   } catch (const std::exception& e) {
     const QString m = QString::fromStdString(e.what());
-    showError(m);
+    if (!quiet) showError(m);
     return m;
   }
-  statusBar()->showMessage(tr("Saved project %1").arg(path), 8000);
+  if (!quiet) statusBar()->showMessage(tr("Saved project %1").arg(path), 8000);
   return {};
 }
 
@@ -484,7 +514,7 @@ QString MainWindow::openProjectFrom(const QString& path) {
   p->path = path;
   const QDir dir = QFileInfo(path).absoluteDir();
   QStringList views;
-  for (const QJsonValue& v : o.value(QStringLiteral("views")).toArray()) views << dir.absoluteFilePath(v.toString());
+  for (const QJsonValue& v : o.value(QStringLiteral("views")).toArray()) views << QDir::cleanPath(dir.absoluteFilePath(v.toString()));
   if (views.isEmpty()) return fail("views: expected at least one view");
   try {
     p->params = AuthorParams{};
@@ -542,6 +572,7 @@ void MainWindow::closeEvent(QCloseEvent* event) {
     return;
   }
   session_->cancel();
+  QFile::remove(recoveryPath());  // a normal end: nothing to recover
   event->accept();
 }
 
@@ -667,11 +698,21 @@ void MainWindow::startJob(std::function<LoadedCloud()> job) {
 }
 
 void MainWindow::openCloud(const QString& path) {
-  startJob([path] { return loadJob(path); });
+  openViews({path});
 }
 
 void MainWindow::openViews(const QStringList& paths) {
-  if (paths.size() == 1) return openCloud(paths.first());
+  if (session_->busy()) {
+    const QString m = tr("The pipeline is running on the current views; cancel it (Esc) before opening others.");
+    showError(m);
+    emit loadFailed(m);
+    return;
+  }
+  if (paths.size() == 1) {
+    const QString path = paths.first();
+    startJob([path] { return loadJob(path); });
+    return;
+  }
   startJob([paths] {
     LoadedCloud all;
     all.path = paths.first();

@@ -18,6 +18,7 @@ class QActionGroup;
 class QComboBox;
 class QMenu;
 class QTableView;
+class QTimer;
 class QTabWidget;
 
 namespace fg::ui {
@@ -61,7 +62,8 @@ class MainWindow : public QMainWindow {
   /// Levels the current cloud off the GUI thread (Tools > Level).
   void levelCurrent();
   /// Message boxes for errors (off in tests and --screenshot: errors only go to the signal).
-  void setInteractive(bool on) { interactive_ = on; }
+  /// Off also stops the autosave timer (headless runs leave no recovery file).
+  void setInteractive(bool on);
   bool busy() const;
   /// Colours the view (and checks the matching View menu action).
   void setColorMode(ColorMode mode);
@@ -92,7 +94,14 @@ class MainWindow : public QMainWindow {
   /// how far the pipeline ran, the edited graph, the model's name, class and file. Opening re-runs
   /// the (deterministic) pipeline to the saved stage, then puts the edited graph back; it emits
   /// projectRestored or loadFailed. Returns "" or the error (shown).
-  QString saveProjectTo(const QString& path, bool overwrite);
+  QString saveProjectTo(const QString& path, bool overwrite, bool quiet = false);
+  /// The crash-recovery file: the session is saved there as a project every minute
+  /// (FURNIGRAPH_AUTOSAVE_MS overrides the interval) while it has views, and removed when the
+  /// window closes normally; one left behind means the last session ended abnormally.
+  /// FURNIGRAPH_RECOVERY_FILE overrides the path (tests).
+  static QString recoveryPath();
+  /// Saves the recovery file now (what the timer does); "" or the problem.
+  QString autosave();
   QString openProjectFrom(const QString& path);
   const Cloud& cloud() const { return cloud_; }
   QString currentFile() const { return file_; }
@@ -169,6 +178,7 @@ class MainWindow : public QMainWindow {
   };
   std::unique_ptr<PendingProject> pending_;  ///< a project being restored (views loading, pipeline running)
   void continueProject();
+  QTimer* autosave_timer_ = nullptr;
 };
 
 }  // namespace fg::ui

@@ -17,8 +17,9 @@ target_link_libraries(furnigraph_workbench_tests PRIVATE furnigraph_ui Qt5::Test
 target_compile_definitions(furnigraph_workbench_tests PRIVATE
   FG_DEMO_DIR="${PROJECT_SOURCE_DIR}/resources/demo/chair_views"
   FG_BASELINE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/baselines"
-  FG_CLI_EXE="$<TARGET_FILE:furnigraph-cli>")
-add_dependencies(furnigraph_workbench_tests furnigraph-cli)
+  FG_CLI_EXE="$<TARGET_FILE:furnigraph-cli>"
+  FG_GUI_EXE="$<TARGET_FILE:furnigraph>")
+add_dependencies(furnigraph_workbench_tests furnigraph-cli furnigraph)
 add_test(NAME ui_workbench COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh $<TARGET_FILE:furnigraph_workbench_tests>)
 # Alone: it reports how long the GUI thread is held while 2.4 M points load and the pipeline runs.
 set_tests_properties(ui_workbench PROPERTIES LABELS ui TIMEOUT 600 RUN_SERIAL TRUE

@@ -372,6 +372,41 @@ class WorkbenchTest : public QObject {
     QCOMPARE(graphJson(s->graph()), edited);
   }
 
+  void aKilledSessionIsRecoveredFromItsAutosave() {
+    QTemporaryDir dir;
+    const QString recovery = dir.filePath(QStringLiteral("recovery.fgproj.json"));
+    // The real program, autosaving every 300 ms, killed (SIGKILL) once it has saved.
+    QProcess p;
+    QProcessEnvironment env = QProcessEnvironment::systemEnvironment();
+    env.insert(QStringLiteral("FURNIGRAPH_AUTOSAVE_MS"), QStringLiteral("300"));
+    env.insert(QStringLiteral("FURNIGRAPH_RECOVERY_FILE"), recovery);
+    p.setProcessEnvironment(env);
+    p.start(QStringLiteral(FG_GUI_EXE), demoViews());
+    QVERIFY(p.waitForStarted(30000));
+    QElapsedTimer t;
+    t.start();
+    while (!QFile::exists(recovery) && t.elapsed() < 120000) QTest::qWait(100);
+    QVERIFY2(QFile::exists(recovery), "the session was autosaved");
+    p.kill();
+    QVERIFY(p.waitForFinished(30000));
+    QVERIFY(QFile::exists(recovery));
+    // The next start offers it; restoring it brings the views back.
+    MainWindow w;
+    w.setInteractive(false);
+    QSignalSpy restored(&w, &MainWindow::projectRestored);
+    QCOMPARE(w.openProjectFrom(recovery), QString());
+    QVERIFY(restored.wait(300000));
+    QCOMPARE(w.session()->viewCount(), 8);
+    QCOMPARE(w.session()->viewPaths(), demoViews());
+    // A normal close removes the recovery file.
+    qputenv("FURNIGRAPH_RECOVERY_FILE", recovery.toLocal8Bit());
+    QCOMPARE(w.autosave(), QString());
+    QVERIFY(QFile::exists(recovery));
+    QVERIFY(w.close());
+    QVERIFY(!QFile::exists(recovery));
+    qunsetenv("FURNIGRAPH_RECOVERY_FILE");
+  }
+
   void cancelDuringRegistrationLeavesTheSessionAsItWas() {
     MainWindow w;
     w.setInteractive(false);
