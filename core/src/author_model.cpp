@@ -1,5 +1,6 @@
 // The model file of an authoring run (docs/MODEL_FORMAT.md): shared by `furnigraph-cli author` and
 // the workbench's Save model, so that both write the same file for the same run.
+#include <algorithm>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
