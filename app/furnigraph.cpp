@@ -22,9 +22,72 @@
 
 #include "furnigraph/error.h"
 #include "furnigraph/version.h"
+#include "inspector.h"
 #include "main_window.h"
 #include "screenshot.h"
 #include "cloud_view.h"
+
+namespace {
+
+/// furnigraph --inspect SCENE|DIR --models DIR [--screenshot OUT.png [--report OUT.json]]
+int runInspector(const QCommandLineParser& parser, const QCommandLineOption& inspect, const QCommandLineOption& models,
+                 const QCommandLineOption& shot, const QCommandLineOption& size, const QCommandLineOption& force,
+                 const QCommandLineOption& report) {
+  auto fail = [](const QString& m) {
+    std::fprintf(stderr, "furnigraph: %s\n", qUtf8Printable(m));
+    return 2;
+  };
+  if (!parser.isSet(models)) return fail(QStringLiteral("--inspect needs --models DIR (a folder of *.fgm.json)"));
+  const bool headless = parser.isSet(shot);
+  // Refuse before any work: outputs are never replaced without --force.
+  if (headless && !parser.isSet(force) && QFileInfo::exists(parser.value(shot)))
+    return fail(QStringLiteral("%1: already exists (use --force to replace it)").arg(parser.value(shot)));
+  if (parser.isSet(report) && !parser.isSet(force) && QFileInfo::exists(parser.value(report)))
+    return fail(QStringLiteral("%1: already exists (use --force to replace it)").arg(parser.value(report)));
+  fg::ui::InspectorWindow w;
+  w.setInteractive(!headless);
+  if (headless) {
+    const QStringList wh = parser.value(size).split(QLatin1Char('x'));
+    if (wh.size() == 2) w.resize(wh[0].toInt(), wh[1].toInt());
+  }
+  w.show();
+  QString error = w.setModels(parser.value(models));
+  if (!error.isEmpty()) {
+    if (headless) return fail(error);
+  } else {
+    const QString target = parser.value(inspect);
+    if (headless) {
+      QEventLoop loop;
+      QObject::connect(&w, &fg::ui::InspectorWindow::sceneDone, &loop, [&] { loop.quit(); });
+      QObject::connect(&w, &fg::ui::InspectorWindow::failed, &loop, [&](const QString& m) {
+        error = m;
+        loop.quit();
+      });
+      if (QFileInfo(target).isDir()) error = w.openFolder(target);
+      else if (!QFileInfo::exists(target)) error = QStringLiteral("%1: no such file").arg(target);
+      else w.openScene(target);
+      if (error.isEmpty() && w.busy()) loop.exec();
+      if (!error.isEmpty()) return fail(error);
+      QApplication::processEvents();
+      w.view()->renderImage();
+      try {
+        if (parser.isSet(report)) {
+          const QString e = w.exportReport(parser.value(report), parser.isSet(force));
+          if (!e.isEmpty()) return fail(e);
+        }
+        fg::ui::saveImage(w.grab().toImage(), parser.value(shot), parser.isSet(force));
+      } catch (const std::exception& e) {
+        return fail(QString::fromStdString(e.what()));
+      }
+      return 0;
+    }
+    if (QFileInfo(target).isDir()) w.openFolder(target);
+    else w.openScene(target);
+  }
+  return QApplication::exec();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   // Without a session (ssh, CI, xvfb-run) Qt warns about XDG_RUNTIME_DIR on stderr; give it a
@@ -64,8 +127,17 @@ int main(int argc, char** argv) {
                              QStringLiteral("FILE"));
   QCommandLineOption recover(QStringLiteral("recover"),
                              QStringLiteral("restore the session autosaved before an abnormal end, without asking"));
-  parser.addOptions({shot, size, force, view_only, camera, color, run_all, model, project, recover});
+  QCommandLineOption inspect(QStringLiteral("inspect"),
+                             QStringLiteral("open the detection inspector on a scene or a folder of scenes"),
+                             QStringLiteral("SCENE|DIR"));
+  QCommandLineOption models(QStringLiteral("models"), QStringLiteral("the inspector's model library (folder of *.fgm.json)"),
+                            QStringLiteral("DIR"));
+  QCommandLineOption report(QStringLiteral("report"), QStringLiteral("with --inspect and --screenshot: also write the JSON report"),
+                            QStringLiteral("OUT.json"));
+  parser.addOptions({shot, size, force, view_only, camera, color, run_all, model, project, recover, inspect, models, report});
   parser.process(app);
+
+  if (parser.isSet(inspect)) return runInspector(parser, inspect, models, shot, size, force, report);
 
   fg::ui::MainWindow window;
   const QStringList files = parser.positionalArguments();

@@ -44,6 +44,7 @@ add_library(furnigraph_core SHARED
   src/author.cpp
   src/similarity.cpp
   src/detect.cpp
+  src/detect_report.cpp
   src/evaluate.cpp
   src/sim/mesh.cpp
   src/sim/furniture.cpp

@@ -7,6 +7,8 @@ add_library(furnigraph_ui STATIC
   cloud_view.cpp cloud_view.h
   display.cpp display.h
   graph_editor.cpp graph_editor.h
+  inspector.cpp inspector.h
+  inspector_models.cpp inspector_models.h
   item_models.cpp item_models.h
   main_window.cpp main_window.h
   pipeline_panel.cpp pipeline_panel.h

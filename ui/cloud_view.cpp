@@ -8,6 +8,8 @@
 #include <QTimer>
 
 #include <vtkActor.h>
+#include <vtkBillboardTextActor3D.h>
+#include <vtkTextProperty.h>
 #include <vtkCellData.h>
 #include <vtkPointPicker.h>
 #include <vtkCamera.h>
@@ -302,6 +304,28 @@ void CloudView::setArrow(const Eigen::Vector3f& from, const Eigen::Vector3f& to,
 }
 
 void CloudView::clearArrow() { arrow_actor_->VisibilityOff(); }
+
+void CloudView::setLabels(const std::vector<TextLabel>& labels) {
+  for (auto& a : labels_) renderer_->RemoveViewProp(a);
+  labels_.clear();
+  for (const TextLabel& l : labels) {
+    auto a = vtkSmartPointer<vtkBillboardTextActor3D>::New();
+    const QByteArray utf8 = l.text.toUtf8();
+    a->SetInput(utf8.constData());
+    a->SetPosition(double(l.at.x()), double(l.at.y()), double(l.at.z()));
+    vtkTextProperty* tp = a->GetTextProperty();
+    tp->SetFontSize(15);
+    tp->SetBold(true);
+    tp->SetColor(l.color.redF(), l.color.greenF(), l.color.blueF());
+    tp->SetBackgroundColor(0.08, 0.08, 0.10);
+    tp->SetBackgroundOpacity(0.65);
+    tp->SetJustificationToCentered();
+    a->SetPickable(false);
+    renderer_->AddViewProp(a);
+    labels_.push_back(a);
+  }
+  refresh();
+}
 
 void CloudView::refresh() {
   // One render on the next turn of the event loop, however many changes come before it: the

@@ -13,6 +13,7 @@
 #include "furnigraph/components.h"
 
 class vtkActor;
+class vtkProp;
 class vtkRenderer;
 class vtkPolyData;
 
@@ -25,6 +26,13 @@ struct BoxOverlay {
   OrientedBox box;
   QColor color;
   float width = 1.5f;
+};
+
+/// A text drawn in the 3D scene, facing the camera (detections' labels).
+struct TextLabel {
+  Eigen::Vector3f at = Eigen::Vector3f::Zero();
+  QString text;
+  QColor color = Qt::white;
 };
 
 /// The finite points of a cloud as the view draws them (prepare() it on a worker thread for big clouds).
@@ -52,6 +60,8 @@ class CloudView : public QVTKOpenGLNativeWidget {
   void setOverlays(const std::vector<BoxOverlay>& boxes);
   void setArrow(const Eigen::Vector3f& from, const Eigen::Vector3f& to, const QColor& color);
   void clearArrow();
+  void setLabels(const std::vector<TextLabel>& labels);
+  std::size_t labelCount() const { return labels_.size(); }
   /// Renders on the next turn of the event loop (once for any number of calls before it).
   void refresh();
   void clear();
@@ -101,6 +111,7 @@ class CloudView : public QVTKOpenGLNativeWidget {
   vtkSmartPointer<vtkActor> overlay_actor_;
   vtkSmartPointer<vtkPolyData> arrow_poly_;
   vtkSmartPointer<vtkActor> arrow_actor_;
+  std::vector<vtkSmartPointer<vtkProp>> labels_;
   std::vector<int> shown_index_;       // per shown point, its index in the input cloud
   std::vector<std::uint32_t> custom_;  // per shown point, ColorMode::Custom
   QPoint press_pos_;

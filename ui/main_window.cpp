@@ -41,6 +41,7 @@
 #include "furnigraph/error.h"
 #include "furnigraph/model.h"
 #include "graph_editor.h"
+#include "inspector.h"
 #include "item_models.h"
 #include "pipeline_panel.h"
 #include "plots.h"
@@ -655,6 +656,18 @@ void MainWindow::buildMenus() {
   preset(tr("From the se&nsor"), CloudView::Preset::Sensor, QKeySequence(Qt::Key_0));
 
   QMenu* tools = menuBar()->addMenu(tr("&Tools"));
+  tools->addAction(tr("Detection &inspector..."), this, [this] {
+    auto* w = new InspectorWindow;  // its own window; deleted when closed
+    w->setAttribute(Qt::WA_DeleteOnClose);
+    // The shipped models: installed beside the binary (share/furnigraph/models) or in the source tree.
+    const QDir bin(QCoreApplication::applicationDirPath());
+    for (const QString& rel : {QStringLiteral("../share/furnigraph/models"), QStringLiteral("../../models")})
+      if (QFileInfo(bin.filePath(rel)).isDir()) {
+        w->setModels(QDir::cleanPath(bin.filePath(rel)));
+        break;
+      }
+    w->show();
+  })->setShortcut(QKeySequence(Qt::CTRL | Qt::Key_I));
   tools->addAction(tr("&Level cloud (z up, floor at z = 0)"), this, &MainWindow::levelCurrent)
       ->setShortcut(QKeySequence(Qt::CTRL | Qt::Key_L));
 

@@ -209,8 +209,11 @@ TEST(Detect, EmptyRoomHasNoDetections) {
   applyViewpoint(c);
   const DetectionResult r = detectFurniture(c, lib);
   EXPECT_TRUE(r.detections.empty());
-  for (std::size_t k = 0; k < r.components.size(); ++k)
-    if (r.components[k].type == ComponentType::Vertical && r.components[k].box.size.z() > 2.0f) EXPECT_TRUE(r.wall[k]);
+  for (std::size_t k = 0; k < r.components.size(); ++k) {
+    if (r.components[k].type == ComponentType::Vertical && r.components[k].box.size.z() > 2.0f) {
+      EXPECT_TRUE(r.wall[k]);
+    }
+  }
 }
 
 TEST(Detect, ThresholdsRerunTheMatchingOnly) {
@@ -320,8 +323,12 @@ TEST(Evaluate, ReadsTheSimulatorsGroundTruth) {
   applyViewpoint(c);
   markExpected(t, c, EvaluationParams{});
   for (const auto& o : t.objects) {
-    if (o.kind != "furniture") EXPECT_FALSE(o.expected);
-    if (o.has_main_part && o.expected) EXPECT_GE(o.main_pixels, EvaluationParams{}.min_main_pixels);
+    if (o.kind != "furniture") {
+      EXPECT_FALSE(o.expected);
+    }
+    if (o.has_main_part && o.expected) {
+      EXPECT_GE(o.main_pixels, EvaluationParams{}.min_main_pixels);
+    }
   }
   std::ofstream(dir.path() / "bad.json") << R"({"format": "furnigraph-sim-scene", "objects": 3})";
   EXPECT_THROW(readSceneTruth((dir.path() / "bad.json").string()), InputError);

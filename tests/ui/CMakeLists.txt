@@ -24,3 +24,16 @@ add_test(NAME ui_workbench COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh $
 # Alone: it reports how long the GUI thread is held while 2.4 M points load and the pipeline runs.
 set_tests_properties(ui_workbench PROPERTIES LABELS ui TIMEOUT 600 RUN_SERIAL TRUE
                      ENVIRONMENT "QT_LOGGING_RULES=qt.qpa.*=false")
+
+add_executable(furnigraph_inspector_tests test_inspector.cpp)
+set_target_properties(furnigraph_inspector_tests PROPERTIES AUTOMOC ON)
+target_link_libraries(furnigraph_inspector_tests PRIVATE furnigraph_ui Qt5::Test)
+target_compile_definitions(furnigraph_inspector_tests PRIVATE
+  FG_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+  FG_BASELINE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/baselines"
+  FG_CLI_EXE="$<TARGET_FILE:furnigraph-cli>"
+  FG_GUI_EXE="$<TARGET_FILE:furnigraph>")
+add_dependencies(furnigraph_inspector_tests furnigraph-cli furnigraph)
+add_test(NAME ui_inspector COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh $<TARGET_FILE:furnigraph_inspector_tests>)
+set_tests_properties(ui_inspector PROPERTIES LABELS ui TIMEOUT 600
+                     ENVIRONMENT "QT_LOGGING_RULES=qt.qpa.*=false")

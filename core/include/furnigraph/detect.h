@@ -121,6 +121,13 @@ DetectionResult detectFurniture(const Cloud& scene, const ModelLibrary& library,
 void matchScene(const Cloud& scene, const ModelLibrary& library, const DetectionParams& params,
                 const ExtractionParams& extraction, DetectionResult& result);
 
+/// Everything one scene's detection computed, as JSON text: the components, Table 6.1 (every scene
+/// graph against every model's main node) and 6.2 (the candidates' subgraphs, node by node), the
+/// detections and the suppressed duplicates. `furnigraph-cli detect --json` writes one per scene;
+/// the inspector exports the same.
+std::string sceneReportJson(const std::string& file, const std::string& level_summary, const DetectionResult& result,
+                            const ModelLibrary& library);
+
 /// Compares a scene graph with one model (Table 6.1 entry and, if a candidate, every subgraph).
 ModelComparison compareWithModel(const std::vector<Component>& components, const SceneGraph& graph,
                                  const FurnitureGraph& model, const DetectionParams& params);

@@ -1,0 +1,581 @@
+#include "inspector.h"
+
+#include <chrono>
+#include <filesystem>
+
+#include <QApplication>
+#include <QDir>
+#include <QDockWidget>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QListWidget>
+#include <QMenuBar>
+#include <QMessageBox>
+#include <QSaveFile>
+#include <QSlider>
+#include <QSplitter>
+#include <QGraphicsScene>
+#include <QGraphicsSimpleTextItem>
+#include <QPainterPath>
+#include <set>
+#include <map>
+#include <QStatusBar>
+#include <QTableView>
+#include <QToolBar>
+#include <QVBoxLayout>
+#include <QtConcurrent/QtConcurrentRun>
+
+#include "furnigraph/error.h"
+#include "furnigraph/io.h"
+#include "item_models.h"
+#include "screenshot.h"
+
+namespace fg::ui {
+
+/// What a background detection hands back.
+struct InspectorWindow::Job {
+  QString path;
+  Cloud cloud;
+  LevelResult level;
+  DetectionResult result;
+  std::shared_ptr<const PreparedCloud> display;
+  bool has_truth = false;
+  SceneTruth truth;
+  QString error;
+  bool cancelled = false;
+  double ms = 0;
+};
+
+namespace {
+
+QTableView* table(QAbstractItemModel* m, QWidget* parent) {
+  auto* t = new QTableView(parent);
+  t->setModel(m);
+  t->setSelectionBehavior(QAbstractItemView::SelectRows);
+  t->setSelectionMode(QAbstractItemView::SingleSelection);
+  t->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  t->verticalHeader()->setDefaultSectionSize(22);
+  t->horizontalHeader()->setStretchLastSection(true);
+  t->setAlternatingRowColors(true);
+  return t;
+}
+
+QDockWidget* dock(QMainWindow* w, const QString& title, const QString& name, QWidget* content, Qt::DockWidgetArea area) {
+  auto* d = new QDockWidget(title, w);
+  d->setObjectName(name);
+  d->setWidget(content);
+  w->addDockWidget(area, d);
+  return d;
+}
+
+std::uint32_t rgb(const QColor& c) { return (std::uint32_t(c.red()) << 16) | (std::uint32_t(c.green()) << 8) | std::uint32_t(c.blue()); }
+
+/// The simulator's ground truth beside a scene: scene_000.pcd -> scene_000.json (docs/SIMULATOR.md).
+QString truthPathOf(const QString& scene) {
+  const QFileInfo f(scene);
+  return f.dir().filePath(f.completeBaseName() + QStringLiteral(".json"));
+}
+
+}  // namespace
+
+ComparisonGraphView::ComparisonGraphView(QWidget* parent) : QGraphicsView(parent) {
+  scene_ = new QGraphicsScene(this);
+  setScene(scene_);
+  setRenderHint(QPainter::Antialiasing);
+  setBackgroundBrush(QColor(250, 250, 247));
+  setMinimumSize(200, 160);
+}
+
+void ComparisonGraphView::resizeEvent(QResizeEvent* event) {
+  QGraphicsView::resizeEvent(event);
+  fitInView(scene_->sceneRect(), Qt::KeepAspectRatio);
+}
+
+void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, int subgraph) {
+  scene_->clear();
+  lines_ = 0;
+  if (!s.result || graph < 0 || model < 0 || std::size_t(graph) >= s.result->comparisons.size()) {
+    scene_->addSimpleText(tr("Select a detection or a cell of Table 6.1"))->setBrush(QColor(110, 110, 110));
+    scene_->setSceneRect(scene_->itemsBoundingRect());
+    return;
+  }
+  const ModelComparison& mc = s.result->comparisons[std::size_t(graph)][std::size_t(model)];
+  const FurnitureModelFile& m = s.library->models[std::size_t(model)];
+  const SceneGraph& sg = s.result->graphs[std::size_t(graph)];
+  const int k = subgraph >= 0 ? subgraph : mc.best >= 0 ? mc.best : (mc.subgraphs.empty() ? -1 : 0);
+  auto shape = [&](ComponentType t, const QPointF& at, const QString& text, bool dim) {
+    QPainterPath path;
+    if (t == ComponentType::Horizontal) path.addRoundedRect(-30, -10, 60, 20, 4, 4);
+    else if (t == ComponentType::Vertical) path.addRoundedRect(-11, -22, 22, 44, 4, 4);
+    else path.addEllipse(-13, -13, 26, 26);
+    auto* item = scene_->addPath(path, QPen(Qt::black, 1.2), dim ? QColor(215, 215, 215) : typeColor(t));
+    item->setPos(at);
+    item->setZValue(2);
+    auto* label = scene_->addSimpleText(text);
+    const QRectF b = label->boundingRect();
+    label->setPos(at + QPointF(-b.width() / 2, path.boundingRect().bottom() + 1));
+    label->setZValue(3);
+  };
+  const double row = 70, right = 230;
+  auto* title_m = scene_->addSimpleText(tr("model %1\n%2").arg(QString::fromStdString(m.name),
+                                                              k >= 0 ? QString::fromStdString(mc.subgraphs[std::size_t(k)].name) : tr("not a candidate")));
+  title_m->setPos(-title_m->boundingRect().width() / 2, -70);
+  auto* title_s = scene_->addSimpleText(tr("scene graph\nof H%1").arg(sg.main));
+  title_s->setPos(right - title_s->boundingRect().width() / 2, -70);
+  // The scene graph's components: the main H first, then the adjacent ones.
+  std::vector<int> comps{sg.main};
+  for (int c : sg.components)
+    if (c != sg.main) comps.push_back(c);
+  std::map<int, QPointF> at_scene;
+  std::set<int> matched;
+  if (k >= 0)
+    for (const NodeMatch& nm : mc.subgraphs[std::size_t(k)].nodes)
+      if (nm.component >= 0) matched.insert(nm.component);
+  for (std::size_t i = 0; i < comps.size(); ++i) {
+    const Component& c = s.result->components[std::size_t(comps[i])];
+    const char t = c.type == ComponentType::Horizontal ? 'H' : c.type == ComponentType::Vertical ? 'V' : 'L';
+    const QPointF p(right, row * double(i));
+    at_scene[comps[i]] = p;
+    shape(c.type, p, QStringLiteral("%1%2 · %3 m · %4 m²").arg(QLatin1Char(t)).arg(comps[i]).arg(c.height, 0, 'f', 2).arg(c.area, 0, 'f', 2),
+          k >= 0 && !matched.count(comps[i]));
+  }
+  if (k >= 0) {
+    const SubgraphScore& sc = mc.subgraphs[std::size_t(k)];
+    for (std::size_t i = 0; i < sc.nodes.size(); ++i) {
+      const NodeMatch& nm = sc.nodes[i];
+      const fg::Node* n = m.graph.node(nm.node);
+      if (!n) continue;
+      const QPointF p(0, row * double(i));
+      shape(n->type, p, QStringLiteral("%1 %2 · w %3 %").arg(nm.node).arg(QString::fromStdString(n->label)).arg(100.0 * double(nm.weight), 0, 'f', 0),
+            nm.component < 0);
+      if (nm.component < 0 || !at_scene.count(nm.component)) continue;
+      const QPointF q = at_scene[nm.component];
+      auto* line = scene_->addLine(QLineF(p + QPointF(32, 0), q - QPointF(32, 0)), QPen(QColor(40, 110, 220), 1.8));
+      line->setZValue(1);
+      auto* sim = scene_->addSimpleText(QString::number(double(nm.similarity.s), 'f', 2));
+      sim->setBrush(QColor(40, 110, 220));
+      sim->setPos(0.5 * (p + q) + QPointF(-10, -18));
+      ++lines_;
+    }
+    auto* score = scene_->addSimpleText(sc.rejection.empty() ? tr("graph similarity s_F = %1").arg(double(sc.score), 0, 'f', 3)
+                                                               : tr("ruled out: %1").arg(QString::fromStdString(sc.rejection)));
+    score->setBrush(sc.rejection.empty() ? QColor(30, 120, 30) : QColor(190, 30, 30));
+    score->setPos(right / 2 - score->boundingRect().width() / 2, row * double(std::max(sc.nodes.size(), comps.size())) - 10);
+  }
+  scene_->setSceneRect(scene_->itemsBoundingRect().adjusted(-20, -20, 20, 20));
+  fitInView(scene_->sceneRect(), Qt::KeepAspectRatio);
+}
+
+InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
+  setWindowTitle(tr("FurniGraph — detection inspector"));
+  view_ = new CloudView(this);
+  view_->setMinimumSize(480, 360);
+  setCentralWidget(view_);
+  status_ = new QLabel(this);
+  statusBar()->addPermanentWidget(status_, 1);
+
+  detections_model_ = new DetectionsModel(this);
+  similarity_model_ = new SimilarityModel(this);
+  comparison_model_ = new ComparisonModel(this);
+  detections_view_ = table(detections_model_, this);
+  similarity_view_ = table(similarity_model_, this);
+  similarity_view_->setSelectionBehavior(QAbstractItemView::SelectItems);
+  comparison_view_ = table(comparison_model_, this);
+
+  // Thresholds (re-run the matching only) and the running precision / recall.
+  auto* controls = new QWidget(this);
+  auto* cl = new QVBoxLayout(controls);
+  auto slider = [&](const QString& name, float value, QSlider*& s, QLabel*& l) {
+    auto* row = new QHBoxLayout;
+    row->addWidget(new QLabel(name));
+    s = new QSlider(Qt::Horizontal);
+    s->setRange(0, 100);
+    s->setValue(int(std::lround(100 * double(value))));
+    l = new QLabel;
+    l->setMinimumWidth(40);
+    row->addWidget(s, 1);
+    row->addWidget(l);
+    cl->addLayout(row);
+  };
+  slider(tr("Candidate threshold (Table 6.1)"), params_.candidate_threshold, candidate_, candidate_label_);
+  slider(tr("Detection threshold (eq. 5.11)"), params_.detection_threshold, detection_, detection_label_);
+  tally_label_ = new QLabel(tr("No ground truth yet"));
+  tally_label_->setWordWrap(true);
+  cl->addWidget(tally_label_);
+  cl->addWidget(new QLabel(tr("Model library problems:")));
+  problems_ = new QListWidget;
+  problems_->setMaximumHeight(90);
+  cl->addWidget(problems_);
+  cl->addStretch(1);
+  auto update_labels = [this] {
+    candidate_label_->setText(QString::number(candidate_->value() / 100.0, 'f', 2));
+    detection_label_->setText(QString::number(detection_->value() / 100.0, 'f', 2));
+  };
+  update_labels();
+  for (QSlider* s : {candidate_, detection_})
+    connect(s, &QSlider::valueChanged, this, [this, update_labels] {
+      update_labels();
+      setThresholds(float(candidate_->value()) / 100.0f, float(detection_->value()) / 100.0f);
+    });
+
+  QDockWidget* dets = dock(this, tr("Detections"), QStringLiteral("detections_dock"), detections_view_, Qt::LeftDockWidgetArea);
+  QDockWidget* ctl = dock(this, tr("Thresholds and ground truth"), QStringLiteral("controls_dock"), controls, Qt::LeftDockWidgetArea);
+  splitDockWidget(dets, ctl, Qt::Vertical);
+  QDockWidget* sim = dock(this, tr("Main-node similarity (Table 6.1)"), QStringLiteral("similarity_dock"), similarity_view_,
+                          Qt::BottomDockWidgetArea);
+  comparison_graph_ = new ComparisonGraphView(this);
+  auto* cmp_split = new QSplitter(Qt::Vertical, this);
+  cmp_split->addWidget(comparison_view_);
+  cmp_split->addWidget(comparison_graph_);
+  cmp_split->setSizes({300, 400});
+  comparison_view_->horizontalHeader()->setMaximumSectionSize(170);
+  QDockWidget* cmp = dock(this, tr("Graph comparison (Table 6.2, Fig. 6.3)"), QStringLiteral("comparison_dock"), cmp_split,
+                          Qt::RightDockWidgetArea);
+  resizeDocks({dets, cmp}, {430, 430}, Qt::Horizontal);
+  resizeDocks({sim}, {190}, Qt::Vertical);
+
+  // Selecting a detection shows its comparison; a Table 6.1 cell shows that comparison.
+  connect(detections_view_->selectionModel(), &QItemSelectionModel::currentRowChanged, this,
+          [this](const QModelIndex& i) { selectDetection(i.row()); });
+  connect(similarity_view_->selectionModel(), &QItemSelectionModel::currentChanged, this, [this](const QModelIndex& i) {
+    comparison_model_->select(i.row(), i.column());
+    comparison_view_->resizeColumnsToContents();
+    comparison_graph_->show({&result_, &library_, nullptr, nullptr}, i.row(), i.column());
+  });
+
+  QMenu* file = menuBar()->addMenu(tr("&File"));
+  file->addAction(tr("Open &scene..."), this, [this] {
+    const QString p = QFileDialog::getOpenFileName(this, tr("Open scene"), QString(), tr("Point clouds (*.pcd *.ply *.png)"));
+    if (!p.isEmpty()) openScene(p);
+  })->setShortcut(QKeySequence::Open);
+  file->addAction(tr("Open scene &folder..."), this, [this] {
+    const QString d = QFileDialog::getExistingDirectory(this, tr("Open a folder of scenes"));
+    if (!d.isEmpty()) openFolder(d);
+  });
+  file->addAction(tr("Choose &model library..."), this, [this] {
+    const QString d = QFileDialog::getExistingDirectory(this, tr("Model library (a folder of *.fgm.json)"), models_dir_);
+    if (!d.isEmpty()) setModels(d);
+  });
+  file->addSeparator();
+  file->addAction(tr("Export &report (JSON)..."), this, [this] {
+    const QString p = QFileDialog::getSaveFileName(this, tr("Export report"), QStringLiteral("detections.json"), tr("JSON (*.json)"));
+    if (!p.isEmpty()) exportReport(p, true);  // the dialog asked before replacing
+  });
+  file->addAction(tr("Save s&creenshot..."), this, [this] {
+    const QString p = QFileDialog::getSaveFileName(this, tr("Save screenshot"), QStringLiteral("inspector.png"), tr("PNG (*.png)"));
+    if (p.isEmpty()) return;
+    try {
+      saveImage(grab().toImage(), p, true);
+    } catch (const std::exception& e) {
+      showError(QString::fromStdString(e.what()));
+    }
+  });
+  file->addSeparator();
+  file->addAction(tr("&Close"), this, &QWidget::close)->setShortcut(QKeySequence::Close);
+  QToolBar* bar = addToolBar(tr("Scenes"));
+  bar->setObjectName(QStringLiteral("scenes_toolbar"));
+  bar->addAction(tr("◀ Previous"), this, &InspectorWindow::previous)->setShortcut(QKeySequence(Qt::Key_PageUp));
+  bar->addAction(tr("Next ▶"), this, &InspectorWindow::next)->setShortcut(QKeySequence(Qt::Key_PageDown));
+  bar->addAction(tr("Cancel"), this, &InspectorWindow::cancel)->setShortcut(QKeySequence(Qt::Key_Escape));
+
+  connect(&watcher_, &QFutureWatcher<std::shared_ptr<Job>>::finished, this, &InspectorWindow::onJobDone);
+  status_->setText(tr("Choose a model library and open a scene"));
+  resize(1500, 950);
+}
+
+InspectorWindow::~InspectorWindow() {
+  cancel();
+  watcher_.waitForFinished();
+}
+
+void InspectorWindow::showError(const QString& m) {
+  statusBar()->showMessage(m, 10000);
+  if (interactive_) QMessageBox::critical(this, tr("FurniGraph inspector"), m);
+}
+
+QString InspectorWindow::setModels(const QString& dir) {
+  if (busy()) {
+    const QString m = tr("%1: still detecting; cancel it first (Esc)").arg(dir);
+    showError(m);
+    return m;
+  }
+  try {
+    ModelLibrary lib = loadModelLibrary(dir.toStdString());
+    library_ = std::move(lib);
+  } catch (const std::exception& e) {
+    const QString m = QString::fromStdString(e.what());
+    showError(m);
+    return m;
+  }
+  models_dir_ = dir;
+  problems_->clear();
+  for (const auto& p : library_.problems) problems_->addItem(QString::fromStdString(p.message));
+  if (library_.problems.empty()) problems_->addItem(tr("none: %1 models loaded").arg(library_.models.size()));
+  tally_ = EvaluationTally{};
+  tallied_.clear();
+  // A new library: the scene shown is matched again (its extraction stays).
+  if (!result_.extraction.components.empty() || !scene_.isEmpty()) setThresholds(params_.candidate_threshold, params_.detection_threshold);
+  return {};
+}
+
+void InspectorWindow::openScene(const QString& path) {
+  if (busy()) {
+    showError(tr("Still working on %1; cancel it first (Esc).").arg(QFileInfo(scene_).fileName()));
+    return;
+  }
+  if (library_.models.empty()) {
+    const QString m = tr("%1: choose a model library first (File > Choose model library)").arg(path);
+    showError(m);
+    emit failed(m);
+    return;
+  }
+  flag_ = std::make_shared<CancelFlag>();
+  auto flag = flag_;
+  const ModelLibrary* lib = &library_;  // not changed while a job runs (setModels is refused then)
+  const DetectionParams params = params_;
+  const ExtractionParams extraction = extraction_;
+  status_->setText(tr("Detecting in %1…").arg(QFileInfo(path).fileName()));
+  QApplication::setOverrideCursor(Qt::BusyCursor);
+  watcher_.setFuture(QtConcurrent::run([=] {
+    auto job = std::make_shared<Job>();
+    job->path = path;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      job->cloud = loadCloud(path.toStdString());
+      // As `furnigraph-cli detect` does: level (VIEWPOINT, floor at z = 0), then detect.
+      job->level = levelCloud(job->cloud, LevelParams{}, path.toStdString(), flag.get());
+      job->result = detectFurniture(job->cloud, *lib, params, extraction, flag.get());
+      job->display = CloudView::prepare(job->cloud);
+      const QString tp = truthPathOf(path);
+      if (QFileInfo::exists(tp)) {
+        job->truth = readSceneTruth(tp.toStdString());
+        markExpected(job->truth, job->cloud, EvaluationParams{});
+        job->has_truth = true;
+      }
+    } catch (const CancelledError&) {
+      job->cancelled = true;
+    } catch (const std::exception& e) {
+      job->error = QString::fromStdString(e.what());
+    }
+    job->ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return job;
+  }));
+}
+
+void InspectorWindow::cancel() {
+  if (flag_) flag_->cancel();
+}
+
+void InspectorWindow::onJobDone() {
+  QApplication::restoreOverrideCursor();
+  std::shared_ptr<Job> job = watcher_.result();
+  flag_.reset();
+  if (job->cancelled) {
+    status_->setText(statusText() + tr("  ·  cancelled"));
+    return;
+  }
+  if (!job->error.isEmpty()) {
+    status_->setText(statusText());
+    showError(job->error);
+    emit failed(job->error);
+    return;
+  }
+  cloud_ = std::move(job->cloud);
+  level_ = job->level;
+  result_ = std::move(job->result);
+  scene_ = job->path;
+  has_truth_ = job->has_truth;
+  truth_ = std::move(job->truth);
+  scene_ms_ = job->ms;
+  view_->setPrepared(job->display);
+  judge();
+  showResult();
+  view_->setCameraPreset(CloudView::Preset::Perspective, 1.3);
+  setWindowTitle(tr("FurniGraph — detection inspector — %1").arg(QFileInfo(scene_).fileName()));
+  emit sceneDone(scene_);
+}
+
+QString InspectorWindow::openFolder(const QString& dir) {
+  QDir d(dir);
+  if (!d.exists()) {
+    const QString m = tr("%1: is not a folder").arg(dir);
+    showError(m);
+    return m;
+  }
+  QStringList list;
+  for (const QFileInfo& f : d.entryInfoList({QStringLiteral("*.pcd"), QStringLiteral("*.ply")}, QDir::Files, QDir::Name))
+    list << f.absoluteFilePath();
+  if (list.isEmpty()) {
+    const QString m = tr("%1: holds no scenes (*.pcd, *.ply)").arg(dir);
+    showError(m);
+    return m;
+  }
+  scenes_ = list;
+  index_ = 0;
+  tally_ = EvaluationTally{};
+  tallied_.clear();
+  openScene(scenes_.first());
+  return {};
+}
+
+void InspectorWindow::next() {
+  if (scenes_.isEmpty() || busy() || index_ + 1 >= scenes_.size()) return;
+  openScene(scenes_[++index_]);
+}
+
+void InspectorWindow::previous() {
+  if (scenes_.isEmpty() || busy() || index_ <= 0) return;
+  openScene(scenes_[--index_]);
+}
+
+void InspectorWindow::setThresholds(float candidate, float detection) {
+  params_.candidate_threshold = candidate;
+  params_.detection_threshold = detection;
+  {
+    const QSignalBlocker a(candidate_), b(detection_);
+    candidate_->setValue(int(std::lround(100 * double(candidate))));
+    detection_->setValue(int(std::lround(100 * double(detection))));
+    candidate_label_->setText(QString::number(double(candidate), 'f', 2));
+    detection_label_->setText(QString::number(double(detection), 'f', 2));
+  }
+  if (scene_.isEmpty() || busy() || library_.models.empty()) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  matchScene(cloud_, library_, params_, extraction_, result_);  // the extraction is kept
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  judge();
+  showResult();
+  statusBar()->showMessage(tr("Matched again in %1 ms (the extraction is kept)").arg(ms, 0, 'f', 1), 5000);
+}
+
+void InspectorWindow::judge() {
+  judgement_ = SceneJudgement{};
+  if (!has_truth_) return;
+  std::vector<std::string> classes;
+  for (const auto& m : library_.models)
+    if (std::find(classes.begin(), classes.end(), m.cls) == classes.end()) classes.push_back(m.cls);
+  judgement_ = judgeDetections(result_.detections, truth_, classes, EvaluationParams{});
+  // The running tally counts each scene once, with the thresholds it was first judged at.
+  if (!tallied_.contains(scene_)) {
+    for (const auto& c : classes) tally_.per_class[c];
+    tally_.add(judgement_, result_.detections, truth_);
+    tallied_ << scene_;
+  }
+}
+
+void InspectorWindow::showResult() {
+  const InspectedScene s{&result_, &library_, has_truth_ ? &judgement_ : nullptr, has_truth_ ? &truth_ : nullptr};
+  detections_model_->setScene(s);
+  similarity_model_->setScene(s);
+  comparison_model_->setScene(s);
+  comparison_model_->select(-1, -1);
+  comparison_graph_->show(s, -1, -1);
+  // The best detection's comparison is shown first (Table 6.2 for it).
+  if (!result_.detections.empty()) detections_view_->selectRow(0);
+  detections_view_->resizeColumnsToContents();
+  similarity_view_->resizeColumnsToContents();
+
+  // The scene's components by type; H components no detection uses are drawn pale ("not detected").
+  std::vector<char> used(result_.components.size(), 0);
+  for (const Detection& d : result_.detections)
+    for (int c : d.components)
+      if (c >= 0 && std::size_t(c) < used.size()) used[std::size_t(c)] = 1;
+  std::vector<std::uint32_t> colors(cloud_.size(), 0x5a5d63u);
+  for (std::size_t c = 0; c < result_.components.size(); ++c) {
+    const Component& k = result_.components[c];
+    QColor col = result_.wall[c] ? QColor(120, 140, 125) : typeColor(k.type);
+    if (k.type == ComponentType::Horizontal && !used[c] && !result_.wall[c]) col = QColor(250, 240, 200);
+    for (int i : k.indices)
+      if (i >= 0 && std::size_t(i) < colors.size()) colors[std::size_t(i)] = rgb(col);
+  }
+  view_->setCustomColors(colors);
+  // Detections as boxes with their class, model and score; true boxes (white) when there is ground truth.
+  std::vector<BoxOverlay> boxes;
+  std::vector<TextLabel> labels;
+  for (std::size_t k = 0; k < result_.detections.size(); ++k) {
+    const Detection& d = result_.detections[k];
+    QColor c(80, 170, 255);
+    if (has_truth_ && k < judgement_.detections.size())
+      c = judgement_.detections[k].verdict == fg::Verdict::TruePositive ? QColor(60, 220, 90)
+        : judgement_.detections[k].verdict == fg::Verdict::FalsePositive ? QColor(255, 70, 60) : QColor(200, 200, 80);
+    boxes.push_back({d.box, c, 2.5f});
+    labels.push_back({d.box.center + Eigen::Vector3f(0, 0, 0.5f * d.box.size.z() + 0.12f),
+                      QStringLiteral("%1 · %2 · %3").arg(QString::fromStdString(d.cls), QString::fromStdString(d.model_name))
+                          .arg(double(d.score), 0, 'f', 2),
+                      c});
+  }
+  if (has_truth_)
+    for (const TruthObject& o : truth_.objects)
+      if (o.kind == "furniture" && o.expected) boxes.push_back({o.box, QColor(235, 235, 235), 1.0f});
+  view_->setOverlays(boxes);
+  view_->setLabels(labels);
+  view_->refresh();
+
+  if (has_truth_) {
+    std::size_t tp = 0, fp = 0;
+    for (const auto& j : judgement_.detections) tp += j.verdict == fg::Verdict::TruePositive, fp += j.verdict == fg::Verdict::FalsePositive;
+    const ClassCounts& o = tally_.overall;
+    tally_label_->setText(tr("This scene: %1 true, %2 false, %3 missed.\nOver %4 scenes: precision %5, recall %6, F1 %7")
+                              .arg(tp)
+                              .arg(fp)
+                              .arg(judgement_.missed.size())
+                              .arg(tallied_.size())
+                              .arg(o.precision(), 0, 'f', 3)
+                              .arg(o.recall(), 0, 'f', 3)
+                              .arg(o.f1(), 0, 'f', 3));
+  } else {
+    tally_label_->setText(tr("No ground truth beside this scene (the simulator writes scene_NNN.json)."));
+  }
+  status_->setText(statusText());
+}
+
+void InspectorWindow::selectDetection(int k) {
+  if (k < 0 || std::size_t(k) >= result_.detections.size()) return;
+  const Detection& d = result_.detections[std::size_t(k)];
+  similarity_view_->setCurrentIndex(similarity_model_->index(d.graph, d.model));  // shows its comparison
+  comparison_model_->select(d.graph, d.model);
+  comparison_view_->resizeColumnsToContents();
+  comparison_graph_->show({&result_, &library_, nullptr, nullptr}, d.graph, d.model);
+}
+
+QString InspectorWindow::statusText() const {
+  if (scene_.isEmpty()) return tr("No scene");
+  QString s = tr("%1  ·  %2 components, %3 scene graphs, %4 detections  ·  %5 ms (extract %6, graphs %7, match %8)")
+                  .arg(QFileInfo(scene_).fileName())
+                  .arg(result_.components.size())
+                  .arg(result_.graphs.size())
+                  .arg(result_.detections.size())
+                  .arg(scene_ms_, 0, 'f', 0)
+                  .arg(result_.timings.extract_ms, 0, 'f', 1)
+                  .arg(result_.timings.graphs_ms, 0, 'f', 1)
+                  .arg(result_.timings.match_ms, 0, 'f', 1);
+  if (!scenes_.isEmpty()) s += tr("  ·  scene %1 of %2").arg(index_ + 1).arg(scenes_.size());
+  s += QStringLiteral("  ·  ") + QString::fromStdString(level_.summary);
+  return s;
+}
+
+QString InspectorWindow::reportJson() const {
+  if (scene_.isEmpty()) return {};
+  return QString::fromStdString(sceneReportJson(scene_.toStdString(), level_.summary, result_, library_));
+}
+
+QString InspectorWindow::exportReport(const QString& path, bool overwrite) {
+  try {
+    if (scene_.isEmpty()) throw InputError(path.toStdString(), "no scene to report on yet");
+    if (!overwrite && QFileInfo::exists(path)) throw InputError(path.toStdString(), "already exists (use --force to replace it)");
+    QSaveFile f(path);
+    if (!f.open(QIODevice::WriteOnly)) throw InputError(path.toStdString(), "cannot be written: " + f.errorString().toStdString());
+    f.write(reportJson().toUtf8());
+    if (!f.commit()) throw InputError(path.toStdString(), "cannot be written: " + f.errorString().toStdString());
+  } catch (const std::exception& e) {
+    const QString m = QString::fromStdString(e.what());
+    showError(m);
+    return m;
+  }
+  statusBar()->showMessage(tr("Wrote %1").arg(path), 5000);
+  return {};
+}
+
+}  // namespace fg::ui
