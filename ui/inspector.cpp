@@ -289,6 +289,12 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
 InspectorWindow::~InspectorWindow() {
   cancel();
   watcher_.waitForFinished();
+  // The item models point into result_ and library_, which die before the child widgets: the
+  // widgets are hidden (and ask the models for headers) only after this class's members are gone.
+  detections_model_->setScene({});
+  similarity_model_->setScene({});
+  comparison_model_->setScene({});
+  comparison_graph_->show({}, -1, -1);
 }
 
 void InspectorWindow::showError(const QString& m) {
