@@ -16,6 +16,12 @@
 #include <QMessageBox>
 #include <QSaveFile>
 #include <QSlider>
+#include <QDialog>
+#include <QDialogButtonBox>
+#include <QDoubleSpinBox>
+#include <QFormLayout>
+#include <QProgressBar>
+#include <QTimer>
 #include <QSplitter>
 #include <QGraphicsScene>
 #include <QGraphicsSimpleTextItem>
@@ -176,6 +182,18 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
   setCentralWidget(view_);
   status_ = new QLabel(this);
   statusBar()->addPermanentWidget(status_, 1);
+  progress_ = new QProgressBar(this);
+  progress_->setRange(0, 1000);
+  progress_->setMaximumWidth(260);
+  progress_->setVisible(false);
+  statusBar()->addPermanentWidget(progress_);
+  poll_ = new QTimer(this);
+  poll_->setInterval(50);
+  connect(poll_, &QTimer::timeout, this, [this] {
+    if (!flag_) return;
+    progress_->setValue(int(1000 * flag_->fraction()));
+    progress_->setFormat(flag_->stage() + QStringLiteral(" %p%"));
+  });
 
   detections_model_ = new DetectionsModel(this);
   similarity_model_ = new SimilarityModel(this);
@@ -258,6 +276,31 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
   file->addAction(tr("Choose &model library..."), this, [this] {
     const QString d = QFileDialog::getExistingDirectory(this, tr("Model library (a folder of *.fgm.json)"), models_dir_);
     if (!d.isEmpty()) setModels(d);
+  });
+  file->addAction(tr("Depth image &intrinsics..."), this, [this] {
+    QDialog d(this);
+    d.setWindowTitle(tr("Depth image intrinsics"));
+    auto* form = new QFormLayout(&d);
+    auto field = [&](const QString& name, double v, double lo, double hi, int dec) {
+      auto* b = new QDoubleSpinBox(&d);
+      b->setRange(lo, hi);
+      b->setDecimals(dec);
+      b->setValue(v);
+      form->addRow(name, b);
+      return b;
+    };
+    QDoubleSpinBox* fx = field(tr("fx [px]"), intrinsics_.fx, 1, 10000, 2);
+    QDoubleSpinBox* fy = field(tr("fy [px]"), intrinsics_.fy, 1, 10000, 2);
+    QDoubleSpinBox* cx = field(tr("cx [px]"), intrinsics_.cx, 0, 10000, 2);
+    QDoubleSpinBox* cy = field(tr("cy [px]"), intrinsics_.cy, 0, 10000, 2);
+    QDoubleSpinBox* scale = field(tr("depth units per metre"), intrinsics_.depth_scale, 1, 100000, 1);
+    QDoubleSpinBox* far = field(tr("max depth [m]"), intrinsics_.max_depth, 0.1, 100, 2);
+    auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, &d);
+    form->addRow(buttons);
+    connect(buttons, &QDialogButtonBox::accepted, &d, &QDialog::accept);
+    connect(buttons, &QDialogButtonBox::rejected, &d, &QDialog::reject);
+    if (d.exec() != QDialog::Accepted) return;
+    intrinsics_ = {fx->value(), fy->value(), cx->value(), cy->value(), scale->value(), far->value()};
   });
   file->addSeparator();
   file->addAction(tr("Export &report (JSON)..."), this, [this] {
@@ -343,6 +386,10 @@ void InspectorWindow::openScene(const QString& path) {
   const ModelLibrary* lib = &library_;  // not changed while a job runs (setModels is refused then)
   const DetectionParams params = params_;
   const ExtractionParams extraction = extraction_;
+  const DepthIntrinsics intrinsics = intrinsics_;
+  progress_->setValue(0);
+  progress_->setVisible(true);
+  poll_->start();
   status_->setText(tr("Detecting in %1…").arg(QFileInfo(path).fileName()));
   QApplication::setOverrideCursor(Qt::BusyCursor);
   watcher_.setFuture(QtConcurrent::run([=] {
@@ -350,7 +397,7 @@ void InspectorWindow::openScene(const QString& path) {
     job->path = path;
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      job->cloud = loadCloud(path.toStdString());
+      job->cloud = loadCloud(path.toStdString(), LoadOptions{}, intrinsics);
       // As `furnigraph-cli detect` does: level (VIEWPOINT, floor at z = 0), then detect.
       job->level = levelCloud(job->cloud, LevelParams{}, path.toStdString(), flag.get());
       job->result = detectFurniture(job->cloud, *lib, params, extraction, flag.get());
@@ -377,6 +424,8 @@ void InspectorWindow::cancel() {
 
 void InspectorWindow::onJobDone() {
   QApplication::restoreOverrideCursor();
+  poll_->stop();
+  progress_->setVisible(false);
   std::shared_ptr<Job> job = watcher_.result();
   flag_.reset();
   if (job->cancelled) {
@@ -512,9 +561,17 @@ void InspectorWindow::showResult() {
                           .arg(double(d.score), 0, 'f', 2),
                       c});
   }
+  // The true boxes: white, orange for the pieces no detection found (misses).
   if (has_truth_)
-    for (const TruthObject& o : truth_.objects)
-      if (o.kind == "furniture" && o.expected) boxes.push_back({o.box, QColor(235, 235, 235), 1.0f});
+    for (std::size_t t = 0; t < truth_.objects.size(); ++t) {
+      const TruthObject& o = truth_.objects[t];
+      if (o.kind != "furniture" || !o.expected) continue;
+      const bool missed = std::find(judgement_.missed.begin(), judgement_.missed.end(), int(t)) != judgement_.missed.end();
+      boxes.push_back({o.box, missed ? QColor(255, 160, 40) : QColor(235, 235, 235), missed ? 2.0f : 1.0f});
+      if (missed)
+        labels.push_back({o.box.center + Eigen::Vector3f(0, 0, 0.5f * o.box.size.z() + 0.12f),
+                          tr("missed: %1").arg(QString::fromStdString(o.cls)), QColor(255, 160, 40)});
+    }
   view_->setOverlays(boxes);
   view_->setLabels(labels);
   view_->refresh();

@@ -14,11 +14,14 @@
 #include "cloud_view.h"
 #include "furnigraph/detect.h"
 #include "furnigraph/evaluate.h"
+#include "furnigraph/io.h"
 #include "furnigraph/level.h"
 #include "inspector_models.h"
 #include "session.h"
 
 class QLabel;
+class QProgressBar;
+class QTimer;
 class QListWidget;
 class QSlider;
 class QTableView;
@@ -62,6 +65,9 @@ class InspectorWindow : public QMainWindow {
   /// Re-runs only the matching (not the extraction) with these thresholds.
   void setThresholds(float candidate, float detection);
   void setInteractive(bool on) { interactive_ = on; }
+  /// Intrinsics for depth images (PNG); File > Depth image intrinsics edits them.
+  void setIntrinsics(const DepthIntrinsics& k) { intrinsics_ = k; }
+  const DepthIntrinsics& intrinsics() const { return intrinsics_; }
   void cancel();
 
   /// The report of the scene shown (core's sceneReportJson, as `furnigraph-cli detect --json`
@@ -101,6 +107,8 @@ class InspectorWindow : public QMainWindow {
   CloudView* view_;
   QLabel* status_;
   QLabel* tally_label_;
+  QProgressBar* progress_;
+  QTimer* poll_;
   QSlider* candidate_;
   QSlider* detection_;
   QLabel* candidate_label_;
@@ -118,6 +126,7 @@ class InspectorWindow : public QMainWindow {
   QString models_dir_;
   DetectionParams params_;
   ExtractionParams extraction_;
+  DepthIntrinsics intrinsics_;
   Cloud cloud_;  ///< the levelled scene
   LevelResult level_;
   DetectionResult result_;

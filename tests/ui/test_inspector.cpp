@@ -119,7 +119,7 @@ class InspectorTest : public QObject {
         QVERIFY(!dm->index(d, DetectionsModel::Judged).data().toString().isEmpty());  // the scene has ground truth
       }
       QVERIFY(w.hasTruth());
-      QCOMPARE(w.view()->labelCount(), std::size_t(dets.size()));
+      QCOMPARE(w.view()->labelCount(), std::size_t(dets.size()) + w.judgement().missed.size());  // detections and misses
     }
     // Scene 1 has detections: the selected one's Table 6.2, its best subgraph scoring its score.
     const QJsonArray dets = cli[1].toObject().value(QStringLiteral("detections")).toArray();
