@@ -14,6 +14,7 @@ add_library(furnigraph_ui STATIC
   pipeline_panel.cpp pipeline_panel.h
   plots.cpp plots.h
   session.cpp session.h
+  widgets.h
   screenshot.cpp screenshot.h)
 set_target_properties(furnigraph_ui PROPERTIES AUTOMOC ON)
 target_include_directories(furnigraph_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -3,11 +3,11 @@
 #include <QLocale>
 
 #include "item_models.h"
+#include "widgets.h"
 
 namespace fg::ui {
 namespace {
 
-std::uint32_t rgb(const QColor& c) { return (std::uint32_t(c.red()) << 16) | (std::uint32_t(c.green()) << 8) | std::uint32_t(c.blue()); }
 QColor lighter(const QColor& c) { return c.lighter(150); }
 constexpr std::uint32_t kGrey = 0x6c6f75u, kDim = 0x3d4046u;
 
@@ -76,7 +76,7 @@ Display buildDisplay(const AuthorSession& s, const ViewsModel* views, DisplayMod
       for (int k = 0; k < s.viewCount(); ++k)
         if (visible(k)) {
           const Cloud& c = s.rawViews()[std::size_t(k)];
-          append(d, c, c.viewpoint.matrix(), rgb(ViewsModel::paletteColor(k)), nullptr, 0);
+          append(d, c, c.viewpoint.matrix(), packRgb(ViewsModel::paletteColor(k)), nullptr, 0);
         }
       break;
     case DisplayMode::ViewsRegistered:
@@ -87,7 +87,7 @@ Display buildDisplay(const AuthorSession& s, const ViewsModel* views, DisplayMod
         const Eigen::Isometry3f t = std::size_t(k) < r.registration.views.size() ? r.registration.views[std::size_t(k)].correction
                                                                                  : Eigen::Isometry3f::Identity();
         const std::vector<int>* obj = seg && std::size_t(k) < r.views.size() ? &r.views[std::size_t(k)].segment.object : nullptr;
-        append(d, s.levelledViews()[std::size_t(k)], t, rgb(ViewsModel::paletteColor(k)), obj, seg ? kGrey : 0);
+        append(d, s.levelledViews()[std::size_t(k)], t, packRgb(ViewsModel::paletteColor(k)), obj, seg ? kGrey : 0);
       }
       break;
     case DisplayMode::Merged:
@@ -107,7 +107,7 @@ Display buildDisplay(const AuthorSession& s, const ViewsModel* views, DisplayMod
           if (sel) c = lighter(c);
           if (n.indices)
             for (int i : *n.indices)
-              if (i >= 0 && std::size_t(i) < d.cloud.size()) d.colors[std::size_t(i)] = rgb(c), d.node_of_point[std::size_t(i)] = n.id;
+              if (i >= 0 && std::size_t(i) < d.cloud.size()) d.colors[std::size_t(i)] = packRgb(c), d.node_of_point[std::size_t(i)] = n.id;
           if (sel || selected.isEmpty())
             d.boxes.push_back({n.box, sel ? QColor(Qt::white) : typeColor(n.type).darker(120), sel ? 2.5f : 1.0f});
         }
@@ -122,7 +122,7 @@ Display buildDisplay(const AuthorSession& s, const ViewsModel* views, DisplayMod
         for (const Component& c : r.extraction.components) {
           const QColor col = each ? componentColor(c.id) : typeColor(c.type);
           for (int i : c.indices)
-            if (i >= 0 && std::size_t(i) < d.cloud.size()) d.colors[std::size_t(i)] = rgb(col);
+            if (i >= 0 && std::size_t(i) < d.cloud.size()) d.colors[std::size_t(i)] = packRgb(col);
           d.boxes.push_back({c.box, typeColor(c.type).darker(120), 1.0f});
         }
       }

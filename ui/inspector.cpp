@@ -38,6 +38,7 @@
 #include "furnigraph/io.h"
 #include "item_models.h"
 #include "screenshot.h"
+#include "widgets.h"
 
 namespace fg::ui {
 
@@ -58,26 +59,11 @@ struct InspectorWindow::Job {
 namespace {
 
 QTableView* table(QAbstractItemModel* m, QWidget* parent) {
-  auto* t = new QTableView(parent);
-  t->setModel(m);
-  t->setSelectionBehavior(QAbstractItemView::SelectRows);
+  QTableView* t = makeTable(m, parent);
   t->setSelectionMode(QAbstractItemView::SingleSelection);
   t->setEditTriggers(QAbstractItemView::NoEditTriggers);
-  t->verticalHeader()->setDefaultSectionSize(22);
-  t->horizontalHeader()->setStretchLastSection(true);
-  t->setAlternatingRowColors(true);
   return t;
 }
-
-QDockWidget* dock(QMainWindow* w, const QString& title, const QString& name, QWidget* content, Qt::DockWidgetArea area) {
-  auto* d = new QDockWidget(title, w);
-  d->setObjectName(name);
-  d->setWidget(content);
-  w->addDockWidget(area, d);
-  return d;
-}
-
-std::uint32_t rgb(const QColor& c) { return (std::uint32_t(c.red()) << 16) | (std::uint32_t(c.green()) << 8) | std::uint32_t(c.blue()); }
 
 /// The simulator's ground truth beside a scene: scene_000.pcd -> scene_000.json (docs/SIMULATOR.md).
 QString truthPathOf(const QString& scene) {
@@ -239,10 +225,10 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
       setThresholds(float(candidate_->value()) / 100.0f, float(detection_->value()) / 100.0f);
     });
 
-  QDockWidget* dets = dock(this, tr("Detections"), QStringLiteral("detections_dock"), detections_view_, Qt::LeftDockWidgetArea);
-  QDockWidget* ctl = dock(this, tr("Thresholds and ground truth"), QStringLiteral("controls_dock"), controls, Qt::LeftDockWidgetArea);
+  QDockWidget* dets = addDock(this, tr("Detections"), QStringLiteral("detections_dock"), detections_view_, Qt::LeftDockWidgetArea);
+  QDockWidget* ctl = addDock(this, tr("Thresholds and ground truth"), QStringLiteral("controls_dock"), controls, Qt::LeftDockWidgetArea);
   splitDockWidget(dets, ctl, Qt::Vertical);
-  QDockWidget* sim = dock(this, tr("Main-node similarity (Table 6.1)"), QStringLiteral("similarity_dock"), similarity_view_,
+  QDockWidget* sim = addDock(this, tr("Main-node similarity (Table 6.1)"), QStringLiteral("similarity_dock"), similarity_view_,
                           Qt::BottomDockWidgetArea);
   comparison_graph_ = new ComparisonGraphView(this);
   auto* cmp_split = new QSplitter(Qt::Vertical, this);
@@ -250,7 +236,7 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
   cmp_split->addWidget(comparison_graph_);
   cmp_split->setSizes({300, 400});
   comparison_view_->horizontalHeader()->setMaximumSectionSize(170);
-  QDockWidget* cmp = dock(this, tr("Graph comparison (Table 6.2, Fig. 6.3)"), QStringLiteral("comparison_dock"), cmp_split,
+  QDockWidget* cmp = addDock(this, tr("Graph comparison (Table 6.2, Fig. 6.3)"), QStringLiteral("comparison_dock"), cmp_split,
                           Qt::RightDockWidgetArea);
   resizeDocks({dets, cmp}, {430, 430}, Qt::Horizontal);
   resizeDocks({sim}, {190}, Qt::Vertical);
@@ -543,7 +529,7 @@ void InspectorWindow::showResult() {
     QColor col = result_.wall[c] ? QColor(120, 140, 125) : typeColor(k.type);
     if (k.type == ComponentType::Horizontal && !used[c] && !result_.wall[c]) col = QColor(250, 240, 200);
     for (int i : k.indices)
-      if (i >= 0 && std::size_t(i) < colors.size()) colors[std::size_t(i)] = rgb(col);
+      if (i >= 0 && std::size_t(i) < colors.size()) colors[std::size_t(i)] = packRgb(col);
   }
   view_->setCustomColors(colors);
   // Detections as boxes with their class, model and score; true boxes (white) when there is ground truth.

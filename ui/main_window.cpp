@@ -45,6 +45,7 @@
 #include "item_models.h"
 #include "pipeline_panel.h"
 #include "plots.h"
+#include "widgets.h"
 #include "furnigraph/io.h"
 #include "screenshot.h"
 
@@ -107,24 +108,11 @@ MainWindow::~MainWindow() {
 
 namespace {
 
-QTableView* makeTable(QAbstractItemModel* model, QWidget* parent) {
-  auto* t = new QTableView(parent);
-  t->setModel(model);
-  t->setSelectionBehavior(QAbstractItemView::SelectRows);
-  t->setAlternatingRowColors(true);
+QTableView* editableTable(QAbstractItemModel* model, QWidget* parent) {
+  QTableView* t = makeTable(model, parent);
   t->verticalHeader()->hide();
-  t->verticalHeader()->setDefaultSectionSize(22);
-  t->horizontalHeader()->setStretchLastSection(true);
   t->setEditTriggers(QAbstractItemView::DoubleClicked | QAbstractItemView::EditKeyPressed | QAbstractItemView::AnyKeyPressed);
   return t;
-}
-
-QDockWidget* dock(QMainWindow* w, const QString& title, const QString& name, QWidget* content, Qt::DockWidgetArea area) {
-  auto* d = new QDockWidget(title, w);
-  d->setObjectName(name);
-  d->setWidget(content);
-  w->addDockWidget(area, d);
-  return d;
 }
 
 }  // namespace
@@ -133,11 +121,11 @@ void MainWindow::buildDocks() {
   setDockNestingEnabled(true);
   // Views (left, top) and the pipeline (left, below).
   views_model_ = new ViewsModel(session_, this);
-  views_view_ = makeTable(views_model_, this);
+  views_view_ = editableTable(views_model_, this);
   views_view_->setEditTriggers(QAbstractItemView::NoEditTriggers);
-  QDockWidget* views = dock(this, tr("Views"), QStringLiteral("views_dock"), views_view_, Qt::LeftDockWidgetArea);
+  QDockWidget* views = addDock(this, tr("Views"), QStringLiteral("views_dock"), views_view_, Qt::LeftDockWidgetArea);
   pipeline_ = new PipelinePanel(session_, this);
-  QDockWidget* pipe = dock(this, tr("Pipeline"), QStringLiteral("pipeline_dock"), pipeline_, Qt::LeftDockWidgetArea);
+  QDockWidget* pipe = addDock(this, tr("Pipeline"), QStringLiteral("pipeline_dock"), pipeline_, Qt::LeftDockWidgetArea);
   splitDockWidget(views, pipe, Qt::Vertical);
 
   // Components (bottom) with their edit buttons.
@@ -145,7 +133,7 @@ void MainWindow::buildDocks() {
   auto* comp = new QWidget(this);
   auto* cl = new QVBoxLayout(comp);
   cl->setContentsMargins(2, 2, 2, 2);
-  components_view_ = makeTable(components_model_, comp);
+  components_view_ = editableTable(components_model_, comp);
   cl->addWidget(components_view_, 1);
   auto* buttons = new QHBoxLayout;
   auto button = [&](const QString& text, const QString& tip, auto fn) {
@@ -163,7 +151,7 @@ void MainWindow::buildDocks() {
   button(tr("Front here"), tr("The front faces along the selected V plane's outward normal"), [this] { graph_->setFrontToSelection(); });
   buttons->addStretch(1);
   cl->addLayout(buttons);
-  QDockWidget* comps = dock(this, tr("Components"), QStringLiteral("components_dock"), comp, Qt::BottomDockWidgetArea);
+  QDockWidget* comps = addDock(this, tr("Components"), QStringLiteral("components_dock"), comp, Qt::BottomDockWidgetArea);
 
   // Graph editor with its weight tables (right).
   graph_ = new GraphEditor(session_, this);
@@ -171,9 +159,9 @@ void MainWindow::buildDocks() {
   feature_model_ = new FeatureWeightsModel(session_, this);
   auto* tabs = new QTabWidget(this);
   tabs->addTab(graph_, tr("Graph"));
-  tabs->addTab(makeTable(subgraph_model_, tabs), tr("Subgraph weights"));
-  tabs->addTab(makeTable(feature_model_, tabs), tr("Feature weights"));
-  QDockWidget* graph = dock(this, tr("Graph"), QStringLiteral("graph_dock"), tabs, Qt::RightDockWidgetArea);
+  tabs->addTab(editableTable(subgraph_model_, tabs), tr("Subgraph weights"));
+  tabs->addTab(editableTable(feature_model_, tabs), tr("Feature weights"));
+  QDockWidget* graph = addDock(this, tr("Graph"), QStringLiteral("graph_dock"), tabs, Qt::RightDockWidgetArea);
 
   // Plots (right, below the graph).
   histogram_ = new HistogramPlot(this);
@@ -181,7 +169,7 @@ void MainWindow::buildDocks() {
   auto* plots = new QTabWidget(this);
   plots->addTab(histogram_, tr("Height histogram"));
   plots->addTab(projections_, tr("Projection images"));
-  QDockWidget* plot = dock(this, tr("Plots"), QStringLiteral("plots_dock"), plots, Qt::RightDockWidgetArea);
+  QDockWidget* plot = addDock(this, tr("Plots"), QStringLiteral("plots_dock"), plots, Qt::RightDockWidgetArea);
   splitDockWidget(graph, plot, Qt::Vertical);
   resizeDocks({views, pipe}, {220, 520}, Qt::Vertical);
   resizeDocks({views, graph}, {340, 360}, Qt::Horizontal);
@@ -631,8 +619,7 @@ void MainWindow::buildMenus() {
     if (mode_ != DisplayMode::ViewsLoaded) return;
     std::vector<std::uint32_t> c(cloud_.size(), 0x3070c0u);
     for (std::size_t i = 0; i < cloud_.label.size() && i < c.size(); ++i) {
-      const QColor q = ViewsModel::paletteColor(int(cloud_.label[i]));
-      c[i] = (std::uint32_t(q.red()) << 16) | (std::uint32_t(q.green()) << 8) | std::uint32_t(q.blue());
+      c[i] = packRgb(ViewsModel::paletteColor(int(cloud_.label[i])));
     }
     view_->setCustomColors(c);
     view_->refresh();

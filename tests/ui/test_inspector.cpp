@@ -13,6 +13,7 @@
 #include <QVTKOpenGLNativeWidget.h>
 #include <QtTest>
 
+#include "baseline.h"
 #include "inspector.h"
 #include "inspector_models.h"
 #include "screenshot.h"
@@ -226,31 +227,8 @@ class InspectorTest : public QObject {
     w.openScene(scenes_ + QStringLiteral("/scene_001.pcd"));
     QVERIFY(waitScene(w));
     QTest::qWait(100);
-    const QImage img = w.view()->renderImage();
-    const QString base = QStringLiteral(FG_BASELINE_DIR "/inspector_3d.png");
-    const QImage expected(base);
-    if (expected.isNull() || expected.size() != img.size()) {
-      img.save(QStringLiteral("inspector_3d.actual.png"));
-      QFAIL(qPrintable(QStringLiteral("no baseline %1 of this size (the actual image is inspector_3d.actual.png)").arg(base)));
-    }
-    double sum = 0;
-    std::size_t big = 0;
-    const QImage a = img.convertToFormat(QImage::Format_RGB32), b = expected.convertToFormat(QImage::Format_RGB32);
-    for (int y = 0; y < a.height(); ++y)
-      for (int x = 0; x < a.width(); ++x) {
-        const QRgb p = a.pixel(x, y), q = b.pixel(x, y);
-        const int d = (std::abs(qRed(p) - qRed(q)) + std::abs(qGreen(p) - qGreen(q)) + std::abs(qBlue(p) - qBlue(q))) / 3;
-        sum += d;
-        big += d > 64;
-      }
-    const double n = double(a.width()) * a.height();
-    if (sum / n > 6.0 || double(big) / n > 0.03) {
-      img.save(QStringLiteral("inspector_3d.actual.png"));
-      QFAIL(qPrintable(QStringLiteral("differs from %1: mean %2, %3 % of pixels (actual: inspector_3d.actual.png)")
-                           .arg(base)
-                           .arg(sum / n, 0, 'f', 2)
-                           .arg(100.0 * double(big) / n, 0, 'f', 2)));
-    }
+    QString why;
+    QVERIFY2(matchesBaseline(w.view()->renderImage(), QStringLiteral("inspector_3d"), &why), qPrintable(why));
   }
 };
 
