@@ -18,6 +18,7 @@ option(FURNIGRAPH_BUILD_TESTS "Build the tests" ON)
 option(FURNIGRAPH_BUILD_BENCH "Build furnigraph-bench" ON)
 option(FURNIGRAPH_WERROR "Treat warnings as errors" OFF)
 option(FURNIGRAPH_SANITIZE "Build with address + undefined behaviour sanitizers" OFF)
+option(FURNIGRAPH_FUZZ "Build the libFuzzer targets with clang and run short fuzz runs in the tests" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

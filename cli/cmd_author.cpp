@@ -125,8 +125,11 @@ void runRegister(const AuthorArgs& a, const GlobalOptions& g) {
   SaveOptions so;
   so.overwrite = a.force;
   so.pcd_encoding = PcdEncoding::BinaryCompressed;
+  OutputSet files;  // the merged cloud and the report: both or neither
+  so.output_set = &files;
   saveCloud(r.registration.merged, a.out, so);
-  if (!a.report.empty()) writeJson(reportJson(r), a.report, a.force);
+  if (!a.report.empty()) writeJson(reportJson(r), a.report, a.force, &files);
+  files.commit();
   if (!g.quiet) {
     printViews(r);
     std::printf("wrote %s\n", a.out.c_str());
@@ -143,10 +146,11 @@ void runAuthor(const AuthorArgs& a, const GlobalOptions& g) {
   if (!a.front.empty()) args.params.front = Eigen::Vector2f(a.front[0], a.front[1]);
   const AuthorResult r = run(args, g, true);
 
-  std::vector<std::string> files;
-  for (const std::string& v : a.views) files.push_back(fs::absolute(v).string());
-  const FurnitureModelFile m = makeModelFile(r, r.graph, args.params, a.name, a.cls, files);
-  writeModelAndCloud(m, r.registration.merged, a.out, a.force);
+  std::vector<std::string> sources;
+  for (const std::string& v : a.views) sources.push_back(fs::absolute(v).string());
+  const FurnitureModelFile m = makeModelFile(r, r.graph, args.params, a.name, a.cls, sources);
+  OutputSet files;  // model, cloud and report: all or none
+  writeModelAndCloud(m, r.registration.merged, a.out, a.force, &files);
   if (!a.report.empty()) {
     nlohmann::json rep = reportJson(r);
     nlohmann::json unc = nlohmann::json::array();
@@ -155,8 +159,9 @@ void runAuthor(const AuthorArgs& a, const GlobalOptions& g) {
     rep["uncertainty"] = unc;
     rep["components"] = r.extraction.components.size();
     rep["model"] = a.out;
-    writeJson(rep, a.report, a.force);
+    writeJson(rep, a.report, a.force, &files);
   }
+  files.commit();
   if (!g.quiet) {
     printViews(r);
     std::printf("wrote %s and %s (%.0f ms)\n\n", a.out.c_str(),

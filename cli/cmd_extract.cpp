@@ -1,5 +1,6 @@
 // furnigraph-cli extract CLOUD: geometric components by the height-histogram method.
 #include <cstdio>
+#include <optional>
 #include <filesystem>
 
 #include "common.h"
@@ -45,10 +46,11 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
   const LevelResult lr = levelCloud(cloud, a.level, a.cloud, progress.get());
   const ExtractionResult r = extractComponents(cloud, a.extraction, progress.get());
   progress.reset();
+  // The component clouds and the JSON: all or none; a folder made here goes again if writing fails.
+  std::optional<OutputFolder> folder;
+  if (!a.points_out.empty()) folder.emplace(a.points_out);
+  OutputSet files;
   if (!a.points_out.empty()) {
-    std::error_code ec;
-    fs::create_directories(a.points_out, ec);
-    if (ec) throw OutputError(a.points_out, "cannot create the folder: " + ec.message());
     std::vector<std::string> names;
     for (const Component& c : r.components) {
       char buf[64];
@@ -59,6 +61,7 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
     }
     SaveOptions so;
     so.overwrite = a.force;
+    so.output_set = &files;
     for (std::size_t k = 0; k < r.components.size(); ++k) {
       Cloud part;
       for (int i : r.components[k].indices) {
@@ -86,7 +89,9 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
   j["peaks"] = peaks;
   j["components"] = nlohmann::json::array();
   for (const Component& c : r.components) j["components"].push_back(componentJson(c));
-  if (!a.json.empty()) writeJson(j, a.json, a.force);
+  if (!a.json.empty()) writeJson(j, a.json, a.force, &files);
+  files.commit();
+  if (folder) folder->keep();
   if (g.quiet || a.json == "-") return;
   std::printf("%s: %s\n", a.cloud.c_str(), lr.summary.c_str());
   std::printf("%zu components in %.2f ms (%zu points above the floor, %zu peaks)\n", r.components.size(),

@@ -28,6 +28,8 @@ void runLevel(const LevelArgs& a, const GlobalOptions& g) {
   auto progress = makeProgress(g);
   const LevelResult r = levelCloud(cloud, a.level, a.cloud, progress.get());
   progress.reset();
+  OutputSet files;  // the cloud and the JSON: both or neither
+  so.output_set = &files;
   saveCloud(cloud, a.out, so);
   nlohmann::json j;
   j["file"] = a.cloud;
@@ -51,7 +53,8 @@ void runLevel(const LevelArgs& a, const GlobalOptions& g) {
                      {"below_fraction", c.below_fraction},
                      {"verdict", c.verdict}});
   j["candidates"] = cands;
-  if (!a.json.empty()) writeJson(j, a.json, a.force);
+  if (!a.json.empty()) writeJson(j, a.json, a.force, &files);
+  files.commit();
   if (g.quiet || a.json == "-") return;
   std::printf("%s: %s\n", a.cloud.c_str(), r.summary.c_str());
   std::printf("transform applied (row-major 4x4):\n");

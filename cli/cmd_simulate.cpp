@@ -42,20 +42,18 @@ SaveOptions saveOptions(const SimArgs& a) {
   return so;
 }
 
-/// Creates the output folder; refuses (before writing anything) to replace files without --force.
-void prepareOutput(const SimArgs& a, const std::vector<std::string>& names) {
+/// Refuses (before writing anything) to replace files without --force.
+void checkOutput(const SimArgs& a, const std::vector<std::string>& names) {
   std::error_code ec;
   if (fs::exists(a.out, ec) && !fs::is_directory(a.out, ec)) throw InputError(a.out, "exists and is not a folder");
   if (!a.force)
     for (const auto& n : names)
       if (fs::exists(fs::path(a.out) / n, ec))
         throw InputError((fs::path(a.out) / n).string(), "already exists (use --force to replace it)");
-  fs::create_directories(a.out, ec);
-  if (ec) throw OutputError(a.out, "cannot create the folder: " + ec.message());
 }
 
-void writeText(const std::string& path, const std::string& text, bool overwrite) {
-  writeFileAtomically(path, overwrite, [&](std::ostream& os) { os << text; });
+void writeText(const std::string& path, const std::string& text, bool overwrite, OutputSet& files) {
+  files.add(path, overwrite, [&](std::ostream& os) { os << text; });
 }
 
 void runViews(const ViewsArgs& a, const GlobalOptions& g) {
@@ -72,17 +70,22 @@ void runViews(const ViewsArgs& a, const GlobalOptions& g) {
     names.emplace_back(buf);
   }
   names.emplace_back("views.json");
-  prepareOutput(a, names);
+  checkOutput(a, names);
   auto progress = makeProgress(g);
   reportProgress(progress.get(), 0.0, "rendering views");
   const sim::ViewSet set = sim::simulateViews(cls, a.views, a.sensor, a.seed, dataDir(a.meshes, "meshes"));
-  const SaveOptions so = saveOptions(a);
+  OutputFolder folder(a.out);  // every file or none, and no folder left when none
+  OutputSet files;
+  SaveOptions so = saveOptions(a);
+  so.output_set = &files;
   for (std::size_t k = 0; k < set.views.size(); ++k) {
     reportProgress(progress.get(), 0.5 + 0.5 * double(k) / double(set.views.size()), "writing views");
     savePcd(set.views[k].cloud, (fs::path(a.out) / names[k]).string(), so);
   }
   writeText((fs::path(a.out) / "views.json").string(),
-            sim::viewsGroundTruthJson(set, {names.begin(), names.end() - 1}, a.seed), a.force);
+            sim::viewsGroundTruthJson(set, {names.begin(), names.end() - 1}, a.seed), a.force, files);
+  files.commit();
+  folder.keep();
   progress.reset();
   if (g.quiet) return;
   const auto& obj = set.room.objects.back();
@@ -106,17 +109,20 @@ void runScenes(const ScenesArgs& a, const GlobalOptions& g) {
     names.push_back(std::string(buf) + ".pcd");
     names.push_back(std::string(buf) + ".json");
   }
-  prepareOutput(a, names);
+  checkOutput(a, names);
   const std::string mesh_dir = dataDir(a.meshes, "meshes");
   auto progress = makeProgress(g);
-  const SaveOptions so = saveOptions(a);
+  OutputFolder folder(a.out);  // every file or none, and no folder left when none
+  OutputSet files;
+  SaveOptions so = saveOptions(a);
+  so.output_set = &files;
   for (int k = 0; k < a.count; ++k) {
     reportProgress(progress.get(), double(k) / double(a.count), "rendering scenes");
     const std::uint64_t seed = a.seed * 100003u + std::uint64_t(k);
     const sim::SimulatedScene s = sim::simulateScene(a.scenes, a.sensor, seed, mesh_dir);
     const std::string pcd = names[2 * std::size_t(k)], js = names[2 * std::size_t(k) + 1];
     savePcd(s.view.cloud, (fs::path(a.out) / pcd).string(), so);
-    writeText((fs::path(a.out) / js).string(), sim::sceneGroundTruthJson(s, pcd, seed), a.force);
+    writeText((fs::path(a.out) / js).string(), sim::sceneGroundTruthJson(s, pcd, seed), a.force, files);
     if (!g.quiet) {
       progress->update(double(k + 1) / double(a.count), "rendering scenes");
       std::string what;
@@ -125,6 +131,8 @@ void runScenes(const ScenesArgs& a, const GlobalOptions& g) {
       std::printf("  %s:%s\n", pcd.c_str(), what.empty() ? " (empty room)" : what.c_str());
     }
   }
+  files.commit();
+  folder.keep();
   progress.reset();
   if (!g.quiet) std::printf("%d scenes -> %s\n", a.count, a.out.c_str());
 }

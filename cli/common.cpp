@@ -32,8 +32,11 @@ void InputOptions::add(CLI::App* app) {
 Cloud InputOptions::load(const std::string& path) const {
   LoadOptions lo;
   lo.max_points = max_points;
-  if (formatFromPath(path) == CloudFormat::DepthImage) return loadDepthImage(path, intrinsics, color, lo);
-  return loadCloud(path, lo, intrinsics);
+  Cloud cloud = formatFromPath(path) == CloudFormat::DepthImage ? loadDepthImage(path, intrinsics, color, lo)
+                                                                : loadCloud(path, lo, intrinsics);
+  // Every command refuses what no step of the method can use (docs/RELIABILITY.md), `info` included.
+  requireUsableGeometry(cloud, path);
+  return cloud;
 }
 
 void addParamOptions(CLI::App* app, const std::vector<ParamSpec>& specs, void* params, const std::string& group) {
@@ -128,12 +131,31 @@ std::unique_ptr<Progress> makeProgress(const GlobalOptions& g) {
   return std::make_unique<TtyProgress>();
 }
 
-void writeJson(const nlohmann::json& doc, const std::string& path, bool overwrite) {
+OutputFolder::OutputFolder(std::string path) : path_(std::move(path)) {
+  if (path_.empty()) return;
+  std::error_code ec;
+  if (std::filesystem::exists(path_, ec)) {
+    if (!std::filesystem::is_directory(path_, ec)) throw InputError(path_, "exists and is not a folder");
+    return;
+  }
+  std::filesystem::create_directories(path_, ec);
+  if (ec) throw OutputError(path_, "cannot create the folder: " + ec.message());
+  made_ = true;
+}
+
+OutputFolder::~OutputFolder() {
+  std::error_code ec;
+  if (made_) std::filesystem::remove_all(path_, ec);
+}
+
+void writeJson(const nlohmann::json& doc, const std::string& path, bool overwrite, OutputSet* set) {
   if (path == "-") {
     std::cout << doc.dump(2) << "\n";
     return;
   }
-  writeFileAtomically(path, overwrite, [&](std::ostream& os) { os << doc.dump(2) << "\n"; });
+  auto write = [&](std::ostream& os) { os << doc.dump(2) << "\n"; };
+  if (set) set->add(path, overwrite, write);
+  else writeFileAtomically(path, overwrite, write);
 }
 
 nlohmann::json toJson(const Eigen::Vector3f& v) { return {v.x(), v.y(), v.z()}; }

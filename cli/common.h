@@ -42,7 +42,24 @@ void addParamOptions(CLI::App* app, const std::vector<ParamSpec>& specs, void* p
 std::unique_ptr<Progress> makeProgress(const GlobalOptions& g);
 
 /// Writes `doc` to `path` atomically ("-" = stdout).
-void writeJson(const nlohmann::json& doc, const std::string& path, bool overwrite);
+/// An output folder: made when missing, and removed again (with what is in it) unless keep() is called,
+/// so that a command that fails leaves no folder it made. Declare it before the OutputSet that writes
+/// into it: the set's temporaries are removed first, then the folder.
+class OutputFolder {
+ public:
+  explicit OutputFolder(std::string path);
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  ~OutputFolder();
+  void keep() { made_ = false; }
+
+ private:
+  std::string path_;
+  bool made_ = false;
+};
+
+/// "-" prints to stdout; otherwise atomically, or into `set` (put in place by its commit()).
+void writeJson(const nlohmann::json& doc, const std::string& path, bool overwrite, OutputSet* set = nullptr);
 
 nlohmann::json toJson(const Eigen::Vector3f& v);
 nlohmann::json toJson(const Eigen::Isometry3f& m);  ///< 4x4 row-major

@@ -36,6 +36,7 @@ add_library(furnigraph_core SHARED
   src/level.cpp
   src/components.cpp
   src/graph.cpp
+  src/names.cpp
   src/graph_edit.cpp
   src/model.cpp
   src/author_model.cpp

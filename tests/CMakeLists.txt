@@ -4,3 +4,28 @@ if(FURNIGRAPH_BUILD_UI)
   add_subdirectory(ui)
 endif()
 add_subdirectory(consumer)
+
+# Fuzz targets (docs/RELIABILITY.md "Fuzzing"): their own project, built with clang (libFuzzer, ASan,
+# UBSan) as part of this build; each runs for about a minute over its committed corpus in the tests.
+if(FURNIGRAPH_FUZZ)
+  find_program(FG_CLANGXX NAMES clang++-14 clang++)
+  if(NOT FG_CLANGXX)
+    message(FATAL_ERROR "FURNIGRAPH_FUZZ needs clang++ (Debian: clang-14 libclang-rt-14-dev), or -DFURNIGRAPH_FUZZ=OFF")
+  endif()
+  include(ExternalProject)
+  ExternalProject_Add(fuzzers
+    SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/fuzz
+    BINARY_DIR ${PROJECT_BINARY_DIR}/fuzz
+    CMAKE_ARGS -DCMAKE_CXX_COMPILER=${FG_CLANGXX} -DCMAKE_BUILD_TYPE=RelWithDebInfo
+               -DCMAKE_CXX_COMPILER_LAUNCHER=${CCACHE_PROGRAM}
+    BUILD_ALWAYS ON
+    INSTALL_COMMAND ""
+    USES_TERMINAL_BUILD ON)
+  set(FG_FUZZ_SECONDS 60 CACHE STRING "How long each fuzz smoke test runs [s]")
+  foreach(t pcd ply model)
+    add_test(NAME fuzz_${t}_smoke
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${PROJECT_BINARY_DIR}/fuzz/fuzz_${t} ${FG_FUZZ_SECONDS}
+                     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${t})
+    set_tests_properties(fuzz_${t}_smoke PROPERTIES LABELS "fuzz;reliability" TIMEOUT 600)
+  endforeach()
+endif()

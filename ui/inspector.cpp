@@ -14,7 +14,6 @@
 #include <QListWidget>
 #include <QMenuBar>
 #include <QMessageBox>
-#include <QSaveFile>
 #include <QSlider>
 #include <QDialog>
 #include <QDialogButtonBox>
@@ -384,6 +383,7 @@ void InspectorWindow::openScene(const QString& path) {
     const auto t0 = std::chrono::steady_clock::now();
     try {
       job->cloud = loadCloud(path.toStdString(), LoadOptions{}, intrinsics);
+      requireUsableGeometry(job->cloud, path.toStdString());
       // As `furnigraph-cli detect` does: level (VIEWPOINT, floor at z = 0), then detect.
       job->level = levelCloud(job->cloud, LevelParams{}, path.toStdString(), flag.get());
       job->result = detectFurniture(job->cloud, *lib, params, extraction, flag.get());
@@ -614,10 +614,10 @@ QString InspectorWindow::exportReport(const QString& path, bool overwrite) {
   try {
     if (scene_.isEmpty()) throw InputError(path.toStdString(), "no scene to report on yet");
     if (!overwrite && QFileInfo::exists(path)) throw InputError(path.toStdString(), "already exists (use --force to replace it)");
-    QSaveFile f(path);
-    if (!f.open(QIODevice::WriteOnly)) throw InputError(path.toStdString(), "cannot be written: " + f.errorString().toStdString());
-    f.write(reportJson().toUtf8());
-    if (!f.commit()) throw InputError(path.toStdString(), "cannot be written: " + f.errorString().toStdString());
+    // Core's atomic writer, not QSaveFile: Qt 5.15's QSaveFile commits a file cut short when the disk
+    // fills up (a short write is not reported), core checks every write (docs/RELIABILITY.md).
+    const QByteArray text = reportJson().toUtf8();
+    writeFileAtomically(path.toStdString(), overwrite, [&](std::ostream& os) { os.write(text.constData(), text.size()); });
   } catch (const std::exception& e) {
     const QString m = QString::fromStdString(e.what());
     showError(m);

@@ -29,7 +29,6 @@
 #include <QJsonArray>
 #include <QJsonDocument>
 #include <QJsonObject>
-#include <QSaveFile>
 #include <QStandardItemModel>
 #include <QDir>
 #include <QLineEdit>
@@ -58,6 +57,7 @@ LoadedCloud loadJob(const QString& path) {
   const auto t0 = std::chrono::steady_clock::now();
   try {
     r.cloud = loadCloud(path.toStdString());
+    requireUsableGeometry(r.cloud, path.toStdString());
     r.view_paths = QStringList{path};
     r.views.push_back(r.cloud);
     // Show world coordinates (PCL's convention: VIEWPOINT is the sensor's pose in the world).
@@ -468,11 +468,10 @@ QString MainWindow::saveProjectTo(const QString& path, bool overwrite, bool quie
       m.date = isoNow();
       o[QStringLiteral("graph")] = QJsonDocument::fromJson(QByteArray::fromStdString(modelToJson(m))).object();
     }
-    // Atomic: a temporary file beside it, then rename (a failed save leaves the old project).
-    QSaveFile f(path);
-    if (!f.open(QIODevice::WriteOnly)) throw InputError(path.toStdString(), "cannot be written: " + f.errorString().toStdString());
-    f.write(QJsonDocument(o).toJson());
-    if (!f.commit()) throw InputError(path.toStdString(), "cannot be written: " + f.errorString().toStdString());
+    // Atomic: a temporary file beside it, then rename (a failed save leaves the old project). Core's
+    // writer, not QSaveFile: Qt 5.15's QSaveFile commits a file cut short when the disk fills up.
+    const QByteArray text = QJsonDocument(o).toJson();
+    writeFileAtomically(path.toStdString(), overwrite, [&](std::ostream& os) { os.write(text.constData(), text.size()); });
   } catch (const std::exception& e) {
     const QString m = QString::fromStdString(e.what());
     if (!quiet) showError(m);
@@ -720,6 +719,7 @@ void MainWindow::openViews(const QStringList& paths) {
     try {
       for (int k = 0; k < paths.size(); ++k) {
         Cloud raw = loadCloud(paths[k].toStdString());
+        requireUsableGeometry(raw, paths[k].toStdString());
         if (k == 0) all.sensor = raw.viewpoint;
         Cloud c = finitePoints(raw);
         all.views.push_back(std::move(raw));

@@ -139,36 +139,19 @@ FurnitureModelFile makeModelFile(const AuthorResult& r, const FurnitureGraph& gr
   return m;
 }
 
-void writeModelAndCloud(const FurnitureModelFile& m, const Cloud& cloud, const std::string& out, bool overwrite) {
-  namespace fs = std::filesystem;
-  if (m.cloud.empty()) {
-    writeModel(m, out, overwrite);
-    return;
+void writeModelAndCloud(const FurnitureModelFile& m, const Cloud& cloud, const std::string& out, bool overwrite,
+                        OutputSet* set) {
+  OutputSet own;
+  OutputSet& files = set ? *set : own;
+  writeModel(m, out, overwrite, &files);
+  if (!m.cloud.empty()) {
+    SaveOptions so;
+    so.overwrite = overwrite;
+    so.pcd_encoding = PcdEncoding::BinaryCompressed;
+    so.output_set = &files;
+    savePcd(cloud, (std::filesystem::path(out).parent_path() / m.cloud).string(), so);
   }
-  const fs::path cloud_path = fs::path(out).parent_path() / m.cloud;
-  std::error_code ec;
-  // Refuse before writing anything: neither file may be replaced without `overwrite`.
-  if (!overwrite && fs::exists(out, ec)) throw InputError(out, "already exists (use --force to replace it)");
-  if (!overwrite && fs::exists(cloud_path, ec))
-    throw InputError(cloud_path.string(), "already exists (use --force to replace it)");
-  // The cloud goes to a temporary name first: if the model cannot be written, the previous cloud
-  // (and model) stay as they were and nothing new is left behind.
-  const fs::path tmp = cloud_path.parent_path() / ("." + m.cloud + ".saving.pcd");
-  SaveOptions so;
-  so.overwrite = true;
-  so.pcd_encoding = PcdEncoding::BinaryCompressed;
-  savePcd(cloud, tmp.string(), so);
-  try {
-    writeModel(m, out, overwrite);
-  } catch (...) {
-    fs::remove(tmp, ec);
-    throw;
-  }
-  fs::rename(tmp, cloud_path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw InputError(cloud_path.string(), "cannot be written: " + ec.message());
-  }
+  if (!set) own.commit();
 }
 
 std::string isoNow() {

@@ -140,24 +140,6 @@ bool isLegLike(const Cloud& cloud, const std::vector<int>& idx, float max_extent
 
 }  // namespace
 
-const char* componentTypeName(ComponentType t) {
-  switch (t) {
-    case ComponentType::Horizontal: return "horizontal";
-    case ComponentType::Vertical: return "vertical";
-    case ComponentType::Leg: return "leg";
-  }
-  return "?";
-}
-
-bool parseComponentType(const std::string& name, ComponentType& out) {
-  for (ComponentType t : {ComponentType::Horizontal, ComponentType::Vertical, ComponentType::Leg})
-    if (name == componentTypeName(t)) {
-      out = t;
-      return true;
-    }
-  return false;
-}
-
 std::vector<ParamSpec> ExtractionParams::describe() {
   ParamTable<ExtractionParams> t;
   t.real("floor-threshold", &ExtractionParams::floor_threshold, "m", 0, 0.5, "points below are floor and removed")

@@ -53,26 +53,6 @@ Eigen::Vector2f rotate(const Eigen::Vector2f& v, float deg) {
 
 }  // namespace
 
-std::array<FeatureWeights, 3> defaultFeatureWeights() {
-  // Table 5.1, as printed: H sums to 1.05 (METHOD.md keeps it; the similarity clamps).
-  return {FeatureWeights{0.65f, 0.15f, 0.25f}, FeatureWeights{0.5f, 0.2f, 0.3f}, FeatureWeights{0.5f, 0.2f, 0.3f}};
-}
-
-const char* quadrantName(Quadrant q) {
-  switch (q) {
-    case Quadrant::FrontLeft: return "front_left";
-    case Quadrant::FrontRight: return "front_right";
-    case Quadrant::BackLeft: return "back_left";
-    case Quadrant::BackRight: return "back_right";
-  }
-  return "?";
-}
-
-std::string Subgraph::name() const {
-  std::string n;
-  for (Quadrant q : quadrants) n += (n.empty() ? "" : "+") + std::string(quadrantName(q));
-  return n;
-}
 
 const Node* FurnitureGraph::node(int id) const {
   for (const Node& n : nodes)

@@ -20,7 +20,9 @@ namespace fs = std::filesystem;
 namespace fg {
 namespace detail {
 
-std::string readWholeFile(const std::string& path, const LoadOptions& options) {
+namespace {
+
+std::uintmax_t checkedSize(const std::string& path) {
   std::error_code ec;
   const auto st = fs::status(path, ec);
   if (ec || !fs::exists(st)) throw InputError(path, "no such file");
@@ -29,6 +31,23 @@ std::string readWholeFile(const std::string& path, const LoadOptions& options) {
   const auto size = fs::file_size(path, ec);
   if (ec) throw InputError(path, "cannot read its size: " + ec.message());
   if (size == 0) throw InputError(path, "empty file");
+  return size;
+}
+
+}  // namespace
+
+std::string readFilePrefix(const std::string& path, std::size_t n) {
+  const std::uintmax_t size = checkedSize(path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, std::string("cannot open: ") + std::strerror(errno));
+  std::string bytes(std::size_t(std::min<std::uintmax_t>(size, n)), '\0');
+  in.read(bytes.data(), std::streamsize(bytes.size()));
+  bytes.resize(std::size_t(in.gcount()));
+  return bytes;
+}
+
+std::string readWholeFile(const std::string& path, const LoadOptions& options) {
+  const std::uintmax_t size = checkedSize(path);
   // An ascii PCD of max_points points needs well under 256 bytes a point.
   const std::uintmax_t limit = std::uintmax_t(options.max_points) * 256u + (1u << 20);
   if (size > limit)
@@ -75,6 +94,11 @@ std::string lowerExtension(const std::string& path) {
   return ext;
 }
 
+void writeOrAdd(const std::string& path, const SaveOptions& options, const std::function<void(std::ostream&)>& write) {
+  if (options.output_set) options.output_set->add(path, options.overwrite, write);
+  else writeFileAtomically(path, options.overwrite, write);
+}
+
 }  // namespace detail
 
 CloudFormat formatFromPath(const std::string& path) {
@@ -94,6 +118,10 @@ Cloud loadCloud(const std::string& path, const LoadOptions& options, const Depth
   throw InputError(path, "unknown file kind");
 }
 
+void requireUsableGeometry(const Cloud& cloud, const std::string& source) {
+  if (const std::string why = geometryProblem(cloud); !why.empty()) throw InputError(source, why);
+}
+
 void saveCloud(const Cloud& cloud, const std::string& path, const SaveOptions& options) {
   const std::string ext = detail::lowerExtension(path);
   if (ext == ".pcd") return savePcd(cloud, path, options);
@@ -101,11 +129,19 @@ void saveCloud(const Cloud& cloud, const std::string& path, const SaveOptions& o
   throw InputError(path, "cannot write '" + ext + "' files (use .pcd or .ply)");
 }
 
-void writeFileAtomically(const std::string& path, bool overwrite, const std::function<void(std::ostream&)>& write) {
+OutputSet::~OutputSet() {
+  std::error_code ec;
+  for (const Entry& e : entries_) fs::remove(e.tmp, ec);
+}
+
+void OutputSet::add(const std::string& path, bool overwrite, const std::function<void(std::ostream&)>& write) {
   std::error_code ec;
   const fs::path target(path);
   if (fs::is_directory(target, ec)) throw InputError(path, "is a directory; give a file name to write");
   if (!overwrite && fs::exists(target, ec)) throw InputError(path, "already exists (use --force to replace it)");
+  for (const Entry& e : entries_)
+    if (fs::path(e.target).lexically_normal() == target.lexically_normal())
+      throw InputError(path, "is written twice by the same command");
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   if (!fs::is_directory(dir, ec)) throw OutputError(path, "cannot write: folder '" + dir.string() + "' does not exist");
   std::random_device rd;
@@ -126,12 +162,32 @@ void writeFileAtomically(const std::string& path, bool overwrite, const std::fun
       throw OutputError(path, "writing failed: " + why);
     }
     ::close(fd);
-    fs::rename(tmp, target, ec);
-    if (ec) throw OutputError(path, "cannot replace the file: " + ec.message());
   } catch (...) {
     fs::remove(tmp, ec);
     throw;
   }
+  entries_.push_back({path, tmp.string()});
+}
+
+void OutputSet::commit() {
+  std::error_code ec;
+  for (std::size_t k = 0; k < entries_.size(); ++k) {
+    fs::rename(entries_[k].tmp, entries_[k].target, ec);
+    if (ec) {
+      const std::string why = ec.message();
+      for (std::size_t j = k; j < entries_.size(); ++j) fs::remove(entries_[j].tmp, ec);
+      const std::string target = entries_[k].target;
+      entries_.clear();
+      throw OutputError(target, "cannot replace the file: " + why);
+    }
+  }
+  entries_.clear();
+}
+
+void writeFileAtomically(const std::string& path, bool overwrite, const std::function<void(std::ostream&)>& write) {
+  OutputSet set;
+  set.add(path, overwrite, write);
+  set.commit();
 }
 
 }  // namespace fg

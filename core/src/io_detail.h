@@ -1,6 +1,11 @@
 // Helpers shared by the readers and writers (not installed).
 #pragma once
 
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <iosfwd>
 #include <string>
 
 #include "furnigraph/cloud.h"
@@ -12,6 +17,38 @@ namespace fg::detail {
 /// empty file, or one far larger than `options.max_points` could need.
 std::string readWholeFile(const std::string& path, const LoadOptions& options);
 
+/// The first `n` bytes (or the whole file when shorter), with readWholeFile's checks of the path:
+/// the readers look at the header before they read (and allocate for) the data.
+std::string readFilePrefix(const std::string& path, std::size_t n);
+
+/// A double read from a file as a float, without undefined behaviour: beyond the float range it is
+/// ±infinity (which validateLoaded refuses), NaN stays NaN.
+inline float toFloat(double d) {
+  if (d > 3.4028234663852886e38) return std::numeric_limits<float>::infinity();
+  if (d < -3.4028234663852886e38) return -std::numeric_limits<float>::infinity();
+  return float(d);  // NaN converts to NaN
+}
+
+/// A double read from a file as an unsigned 32-bit value (labels, colours): clamped to [0, 2^32-1],
+/// NaN is 0.
+inline std::uint32_t toUint32(double d) {
+  if (!(d > 0)) return 0;
+  if (d >= 4294967295.0) return 0xFFFFFFFFu;
+  return std::uint32_t(d);
+}
+
+/// A VIEWPOINT (tx ty tz qw qx qy qz) as a Pose: "" or why it is none (a value not finite or beyond
+/// ±1e30, a zero quaternion). The quaternion is normalised in double, so huge values stay finite.
+inline std::string poseFrom(const double v[7], Pose& out) {
+  for (int i = 0; i < 7; ++i)
+    if (!std::isfinite(v[i]) || std::abs(v[i]) > 1e30) return "a value that is not a finite number of sensible size (at most 1e30)";
+  const double norm = std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]);
+  if (!(norm > 1e-6)) return "a zero quaternion";
+  out.translation = Eigen::Vector3f(float(v[0]), float(v[1]), float(v[2]));
+  out.rotation = Eigen::Quaternionf(float(v[3] / norm), float(v[4] / norm), float(v[5] / norm), float(v[6] / norm));
+  return {};
+}
+
 /// Checks what every reader guarantees: no infinite coordinate, enough finite points, the grid
 /// size matches, colour/label arrays are empty or full.
 void validateLoaded(const std::string& path, const Cloud& cloud, const LoadOptions& options);
@@ -20,5 +57,8 @@ void validateLoaded(const std::string& path, const Cloud& cloud, const LoadOptio
 void checkSavable(const Cloud& cloud, const std::string& path);
 
 std::string lowerExtension(const std::string& path);
+
+/// Into options.output_set when there is one, else writeFileAtomically.
+void writeOrAdd(const std::string& path, const SaveOptions& options, const std::function<void(std::ostream&)>& write);
 
 }  // namespace fg::detail

@@ -18,6 +18,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "furnigraph/error.h"
+#include "furnigraph/io.h"
 #include "furnigraph/level.h"
 
 namespace fg {
@@ -238,6 +239,8 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
     return r;
   };
   const std::string vp_note = r.viewpoint_applied ? "applied VIEWPOINT; " : "";
+  // Clouds no step can use (one spot, line or plane; millimetres) are refused here, in every mode.
+  requireUsableGeometry(cloud, source);
   if (p.mode == LevelMode::Off) return finish(vp_note + "levelling off");
 
   reportProgress(progress, 0.0, "levelling");

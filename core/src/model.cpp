@@ -3,6 +3,8 @@
 #include "furnigraph/model.h"
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -33,10 +35,11 @@ class Reader {
   static std::string join(const std::string& path, const char* key) { return path.empty() ? key : path + "." + key; }
   static std::string at(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
 
+  /// Every number ends up in a float: beyond ±1e30 it would be infinite (or square to it) there.
   double number(const json& v, const std::string& path) const {
     if (!v.is_number()) fail(path, "expected a number");
     const double d = v.get<double>();
-    if (!std::isfinite(d)) fail(path, "expected a finite number");
+    if (!std::isfinite(d) || std::abs(d) > 1e30) fail(path, "expected a finite number (at most 1e30 in size)");
     return d;
   }
   double number(const json& obj, const std::string& path, const char* key) const {
@@ -49,6 +52,10 @@ class Reader {
   }
   int integer(const json& v, const std::string& path) const {
     if (!v.is_number_integer()) fail(path, "expected a whole number");
+    if (v.is_number_unsigned() ? v.get<std::uint64_t>() > std::uint64_t(std::numeric_limits<int>::max())
+                               : (v.get<std::int64_t>() < std::numeric_limits<int>::min() ||
+                                  v.get<std::int64_t>() > std::numeric_limits<int>::max()))
+      fail(path, "expected a whole number of at most 32 bits");
     return v.get<int>();
   }
   std::string string(const json& obj, const std::string& path, const char* key) const {
@@ -147,7 +154,7 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e999
     throw InputError(source, std::string("not JSON: ") + e.what());
   }
   if (!j.is_object()) r.fail("(document)", "expected an object");
@@ -205,7 +212,11 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
     n.box.center = r.vec<3>(box, p + ".box", "center");
     n.box.size = r.vec<3>(box, p + ".box", "size");
     n.box.yaw = float(r.number(box, p + ".box", "yaw"));
-    n.points = r.has(jn, "points") ? std::size_t(r.nonNegative(jn, p, "points")) : 0;
+    if (r.has(jn, "points")) {
+      const double pts = r.nonNegative(jn, p, "points");
+      if (pts > 1e12 || pts != std::floor(pts)) r.fail(p + ".points", "expected a whole number of points");
+      n.points = std::size_t(pts);
+    }
     g.nodes.push_back(n);
   }
   if (mains != 1) r.fail("nodes", "exactly one node must be the main node (found " + std::to_string(mains) + ")");
@@ -298,10 +309,12 @@ FurnitureModelFile readModel(const std::string& path) {
   return parseModel(detail::readWholeFile(path, lo), path);
 }
 
-void writeModel(const FurnitureModelFile& model, const std::string& path, bool overwrite) {
+void writeModel(const FurnitureModelFile& model, const std::string& path, bool overwrite, OutputSet* set) {
   const std::string text = modelToJson(model);
   (void)parseModel(text, path);  // never write what the reader would refuse
-  writeFileAtomically(path, overwrite, [&](std::ostream& os) { os << text; });
+  auto write = [&](std::ostream& os) { os << text; };
+  if (set) set->add(path, overwrite, write);
+  else writeFileAtomically(path, overwrite, write);
 }
 
 }  // namespace fg

@@ -120,10 +120,8 @@ PcdHeader parseHeader(const std::string& path, const std::string& bytes, const L
         if (!parseFloatToken(t.data(), t.data() + t.size(), v[i]) || !std::isfinite(v[i]))
           throw InputError(path, "PCD header: VIEWPOINT value '" + t + "' is not a finite number");
       }
-      h.viewpoint.translation = Eigen::Vector3f{float(v[0]), float(v[1]), float(v[2])};
-      const Eigen::Quaternionf q{float(v[3]), float(v[4]), float(v[5]), float(v[6])};
-      if (q.norm() < 1e-6f) throw InputError(path, "PCD header: VIEWPOINT has a zero quaternion");
-      h.viewpoint.rotation = q.normalized();
+      if (const std::string why = detail::poseFrom(v, h.viewpoint); !why.empty())
+        throw InputError(path, "PCD header: VIEWPOINT has " + why);
     } else if (key == "DATA") {
       need(1);
       h.data = w[1];
@@ -166,7 +164,8 @@ PcdHeader parseHeader(const std::string& path, const std::string& bytes, const L
   if (h.width == 0 || h.height == 0) throw InputError(path, "PCD header: WIDTH or HEIGHT is 0 (no points)");
   if (h.width > opt.max_points || h.height > opt.max_points || h.width * h.height > opt.max_points)
     throw InputError(path, "the cloud has " + std::to_string(h.width) + "x" + std::to_string(h.height) +
-                               " points, more than the limit of " + std::to_string(opt.max_points));
+                               " points, more than the limit of " + std::to_string(opt.max_points) +
+                               " (--max-points; docs/RELIABILITY.md)");
   const std::uint64_t wh = h.width * h.height;
   if (!h.has_points) h.points = wh;
   if (h.points != wh)
@@ -239,8 +238,8 @@ void decodeBinary(const std::string& path, const PcdHeader& h, const char* data,
   if (frgb) cloud.rgb.resize(n);
   if (flabel) cloud.label.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    Eigen::Vector3f p(float(readScalar(at(fx, i), *fx)), float(readScalar(at(fy, i), *fy)),
-                      float(readScalar(at(fz, i), *fz)));
+    Eigen::Vector3f p(detail::toFloat(readScalar(at(fx, i), *fx)), detail::toFloat(readScalar(at(fy, i), *fy)),
+                      detail::toFloat(readScalar(at(fz, i), *fz)));
     cloud.points[i] = p;
     if (frgb) cloud.rgb[i] = loadAs<std::uint32_t>(at(frgb, i));
     if (flabel) cloud.label[i] = loadAs<std::uint32_t>(at(flabel, i));
@@ -295,7 +294,7 @@ void decodeAscii(const std::string& path, const PcdHeader& h, const std::string&
         throw InputError(path, "point " + std::to_string(i) + ": '" +
                                    std::string(tok[xyz[a]->offset].first, tok[xyz[a]->offset].second) +
                                    "' is not a number");
-    cloud.points[i] = Eigen::Vector3f(float(v[0]), float(v[1]), float(v[2]));
+    cloud.points[i] = Eigen::Vector3f(detail::toFloat(v[0]), detail::toFloat(v[1]), detail::toFloat(v[2]));
     if (frgb) {
       double c = 0;
       const auto& t = tok[frgb->offset];
@@ -303,16 +302,16 @@ void decodeAscii(const std::string& path, const PcdHeader& h, const std::string&
         throw InputError(path, "point " + std::to_string(i) + ": colour '" + std::string(t.first, t.second) +
                                    "' is not a number");
       if (frgb->type == 'F') {  // PCL writes the packed float's value
-        const float cf = float(c);
+        const float cf = detail::toFloat(c);
         std::memcpy(&cloud.rgb[i], &cf, 4);
       } else {
-        cloud.rgb[i] = std::uint32_t(c);
+        cloud.rgb[i] = detail::toUint32(c);
       }
     }
     if (flabel) {
       double l = 0;
       const auto& t = tok[flabel->offset];
-      if (parseFloatToken(t.first, t.second, l)) cloud.label[i] = std::uint32_t(l);
+      if (parseFloatToken(t.first, t.second, l)) cloud.label[i] = detail::toUint32(l);
     }
     ++i;
   }
@@ -324,7 +323,13 @@ void decodeAscii(const std::string& path, const PcdHeader& h, const std::string&
 }  // namespace
 
 Cloud loadPcd(const std::string& path, const LoadOptions& options) {
-  const std::string bytes = detail::readWholeFile(path, options);
+  // The header first: a cloud over the point limit is refused before its data is read.
+  (void)parseHeader(path, detail::readFilePrefix(path, (std::size_t(1) << 16) + 8192), options);
+  return parsePcd(detail::readWholeFile(path, options), path, options);
+}
+
+Cloud parsePcd(const std::string& bytes, const std::string& path, const LoadOptions& options) {
+  if (bytes.empty()) throw InputError(path, "empty file");
   PcdHeader h = parseHeader(path, bytes, options);
   Cloud cloud;
   cloud.width = std::uint32_t(h.width);
@@ -364,7 +369,7 @@ void savePcd(const Cloud& cloud, const std::string& path, const SaveOptions& opt
   detail::checkSavable(cloud, path);
   const std::size_t n = cloud.size();
   const bool rgb = cloud.hasColor(), label = cloud.hasLabel();
-  writeFileAtomically(path, options.overwrite, [&](std::ostream& os) {
+  detail::writeOrAdd(path, options, [&](std::ostream& os) {
     const Pose& vp = cloud.viewpoint;
     const char* data = options.pcd_encoding == PcdEncoding::Ascii    ? "ascii"
                        : options.pcd_encoding == PcdEncoding::Binary ? "binary"

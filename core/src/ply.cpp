@@ -76,7 +76,22 @@ double readBin(const char* p, int size, char kind, bool swap) {
 }  // namespace
 
 Cloud loadPly(const std::string& path, const LoadOptions& options) {
-  const std::string bytes = detail::readWholeFile(path, options);
+  // The vertex count first: a cloud over the point limit is refused before its data is read.
+  const std::string head = detail::readFilePrefix(path, std::size_t(1) << 16);
+  std::istringstream hs(head.substr(0, head.find("end_header")));
+  for (std::string line; std::getline(hs, line);) {
+    std::istringstream ls(line);
+    std::string element, name;
+    std::uint64_t count = 0;
+    if (ls >> element >> name >> count && element == "element" && name == "vertex" && count > options.max_points)
+      throw InputError(path, "the cloud has " + std::to_string(count) + " points, more than the limit of " +
+                                 std::to_string(options.max_points) + " (--max-points; docs/RELIABILITY.md)");
+  }
+  return parsePly(detail::readWholeFile(path, options), path, options);
+}
+
+Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOptions& options) {
+  if (bytes.empty()) throw InputError(path, "empty file");
   if (bytes.compare(0, 4, "ply\n") != 0 && bytes.compare(0, 5, "ply\r\n") != 0)
     throw InputError(path, "not a PLY file (it does not start with 'ply')");
   const std::size_t end_header = bytes.find("end_header");
@@ -144,13 +159,10 @@ Cloud loadPly(const std::string& path, const LoadOptions& options) {
       std::string tag, what;
       ls >> tag >> what;
       if (tag == "furnigraph" && what == "viewpoint") {
-        float v[7];
-        for (float& x : v) ls >> x;
-        Eigen::Quaternionf q(v[3], v[4], v[5], v[6]);
-        if (ls && std::all_of(v, v + 7, [](float x) { return std::isfinite(x); }) && q.norm() > 1e-6f) {
-          viewpoint.translation = Eigen::Vector3f(v[0], v[1], v[2]);
-          viewpoint.rotation = q.normalized();
-        }
+        double v[7];
+        for (double& x : v) ls >> x;
+        Pose pose;
+        if (ls && detail::poseFrom(v, pose).empty()) viewpoint = pose;  // a broken comment is only a comment
       }
     } else {
       throw InputError(path, where + ": unknown keyword '" + key + "'");
@@ -162,7 +174,7 @@ Cloud loadPly(const std::string& path, const LoadOptions& options) {
   const PlyElement& vertex = *vit;
   if (vertex.count > options.max_points)
     throw InputError(path, "the cloud has " + std::to_string(vertex.count) + " points, more than the limit of " +
-                               std::to_string(options.max_points));
+                               std::to_string(options.max_points) + " (--max-points; docs/RELIABILITY.md)");
   int ix = -1, iy = -1, iz = -1, ir = -1, ig = -1, ib = -1, ia = -1, il = -1;
   for (std::size_t k = 0; k < vertex.props.size(); ++k) {
     const auto& n = vertex.props[k].name;
@@ -209,10 +221,13 @@ Cloud loadPly(const std::string& path, const LoadOptions& options) {
   };
   for (const PlyElement& e : elements) {
     const bool is_vertex = &e == &vertex;
+    // An element without properties holds no data, however many it counts (found by fuzz_ply: a count of
+    // 10^19 before the vertices kept the reader busy for ever).
+    if (e.props.empty() && !is_vertex) continue;
     for (std::uint64_t i = 0; i < e.count; ++i) {
       if (format == PlyFormat::Ascii) {
-        const char* eol = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
         if (p >= end) throw truncated("element '" + e.name + "' #" + std::to_string(i));
+        const char* eol = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
         if (!eol) eol = end;
         if (is_vertex) {
           vals.clear();
@@ -241,7 +256,7 @@ Cloud loadPly(const std::string& path, const LoadOptions& options) {
             const double c = readBin(p, pr.count_size, pr.count_kind, swap);
             p += pr.count_size;
             const double bytes_needed = c * pr.size;
-            if (c < 0 || bytes_needed > double(end - p)) throw truncated("element '" + e.name + "'");
+            if (!(c >= 0) || !(bytes_needed <= double(end - p))) throw truncated("element '" + e.name + "'");
             p += std::size_t(bytes_needed);
           } else {
             if (end - p < pr.size) throw truncated("element '" + e.name + "' #" + std::to_string(i));
@@ -251,14 +266,14 @@ Cloud loadPly(const std::string& path, const LoadOptions& options) {
         }
       }
       if (is_vertex) {
-        cloud.points[i] = Eigen::Vector3f(float(vals[std::size_t(ix)]), float(vals[std::size_t(iy)]),
-                                          float(vals[std::size_t(iz)]));
+        cloud.points[i] = Eigen::Vector3f(detail::toFloat(vals[std::size_t(ix)]), detail::toFloat(vals[std::size_t(iy)]),
+                                          detail::toFloat(vals[std::size_t(iz)]));
         if (color) {
-          auto c8 = [&](int k) { return std::uint32_t(std::clamp(vals[std::size_t(k)], 0.0, 255.0)); };
+          auto c8 = [&](int k) { return std::min(detail::toUint32(vals[std::size_t(k)]), 255u); };
           const std::uint32_t a = ia >= 0 ? c8(ia) : 255u;
           cloud.rgb[i] = (a << 24) | (c8(ir) << 16) | (c8(ig) << 8) | c8(ib);
         }
-        if (il >= 0) cloud.label[i] = std::uint32_t(std::max(0.0, vals[std::size_t(il)]));
+        if (il >= 0) cloud.label[i] = detail::toUint32(vals[std::size_t(il)]);
       }
     }
     if (is_vertex) break;  // elements after the vertices are not needed
@@ -278,7 +293,7 @@ void savePly(const Cloud& cloud, const std::string& path, const SaveOptions& opt
   detail::checkSavable(cloud, path);
   const std::size_t n = cloud.size();
   const bool rgb = cloud.hasColor(), label = cloud.hasLabel();
-  writeFileAtomically(path, options.overwrite, [&](std::ostream& os) {
+  detail::writeOrAdd(path, options, [&](std::ostream& os) {
     const Pose& vp = cloud.viewpoint;
     os.precision(9);
     os << "ply\nformat " << (options.ply_binary ? "binary_little_endian" : "ascii") << " 1.0\n"

@@ -321,3 +321,125 @@ TEST(AtomicWrite, MissingFolderIsAnOutputError) {
 
 }  // namespace
 }  // namespace fg
+
+namespace fg {
+namespace {
+
+Cloud cloudOf(std::vector<Eigen::Vector3f> pts) {
+  Cloud c;
+  c.points = std::move(pts);
+  c.width = std::uint32_t(c.points.size());
+  return c;
+}
+
+/// A 4 x 3 m floor and a 0.8 m box standing on it (every side sampled), times `scale`.
+Cloud roomWithBox(float scale) {
+  std::vector<Eigen::Vector3f> p;
+  for (int i = 0; i < 80; ++i)
+    for (int j = 0; j < 60; ++j) p.emplace_back(-2 + 4 * i / 79.f, -1.5f + 3 * j / 59.f, 0);
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 20; ++j) {
+      const float u = -0.4f + 0.8f * i / 19.f, v = 0.8f * j / 19.f;
+      p.emplace_back(u, -0.4f, v);
+      p.emplace_back(0.4f, u, v);
+      p.emplace_back(u, -0.4f + 0.8f * j / 19.f, 0.8f);
+    }
+  for (auto& q : p) q *= scale;
+  return cloudOf(p);
+}
+
+TEST(Geometry, AUsableRoomHasNoProblem) {
+  EXPECT_EQ(geometryProblem(roomWithBox(1.0f)), "");
+  // NaN points (missing returns) are ignored.
+  Cloud c = roomWithBox(1.0f);
+  c.points.emplace_back(std::numeric_limits<float>::quiet_NaN(), 0.f, 0.f);
+  c.width += 1;
+  EXPECT_EQ(geometryProblem(c), "");
+}
+
+TEST(Geometry, ASpotALineAndAPlaneAreRefused) {
+  EXPECT_NE(geometryProblem(cloudOf(std::vector<Eigen::Vector3f>(1000, Eigen::Vector3f(0.2f, 0.3f, 1.5f))))
+                .find("same spot"), std::string::npos);
+  std::vector<Eigen::Vector3f> line, plane, tilted;
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0.0f, 0.001f);
+  for (int i = 0; i < 500; ++i) line.emplace_back(0.01f * i, 0.5f + 0.02f * i + noise(rng), 1.0f + noise(rng));
+  for (int i = 0; i < 50; ++i)
+    for (int j = 0; j < 50; ++j) {
+      plane.emplace_back(0.05f * i, 0.05f * j, noise(rng));
+      tilted.emplace_back(0.05f * i, 0.05f * j, 0.05f * j + noise(rng));  // a 45-degree plane
+    }
+  EXPECT_NE(geometryProblem(cloudOf(line)).find("one line"), std::string::npos) << geometryProblem(cloudOf(line));
+  EXPECT_NE(geometryProblem(cloudOf(plane)).find("one plane"), std::string::npos);
+  EXPECT_NE(geometryProblem(cloudOf(tilted)).find("one plane"), std::string::npos);
+  // Anything standing 2 cm off the plane makes it a scene.
+  plane.emplace_back(1.0f, 1.0f, 0.02f);
+  EXPECT_EQ(geometryProblem(cloudOf(plane)), "");
+}
+
+TEST(Geometry, MillimetresAndFarOutliersAreRefused) {
+  const std::string mm = geometryProblem(roomWithBox(1000.0f));
+  EXPECT_NE(mm.find("millimetres"), std::string::npos) << mm;
+  EXPECT_NE(mm.find("4000 units"), std::string::npos) << mm;
+  Cloud far = roomWithBox(1.0f);
+  far.points.emplace_back(0.f, 0.f, 2.0e6f);
+  far.width += 1;
+  const std::string f = geometryProblem(far);
+  EXPECT_NE(f.find("2000 km"), std::string::npos) << f;
+  EXPECT_NE(f.find("point " + std::to_string(far.size() - 1)), std::string::npos) << f;
+  // 300 m away is no problem (a long corridor seen by a laser).
+  far.points.back() = Eigen::Vector3f(0.f, 0.f, 300.f);
+  EXPECT_EQ(geometryProblem(far), "");
+}
+
+TEST(Geometry, RequireUsableGeometryNamesTheSource) {
+  try {
+    requireUsableGeometry(cloudOf(std::vector<Eigen::Vector3f>(10, Eigen::Vector3f::Zero())), "spot.pcd");
+    FAIL() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("spot.pcd"), std::string::npos);
+  }
+}
+
+TEST(ParseFromMemory, TheSameChecksAsTheFileReaders) {
+  const std::string ascii = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 1\n"
+                            "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n0 0 1\n1 0 1\n0 1 1\n";
+  const Cloud c = parsePcd(ascii, "mem.pcd");
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_FLOAT_EQ(c.points[1].x(), 1.0f);
+  EXPECT_THROW(parsePcd(ascii.substr(0, ascii.size() - 8), "mem.pcd"), InputError);
+  EXPECT_THROW(parsePcd("", "mem.pcd"), InputError);
+  EXPECT_THROW(parsePly("", "mem.ply"), InputError);
+  const std::string ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                          "property float z\nend_header\n0 0 1\n1 0 1\n0 1 1\n";
+  EXPECT_EQ(parsePly(ply, "mem.ply").size(), 3u);
+}
+
+TEST(PointLimit, AHeaderOverTheLimitIsRefusedBeforeTheDataIsRead) {
+  TempDir dir;
+  // A sparse file: the header promises 30 million points and the size matches; nothing is read.
+  const std::string f = dir.file("big.pcd");
+  {
+    std::ofstream out(f, std::ios::binary);
+    out << "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 30000000\nHEIGHT 1\n"
+           "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 30000000\nDATA binary\n";
+  }
+  std::filesystem::resize_file(f, std::filesystem::file_size(f) + 12ull * 30000000ull);
+  try {
+    (void)loadPcd(f);
+    FAIL() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("limit of 20000000"), std::string::npos) << e.what();
+  }
+  const std::string p = dir.file("big.ply");
+  {
+    std::ofstream out(p, std::ios::binary);
+    out << "ply\nformat binary_little_endian 1.0\nelement vertex 30000000\nproperty float x\nproperty float y\n"
+           "property float z\nend_header\n";
+  }
+  std::filesystem::resize_file(p, std::filesystem::file_size(p) + 12ull * 30000000ull);
+  EXPECT_THROW((void)loadPly(p), InputError);
+}
+
+}  // namespace
+}  // namespace fg

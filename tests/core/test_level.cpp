@@ -139,6 +139,17 @@ TEST(Level, NoFloorIsAClearError) {
   wall.width = std::uint32_t(wall.size());
   try {
     levelCloud(wall, {}, "wall.pcd");
+    FAIL() << "a bare wall is nothing to level";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("finite points lie on one plane"), std::string::npos)
+        << e.what();
+  }
+  // A picture on the wall, 5 cm in front of it: no longer one plane, and still no floor.
+  for (float x = -0.3f; x < 0.3f; x += 0.02f)
+    for (float y = -0.2f; y < 0.2f; y += 0.02f) wall.points.emplace_back(x, y, 2.95f);
+  wall.width = std::uint32_t(wall.size());
+  try {
+    levelCloud(wall, {}, "wall.pcd");
     FAIL() << "a wall is not a floor";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("wall.pcd: no floor found"), std::string::npos) << e.what();

@@ -6,6 +6,7 @@ target_compile_definitions(furnigraph_ui_tests PRIVATE
   FG_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
   FG_DEMO_CLOUD="${PROJECT_SOURCE_DIR}/resources/demo/chair_views/view_00.pcd"
   FG_DEMO_DIR="${PROJECT_SOURCE_DIR}/resources/demo/chair_views"
+  FG_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
   FG_GUI_EXE="$<TARGET_FILE:furnigraph>")
 add_test(NAME ui_main_window COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh $<TARGET_FILE:furnigraph_ui_tests>)
 set_tests_properties(ui_main_window PROPERTIES LABELS ui TIMEOUT 300

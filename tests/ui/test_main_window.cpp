@@ -7,8 +7,14 @@
 #include <QVTKOpenGLNativeWidget.h>
 #include <QtTest>
 
+#include <QElapsedTimer>
+#include <QJsonArray>
+#include <QJsonDocument>
+#include <QJsonObject>
+
 #include "cloud_view.h"
 #include "furnigraph/io.h"
+#include "inspector.h"
 #include "main_window.h"
 #include "screenshot.h"
 
@@ -102,6 +108,74 @@ class MainWindowTest : public QObject {
     QVERIFY(failed.first().first().toString().contains(QStringLiteral("truncated.pcd")));
     QVERIFY(w.currentFile().endsWith(QStringLiteral("office1.pcd")));
     QCOMPARE(w.view()->finitePoints(), shown);
+  }
+
+  /// tests/data/bad (MANIFEST.json) through every open path of the GUI: the workbench's Open view(s)
+  /// and Open model, the inspector's Open scene and model library. Each refusal names the file and
+  /// the problem, and the window keeps what it showed.
+  void theBadCorpusThroughEveryOpenPath() {
+    QFile mf(data("bad/MANIFEST.json"));
+    QVERIFY(mf.open(QIODevice::ReadOnly));
+    const QJsonArray cases = QJsonDocument::fromJson(mf.readAll()).array();
+    QVERIFY(cases.size() >= 70);
+    MainWindow w;
+    w.setInteractive(false);
+    w.show();
+    const QString good = QStringLiteral(FG_DEMO_CLOUD);
+    QVERIFY(openAndWait(w, good));
+    const std::size_t shown = w.view()->finitePoints();
+    fg::ui::InspectorWindow insp;
+    insp.setInteractive(false);
+    QCOMPARE(insp.setModels(QStringLiteral(FG_MODELS_DIR)), QString());
+    const int models = int(insp.library().models.size());
+    QTemporaryDir dir;
+    int clouds = 0, files = 0;
+    for (const QJsonValue& v : cases) {
+      const QJsonObject c = v.toObject();
+      const QString file = data("bad/") + c[QStringLiteral("file")].toString();
+      const QString name = QFileInfo(file).fileName(), expect = c[QStringLiteral("expect")].toString();
+      auto check = [&](const QString& message, const char* path) {
+        QVERIFY2(message.contains(name) && message.contains(expect),
+                 qPrintable(QStringLiteral("%1 via %2: '%3'").arg(name, QLatin1String(path), message)));
+        QVERIFY2(!message.contains(QLatin1Char('\n')), qPrintable(message));
+      };
+      if (c[QStringLiteral("kind")].toString() == QLatin1String("cloud")) {
+        ++clouds;
+        const bool opens = c[QStringLiteral("accepted_by")].toArray().contains(QStringLiteral("workbench-open"));
+        for (const QStringList& paths : {QStringList{file}, QStringList{good, file}}) {
+          if (opens) break;  // a cloud to look at; Register refuses it later
+          QSignalSpy failed(&w, &MainWindow::loadFailed);
+          QSignalSpy ok(&w, &MainWindow::cloudLoaded);
+          w.openViews(paths);
+          for (int i = 0; i < 3000 && ok.isEmpty() && failed.isEmpty(); ++i) QTest::qWait(10);
+          QVERIFY2(ok.isEmpty(), qPrintable(name));
+          QCOMPARE(failed.size(), 1);
+          check(failed.first().first().toString(), "Open views");
+          QCOMPARE(w.currentFile(), good);
+          QCOMPARE(w.view()->finitePoints(), shown);
+        }
+        QSignalSpy failed(&insp, &fg::ui::InspectorWindow::failed);
+        insp.openScene(file);
+        QElapsedTimer t;
+        t.start();
+        while ((insp.busy() || failed.isEmpty()) && t.elapsed() < 60000) QTest::qWait(10);
+        QCOMPARE(failed.size(), 1);
+        check(failed.first().first().toString(), "Inspector scene");
+      } else {
+        ++files;
+        const QString m = w.openModelFrom(file);
+        check(m, "Open model");
+        QCOMPARE(w.currentFile(), good);
+        // A library of only this file is refused; the inspector keeps the library it had.
+        const QString lib = dir.filePath(name + QStringLiteral(".lib"));
+        QVERIFY(QDir().mkpath(lib));
+        QVERIFY(QFile::copy(file, lib + QLatin1Char('/') + name));
+        check(insp.setModels(lib), "Inspector models");
+        QCOMPARE(int(insp.library().models.size()), models);
+      }
+    }
+    QVERIFY(clouds >= 40);
+    QVERIFY(files >= 30);
   }
 
   void levelsAnUnlevelledCloud() {

@@ -7,6 +7,9 @@
 //  - the GUI thread's longest stall while the 8-view, 2.4-million-point demo is loaded and run;
 //  - render tests of the 3D view and the graph editor against committed baselines.
 #include <chrono>
+#include <csignal>
+
+#include <sys/resource.h>
 
 #include <QAbstractItemModelTester>
 #include <QDir>
@@ -299,6 +302,33 @@ class WorkbenchTest : public QObject {
     const QString project = dir.filePath(QStringLiteral("session.fgproj.json"));
     QCOMPARE(w.saveProjectTo(project, false), QString());
     QVERIFY(!w.saveProjectTo(project, false).isEmpty());
+    {
+      // A full disk (RLIMIT_FSIZE: writing past 256 bytes fails with EFBIG): both saves fail with a message,
+      // the files saved before are byte for byte what they were, no temporary file is left behind.
+      auto bytes = [](const QString& p) {
+        QFile f(p);
+        return f.open(QIODevice::ReadOnly) ? f.readAll() : QByteArray();
+      };
+      const QString cloud = dir.filePath(QStringLiteral("demo_chair.pcd"));
+      const QByteArray model0 = bytes(path), cloud0 = bytes(cloud), project0 = bytes(project);
+      const QStringList files0 = QDir(dir.path()).entryList(QDir::Files | QDir::Hidden);
+      struct rlimit old {};
+      QCOMPARE(getrlimit(RLIMIT_FSIZE, &old), 0);
+      const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+      struct rlimit full = old;
+      full.rlim_cur = 256;
+      QCOMPARE(setrlimit(RLIMIT_FSIZE, &full), 0);
+      const QString model_error = w.saveModelTo(path, true), project_error = w.saveProjectTo(project, true, true);
+      QCOMPARE(setrlimit(RLIMIT_FSIZE, &old), 0);
+      std::signal(SIGXFSZ, old_handler);
+      QVERIFY2(model_error.contains(QStringLiteral("demo_chair")) && model_error.contains(QStringLiteral("disk full")),
+               qPrintable(model_error));
+      QVERIFY2(!project_error.isEmpty(), "the project save reports the failure");
+      QCOMPARE(bytes(path), model0);
+      QCOMPARE(bytes(cloud), cloud0);
+      QCOMPARE(bytes(project), project0);
+      QCOMPARE(QDir(dir.path()).entryList(QDir::Files | QDir::Hidden), files0);
+    }
     {
       MainWindow w2;
       w2.setInteractive(false);

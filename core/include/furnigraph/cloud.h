@@ -58,4 +58,10 @@ Eigen::Isometry3f applyViewpoint(Cloud& cloud);
 /// A copy with only the finite points (unorganized; colour and label kept).
 Cloud finitePoints(const Cloud& cloud);
 
+/// Why a well-formed cloud is of no use to the method (docs/RELIABILITY.md), or "" when it is usable:
+/// every point in one spot (within 1 cm), on one straight line or on one plane (within 1 cm: a bare
+/// floor or wall, nothing standing on it), coordinates that span more than 100 m (millimetres rather
+/// than metres?) or single points farther than 500 m from the rest. Two passes over the points.
+std::string geometryProblem(const Cloud& cloud);
+
 }  // namespace fg

@@ -9,6 +9,7 @@
 #include <functional>
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 #include "furnigraph/cloud.h"
 
@@ -42,13 +43,47 @@ Cloud loadPly(const std::string& path, const LoadOptions& options = {});
 /// `color_path` may be empty; when given it must have the depth image's size.
 Cloud loadDepthImage(const std::string& depth_path, const DepthIntrinsics& intrinsics = {},
                      const std::string& color_path = {}, const LoadOptions& options = {});
+/// The readers' parsers, on bytes already in memory (`source` names them in messages). The same
+/// checks as loadPcd/loadPly, which are readWholeFile + these; the fuzz targets call them directly.
+Cloud parsePcd(const std::string& bytes, const std::string& source, const LoadOptions& options = {});
+Cloud parsePly(const std::string& bytes, const std::string& source, const LoadOptions& options = {});
+/// InputError(source, geometryProblem(cloud)) when the cloud is of no use to the method (one spot,
+/// line or plane; millimetres; far outliers). Every command and the GUI's open paths call it after
+/// loading; estimateLevel calls it too.
+void requireUsableGeometry(const Cloud& cloud, const std::string& source);
 /// Loads by extension; depth images use `intrinsics`.
 Cloud loadCloud(const std::string& path, const LoadOptions& options = {}, const DepthIntrinsics& intrinsics = {});
+
+/// Files written together, all or none (docs/RELIABILITY.md "Never lose work"): add() writes each to a
+/// temporary file beside its target at once (flushed and synced; an existing target is refused unless
+/// `overwrite`), commit() renames them all into place. When anything fails before commit(), or the set
+/// is destroyed without it, no target has been touched and every temporary file is removed.
+class OutputSet {
+ public:
+  OutputSet() = default;
+  OutputSet(const OutputSet&) = delete;
+  OutputSet& operator=(const OutputSet&) = delete;
+  ~OutputSet();
+  /// InputError when `path` exists and !overwrite, or is already in the set; OutputError when writing fails.
+  void add(const std::string& path, bool overwrite, const std::function<void(std::ostream&)>& write);
+  /// Renames every file into place (in the order added). OutputError when a rename fails.
+  void commit();
+  bool empty() const { return entries_.empty(); }
+
+ private:
+  struct Entry {
+    std::string target, tmp;
+  };
+  std::vector<Entry> entries_;
+};
 
 struct SaveOptions {
   bool overwrite = false;  ///< replace an existing file (else InputError "exists")
   PcdEncoding pcd_encoding = PcdEncoding::Binary;
   bool ply_binary = true;
+  /// When set, the file joins this set (written now, put in place by its commit()) instead of being
+  /// put in place at once.
+  OutputSet* output_set = nullptr;
 };
 
 void savePcd(const Cloud& cloud, const std::string& path, const SaveOptions& options = {});

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "furnigraph/cloud.h"
+#include "furnigraph/io.h"
 #include "furnigraph/graph.h"
 
 namespace fg {
@@ -40,13 +41,15 @@ FurnitureModelFile readModel(const std::string& path);
 FurnitureModelFile parseModel(const std::string& json, const std::string& source);
 /// The JSON text of a model.
 std::string modelToJson(const FurnitureModelFile& model);
-/// Writes atomically; refuses to replace an existing file unless `overwrite`.
-void writeModel(const FurnitureModelFile& model, const std::string& path, bool overwrite);
+/// Writes atomically; refuses to replace an existing file unless `overwrite`. With `set`, the file joins
+/// it (put in place by set->commit()).
+void writeModel(const FurnitureModelFile& model, const std::string& path, bool overwrite, OutputSet* set = nullptr);
 
-/// Writes the model and its merged cloud (`model.cloud`, beside `path`, binary-compressed PCD), both
-/// atomically; neither replaces an existing file unless `overwrite`; if the model cannot be written
-/// the cloud is removed again (no partial output).
-void writeModelAndCloud(const FurnitureModelFile& model, const Cloud& cloud, const std::string& path, bool overwrite);
+/// Writes the model and its merged cloud (`model.cloud`, beside `path`, binary-compressed PCD) as one
+/// OutputSet: both or neither; neither replaces an existing file unless `overwrite`. With `set`, both
+/// join it (the caller commits, e.g. with a report beside them).
+void writeModelAndCloud(const FurnitureModelFile& model, const Cloud& cloud, const std::string& path, bool overwrite,
+                        OutputSet* set = nullptr);
 
 /// Now in ISO 8601 UTC ("2026-12-15T08:00:00Z"); SOURCE_DATE_EPOCH, when set, fixes it (reproducible models).
 std::string isoNow();

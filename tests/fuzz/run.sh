@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# A short fuzz run (CTest): run.sh FUZZER SECONDS CORPUS_DIR
+# Starts from the committed corpus (read only: new inputs go to a scratch folder) and fails on the
+# first crash, sanitizer report, timeout (10 s an input) or memory blow-up (2 GiB); the input that
+# did it is kept beside the scratch folder and named in the output.
+set -euo pipefail
+fuzzer=$1 seconds=$2 corpus=$3
+work=$(mktemp -d "${TMPDIR:-/tmp}/fg_fuzz_XXXXXX")
+trap 'rm -rf "$work/new"' EXIT
+mkdir -p "$work/new"
+"$fuzzer" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
+  -artifact_prefix="$work/" "$work/new" "$corpus"
