@@ -1,3 +1,9 @@
+# Sanitized (Debug, ASan + UBSan) builds run 5-10x slower: their tests get longer timeouts.
+if(FURNIGRAPH_SANITIZE)
+  set(FG_TIMEOUT_SCALE 4)
+else()
+  set(FG_TIMEOUT_SCALE 1)
+endif()
 add_subdirectory(core)
 add_subdirectory(cli)
 if(FURNIGRAPH_BUILD_UI)

@@ -7,9 +7,10 @@ endif()
 add_test(NAME cli_end_to_end
          COMMAND ${FG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py $<TARGET_FILE:furnigraph-cli>
                  ${PROJECT_SOURCE_DIR}/tests/data)
-set_tests_properties(cli_end_to_end PROPERTIES LABELS cli TIMEOUT 900)
+math(EXPR fg_cli_timeout "900 * ${FG_TIMEOUT_SCALE}")
+set_tests_properties(cli_end_to_end PROPERTIES LABELS cli TIMEOUT ${fg_cli_timeout})
 # The bad-input corpus through every command, failed writes, unreadable files, the point limit.
 add_test(NAME cli_bad_corpus
          COMMAND ${FG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_bad_corpus.py $<TARGET_FILE:furnigraph-cli>
                  ${PROJECT_SOURCE_DIR}/tests/data ${PROJECT_SOURCE_DIR}/models)
-set_tests_properties(cli_bad_corpus PROPERTIES LABELS "cli;reliability" TIMEOUT 900)
+set_tests_properties(cli_bad_corpus PROPERTIES LABELS "cli;reliability" TIMEOUT ${fg_cli_timeout})

@@ -7,6 +7,9 @@ Run by CTest: test_bad_corpus.py CLI DATA_DIR MODELS_DIR (docs/RELIABILITY.md li
 import concurrent.futures, json, os, resource, shutil, signal, stat, subprocess, sys, tempfile, unittest
 
 CLI = DATA = MODELS = None
+# Under AddressSanitizer (scripts/test --asan sets ASAN_OPTIONS) a process reserves terabytes of address
+# space and its resident memory is inflated by the shadow: the memory tests measure the real build only.
+SANITIZED = "ASAN_OPTIONS" in os.environ
 
 
 def run(*args, timeout=300, preexec=None, user=None):
@@ -237,6 +240,8 @@ class Corpus(unittest.TestCase):
     def test_twenty_million_points_are_refused_before_anything_is_allocated(self):
         """The default limit is 20 million points; a header that promises more is refused at once, at a
         small fraction of what the points would need (docs/RELIABILITY.md "Resource bounds")."""
+        if SANITIZED:
+            self.skipTest("an address-space limit and AddressSanitizer do not mix")
         f = os.path.join(self.tmp, "twenty_million.pcd")
         n = 20_000_001
         with open(f, "wb") as fh:
@@ -256,6 +261,8 @@ class Corpus(unittest.TestCase):
         """docs/RELIABILITY.md "Resource bounds": a cloud's peak memory is its file's size, 20 bytes a point
         (position, colour, label) and about 60 MB besides; checked on 4.2 million points, where 20 million
         points with colour and label need about 0.9 GB."""
+        if SANITIZED:
+            self.skipTest("AddressSanitizer's shadow memory inflates the resident size")
         out = os.path.join(self.tmp, "big")
         rc, _, err = run("simulate", "views", "--furniture", "dining_table", "--count", "1", "--width", "2048",
                          "--height", "2048", "--encoding", "binary", "--out", out)

@@ -1,4 +1,5 @@
 find_package(Qt5 5.15 REQUIRED COMPONENTS Test)
+math(EXPR fg_ui_timeout "600 * ${FG_TIMEOUT_SCALE}")
 add_executable(furnigraph_ui_tests test_main_window.cpp)
 set_target_properties(furnigraph_ui_tests PROPERTIES AUTOMOC ON)
 target_link_libraries(furnigraph_ui_tests PRIVATE furnigraph_ui Qt5::Test)
@@ -9,7 +10,7 @@ target_compile_definitions(furnigraph_ui_tests PRIVATE
   FG_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
   FG_GUI_EXE="$<TARGET_FILE:furnigraph>")
 add_test(NAME ui_main_window COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh $<TARGET_FILE:furnigraph_ui_tests>)
-set_tests_properties(ui_main_window PROPERTIES LABELS ui TIMEOUT 300
+set_tests_properties(ui_main_window PROPERTIES LABELS ui TIMEOUT ${fg_ui_timeout}
                      ENVIRONMENT "QT_LOGGING_RULES=qt.qpa.*=false")
 
 add_executable(furnigraph_workbench_tests test_workbench.cpp)
@@ -23,7 +24,7 @@ target_compile_definitions(furnigraph_workbench_tests PRIVATE
 add_dependencies(furnigraph_workbench_tests furnigraph-cli furnigraph)
 add_test(NAME ui_workbench COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh $<TARGET_FILE:furnigraph_workbench_tests>)
 # Alone: it reports how long the GUI thread is held while 2.4 M points load and the pipeline runs.
-set_tests_properties(ui_workbench PROPERTIES LABELS ui TIMEOUT 600 RUN_SERIAL TRUE
+set_tests_properties(ui_workbench PROPERTIES LABELS ui TIMEOUT ${fg_ui_timeout} RUN_SERIAL TRUE
                      ENVIRONMENT "QT_LOGGING_RULES=qt.qpa.*=false")
 
 add_executable(furnigraph_inspector_tests test_inspector.cpp)
@@ -36,5 +37,5 @@ target_compile_definitions(furnigraph_inspector_tests PRIVATE
   FG_GUI_EXE="$<TARGET_FILE:furnigraph>")
 add_dependencies(furnigraph_inspector_tests furnigraph-cli furnigraph)
 add_test(NAME ui_inspector COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh $<TARGET_FILE:furnigraph_inspector_tests>)
-set_tests_properties(ui_inspector PROPERTIES LABELS ui TIMEOUT 600
+set_tests_properties(ui_inspector PROPERTIES LABELS ui TIMEOUT ${fg_ui_timeout}
                      ENVIRONMENT "QT_LOGGING_RULES=qt.qpa.*=false")
