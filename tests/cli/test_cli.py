@@ -25,6 +25,28 @@ def load_json(path):
     return json.loads(slurp(path))
 
 
+# Where the JSON outputs may hold null: "no component assigned", "no subgraph matched". Anywhere else a
+# null is a NaN that nlohmann::json wrote as null (docs/RELIABILITY.md: no NaN in any output).
+NULL_OK = {"component", "best_subgraph"}
+
+
+def nan_free(doc, path=""):
+    """The paths of nulls (outside NULL_OK) and non-finite numbers in a parsed JSON document."""
+    bad = []
+    if doc is None:
+        if path.rsplit(".", 1)[-1] not in NULL_OK:
+            bad.append(path)
+    elif isinstance(doc, float) and (doc != doc or doc in (float("inf"), float("-inf"))):
+        bad.append(path)
+    elif isinstance(doc, dict):
+        for k, v in doc.items():
+            bad += nan_free(v, path + "." + k)
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            bad += nan_free(v, "%s[%d]" % (path, i))
+    return bad
+
+
 def real(name):
     return os.path.join(DATA, "real", name)
 
@@ -98,6 +120,7 @@ class Cli(unittest.TestCase):
             self.assertEqual(rc, 0, f"{name}: {err}")
             self.assertIn("points", out)
             d = load_json(js)
+            self.assertEqual(nan_free(d), [], name)
             self.assertGreater(d["finite_points"], 1000)
             self.assertEqual(len(d["bounds"]["min"]), 3)
             self.assertIn("level", d["level"])
@@ -535,6 +558,11 @@ class Detect(unittest.TestCase):
         for name in ("office1.pcd", "region_growing_rgb_tutorial.pcd", "five_people.pcd", "tum/TUM_depth.png"):
             rc, text, err = run("detect", "--models", MODELS, "--json", "-", real(name))
             self.assertEqual(rc, 0, f"{name}: {err}")
+            self.assertEqual(nan_free(json.loads(text)), [], name)
+            rc, text, err = run("extract", real(name), "--json", "-")
+            self.assertEqual(rc, 0, f"{name}: {err}")
+            self.assertEqual(nan_free(json.loads(text)), [], name)
+            rc, text, err = run("detect", "--models", MODELS, "--json", "-", real(name))
             scene = json.loads(text)["scenes"][0]
             if name == "five_people.pcd":
                 self.assertEqual(scene["detections"], [], "five people are no furniture")
