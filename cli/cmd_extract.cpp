@@ -1,7 +1,7 @@
 // furnigraph-cli extract CLOUD: geometric components by the height-histogram method.
 #include <cstdio>
-#include <optional>
 #include <filesystem>
+#include <optional>
 
 #include "common.h"
 #include "furnigraph/components.h"
