@@ -1,5 +1,6 @@
 find_package(Qt5 5.15 REQUIRED COMPONENTS Test)
 math(EXPR fg_ui_timeout "600 * ${FG_TIMEOUT_SCALE}")
+math(EXPR fg_stall_limit "1000 * ${FG_TIMEOUT_SCALE}")
 add_executable(furnigraph_ui_tests test_main_window.cpp)
 set_target_properties(furnigraph_ui_tests PROPERTIES AUTOMOC ON)
 target_link_libraries(furnigraph_ui_tests PRIVATE furnigraph_ui Qt5::Test)
@@ -20,7 +21,8 @@ target_compile_definitions(furnigraph_workbench_tests PRIVATE
   FG_DEMO_DIR="${PROJECT_SOURCE_DIR}/resources/demo/chair_views"
   FG_BASELINE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/baselines"
   FG_CLI_EXE="$<TARGET_FILE:furnigraph-cli>"
-  FG_GUI_EXE="$<TARGET_FILE:furnigraph>")
+  FG_GUI_EXE="$<TARGET_FILE:furnigraph>"
+  FG_STALL_LIMIT_MS=${fg_stall_limit})
 add_dependencies(furnigraph_workbench_tests furnigraph-cli furnigraph)
 add_test(NAME ui_workbench COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh $<TARGET_FILE:furnigraph_workbench_tests>)
 # Alone: it reports how long the GUI thread is held while 2.4 M points load and the pipeline runs.

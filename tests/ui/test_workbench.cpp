@@ -211,8 +211,10 @@ class WorkbenchTest : public QObject {
     // The figures go to docs/WORKBENCH.md; speed goals are not timed tests (the machine may be
     // busy). What is asserted is the design: no step of loading or of the run holds the GUI thread
     // for a large share of its work (a pipeline on the GUI thread would stall it for seconds).
-    QVERIFY2(worst < 1000, qPrintable(QStringLiteral("the GUI thread stalled %1 ms during the run").arg(worst)));
-    QVERIFY2(load_worst < 1000, qPrintable(QStringLiteral("the GUI thread stalled %1 ms while loading").arg(load_worst)));
+    // FG_STALL_LIMIT_MS: 1000, times 4 in the sanitized Debug build (tests/CMakeLists.txt).
+    QVERIFY2(worst < FG_STALL_LIMIT_MS, qPrintable(QStringLiteral("the GUI thread stalled %1 ms during the run").arg(worst)));
+    QVERIFY2(load_worst < FG_STALL_LIMIT_MS,
+             qPrintable(QStringLiteral("the GUI thread stalled %1 ms while loading").arg(load_worst)));
 
     // The chair's graph: a main H seat, a V backrest, legs; the display shows it by type.
     AuthorSession* s = w.session();
