@@ -187,7 +187,7 @@ class Corpus(unittest.TestCase):
         self.assertEqual(rc, 2, err)
         self.assertIn("ermission denied", err)
 
-    def test_unknown_file_kind_and_directories_of_models(self):
+    def test_a_folder_is_no_model_file(self):
         rc, _, err = run("model", "show", os.path.join(DATA, "bad", "clouds"))
         self.assertEqual(rc, 2)
         self.assertIn("directory", err)
