@@ -180,7 +180,10 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
         if (j.detections[k].verdict == Verdict::FalsePositive)
           std::printf("      false: %s %.3f on %s\n", r.detections[k].cls.c_str(), double(r.detections[k].score),
                       j.detections[k].truth >= 0 ? truth.objects[std::size_t(j.detections[k].truth)].instance.c_str() : "nothing");
-      for (int m : j.missed) std::printf("      missed: %s\n", truth.objects[std::size_t(m)].instance.c_str());
+      for (int m : j.missed) {
+        const TruthObject& o = truth.objects[std::size_t(m)];
+        std::printf("      missed: %s (%zu returns, %zu on its top)\n", o.instance.c_str(), o.pixels, o.main_pixels);
+      }
     }
   }
   nlohmann::json doc;

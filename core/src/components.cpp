@@ -36,13 +36,8 @@ struct Grid {
   }
 };
 
-Grid gridFor(const Cloud& cloud, const std::vector<int>& idx, float cell) {
-  Eigen::Vector2f lo(1e30f, 1e30f), hi(-1e30f, -1e30f);
-  for (int i : idx) {
-    const auto& p = cloud.points[std::size_t(i)];
-    lo = lo.cwiseMin(p.head<2>());
-    hi = hi.cwiseMax(p.head<2>());
-  }
+/// The grid of cells of `cell` over the xy bounds [lo, hi].
+Grid gridOver(const Eigen::Vector2f& lo, const Eigen::Vector2f& hi, float cell) {
   Grid g;
   // Never more than 2048 cells a side (a cloud in millimetres would otherwise ask for gigabytes).
   const float ext = std::max(hi.x() - lo.x(), hi.y() - lo.y());
@@ -52,6 +47,16 @@ Grid gridFor(const Cloud& cloud, const std::vector<int>& idx, float cell) {
   g.w = std::max(1, int((hi.x() - g.origin.x()) / g.cell) + 3);
   g.h = std::max(1, int((hi.y() - g.origin.y()) / g.cell) + 3);
   return g;
+}
+
+Grid gridFor(const Cloud& cloud, const std::vector<int>& idx, float cell) {
+  Eigen::Vector2f lo(1e30f, 1e30f), hi(-1e30f, -1e30f);
+  for (int i : idx) {
+    const auto& p = cloud.points[std::size_t(i)];
+    lo = lo.cwiseMin(p.head<2>());
+    hi = hi.cwiseMax(p.head<2>());
+  }
+  return gridOver(lo, hi, cell);
 }
 
 void fillImage(ProjectionImage& img, const Grid& g) {
@@ -320,6 +325,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   above.reserve(cloud.size());
   bin_of.reserve(cloud.size());
   const float inv_bin = 1.0f / p.bin_size;
+  Eigen::Vector2f above_lo(1e30f, 1e30f), above_hi(-1e30f, -1e30f);  // xy bounds of the points above the floor
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f& q = cloud.points[i];
     if (!q.allFinite()) continue;
@@ -333,6 +339,8 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     above.push_back(int(i));
     bin_of.push_back(b);
     ++r.histogram[std::size_t(b)];
+    above_lo = above_lo.cwiseMin(q.head<2>());
+    above_hi = above_hi.cwiseMax(q.head<2>());
   }
   r.above_points = above.size();
   // Counting sort: the points of bin b are by_bin[start[b] .. start[b+1]).
@@ -352,27 +360,45 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // 400 points; a wall adds 2,500 to every bin). A cell of `wall_cell` whose points' heights
   // spread by more than `wall_cell_std` is such structure (docs/EXTRACTION.md).
   r.peak_histogram = r.histogram;
+  // The same pass fills the horizontal stage's grid (step 4): one grid for all peaks, and the
+  // number of points of every height in each cell.
+  const Grid hg = above.empty() ? Grid{} : gridOver(above_lo, above_hi, p.cell_size);
+  std::vector<std::uint32_t> all_count(std::size_t(hg.w) * std::size_t(hg.h), 0);
+  global_cell.resize(cloud.size());  // cell of every point above the floor (set for those only)
   if (p.wall_cell_std > 0 && !above.empty()) {
-    const Grid wg = gridFor(cloud, above, p.wall_cell);
-    std::vector<float> n(std::size_t(wg.w) * std::size_t(wg.h), 0.0f), sz(n.size(), 0.0f), szz(n.size(), 0.0f);
+    const Grid wg = gridOver(above_lo, above_hi, p.wall_cell);
+    struct Sums {
+      float n = 0, z = 0, zz = 0;
+    };
+    std::vector<Sums> sums(std::size_t(wg.w) * std::size_t(wg.h));
     std::vector<int> cell_of(above.size());
     for (std::size_t k = 0; k < above.size(); ++k) {
       const Eigen::Vector3f& q = cloud.points[std::size_t(above[k])];
       const int c = wg.cellOf(q);
       cell_of[k] = c;
-      n[std::size_t(c)] += 1.0f;
-      sz[std::size_t(c)] += q.z();
-      szz[std::size_t(c)] += q.z() * q.z();
+      Sums& m = sums[std::size_t(c)];
+      m.n += 1.0f;
+      m.z += q.z();
+      m.zz += q.z() * q.z();
+      const int hc = hg.cellOf(q);
+      global_cell[std::size_t(above[k])] = hc;
+      ++all_count[std::size_t(hc)];
     }
     const float max_var = p.wall_cell_std * p.wall_cell_std;
-    std::vector<char> tall(n.size(), 0);
-    for (std::size_t c = 0; c < n.size(); ++c)
-      if (n[c] > 1) {
-        const float m = sz[c] / n[c];
-        tall[c] = szz[c] / n[c] - m * m > max_var;
+    std::vector<char> tall(sums.size(), 0);
+    for (std::size_t c = 0; c < sums.size(); ++c)
+      if (sums[c].n > 1) {
+        const float m = sums[c].z / sums[c].n;
+        tall[c] = sums[c].zz / sums[c].n - m * m > max_var;
       }
     for (std::size_t k = 0; k < above.size(); ++k)
       if (tall[std::size_t(cell_of[k])]) --r.peak_histogram[std::size_t(bin_of[k])];
+  } else {
+    for (int i : above) {
+      const int hc = hg.cellOf(cloud.points[std::size_t(i)]);
+      global_cell[std::size_t(i)] = hc;
+      ++all_count[std::size_t(hc)];
+    }
   }
   const std::uint32_t top = r.peak_histogram.empty() ? 0 : *std::max_element(r.peak_histogram.begin(), r.peak_histogram.end());
   in_plane.assign(cloud.size(), 0);  // point belongs to an H component
@@ -422,17 +448,9 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // ---- 4. Horizontal planes: per peak, a floor-projection image; regions separate planes at the
   // same height (Fig. 4.6); small and thin regions (wall slivers, Fig. 4.7) are dropped (§4.3.1).
   t = Clock::now();
-  // One grid for all peaks, and the number of points of every height in each cell: a cell is
-  // planar at a peak when the peak's band holds planar_fraction of its points (a wall's cells
-  // hold only the band's share of the wall's height).
-  const Grid hg = above.empty() ? Grid{} : gridFor(cloud, above, p.cell_size);
-  std::vector<std::uint32_t> all_count(std::size_t(hg.w) * std::size_t(hg.h), 0);
-  global_cell.resize(cloud.size());  // cell of every point above the floor (set for those only)
-  for (int i : above) {
-    const int c = hg.cellOf(cloud.points[std::size_t(i)]);
-    global_cell[std::size_t(i)] = c;
-    ++all_count[std::size_t(c)];
-  }
+  // The grid hg and the points per cell (all_count) were made with the peaks: a cell is planar at
+  // a peak when the peak's band holds planar_fraction of its points (a wall's cells hold only the
+  // band's share of the wall's height).
   const int open_r = std::max(1, int(std::floor(0.5f * p.min_plane_width / p.cell_size)));
   const cv::Mat disk = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * open_r + 1, 2 * open_r + 1));
   const int close_r = std::max(1, int(std::round(p.close_gap / p.cell_size / 2)));

@@ -4,13 +4,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
+#include <unordered_map>
 
 #include <pcl/common/common.h>
 #include <pcl/console/print.h>
-#include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>
-#include <pcl/search/kdtree.h>
+#include <pcl/features/normal_3d.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/segmentation/sac_segmentation.h>
@@ -20,6 +21,7 @@
 #include "furnigraph/error.h"
 #include "furnigraph/io.h"
 #include "furnigraph/level.h"
+#include "nn.h"
 
 namespace fg {
 namespace {
@@ -68,43 +70,67 @@ struct FloorSearch {
   std::size_t downsampled = 0;
 };
 
-/// Extracts up to max_planes planes near `prior` (within `eps_deg`) and picks the floor: the
-/// lowest one with enough points and (almost) nothing below it.
-FloorSearch findFloor(const pcl::PointCloud<pcl::PointXYZ>::Ptr& world, const Eigen::Vector3f& prior, float eps_deg,
-                      const LevelParams& p, Progress* progress, double p0, double p1) {
-  FloorSearch out;
+/// The voxel copy the floor search runs on, with a normal per point; made once per cloud (the
+/// automatic mode searches twice: near +z, then near the up prior).
+struct Downsampled {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr points{new pcl::PointCloud<pcl::PointXYZ>};
+  std::vector<Eigen::Vector3f> normals;  ///< NaN where the neighbourhood is degenerate
+  float leaf = 0.0f;
+};
+
+/// Normals of the voxel centroids: the plane of the centroids within two leaves (about the 12
+/// nearest neighbours of a surface sampled at the leaf, which PCL's NormalEstimation took), found
+/// on a hash grid (nn.h) instead of a kd-tree: PCL's 12-NN search took 80 % of the levelling's
+/// time (docs/PERFORMANCE.md).
+std::vector<Eigen::Vector3f> voxelNormals(const pcl::PointCloud<pcl::PointXYZ>& pts, float leaf) {
+  std::vector<Eigen::Vector3f> out(pts.size(), Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
+  if (pts.empty()) return out;
+  const detail::RadiusGrid grid(pts.points[0].data, pts.size(), sizeof(pcl::PointXYZ) / sizeof(float), 2.0f * leaf);
+  pcl::Indices nb;
+  Eigen::Vector4f plane;
+  float curvature = 0.0f;
+  grid.forEachNeighbourhood(nb, [&](std::size_t i, const pcl::Indices& n) {
+    if (pcl::computePointNormal(pts, n, plane, curvature)) out[i] = plane.head<3>();
+  });
+  return out;
+}
+
+Downsampled downsample(const pcl::PointCloud<pcl::PointXYZ>::Ptr& world, const LevelParams& p) {
+  Downsampled d;
   // Core never prints (docs/ARCHITECTURE.md): PCL's console messages are silenced.
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   // Voxel leaf large enough that PCL's voxel indices cannot overflow (clouds in millimetres).
   Eigen::Vector4f lo, hi;
   pcl::getMinMax3D(*world, lo, hi);
   const Eigen::Vector3f ext = (hi - lo).head<3>().cwiseMax(1e-3f);
-  const float leaf = std::max(p.voxel, std::cbrt(ext.prod() / 1.5e9f) * 1.01f);
-  pcl::PointCloud<pcl::PointXYZ>::Ptr down(new pcl::PointCloud<pcl::PointXYZ>);
+  d.leaf = std::max(p.voxel, std::cbrt(ext.prod() / 1.5e9f) * 1.01f);
   pcl::VoxelGrid<pcl::PointXYZ> grid;
   grid.setInputCloud(world);
-  grid.setLeafSize(leaf, leaf, leaf);
-  grid.filter(*down);
+  grid.setLeafSize(d.leaf, d.leaf, d.leaf);
+  grid.filter(*d.points);
+  d.normals = voxelNormals(*d.points, d.leaf);
+  return d;
+}
+
+/// Extracts up to max_planes planes near `prior` (within `eps_deg`) and picks the floor: the
+/// lowest one with enough points and (almost) nothing below it.
+FloorSearch findFloor(const Downsampled& ds, const Eigen::Vector3f& prior, float eps_deg, const LevelParams& p,
+                      Progress* progress, double p0, double p1) {
+  FloorSearch out;
+  const auto& down = ds.points;
   out.downsampled = down->size();
   if (down->size() < 10) return out;
   const auto all = down;  // for the below-the-plane test
-  const float scale = leaf / std::max(p.voxel, 1e-6f);  // thresholds grow with the leaf (mm clouds)
+  const float scale = ds.leaf / std::max(p.voxel, 1e-6f);  // thresholds grow with the leaf (mm clouds)
   const float dist = p.distance_threshold * std::max(1.0f, scale);
 
   // RANSAC only on points whose local normal lies in the prior's cone: a small floor strip
   // below a large wall is then most of the samples, not a few percent (office1.pcd).
-  pcl::PointCloud<pcl::Normal> normals;
-  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-  ne.setInputCloud(down);
-  ne.setSearchMethod(tree);
-  ne.setKSearch(12);
-  ne.compute(normals);
   reportProgress(progress, p0 + 0.3 * (p1 - p0), "finding the floor");
   const float cos_eps = std::cos(eps_deg * kDeg);
   pcl::PointCloud<pcl::PointXYZ>::Ptr rest(new pcl::PointCloud<pcl::PointXYZ>);
   for (std::size_t i = 0; i < down->size(); ++i) {
-    const Eigen::Vector3f nn = normals[i].getNormalVector3fMap();
+    const Eigen::Vector3f& nn = ds.normals[i];
     if (nn.allFinite() && std::abs(nn.dot(prior)) >= cos_eps) rest->push_back((*down)[i]);
   }
 
@@ -246,6 +272,7 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
   reportProgress(progress, 0.0, "levelling");
   const auto world = toPcl(cloud, r.transform);
   if (world->size() < 3) throw InputError(source, "too few finite points to find a floor");
+  const Downsampled ds = downsample(world, p);
 
   auto accept = [&](const FloorSearch& s, const Eigen::Vector3f& prior) {
     const FloorCandidate& c = s.candidates[std::size_t(s.chosen)];
@@ -264,7 +291,7 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
   if (p.mode == LevelMode::Auto) {
     // Already level? Look for a floor near +z first.
     const float eps = std::max(4.0f * p.level_tolerance_deg, 5.0f);
-    FloorSearch s = findFloor(world, Eigen::Vector3f::UnitZ(), eps, p, progress, 0.0, 0.4);
+    FloorSearch s = findFloor(ds, Eigen::Vector3f::UnitZ(), eps, p, progress, 0.0, 0.4);
     if (s.chosen >= 0) {
       (void)accept(s, Eigen::Vector3f::UnitZ());
       // Measured where the floor is (its centroid), not extrapolated to the origin.
@@ -279,7 +306,7 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
 
   Eigen::Vector3f prior = axisOf(p.up);
   if (p.up == UpPrior::Sensor) prior = vp.linear() * prior;  // the sensor's up, in the world frame
-  FloorSearch s = findFloor(world, prior.normalized(), p.max_prior_angle_deg, p, progress, 0.4, 0.9);
+  FloorSearch s = findFloor(ds, prior.normalized(), p.max_prior_angle_deg, p, progress, 0.4, 0.9);
   if (s.chosen < 0) {
     std::size_t best = 0;
     for (const auto& c : s.candidates) best = std::max(best, c.inliers);
@@ -316,7 +343,7 @@ LevelCheck checkLevel(const Cloud& cloud, const LevelParams& params) {
   const auto world = toPcl(cloud, cloud.viewpoint.matrix());
   if (world->size() < 3) return c;
   const float eps = std::max(4.0f * p.level_tolerance_deg, 5.0f);
-  FloorSearch s = findFloor(world, Eigen::Vector3f::UnitZ(), eps, p, nullptr, 0, 1);
+  FloorSearch s = findFloor(downsample(world, p), Eigen::Vector3f::UnitZ(), eps, p, nullptr, 0, 1);
   if (s.chosen < 0) return c;
   Eigen::Vector3f n = s.candidates[std::size_t(s.chosen)].normal;
   float d = s.candidates[std::size_t(s.chosen)].offset;

@@ -17,19 +17,19 @@
 #include <unordered_map>
 
 #include <pcl/common/io.h>
-#include <pcl/features/normal_3d_omp.h>
-#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/features/normal_3d.h>
+#include <pcl/search/kdtree.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/correspondence_rejection_surface_normal.h>
 #include <pcl/registration/gicp.h>
 #include <pcl/registration/icp.h>
-#include <pcl/registration/transformation_estimation_point_to_plane.h>
 #include <pcl/registration/transformation_estimation_point_to_plane_lls.h>
+#include <pcl/registration/transformation_estimation.h>
 #include <pcl/registration/transformation_estimation_svd.h>
-#include <pcl/registration/warp_point_rigid_3d.h>
 
 #include "furnigraph/error.h"
+#include "nn.h"
 #include "voxel.h"
 
 namespace fg {
@@ -124,6 +124,117 @@ struct FiniteStep : Estimation<S, T, float> {
   }
 };
 
+/// Point-to-plane in x, y and yaw for levelled views: each ICP iteration's step is the linear
+/// least-squares solution of the point-to-plane residuals linearised about the current pose
+/// (like PCL's TransformationEstimationPointToPlaneLLS, restricted to the three free degrees of
+/// freedom; the levelled floor fixes z, roll and pitch). For a source point p, target point q and
+/// target normal n: r = n.(p - q), dr/d(tx, ty, yaw) = (n_x, n_y, n_y p_x - n_x p_y) with p taken
+/// about the source centroid (a well-conditioned 3x3 system). A step of 0.5 ms replaces PCL's
+/// Levenberg-Marquardt with numerical derivatives (WarpPointRigid3D), which took most of the
+/// registration's time (docs/PERFORMANCE.md).
+class PlanarPointToPlane : public pcl::registration::TransformationEstimation<pcl::PointNormal, pcl::PointNormal, float> {
+ public:
+  using Base = pcl::registration::TransformationEstimation<pcl::PointNormal, pcl::PointNormal, float>;
+  using typename Base::Matrix4;
+  void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& src, const pcl::PointCloud<pcl::PointNormal>& tgt,
+                                   Matrix4& m) const override {
+    const std::size_t n = std::min(src.size(), tgt.size());
+    solve([&](auto&& f) {
+      for (std::size_t i = 0; i < n; ++i) f(src[i], tgt[i]);
+    }, m);
+  }
+  void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& src, const pcl::Indices& is,
+                                   const pcl::PointCloud<pcl::PointNormal>& tgt, Matrix4& m) const override {
+    const std::size_t n = std::min(is.size(), tgt.size());
+    solve([&](auto&& f) {
+      for (std::size_t i = 0; i < n; ++i) f(src[std::size_t(is[i])], tgt[i]);
+    }, m);
+  }
+  void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& src, const pcl::Indices& is,
+                                   const pcl::PointCloud<pcl::PointNormal>& tgt, const pcl::Indices& it,
+                                   Matrix4& m) const override {
+    const std::size_t n = std::min(is.size(), it.size());
+    solve([&](auto&& f) {
+      for (std::size_t i = 0; i < n; ++i) f(src[std::size_t(is[i])], tgt[std::size_t(it[i])]);
+    }, m);
+  }
+  void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& src, const pcl::PointCloud<pcl::PointNormal>& tgt,
+                                   const pcl::Correspondences& c, Matrix4& m) const override {
+    solve([&](auto&& f) {
+      for (const auto& k : c) f(src[std::size_t(k.index_query)], tgt[std::size_t(k.index_match)]);
+    }, m);
+  }
+
+ private:
+  template <class Pairs>
+  static void solve(Pairs&& pairs, Matrix4& m) {
+    m.setIdentity();
+    // The centroid of the matched source points: the rotation is about it.
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    std::size_t count = 0;
+    pairs([&](const pcl::PointNormal& a, const pcl::PointNormal&) {
+      c += Eigen::Vector2d(a.x, a.y);
+      ++count;
+    });
+    if (count < 3) return;
+    c /= double(count);
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    pairs([&](const pcl::PointNormal& a, const pcl::PointNormal& t) {
+      const double nx = t.normal_x, ny = t.normal_y, nz = t.normal_z;
+      if (!std::isfinite(nx) || !std::isfinite(ny) || !std::isfinite(nz)) return;
+      const double px = double(a.x) - c.x(), py = double(a.y) - c.y();
+      const double r = nx * (double(a.x) - double(t.x)) + ny * (double(a.y) - double(t.y)) + nz * (double(a.z) - double(t.z));
+      const Eigen::Vector3d J(nx, ny, ny * px - nx * py);
+      A.noalias() += J * J.transpose();
+      b.noalias() -= J * r;
+    });
+    // Only vertical normals (a floor, a table top): x, y and yaw are not observed; no step.
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
+    if (A.trace() < 1e-9 || ldlt.info() != Eigen::Success || ldlt.vectorD().minCoeff() < 1e-9 * A.trace()) return;
+    const Eigen::Vector3d x = ldlt.solve(b);
+    if (!x.allFinite()) return;
+    const double ct = std::cos(x.z()), st = std::sin(x.z());
+    // p' = R (p - c) + c + t
+    m(0, 0) = float(ct), m(0, 1) = float(-st), m(1, 0) = float(st), m(1, 1) = float(ct);
+    m(0, 3) = float(c.x() - (ct * c.x() - st * c.y()) + x.x());
+    m(1, 3) = float(c.y() - (st * c.x() + ct * c.y()) + x.y());
+  }
+};
+
+/// PCL's correspondence estimation (each source point's nearest target point within the
+/// distance) with the search on KdTree3 (nn.h): PCL's own called flann once per point through an
+/// OpenMP region each time. The tree is built once per target cloud (PCL's ICP also builds one
+/// per align() call; registerOne's two stages share this one).
+class NearestCorrespondences : public pcl::registration::CorrespondenceEstimation<pcl::PointNormal, pcl::PointNormal, float> {
+ public:
+  using Base = pcl::registration::CorrespondenceEstimation<pcl::PointNormal, pcl::PointNormal, float>;
+  NearestCorrespondences() = default;
+  NearestCorrespondences(const NearestCorrespondences& o) : Base(o) {}  // the copy builds its own tree
+  void determineCorrespondences(pcl::Correspondences& out, double max_distance) override {
+    out.clear();
+    if (!input_ || !target_) return;
+    if (target_.get() != built_for_) {
+      tree_.build(target_->points.empty() ? nullptr : target_->points[0].data, target_->size(), sizeof(pcl::PointNormal) / sizeof(float));
+      built_for_ = target_.get();
+    }
+    const float lim = float(max_distance * max_distance);
+    out.reserve(input_->size());
+    for (std::size_t i = 0; i < input_->size(); ++i) {
+      float d2 = 0.0f;
+      const int j = tree_.nearest((*input_)[i].data, d2);
+      if (j >= 0 && d2 <= lim) out.emplace_back(int(i), j, d2);  // squared distance, as PCL's
+    }
+  }
+  typename Base::CorrespondenceEstimationBase::Ptr clone() const override {
+    return std::make_shared<NearestCorrespondences>(*this);
+  }
+
+ private:
+  detail::KdTree3 tree_;
+  const pcl::PointCloud<pcl::PointNormal>* built_for_ = nullptr;
+};
+
 /// A view's voxel copy: object points first (object_count of them), then the floor around it.
 struct Prepared {
   PNCloud::Ptr cloud{new PNCloud};
@@ -165,13 +276,23 @@ Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
     leaf *= std::sqrt(float(xyz->size()) / float(p.max_points)) * 1.05f;  // surfaces: points ~ 1 / leaf^2
     xyz = voxelized(object, leaf);
   }
-  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne(2);
-  ne.setInputCloud(xyz);
-  ne.setRadiusSearch(p.normal_radius);
+  // Normals as PCL's NormalEstimation computes them (the plane of the neighbours within
+  // normal_radius, turned to face the sensor), the neighbours from a hash grid (nn.h): PCL's
+  // kd-tree radius search cost more than all of ICP.
   const Eigen::Vector3f s = v.sensor.translation();
-  ne.setViewPoint(s.x(), s.y(), s.z());
   pcl::PointCloud<pcl::Normal> normals;
-  ne.compute(normals);
+  normals.resize(xyz->size());
+  {
+    const detail::RadiusGrid grid(xyz->points.empty() ? nullptr : xyz->points[0].data, xyz->size(),
+                                  sizeof(pcl::PointXYZ) / sizeof(float), p.normal_radius);
+    pcl::Indices nb;
+    Eigen::Vector4f plane;
+    grid.forEachNeighbourhood(nb, [&](std::size_t i, const pcl::Indices& near) {
+      pcl::Normal& n = normals[i];
+      if (pcl::computePointNormal(*xyz, near, plane, n.curvature)) pcl::flipNormalTowardsViewpoint((*xyz)[i], s.x(), s.y(), s.z(), plane);
+      n.normal_x = plane[0], n.normal_y = plane[1], n.normal_z = plane[2];  // NaN when no plane
+    });
+  }
   out.cloud->reserve(xyz->size());
   // Horizontal surfaces (a table top) hold only z, roll and pitch, which the floor already fixes,
   // and they outnumber the edges and legs that hold x, y and yaw: point-to-plane ICP would slide
@@ -255,16 +376,17 @@ Aligned align(PNCloud::Ptr src, PNCloud::Ptr tgt, const RegistrationParams& p) {
   switch (p.method) {
     case IcpMethod::PointToPlane: {
       Counted<pcl::IterativeClosestPointWithNormals<PN, PN>> icp;
+      icp.setCorrespondenceEstimation(std::make_shared<NearestCorrespondences>());
+      // ICP's own kd-tree of the target is never used with that estimation: not built.
+      icp.setSearchMethodTarget(std::make_shared<pcl::search::KdTree<PN>>(), true);
       // Normals face each view's sensor: the two faces of a thin leg or a table top's edges, seen
       // from opposite sides, must not be matched (it would shift the views by the leg's width).
       auto normals = std::make_shared<pcl::registration::CorrespondenceRejectorSurfaceNormal>();
       normals->setThreshold(std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f));
       icp.addCorrespondenceRejector(normals);
       if (!p.full_dof) {
-        // Levelled views: only x, y and yaw are left to find (point-to-plane, Levenberg-Marquardt).
-        auto te = std::make_shared<FiniteStep<pcl::registration::TransformationEstimationPointToPlane, PN, PN>>();
-        te->setWarpFunction(std::make_shared<pcl::registration::WarpPointRigid3D<PN, PN, float>>());
-        icp.setTransformationEstimation(te);
+        // Levelled views: only x, y and yaw are left to find.
+        icp.setTransformationEstimation(std::make_shared<PlanarPointToPlane>());
       } else {
         icp.setTransformationEstimation(
             std::make_shared<FiniteStep<pcl::registration::TransformationEstimationPointToPlaneLLS, PN, PN>>());
@@ -293,17 +415,17 @@ Aligned align(PNCloud::Ptr src, PNCloud::Ptr tgt, const RegistrationParams& p) {
 /// the target's tangent planes (point-to-point distances would measure the sampling, not the fit).
 std::pair<double, double> overlap(const PNCloud& src, PNCloud::Ptr tgt, float dist) {
   if (src.empty() || tgt->empty()) return {0.0, 0.0};
-  pcl::KdTreeFLANN<PN> tree;
-  tree.setInputCloud(tgt);
-  std::vector<int> idx(1);
-  std::vector<float> d2(1);
+  detail::KdTree3 tree;
+  tree.build(tgt->points[0].data, tgt->size(), sizeof(PN) / sizeof(float));
   std::size_t in = 0;
   double sum = 0.0;
   const float lim = dist * dist;
   for (const PN& q : src) {
-    if (tree.nearestKSearch(q, 1, idx, d2) == 1 && d2[0] <= lim) {
+    float d2 = 0.0f;
+    const int j = tree.nearest(q.data, d2);
+    if (j >= 0 && d2 <= lim) {
       ++in;
-      const PN& t = (*tgt)[std::size_t(idx[0])];
+      const PN& t = (*tgt)[std::size_t(j)];
       const double e = double(t.getNormalVector3fMap().dot(q.getVector3fMap() - t.getVector3fMap()));
       sum += e * e;
     }
