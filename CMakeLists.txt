@@ -35,7 +35,9 @@ include(GNUInstallDirs)
 include(cmake/Warnings.cmake)
 
 if(FURNIGRAPH_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1: the Debug build's -O0 Eigen made the GUI tests' levelling of a 2.3M-point cloud exceed
+  # QtTest's 5-minute limit; -O1 keeps the asserts (no NDEBUG) and the sanitizers' reports exact.
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   # Eigen stops trusting glibc's 16-byte malloc alignment under ASan (Memory.h) and switches to its
   # hand-made aligned malloc, while Debian's PCL (not instrumented) frees Eigen vectors with plain
   # free(): the two must agree, or PCL's RANSAC frees what it did not allocate.

@@ -1,0 +1,78 @@
+// Brute-force oracles for core's internal neighbour searches (core/src/nn.h): the kd-tree's
+// nearest point and the hash grid's radius neighbourhoods, on seeded random and surface-like sets.
+#include <random>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "nn.h"
+
+namespace fg {
+namespace {
+
+std::vector<Eigen::Vector3f> cloudOf(std::uint32_t seed, std::size_t n, bool surface) {
+  std::mt19937 g(seed);
+  std::uniform_real_distribution<float> u(-1.5f, 1.5f);
+  std::normal_distribution<float> noise(0.0f, 0.003f);
+  std::vector<Eigen::Vector3f> pts;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (surface) {  // a table top and a wall: many near ties, like a voxel copy
+      const float a = u(g), b = u(g);
+      pts.emplace_back(a, b, k % 2 ? 0.75f + noise(g) : 1.5f + noise(g));
+      if (k % 3 == 0) pts.back() = Eigen::Vector3f(1.5f + noise(g), a, 1.2f + 0.5f * b);
+    } else {
+      pts.emplace_back(u(g), u(g), u(g));
+    }
+  }
+  return pts;
+}
+
+class NnSets : public ::testing::TestWithParam<int> {};
+
+TEST_P(NnSets, KdTreeNearestIsTheBruteForceNearest) {
+  const auto pts = cloudOf(std::uint32_t(GetParam()), 3000, GetParam() % 2 == 1);
+  detail::KdTree3 tree;
+  tree.build(pts[0].data(), pts.size(), 3);
+  std::mt19937 g(99 + std::uint32_t(GetParam()));
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  for (int q = 0; q < 500; ++q) {
+    const Eigen::Vector3f x(u(g), u(g), u(g));
+    float best = 1e30f;
+    for (const auto& p : pts) best = std::min(best, (p - x).squaredNorm());
+    float d2 = -1.0f;
+    const int j = tree.nearest(x.data(), d2);
+    ASSERT_GE(j, 0);
+    EXPECT_FLOAT_EQ(d2, best);
+    EXPECT_FLOAT_EQ((pts[std::size_t(j)] - x).squaredNorm(), best);  // a nearest point, ties allowed
+  }
+}
+
+TEST_P(NnSets, RadiusGridNeighbourhoodsAreTheBruteForceOnes) {
+  const auto pts = cloudOf(std::uint32_t(GetParam()), 2000, GetParam() % 2 == 1);
+  const float r = 0.12f;
+  const detail::RadiusGrid grid(pts[0].data(), pts.size(), 3, r);
+  std::vector<int> nb;
+  std::vector<int> seen(pts.size(), 0);
+  grid.forEachNeighbourhood(nb, [&](std::size_t i, const std::vector<int>& got) {
+    ++seen[i];
+    std::set<int> want;
+    for (std::size_t k = 0; k < pts.size(); ++k)
+      if ((pts[k] - pts[i]).squaredNorm() <= r * r) want.insert(int(k));
+    EXPECT_EQ(std::set<int>(got.begin(), got.end()), want) << "point " << i;
+    EXPECT_EQ(got.size(), want.size()) << "point " << i << ": no duplicates";
+  });
+  for (std::size_t i = 0; i < pts.size(); ++i) EXPECT_EQ(seen[i], 1) << "point " << i << " visited once";
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, NnSets, ::testing::Values(1, 2, 3, 4));
+
+TEST(Nn, EmptyTreeFindsNothing) {
+  detail::KdTree3 tree;
+  tree.build(nullptr, 0, 3);
+  float d2 = 0.0f;
+  const float q[3] = {0, 0, 0};
+  EXPECT_EQ(tree.nearest(q, d2), -1);
+}
+
+}  // namespace
+}  // namespace fg
