@@ -18,15 +18,15 @@
 
 #include <pcl/common/io.h>
 #include <pcl/features/normal_3d.h>
-#include <pcl/search/kdtree.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/correspondence_rejection_surface_normal.h>
 #include <pcl/registration/gicp.h>
 #include <pcl/registration/icp.h>
-#include <pcl/registration/transformation_estimation_point_to_plane_lls.h>
 #include <pcl/registration/transformation_estimation.h>
+#include <pcl/registration/transformation_estimation_point_to_plane_lls.h>
 #include <pcl/registration/transformation_estimation_svd.h>
+#include <pcl/search/kdtree.h>
 
 #include "furnigraph/error.h"
 #include "nn.h"
@@ -129,9 +129,10 @@ struct FiniteStep : Estimation<S, T, float> {
 /// (like PCL's TransformationEstimationPointToPlaneLLS, restricted to the three free degrees of
 /// freedom; the levelled floor fixes z, roll and pitch). For a source point p, target point q and
 /// target normal n: r = n.(p - q), dr/d(tx, ty, yaw) = (n_x, n_y, n_y p_x - n_x p_y) with p taken
-/// about the source centroid (a well-conditioned 3x3 system). A step of 0.5 ms replaces PCL's
-/// Levenberg-Marquardt with numerical derivatives (WarpPointRigid3D), which took most of the
-/// registration's time (docs/PERFORMANCE.md).
+/// about the source centroid (a well-conditioned 3x3 system). It replaces PCL's
+/// Levenberg-Marquardt fit with numerical derivatives (TransformationEstimationPointToPlane with
+/// WarpPointRigid3D): the same fixed point (the benchmark's errors agree to 0.1 mm), one pass over
+/// the matches per step.
 class PlanarPointToPlane : public pcl::registration::TransformationEstimation<pcl::PointNormal, pcl::PointNormal, float> {
  public:
   using Base = pcl::registration::TransformationEstimation<pcl::PointNormal, pcl::PointNormal, float>;
@@ -205,7 +206,8 @@ class PlanarPointToPlane : public pcl::registration::TransformationEstimation<pc
 /// PCL's correspondence estimation (each source point's nearest target point within the
 /// distance) with the search on KdTree3 (nn.h): PCL's own called flann once per point through an
 /// OpenMP region each time. The tree is built once per target cloud (PCL's ICP also builds one
-/// per align() call; registerOne's two stages share this one).
+/// per align() call; registerOne's two stages share this one). align() makes a new estimation for
+/// every registration, so a target is never a freed cloud's successor at the same address.
 class NearestCorrespondences : public pcl::registration::CorrespondenceEstimation<pcl::PointNormal, pcl::PointNormal, float> {
  public:
   using Base = pcl::registration::CorrespondenceEstimation<pcl::PointNormal, pcl::PointNormal, float>;
@@ -277,8 +279,8 @@ Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
     xyz = voxelized(object, leaf);
   }
   // Normals as PCL's NormalEstimation computes them (the plane of the neighbours within
-  // normal_radius, turned to face the sensor), the neighbours from a hash grid (nn.h): PCL's
-  // kd-tree radius search cost more than all of ICP.
+  // normal_radius, turned to face the sensor), the neighbours from a hash grid (nn.h): a third of
+  // the time of PCL's NormalEstimationOMP with its kd-tree radius search.
   const Eigen::Vector3f s = v.sensor.translation();
   pcl::PointCloud<pcl::Normal> normals;
   normals.resize(xyz->size());
