@@ -1,4 +1,5 @@
-// Nearest-neighbour queries on a flann kd-tree, one query at a time (internal to core).
+// Neighbour searches (internal to core): the nearest point on a flann kd-tree, one query at a
+// time, and fixed-radius neighbourhoods on a hash grid.
 #pragma once
 
 #include <algorithm>
@@ -6,7 +7,6 @@
 #include <cstdint>
 #include <memory>
 #include <numeric>
-#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -22,7 +22,7 @@ namespace fg::detail {
 /// A kd-tree over 3D points. flann's knnSearch opens an OpenMP parallel region on every call,
 /// even with one thread, and PCL's KdTreeFLANN calls it once per query point: on this project's
 /// machine (a VM, where the region's futex calls are slow) that cost four times the search
-/// itself and half of the registration's time (docs/PERFORMANCE.md). This calls the tree's own
+/// itself and most of the registration's time (docs/PERFORMANCE.md). This calls the tree's own
 /// search directly: the same tree (leaf size 15, as PCL's), the same exact results.
 class KdTree3 {
  public:
