@@ -49,16 +49,6 @@ Grid gridOver(const Eigen::Vector2f& lo, const Eigen::Vector2f& hi, float cell) 
   return g;
 }
 
-Grid gridFor(const Cloud& cloud, const std::vector<int>& idx, float cell) {
-  Eigen::Vector2f lo(1e30f, 1e30f), hi(-1e30f, -1e30f);
-  for (int i : idx) {
-    const auto& p = cloud.points[std::size_t(i)];
-    lo = lo.cwiseMin(p.head<2>());
-    hi = hi.cwiseMax(p.head<2>());
-  }
-  return gridOver(lo, hi, cell);
-}
-
 void fillImage(ProjectionImage& img, const Grid& g) {
   img.origin = g.origin;
   img.cell = g.cell;
@@ -100,35 +90,89 @@ std::pair<float, float> robustRange(const std::vector<float>& v) {
   return {lo + float(a) / scale, lo + float(b + 1) / scale};
 }
 
+/// The lo-th and hi-th smallest of `a` (0-based ranks, lo <= hi < a.size()), exactly as two
+/// std::nth_element calls would give them, in about three passes: a 256-bin histogram between the
+/// minimum and the maximum (the bin index is monotone in the value), then a selection among the
+/// few values of the two bins that hold those ranks. `tmp` is scratch space.
+std::pair<float, float> orderStatistics(const std::vector<float>& a, std::size_t lo, std::size_t hi, std::vector<float>& tmp) {
+  const auto mm = std::minmax_element(a.begin(), a.end());
+  const float mn = *mm.first, mx = *mm.second;
+  if (!(mx > mn)) return {mn, mn};
+  constexpr int kBins = 256;
+  const float scale = float(kBins) / (mx - mn);
+  auto binOf = [&](float x) { return std::min(kBins - 1, int((x - mn) * scale)); };
+  std::array<std::uint32_t, kBins + 1> cum{};
+  for (float x : a) ++cum[std::size_t(binOf(x)) + 1];
+  for (int b = 0; b < kBins; ++b) cum[std::size_t(b) + 1] += cum[std::size_t(b)];
+  auto select = [&](std::size_t rank) {
+    int b = 0;
+    while (cum[std::size_t(b) + 1] <= rank) ++b;
+    tmp.clear();
+    for (float x : a)
+      if (binOf(x) == b) tmp.push_back(x);
+    const std::size_t r = rank - cum[std::size_t(b)];
+    std::nth_element(tmp.begin(), tmp.begin() + std::ptrdiff_t(r), tmp.end());
+    return tmp[r];
+  };
+  const float x_lo = select(lo);
+  return {x_lo, select(hi)};
+}
+
+/// The points of `idx`, copied in order into `out` (one gather, then the passes over a component
+/// read contiguous memory instead of the cloud at random).
+void gather(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& idx, std::vector<Eigen::Vector3f>& out) {
+  out.resize(idx.size());
+  for (std::size_t k = 0; k < idx.size(); ++k) out[k] = points[std::size_t(idx[k])];
+}
+
 /// A leg's horizontal cross-section: both extents at most `max_extent`. Measured like a minimum-area
 /// rectangle (orientations every 5 degrees; a square leg seen diagonally shows an L whose principal
 /// axis is its diagonal), each extent noise-robustly as the 5th-95th percentile range / 0.9 (the
 /// share of a uniform width that range spans).
-bool isLegLike(const Cloud& cloud, const std::vector<int>& idx, float max_extent) {
-  if (idx.size() < 3) return false;
+bool isLegLike(const std::vector<Eigen::Vector3f>& pts, float max_extent) {
+  const std::size_t n = pts.size();
+  if (n < 3) return false;
   // One pass: a structure whose bounding box is far larger than a leg is no leg (walls).
   Eigen::Vector2f box_lo(1e30f, 1e30f), box_hi(-1e30f, -1e30f), m = Eigen::Vector2f::Zero();
-  for (int i : idx) {
-    const Eigen::Vector2f q = cloud.points[std::size_t(i)].head<2>();
+  for (const Eigen::Vector3f& p : pts) {
+    const Eigen::Vector2f q = p.head<2>();
     box_lo = box_lo.cwiseMin(q);
     box_hi = box_hi.cwiseMax(q);
     m += q;
   }
   if ((box_hi - box_lo).minCoeff() > 2.5f * max_extent) return false;
-  m /= float(idx.size());
+  m /= float(n);
   // The orientation scan on at most 512 evenly spaced points.
-  const std::size_t step = std::max<std::size_t>(1, idx.size() / 512);
+  const std::size_t step = std::max<std::size_t>(1, n / 512);
   std::vector<Eigen::Vector2f> d;
-  d.reserve(idx.size() / step + 1);
-  for (std::size_t k = 0; k < idx.size(); k += step) d.push_back(cloud.points[std::size_t(idx[k])].head<2>() - m);
+  d.reserve(n / step + 1);
+  for (std::size_t k = 0; k < n; k += step) d.push_back(pts[k].head<2>() - m);
   std::vector<float> a(d.size());
+  // Exact early rejection (most candidates are walls and planes): if the scan below accepts at some
+  // orientation (u, v), both 5-95 % ranges are at most 0.9 B with B = 1.5 max_extent, so at least
+  // n - 4 (n / 20) points lie in a 0.9 B square, and along any direction w their projections span at
+  // most 0.9 sqrt(2) B. One sort along the principal axis finds the shortest window holding that
+  // many points; wider means no orientation can accept (one sort instead of 72 selections).
+  {
+    Eigen::Matrix2f cov = Eigen::Matrix2f::Zero();
+    for (const Eigen::Vector2f& q : d) cov.noalias() += q * q.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2f> es(cov);
+    Eigen::Vector2f w = es.eigenvectors().col(1);
+    if (!w.allFinite() || w.norm() < 0.5f) w = Eigen::Vector2f::UnitX();
+    for (std::size_t k = 0; k < d.size(); ++k) a[k] = d[k].dot(w);
+    std::sort(a.begin(), a.end());
+    const std::size_t keep = a.size() - 4 * (a.size() / 20);
+    float window = std::numeric_limits<float>::max();
+    for (std::size_t k = 0; k + keep <= a.size(); ++k) window = std::min(window, a[k + keep - 1] - a[k]);
+    const float bound = 0.9f * std::sqrt(2.0f) * 1.5f * max_extent;
+    if (window > bound * (1.0f + 1e-4f) + 1e-5f) return false;
+  }
+  std::vector<float> tmp;
   auto extent = [&](const Eigen::Vector2f& dir) {
     for (std::size_t k = 0; k < d.size(); ++k) a[k] = d[k].dot(dir);
     const std::size_t lo = a.size() / 20, hi = a.size() - 1 - a.size() / 20;
-    std::nth_element(a.begin(), a.begin() + std::ptrdiff_t(lo), a.end());
-    const float x0 = a[lo];
-    std::nth_element(a.begin(), a.begin() + std::ptrdiff_t(hi), a.end());
-    return (a[hi] - x0) / 0.9f;
+    const auto [x0, x1] = orderStatistics(a, lo, hi, tmp);
+    return (x1 - x0) / 0.9f;
   };
   // A leg's cross-section fits max_extent both ways; or, a little larger (a merged cloud's leg,
   // blurred by noise and registration by a centimetre or two), it is compact: no longer than
@@ -141,6 +185,21 @@ bool isLegLike(const Cloud& cloud, const std::vector<int>& idx, float max_extent
     if (big <= max_extent || (big <= 1.5f * max_extent && big <= 2.0f * small)) return true;
   }
   return false;
+}
+
+/// Per-point buffers, kept per thread between calls (capacity reused: no page faults on every frame
+/// at camera rate); each call clears them first. Reached through a function that is not inlined:
+/// a thread_local in a shared library costs a __tls_get_addr call on every access the compiler
+/// does not hoist (3 % of the extraction's time), and a reference bound to it directly is no help.
+struct Buffers {
+  std::vector<int> above, bin_of, by_bin, bin_cell, wall_cell, rest, vcell;
+  std::vector<float> bin_z;
+  std::vector<Eigen::Vector3f> rp;
+  std::vector<char> in_plane;
+};
+[[gnu::noinline]] Buffers& threadBuffers() {
+  thread_local Buffers buffers;
+  return buffers;
 }
 
 }  // namespace
@@ -217,15 +276,18 @@ std::vector<int> simplifyPolyline(const std::vector<Eigen::Vector2f>& pts, float
   return keep;
 }
 
-void computeFeatures(const Cloud& cloud, Component& c, float area_cell) {
-  const std::size_t n = c.indices.size();
+namespace {
+
+/// computeFeatures on the component's points copied in order (`pts[k]` is point c.indices[k]).
+void featuresOf(const std::vector<Eigen::Vector3f>& pts, Component& c, float area_cell) {
+  const std::size_t n = pts.size();
   if (n == 0) return;
   // Pass 1: mean and covariance (relative to the first point, for precision in float sums).
-  const Eigen::Vector3f ref = cloud.points[std::size_t(c.indices[0])];
+  const Eigen::Vector3f ref = pts[0];
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d sq = Eigen::Matrix3d::Zero();
-  for (int i : c.indices) {
-    const Eigen::Vector3d q = (cloud.points[std::size_t(i)] - ref).cast<double>();
+  for (const Eigen::Vector3f& pt : pts) {
+    const Eigen::Vector3d q = (pt - ref).cast<double>();
     sum += q;
     sq.noalias() += q * q.transpose();
   }
@@ -255,7 +317,7 @@ void computeFeatures(const Cloud& cloud, Component& c, float area_cell) {
   t.reserve(n / step + 1);
   float s_lo = 1e30f, s_hi = -1e30f, b_lo = 1e30f, b_hi = -1e30f, zlo = 1e30f, zhi = -1e30f;
   for (std::size_t k = 0; k < n; ++k) {
-    const Eigen::Vector3f& q = cloud.points[std::size_t(c.indices[k])];
+    const Eigen::Vector3f& q = pts[k];
     const Eigen::Vector2f d = q.head<2>() - m2;
     const float a = d.dot(major), b = horizontal ? d.dot(minor) : q.z();
     s_lo = std::min(s_lo, a), s_hi = std::max(s_hi, a);
@@ -271,7 +333,7 @@ void computeFeatures(const Cloud& cloud, Component& c, float area_cell) {
   const std::size_t wa = std::size_t((s_hi - s_lo) * inv) + 1, wb = std::size_t((b_hi - b_lo) * inv) + 1;
   std::size_t cells = 0;
   auto coords = [&](std::size_t k) {
-    const Eigen::Vector3f& q = cloud.points[std::size_t(c.indices[k])];
+    const Eigen::Vector3f& q = pts[k];
     const Eigen::Vector2f d = q.head<2>() - m2;
     return std::make_pair(d.dot(major), horizontal ? d.dot(minor) : q.z());
   };
@@ -303,6 +365,14 @@ void computeFeatures(const Cloud& cloud, Component& c, float area_cell) {
   c.normal = c.type == ComponentType::Horizontal ? Eigen::Vector3f::UnitZ() : Eigen::Vector3f(minor.x(), minor.y(), 0);
 }
 
+}  // namespace
+
+void computeFeatures(const Cloud& cloud, Component& c, float area_cell) {
+  std::vector<Eigen::Vector3f> pts;
+  gather(cloud.points, c.indices, pts);
+  featuresOf(pts, c, area_cell);
+}
+
 ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p, Progress* progress) {
   validateParams(ExtractionParams::describe(), &p);
   const auto t_start = Clock::now();
@@ -316,19 +386,22 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   auto t = Clock::now();
   const int nbins = std::max(1, int(std::ceil((p.max_height - p.floor_threshold) / p.bin_size)));
   r.histogram.assign(std::size_t(nbins), 0);
-  // Per-point buffers are kept per thread between calls (capacity reused: no page faults on every
-  // frame at camera rate); each call clears them first.
-  thread_local std::vector<int> above, bin_of, by_bin, global_cell;
-  thread_local std::vector<char> in_plane;
-  above.clear();
-  bin_of.clear();
-  above.reserve(cloud.size());
-  bin_of.reserve(cloud.size());
+  Buffers& buffers = threadBuffers();  // per-thread per-point buffers, reused between calls
+  std::vector<int>&above = buffers.above, &bin_of = buffers.bin_of, &by_bin = buffers.by_bin,
+                  &bin_cell = buffers.bin_cell, &cell_of = buffers.wall_cell,
+                  &rest = buffers.rest, &vcell = buffers.vcell;
+  std::vector<float>& bin_z = buffers.bin_z;
+  std::vector<Eigen::Vector3f>& rp = buffers.rp;
+  std::vector<char>& in_plane = buffers.in_plane;
+  above.resize(cloud.size());
+  bin_of.resize(cloud.size());
+  std::size_t n_above = 0;
   const float inv_bin = 1.0f / p.bin_size;
   Eigen::Vector2f above_lo(1e30f, 1e30f), above_hi(-1e30f, -1e30f);  // xy bounds of the points above the floor
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f& q = cloud.points[i];
-    if (!q.allFinite()) continue;
+    // x - x is 0 for a finite x and NaN for an infinite or NaN one: one test for all three.
+    if (!((q.x() - q.x()) + (q.y() - q.y()) + (q.z() - q.z()) == 0.0f)) continue;
     ++r.finite_points;
     if (q.z() < p.floor_threshold) {
       ++r.floor_points;
@@ -336,21 +409,15 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     }
     if (q.z() >= p.max_height) continue;
     const int b = std::min(nbins - 1, int((q.z() - p.floor_threshold) * inv_bin));
-    above.push_back(int(i));
-    bin_of.push_back(b);
+    above[n_above] = int(i);
+    bin_of[n_above++] = b;
     ++r.histogram[std::size_t(b)];
     above_lo = above_lo.cwiseMin(q.head<2>());
     above_hi = above_hi.cwiseMax(q.head<2>());
   }
+  above.resize(n_above);
+  bin_of.resize(n_above);
   r.above_points = above.size();
-  // Counting sort: the points of bin b are by_bin[start[b] .. start[b+1]).
-  std::vector<int> start(std::size_t(nbins) + 1, 0);
-  for (int b = 0; b < nbins; ++b) start[std::size_t(b) + 1] = start[std::size_t(b)] + int(r.histogram[std::size_t(b)]);
-  by_bin.resize(above.size());
-  {
-    std::vector<int> fill(start.begin(), start.end() - 1);
-    for (std::size_t k = 0; k < above.size(); ++k) by_bin[std::size_t(fill[std::size_t(bin_of[k])]++)] = above[k];
-  }
   r.timings.histogram_ms = msSince(t);
 
   // ---- 3. Peaks: Douglas-Peucker on the normalised curve, local maxima bounded by their neighbours (§4.1.1-4.1.2).
@@ -364,14 +431,28 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // number of points of every height in each cell.
   const Grid hg = above.empty() ? Grid{} : gridOver(above_lo, above_hi, p.cell_size);
   std::vector<std::uint32_t> all_count(std::size_t(hg.w) * std::size_t(hg.h), 0);
-  global_cell.resize(cloud.size());  // cell of every point above the floor (set for those only)
+  // The same pass sorts the points by bin (a counting sort: the points of bin b are
+  // by_bin[start[b] .. start[b+1])), with their cells and heights alongside: the horizontal stage
+  // reads a peak's band as contiguous runs.
+  std::vector<int> start(std::size_t(nbins) + 1, 0);
+  for (int b = 0; b < nbins; ++b) start[std::size_t(b) + 1] = start[std::size_t(b)] + int(r.histogram[std::size_t(b)]);
+  by_bin.resize(above.size());
+  bin_cell.resize(above.size());
+  bin_z.resize(above.size());
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  auto sortIn = [&](std::size_t k, const Eigen::Vector3f& q, int hc) {
+    const std::size_t at = std::size_t(fill[std::size_t(bin_of[k])]++);
+    by_bin[at] = above[k];
+    bin_cell[at] = hc;
+    bin_z[at] = q.z();
+  };
   if (p.wall_cell_std > 0 && !above.empty()) {
     const Grid wg = gridOver(above_lo, above_hi, p.wall_cell);
     struct Sums {
       float n = 0, z = 0, zz = 0;
     };
     std::vector<Sums> sums(std::size_t(wg.w) * std::size_t(wg.h));
-    std::vector<int> cell_of(above.size());
+    cell_of.resize(above.size());  // the wall grid's cell of every point above the floor
     for (std::size_t k = 0; k < above.size(); ++k) {
       const Eigen::Vector3f& q = cloud.points[std::size_t(above[k])];
       const int c = wg.cellOf(q);
@@ -381,8 +462,8 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       m.z += q.z();
       m.zz += q.z() * q.z();
       const int hc = hg.cellOf(q);
-      global_cell[std::size_t(above[k])] = hc;
       ++all_count[std::size_t(hc)];
+      sortIn(k, q, hc);
     }
     const float max_var = p.wall_cell_std * p.wall_cell_std;
     std::vector<char> tall(sums.size(), 0);
@@ -394,10 +475,11 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     for (std::size_t k = 0; k < above.size(); ++k)
       if (tall[std::size_t(cell_of[k])]) --r.peak_histogram[std::size_t(bin_of[k])];
   } else {
-    for (int i : above) {
-      const int hc = hg.cellOf(cloud.points[std::size_t(i)]);
-      global_cell[std::size_t(i)] = hc;
+    for (std::size_t k = 0; k < above.size(); ++k) {
+      const Eigen::Vector3f& q = cloud.points[std::size_t(above[k])];
+      const int hc = hg.cellOf(q);
       ++all_count[std::size_t(hc)];
+      sortIn(k, q, hc);
     }
   }
   const std::uint32_t top = r.peak_histogram.empty() ? 0 : *std::max_element(r.peak_histogram.begin(), r.peak_histogram.end());
@@ -455,15 +537,23 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   const cv::Mat disk = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * open_r + 1, 2 * open_r + 1));
   const int close_r = std::max(1, int(std::round(p.close_gap / p.cell_size / 2)));
   const cv::Mat close_kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * close_r + 1, 2 * close_r + 1));
+  // Per H region, gathered while its points are assigned: the sums of its heights (the spread test
+  // below) and its footprint (the vertical stage's straddle split).
+  struct PlaneSums {
+    double z = 0, zz = 0;
+    Eigen::AlignedBox2f footprint;
+  };
+  std::vector<PlaneSums> plane_sums;
   for (std::size_t pi = 0; pi < r.peaks.size(); ++pi) {
     const HistogramPeak& pk = r.peaks[pi];
     if (!pk.kept) continue;
     reportProgress(progress, 0.1 + 0.4 * double(pi) / double(r.peaks.size()), "horizontal planes");
-    std::vector<int> idx(by_bin.begin() + start[std::size_t(pk.bin_lo)], by_bin.begin() + start[std::size_t(pk.bin_hi) + 1]);
+    const std::size_t b0 = std::size_t(start[std::size_t(pk.bin_lo)]), b1 = std::size_t(start[std::size_t(pk.bin_hi) + 1]);
+    std::vector<int> idx(by_bin.begin() + std::ptrdiff_t(b0), by_bin.begin() + std::ptrdiff_t(b1));
     // The peak's image: the global grid cropped to its points' cells (plus a margin for morphology).
     int u0 = hg.w, v0 = hg.h, u1 = -1, v1 = -1;
-    for (int i : idx) {
-      const int c = global_cell[std::size_t(i)], u = c % hg.w, v = c / hg.w;
+    for (std::size_t k = b0; k < b1; ++k) {
+      const int c = bin_cell[k], u = c % hg.w, v = c / hg.w;
       u0 = std::min(u0, u), v0 = std::min(v0, v), u1 = std::max(u1, u), v1 = std::max(v1, v);
     }
     const int margin = 2 * open_r + 2;
@@ -474,14 +564,13 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     g.h = v1 - v0 + 1;
     g.origin = hg.origin + Eigen::Vector2f(float(u0) * hg.cell, float(v0) * hg.cell);
     auto local = [&](int c) { return (c / hg.w - v0) * g.w + (c % hg.w - u0); };
-    auto global = [&](std::size_t lc) { return (int(lc) / g.w + v0) * hg.w + int(lc) % g.w + u0; };
     ProjectionImage img;
     fillImage(img, g);
     const std::size_t cell_base = r.peak_point_cells.size();
     std::vector<float> zs(img.counts.size(), 0.0f), zq(img.counts.size(), 0.0f);
-    for (int i : idx) {
-      const float z = cloud.points[std::size_t(i)].z() - pk.z_max;
-      const int c = local(global_cell[std::size_t(i)]);
+    for (std::size_t k = b0; k < b1; ++k) {
+      const float z = bin_z[k] - pk.z_max;
+      const int c = local(bin_cell[k]);
       r.peak_point_cells.push_back(c);
       if (img.counts[std::size_t(c)] < 65535) ++img.counts[std::size_t(c)];
       zs[std::size_t(c)] += z;
@@ -490,36 +579,57 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     // A cell is planar at this peak when the band holds planar_fraction of all its points (a wall's
     // cells hold the band's share of the wall's height) and its band points do not spread in height
     // (the cells along a chest's front edge hold the front's points across the whole band).
+    // The image work below runs on the planar cells' bounding box only (the band's points span
+    // the room: the walls' points are at every height), with a margin wider than what the closing,
+    // opening and dilation reach, so the result is the same as on the whole image.
     cv::Mat mask(g.h, g.w, CV_8U);
     const float max_var = p.max_plane_std * p.max_plane_std;
-    for (std::size_t c = 0; c < img.counts.size(); ++c) {
-      const float n = float(img.counts[c]);
-      bool planar = n > 0 && n >= p.planar_fraction * float(all_count[std::size_t(global(c))]);
-      if (planar && n >= 3) {
-        const float mean = zs[c] / n;
-        planar = zq[c] / n - mean * mean <= max_var;
+    int mu0 = g.w, mv0 = g.h, mu1 = -1, mv1 = -1;
+    for (int v = 0; v < g.h; ++v) {
+      const std::uint32_t* all_row = all_count.data() + std::size_t(v + v0) * std::size_t(hg.w) + std::size_t(u0);
+      for (int u = 0; u < g.w; ++u) {
+        const std::size_t c = std::size_t(v) * std::size_t(g.w) + std::size_t(u);
+        const float n = float(img.counts[c]);
+        bool planar = n > 0 && n >= p.planar_fraction * float(all_row[u]);
+        if (planar && n >= 3) {
+          const float mean = zs[c] / n;
+          planar = zq[c] / n - mean * mean <= max_var;
+        }
+        mask.data[c] = planar ? 255 : 0;
+        if (planar) mu0 = std::min(mu0, u), mv0 = std::min(mv0, v), mu1 = std::max(mu1, u), mv1 = std::max(mv1, v);
       }
-      mask.data[c] = planar ? 255 : 0;
     }
-    // Opening removes what is thinner than min_plane_width; each core region then takes back the
-    // mask cells within the opening's radius (its corners), but not a sliver beyond that.
-    // Closing first: a surface seen at a grazing angle is sampled in rows a few cm apart, which
-    // leaves empty rows of cells between them.
-    cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, close_kernel);
-    cv::Mat core;
-    cv::morphologyEx(mask, core, cv::MORPH_OPEN, disk);
-    // Core regions, then each takes back the mask cells within the opening's radius: a dilation
-    // of the label image (where two regions meet, the larger label wins the few cells between).
-    cv::Mat lab32, lab16, grown;
-    const int ncore = cv::connectedComponents(core, lab32, 8, CV_32S);
-    lab32.convertTo(lab16, CV_16U);
-    cv::dilate(lab16, grown, disk);
     std::vector<int> cell_label(img.counts.size(), 0);
-    int max_label = ncore > 0 ? ncore - 1 : 0;
-    for (std::size_t c = 0; c < cell_label.size(); ++c)
-      if (mask.data[c]) cell_label[c] = reinterpret_cast<const std::uint16_t*>(grown.data)[c];
+    int max_label = 0;
+    cv::Rect roi;
+    if (mu1 >= 0) {
+      const int reach = 2 * close_r + 2 * open_r + 4;
+      roi = cv::Rect(std::max(0, mu0 - reach), std::max(0, mv0 - reach), 0, 0);
+      roi.width = std::min(g.w - 1, mu1 + reach) - roi.x + 1;
+      roi.height = std::min(g.h - 1, mv1 + reach) - roi.y + 1;
+      // Opening removes what is thinner than min_plane_width; each core region then takes back the
+      // mask cells within the opening's radius (its corners), but not a sliver beyond that.
+      // Closing first: a surface seen at a grazing angle is sampled in rows a few cm apart, which
+      // leaves empty rows of cells between them.
+      cv::Mat closed;
+      cv::morphologyEx(mask(roi).clone(), closed, cv::MORPH_CLOSE, close_kernel);
+      cv::Mat core;
+      cv::morphologyEx(closed, core, cv::MORPH_OPEN, disk);
+      // Core regions, then each takes back the mask cells within the opening's radius: a dilation
+      // of the label image (where two regions meet, the larger label wins the few cells between).
+      cv::Mat lab32, lab16, grown;
+      const int ncore = cv::connectedComponents(core, lab32, 8, CV_32S);
+      lab32.convertTo(lab16, CV_16U);
+      cv::dilate(lab16, grown, disk);
+      max_label = ncore > 0 ? ncore - 1 : 0;
+      for (int v = 0; v < roi.height; ++v)
+        for (int u = 0; u < roi.width; ++u)
+          if (closed.at<std::uint8_t>(v, u))
+            cell_label[std::size_t(v + roi.y) * std::size_t(g.w) + std::size_t(u + roi.x)] = grown.at<std::uint16_t>(v, u);
+    }
     std::vector<int> label_cells(std::size_t(max_label) + 1, 0);
-    for (int l : cell_label) ++label_cells[std::size_t(l)];
+    for (int v = roi.y; v < roi.y + roi.height; ++v)
+      for (int u = roi.x; u < roi.x + roi.width; ++u) ++label_cells[std::size_t(cell_label[std::size_t(v) * std::size_t(g.w) + std::size_t(u)])];
     std::vector<int> comp_of_label(std::size_t(max_label) + 1, -1);
     for (int l = 1; l <= max_label; ++l) {
       if (float(label_cells[std::size_t(l)]) * g.cell * g.cell < p.min_plane_area) continue;
@@ -529,23 +639,30 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       comp_of_label[std::size_t(l)] = int(r.components.size());
       r.components.push_back(std::move(comp));
     }
+    plane_sums.resize(r.components.size());
     for (std::size_t k = 0; k < idx.size(); ++k) {
       const int c = r.peak_point_cells[cell_base + k];
       const int ci = comp_of_label[std::size_t(cell_label[std::size_t(c)])];
       if (ci < 0) continue;
       r.components[std::size_t(ci)].indices.push_back(idx[k]);
       in_plane[std::size_t(idx[k])] = 1;
+      PlaneSums& ps = plane_sums[std::size_t(ci)];
+      const double z = double(bin_z[b0 + k]);
+      ps.z += z;
+      ps.zz += z * z;
+      ps.footprint.extend(cloud.points[std::size_t(idx[k])].head<2>());
     }
     // Region map and one contour per kept region (on the region's bounding box only).
     std::vector<std::array<int, 4>> bbox(std::size_t(max_label) + 1, {g.w, g.h, -1, -1});
-    for (std::size_t c = 0; c < cell_label.size(); ++c) {
-      const int l = cell_label[c];
-      if (l == 0 || comp_of_label[std::size_t(l)] < 0) continue;
-      img.regions[c] = comp_of_label[std::size_t(l)];
-      auto& b = bbox[std::size_t(l)];
-      const int u = int(c) % g.w, v = int(c) / g.w;
-      b = {std::min(b[0], u), std::min(b[1], v), std::max(b[2], u), std::max(b[3], v)};
-    }
+    for (int v = roi.y; v < roi.y + roi.height; ++v)
+      for (int u = roi.x; u < roi.x + roi.width; ++u) {
+        const std::size_t c = std::size_t(v) * std::size_t(g.w) + std::size_t(u);
+        const int l = cell_label[c];
+        if (l == 0 || comp_of_label[std::size_t(l)] < 0) continue;
+        img.regions[c] = comp_of_label[std::size_t(l)];
+        auto& b = bbox[std::size_t(l)];
+        b = {std::min(b[0], u), std::min(b[1], v), std::max(b[2], u), std::max(b[3], v)};
+      }
     for (int l = 1; l <= max_label; ++l) {
       if (comp_of_label[std::size_t(l)] < 0) continue;
       const auto& b = bbox[std::size_t(l)];
@@ -562,21 +679,18 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   }
   // Drop H regions with too few points (a region can be large but sparse) or whose heights spread
   // like a wall's over the whole band.
-  auto z_std = [&](const std::vector<int>& idx) {
-    double a = 0, b = 0;
-    for (int i : idx) {
-      const double z = double(cloud.points[std::size_t(i)].z());
-      a += z;
-      b += z * z;
-    }
-    const double n = double(std::max<std::size_t>(1, idx.size()));
+  auto z_std = [&](std::size_t ci) {
+    const double n = double(std::max<std::size_t>(1, r.components[ci].indices.size()));
+    const double a = plane_sums[ci].z, b = plane_sums[ci].zz;
     return std::sqrt(std::max(0.0, b / n - (a / n) * (a / n)));
   };
-  for (auto& c : r.components)
-    if (c.indices.size() < std::size_t(p.min_component_points) || z_std(c.indices) > double(p.max_plane_std)) {
+  for (std::size_t ci = 0; ci < r.components.size(); ++ci) {
+    Component& c = r.components[ci];
+    if (c.indices.size() < std::size_t(p.min_component_points) || z_std(ci) > double(p.max_plane_std)) {
       for (int i : c.indices) in_plane[std::size_t(i)] = 0;
       c.indices.clear();
     }
+  }
   r.timings.horizontal_ms = msSince(t);
 
   // ---- 5-6. Vertical structure: a 2D floor histogram of the other points; threshold, morphology,
@@ -584,21 +698,34 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // vertical plane by PCA (§5.3.2).
   t = Clock::now();
   reportProgress(progress, 0.5, "vertical structure");
-  std::vector<int> rest;
-  rest.reserve(above.size());
-  for (int i : above)
-    if (!in_plane[std::size_t(i)]) rest.push_back(i);
+  // The stage works on a contiguous copy of these points, `rp` (point k of the stage is cloud point
+  // rest[k]); its groups hold stage indices k, turned into cloud indices when they become components.
+  rest.resize(above.size());
+  rp.resize(above.size());
+  Eigen::Vector2f rest_lo(1e30f, 1e30f), rest_hi(-1e30f, -1e30f);
+  {
+    std::size_t n_rest = 0;
+    for (int i : above)
+      if (!in_plane[std::size_t(i)]) {
+        const Eigen::Vector3f& q = cloud.points[std::size_t(i)];
+        rest_lo = rest_lo.cwiseMin(q.head<2>());
+        rest_hi = rest_hi.cwiseMax(q.head<2>());
+        rp[n_rest] = q;
+        rest[n_rest++] = i;
+      }
+    rest.resize(n_rest);
+    rp.resize(n_rest);
+  }
   if (!rest.empty()) {
-    const Grid g = gridFor(cloud, rest, p.vertical_cell);
+    const Grid g = gridOver(rest_lo, rest_hi, p.vertical_cell);
     fillImage(r.vertical_image, g);
     const std::size_t ncell = r.vertical_image.counts.size();
     std::vector<float> zlo(ncell, 1e30f), zhi(ncell, -1e30f);
-    thread_local std::vector<int> vcell;  // the vertical grid's cell of every point of `rest`
-    vcell.resize(cloud.size());
+    vcell.resize(rest.size());  // the vertical grid's cell of every point of the stage
     for (std::size_t k = 0; k < rest.size(); ++k) {
-      const Eigen::Vector3f& q = cloud.points[std::size_t(rest[k])];
+      const Eigen::Vector3f& q = rp[k];
       const int c = g.cellOf(q);
-      vcell[std::size_t(rest[k])] = c;
+      vcell[k] = c;
       auto& cnt = r.vertical_image.counts[std::size_t(c)];
       if (cnt < 65535) ++cnt;
       zlo[std::size_t(c)] = std::min(zlo[std::size_t(c)], q.z());
@@ -759,11 +886,37 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       }
       return pieces;
     };
+    // Each group's points, with (in the same pass) its height histogram and its bounding box. A
+    // group split later drops its box (box_ok); the pieces added are recomputed where needed.
     std::vector<std::vector<int>> group_points(static_cast<std::size_t>(groups));
-    for (std::size_t k = 0; k < rest.size(); ++k) {
-      const int gi = group_of_cell[std::size_t(vcell[std::size_t(rest[k])])];
-      if (gi >= 0) group_points[std::size_t(gi)].push_back(rest[k]);
+    std::vector<Eigen::AlignedBox3f> group_box(static_cast<std::size_t>(groups));
+    std::vector<char> box_ok(static_cast<std::size_t>(groups), 1);
+    std::vector<std::uint32_t> group_hist(std::size_t(groups) * std::size_t(nbins), 0);
+    {
+      std::vector<int> group_of_rest(rest.size());
+      std::vector<std::size_t> group_n(static_cast<std::size_t>(groups), 0);
+      for (std::size_t k = 0; k < rest.size(); ++k) {
+        const int gi = group_of_cell[std::size_t(vcell[k])];
+        group_of_rest[k] = gi;
+        if (gi >= 0) ++group_n[std::size_t(gi)];
+      }
+      for (int gi = 0; gi < groups; ++gi) group_points[std::size_t(gi)].reserve(group_n[std::size_t(gi)]);
+      for (std::size_t k = 0; k < rest.size(); ++k) {
+        const int gi = group_of_rest[k];
+        if (gi < 0) continue;
+        const Eigen::Vector3f& q = rp[k];
+        group_points[std::size_t(gi)].push_back(int(k));
+        group_box[std::size_t(gi)].extend(q);
+        ++group_hist[std::size_t(gi) * std::size_t(nbins) +
+                     std::size_t(std::min(nbins - 1, std::max(0, int((q.z() - p.floor_threshold) * inv_bin))))];
+      }
     }
+    auto addPiece = [&](std::vector<int>&& pts) {
+      group_points.push_back(std::move(pts));
+      comp_of_group.push_back(-1);
+      group_box.emplace_back();
+      box_ok.push_back(0);
+    };
     // A structure is split where its height profile has a gap (a chair's back legs below its
     // backrest share the backrest's cells; the seat between them is gone).
     {
@@ -771,9 +924,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       const std::size_t n_groups = group_points.size();
       for (std::size_t gi = 0; gi < n_groups; ++gi) {
         if (group_points[gi].size() < std::size_t(p.min_component_points)) continue;
-        std::vector<int> hist(std::size_t(nbins), 0);
-        for (int i : group_points[gi])
-          ++hist[std::size_t(std::min(nbins - 1, std::max(0, int((cloud.points[std::size_t(i)].z() - p.floor_threshold) * inv_bin))))];
+        const std::uint32_t* hist = group_hist.data() + gi * std::size_t(nbins);
         // Segment id per bin: a new segment after every run of >= gap_bins empty bins.
         std::vector<int> seg(std::size_t(nbins), 0);
         int cur = 0, empty = 0;
@@ -791,14 +942,12 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         if (cur == 0) continue;
         std::vector<std::vector<int>> parts(std::size_t(cur) + 1);
         for (int i : group_points[gi]) {
-          const int b = std::min(nbins - 1, std::max(0, int((cloud.points[std::size_t(i)].z() - p.floor_threshold) * inv_bin)));
+          const int b = std::min(nbins - 1, std::max(0, int((rp[std::size_t(i)].z() - p.floor_threshold) * inv_bin)));
           parts[std::size_t(seg[std::size_t(b)])].push_back(i);
         }
         group_points[gi] = std::move(parts[0]);
-        for (std::size_t k = 1; k < parts.size(); ++k) {
-          group_points.push_back(std::move(parts[k]));
-          comp_of_group.push_back(-1);
-        }
+        box_ok[gi] = 0;
+        for (std::size_t k = 1; k < parts.size(); ++k) addPiece(std::move(parts[k]));
       }
       // Each piece is split again into its 8-connected groups of cells (the two back legs under a
       // backrest share its line, not its cells).
@@ -818,10 +967,8 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
           std::vector<std::vector<int>> parts(static_cast<std::size_t>(ncomp));
           for (int i : group_points[gi]) parts[std::size_t(mark[std::size_t(vcell[std::size_t(i)])])].push_back(i);
           group_points[gi] = std::move(parts[0]);
-          for (std::size_t k = 1; k < parts.size(); ++k) {
-            group_points.push_back(std::move(parts[k]));
-            comp_of_group.push_back(-1);
-          }
+          box_ok[gi] = 0;
+          for (std::size_t k = 1; k < parts.size(); ++k) addPiece(std::move(parts[k]));
         }
         for (int c : cells) mark[std::size_t(c)] = -1;
       }
@@ -830,29 +977,29 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     // when what is below consists of legs: a chair's back legs run on as the backrest's posts.
     {
       std::vector<std::pair<float, Eigen::AlignedBox2f>> planes;
-      for (const Component& h : r.components) {
+      for (std::size_t ci = 0; ci < r.components.size(); ++ci) {  // only H components so far
+        const Component& h = r.components[ci];
         if (h.type != ComponentType::Horizontal || h.indices.size() < std::size_t(p.min_component_points)) continue;
-        Eigen::AlignedBox2f fb;
-        double zsum = 0;
-        for (int i : h.indices) {
-          fb.extend(cloud.points[std::size_t(i)].head<2>());
-          zsum += double(cloud.points[std::size_t(i)].z());
-        }
-        planes.emplace_back(float(zsum / double(h.indices.size())), fb);
+        planes.emplace_back(float(plane_sums[ci].z / double(h.indices.size())), plane_sums[ci].footprint);
       }
-      const std::size_t n_pieces = group_points.size();
+      std::vector<Eigen::Vector3f> leg_pts;
+      const std::size_t n_pieces = planes.empty() ? 0 : group_points.size();
       for (std::size_t gi = 0; gi < n_pieces; ++gi) {
         auto& pts = group_points[gi];
         if (pts.size() < std::size_t(p.min_component_points)) continue;
-        Eigen::AlignedBox3f bb;
-        for (int i : pts) bb.extend(cloud.points[std::size_t(i)]);
+        if (!box_ok[gi]) {
+          group_box[gi].setEmpty();
+          for (int i : pts) group_box[gi].extend(rp[std::size_t(i)]);
+          box_ok[gi] = 1;
+        }
+        const Eigen::AlignedBox3f bb = group_box[gi];
         for (const auto& [hz, fb] : planes) {
           const Eigen::AlignedBox2f grown(fb.min() - Eigen::Vector2f::Constant(0.05f), fb.max() + Eigen::Vector2f::Constant(0.05f));
           if (hz < bb.min().z() + 0.1f || hz > bb.max().z() - 0.1f) continue;
           if (!grown.intersects(Eigen::AlignedBox2f(bb.min().head<2>(), bb.max().head<2>()))) continue;
           std::vector<int> below, above_h;
           // Points just under the plane (its slab's edge faces, which join the legs) go with the part above.
-          for (int i : pts) (cloud.points[std::size_t(i)].z() < hz - p.vertical_gap ? below : above_h).push_back(i);
+          for (int i : pts) (rp[std::size_t(i)].z() < hz - p.vertical_gap ? below : above_h).push_back(i);
           // What is below must be legs: 8-connected pieces of leg size.
           std::vector<std::vector<int>> legs;
           {
@@ -876,13 +1023,15 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
                                     [&](const std::vector<int>& l) { return l.size() < std::size_t(p.min_component_points / 4 + 3); }),
                      legs.end());
           bool all_legs = !legs.empty();
-          for (const auto& l : legs) all_legs = all_legs && isLegLike(cloud, l, 1.5f * p.leg_max_extent);
+          for (const auto& l : legs) {
+            if (!all_legs) break;
+            gather(rp, l, leg_pts);
+            all_legs = isLegLike(leg_pts, 1.5f * p.leg_max_extent);
+          }
           if (!all_legs || above_h.size() < std::size_t(p.min_component_points)) continue;
           pts = std::move(above_h);
-          for (auto& l : legs) {
-            group_points.push_back(std::move(l));
-            comp_of_group.push_back(-1);
-          }
+          box_ok[gi] = 0;
+          for (auto& l : legs) addPiece(std::move(l));
           break;
         }
       }
@@ -891,10 +1040,15 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       auto& pts = group_points[gi];
       if (pts.size() < std::size_t(p.min_component_points)) continue;
       float z0 = 1e30f, z1 = -1e30f;
-      for (int i : pts) z0 = std::min(z0, cloud.points[std::size_t(i)].z()), z1 = std::max(z1, cloud.points[std::size_t(i)].z());
+      if (box_ok[gi]) {
+        z0 = group_box[gi].min().z(), z1 = group_box[gi].max().z();
+      } else {
+        for (int i : pts) z0 = std::min(z0, rp[std::size_t(i)].z()), z1 = std::max(z1, rp[std::size_t(i)].z());
+      }
       if (z1 - z0 < p.min_vertical_height) continue;
       Component comp;
       comp.indices = std::move(pts);
+      for (int& i : comp.indices) i = rest[std::size_t(i)];  // stage index -> cloud index
       comp.type = ComponentType::Vertical;  // leg or plane is decided on its features below
       comp_of_group[gi] = int(r.components.size());
       r.components.push_back(std::move(comp));
@@ -907,20 +1061,22 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // ---- 7. Features (§5.1.1) and ids: H first, then V, then L.
   t = Clock::now();
   reportProgress(progress, 0.9, "features");
+  std::vector<Eigen::Vector3f> pts;  // the component's points, contiguous
   for (std::size_t k = 0; k < r.components.size(); ++k) {
     Component& c = r.components[k];
     c.id = int(k);  // index before sorting
     if (c.indices.size() < 3) continue;
-    computeFeatures(cloud, c, p.area_cell);
+    gather(cloud.points, c.indices, pts);
+    featuresOf(pts, c, p.area_cell);
     // H regions must cover min_plane_area by the area feature itself (fine grid), not only by cells.
     if (c.type == ComponentType::Horizontal && c.area < p.min_plane_area) c.indices.clear();
     // Leg or vertical plane (§5.3.2): a leg has a small horizontal cross-section both ways.
-    if (c.type != ComponentType::Horizontal && isLegLike(cloud, c.indices, p.leg_max_extent)) c.type = ComponentType::Leg;
+    if (c.type != ComponentType::Horizontal && isLegLike(pts, p.leg_max_extent)) c.type = ComponentType::Leg;
     // A leg stands on the floor: a thin upright that ends higher is something else (a column of
     // drawer handles, a lamp's stem) and is no component (docs/EXTRACTION.md).
     if (c.type == ComponentType::Leg) {
       float lowest = std::numeric_limits<float>::max();
-      for (int i : c.indices) lowest = std::min(lowest, cloud.points[std::size_t(i)].z());
+      for (const Eigen::Vector3f& q : pts) lowest = std::min(lowest, q.z());
       if (lowest > p.leg_max_bottom) c.indices.clear();
     }
   }
