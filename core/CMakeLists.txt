@@ -56,7 +56,9 @@ add_library(FurniGraph::core ALIAS furnigraph_core)
 # GCC 12 reports false -Warray-bounds / -Wuse-after-free inside Eigen (umeyama, LM) as PCL's ICP
 # templates are instantiated in register.cpp.
 set_source_files_properties(src/register.cpp PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds;-Wno-use-after-free")
-set_source_files_properties(src/components.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+# The extraction runs at camera rate: -O3 (loop vectorisation) is 2 % faster there than -O2
+# (docs/PERFORMANCE.md). Debug builds keep their own level.
+set_source_files_properties(src/components.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")
 set_target_properties(furnigraph_core PROPERTIES OUTPUT_NAME furnigraph_core EXPORT_NAME core
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_include_directories(furnigraph_core PUBLIC

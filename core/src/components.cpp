@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "furnigraph/error.h"
+#include "select.h"
 
 namespace fg {
 namespace {
@@ -80,6 +81,7 @@ std::pair<float, float> robustRange(const std::vector<float>& v) {
   constexpr int kBins = 512;
   std::array<std::uint32_t, kBins> h{};
   const float scale = float(kBins) / (hi - lo);
+  if (!std::isfinite(hi - lo) || !std::isfinite(scale) || !(scale > 0)) return {lo, hi};  // no float scale holds the spread
   for (float x : v) ++h[std::size_t(std::min(kBins - 1, int((x - lo) * scale)))];
   const std::size_t cut = v.size() / 100;
   std::size_t acc = 0;
@@ -88,34 +90,6 @@ std::pair<float, float> robustRange(const std::vector<float>& v) {
   acc = 0;
   while (b > a && acc + h[std::size_t(b)] <= cut) acc += h[std::size_t(b--)];
   return {lo + float(a) / scale, lo + float(b + 1) / scale};
-}
-
-/// The lo-th and hi-th smallest of `a` (0-based ranks, lo <= hi < a.size()), exactly as two
-/// std::nth_element calls would give them, in about three passes: a 256-bin histogram between the
-/// minimum and the maximum (the bin index is monotone in the value), then a selection among the
-/// few values of the two bins that hold those ranks. `tmp` is scratch space.
-std::pair<float, float> orderStatistics(const std::vector<float>& a, std::size_t lo, std::size_t hi, std::vector<float>& tmp) {
-  const auto mm = std::minmax_element(a.begin(), a.end());
-  const float mn = *mm.first, mx = *mm.second;
-  if (!(mx > mn)) return {mn, mn};
-  constexpr int kBins = 256;
-  const float scale = float(kBins) / (mx - mn);
-  auto binOf = [&](float x) { return std::min(kBins - 1, int((x - mn) * scale)); };
-  std::array<std::uint32_t, kBins + 1> cum{};
-  for (float x : a) ++cum[std::size_t(binOf(x)) + 1];
-  for (int b = 0; b < kBins; ++b) cum[std::size_t(b) + 1] += cum[std::size_t(b)];
-  auto select = [&](std::size_t rank) {
-    int b = 0;
-    while (cum[std::size_t(b) + 1] <= rank) ++b;
-    tmp.clear();
-    for (float x : a)
-      if (binOf(x) == b) tmp.push_back(x);
-    const std::size_t r = rank - cum[std::size_t(b)];
-    std::nth_element(tmp.begin(), tmp.begin() + std::ptrdiff_t(r), tmp.end());
-    return tmp[r];
-  };
-  const float x_lo = select(lo);
-  return {x_lo, select(hi)};
 }
 
 /// The points of `idx`, copied in order into `out` (one gather, then the passes over a component
@@ -151,27 +125,43 @@ bool isLegLike(const std::vector<Eigen::Vector3f>& pts, float max_extent) {
   // Exact early rejection (most candidates are walls and planes): if the scan below accepts at some
   // orientation (u, v), both 5-95 % ranges are at most 0.9 B with B = 1.5 max_extent, so at least
   // n - 4 (n / 20) points lie in a 0.9 B square, and along any direction w their projections span at
-  // most 0.9 sqrt(2) B. One sort along the principal axis finds the shortest window holding that
-  // many points; wider means no orientation can accept (one sort instead of 72 selections).
+  // most 0.9 sqrt(2) B. Along the principal axis, a 256-bin histogram bounds from below the shortest
+  // window holding that many points (runs of whole bins); wider means no orientation can accept.
+  // Whatever this test lets through gets the full scan, so the answer is the scan's own.
   {
     Eigen::Matrix2f cov = Eigen::Matrix2f::Zero();
     for (const Eigen::Vector2f& q : d) cov.noalias() += q * q.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix2f> es(cov);
     Eigen::Vector2f w = es.eigenvectors().col(1);
     if (!w.allFinite() || w.norm() < 0.5f) w = Eigen::Vector2f::UnitX();
-    for (std::size_t k = 0; k < d.size(); ++k) a[k] = d[k].dot(w);
-    std::sort(a.begin(), a.end());
-    const std::size_t keep = a.size() - 4 * (a.size() / 20);
-    float window = std::numeric_limits<float>::max();
-    for (std::size_t k = 0; k + keep <= a.size(); ++k) window = std::min(window, a[k + keep - 1] - a[k]);
+    float mn = std::numeric_limits<float>::max(), mx = std::numeric_limits<float>::lowest();
+    for (std::size_t k = 0; k < d.size(); ++k) {
+      a[k] = d[k].dot(w);
+      mn = std::min(mn, a[k]), mx = std::max(mx, a[k]);
+    }
     const float bound = 0.9f * std::sqrt(2.0f) * 1.5f * max_extent;
-    if (window > bound * (1.0f + 1e-4f) + 1e-5f) return false;
+    if (mx - mn > bound && std::isfinite(mx - mn)) {
+      constexpr int kBins = 256;
+      const float width = (mx - mn) / float(kBins), scale = float(kBins) / (mx - mn);
+      std::array<std::uint32_t, kBins> count{};
+      for (float x : a) ++count[std::size_t(std::min(kBins - 1, int((x - mn) * scale)))];
+      const std::size_t keep = a.size() - 4 * (a.size() / 20);
+      // Shortest run of bins i..j holding `keep` points: its points span at least (j - i - 1) bins.
+      int shortest = kBins;
+      std::size_t held = 0;
+      for (int i = 0, j = -1; i < kBins; held -= count[std::size_t(i++)]) {
+        while (held < keep && j + 1 < kBins) held += count[std::size_t(++j)];
+        if (held < keep) break;
+        shortest = std::min(shortest, j - i + 1);
+      }
+      if (float(shortest - 2) * width * (1.0f - 1e-4f) - 1e-5f > bound) return false;
+    }
   }
   std::vector<float> tmp;
   auto extent = [&](const Eigen::Vector2f& dir) {
     for (std::size_t k = 0; k < d.size(); ++k) a[k] = d[k].dot(dir);
     const std::size_t lo = a.size() / 20, hi = a.size() - 1 - a.size() / 20;
-    const auto [x0, x1] = orderStatistics(a, lo, hi, tmp);
+    const auto [x0, x1] = detail::orderStatistics(a, lo, hi, tmp);
     return (x1 - x0) / 0.9f;
   };
   // A leg's cross-section fits max_extent both ways; or, a little larger (a merged cloud's leg,
@@ -192,9 +182,8 @@ bool isLegLike(const std::vector<Eigen::Vector3f>& pts, float max_extent) {
 /// a thread_local in a shared library costs a __tls_get_addr call on every access the compiler
 /// does not hoist (3 % of the extraction's time), and a reference bound to it directly is no help.
 struct Buffers {
-  std::vector<int> above, bin_of, by_bin, bin_cell, wall_cell, rest, vcell;
+  std::vector<int> above, bin_of, by_bin, bin_cell, wall_cell;
   std::vector<float> bin_z;
-  std::vector<Eigen::Vector3f> rp;
   std::vector<char> in_plane;
 };
 [[gnu::noinline]] Buffers& threadBuffers() {
@@ -316,16 +305,17 @@ void featuresOf(const std::vector<Eigen::Vector3f>& pts, Component& c, float are
   s.reserve(n / step + 1);
   t.reserve(n / step + 1);
   float s_lo = 1e30f, s_hi = -1e30f, b_lo = 1e30f, b_hi = -1e30f, zlo = 1e30f, zhi = -1e30f;
-  for (std::size_t k = 0; k < n; ++k) {
+  for (std::size_t k = 0, next = 0; k < n; ++k) {
     const Eigen::Vector3f& q = pts[k];
     const Eigen::Vector2f d = q.head<2>() - m2;
     const float a = d.dot(major), b = horizontal ? d.dot(minor) : q.z();
     s_lo = std::min(s_lo, a), s_hi = std::max(s_hi, a);
     b_lo = std::min(b_lo, b), b_hi = std::max(b_hi, b);
     zlo = std::min(zlo, q.z()), zhi = std::max(zhi, q.z());
-    if (k % step == 0) {
+    if (k == next) {  // every step-th point
       s.push_back(a);
       t.push_back(d.dot(minor));
+      next += step;
     }
   }
   // Pass 3: area (§5.1.1), occupied cells of a grid in the component's own plane, in a bitmap.
@@ -388,10 +378,11 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   r.histogram.assign(std::size_t(nbins), 0);
   Buffers& buffers = threadBuffers();  // per-thread per-point buffers, reused between calls
   std::vector<int>&above = buffers.above, &bin_of = buffers.bin_of, &by_bin = buffers.by_bin,
-                  &bin_cell = buffers.bin_cell, &cell_of = buffers.wall_cell,
-                  &rest = buffers.rest, &vcell = buffers.vcell;
+                  &bin_cell = buffers.bin_cell, &cell_of = buffers.wall_cell;
+  // The vertical stage's per-point arrays take the storage of two the peaks stage is done with
+  // (the peak memory of a 4-million-point cloud stays within docs/RELIABILITY.md's budget).
+  std::vector<int>&rest = buffers.wall_cell, &vcell = buffers.bin_of;
   std::vector<float>& bin_z = buffers.bin_z;
-  std::vector<Eigen::Vector3f>& rp = buffers.rp;
   std::vector<char>& in_plane = buffers.in_plane;
   above.resize(cloud.size());
   bin_of.resize(cloud.size());
@@ -698,10 +689,9 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // vertical plane by PCA (§5.3.2).
   t = Clock::now();
   reportProgress(progress, 0.5, "vertical structure");
-  // The stage works on a contiguous copy of these points, `rp` (point k of the stage is cloud point
-  // rest[k]); its groups hold stage indices k, turned into cloud indices when they become components.
+  // Point k of the stage is cloud point rest[k] (`rp(k)`); the groups hold stage indices k, turned
+  // into cloud indices when they become components.
   rest.resize(above.size());
-  rp.resize(above.size());
   Eigen::Vector2f rest_lo(1e30f, 1e30f), rest_hi(-1e30f, -1e30f);
   {
     std::size_t n_rest = 0;
@@ -710,12 +700,11 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         const Eigen::Vector3f& q = cloud.points[std::size_t(i)];
         rest_lo = rest_lo.cwiseMin(q.head<2>());
         rest_hi = rest_hi.cwiseMax(q.head<2>());
-        rp[n_rest] = q;
         rest[n_rest++] = i;
       }
     rest.resize(n_rest);
-    rp.resize(n_rest);
   }
+  auto rp = [&](std::size_t k) -> const Eigen::Vector3f& { return cloud.points[std::size_t(rest[k])]; };
   if (!rest.empty()) {
     const Grid g = gridOver(rest_lo, rest_hi, p.vertical_cell);
     fillImage(r.vertical_image, g);
@@ -723,7 +712,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     std::vector<float> zlo(ncell, 1e30f), zhi(ncell, -1e30f);
     vcell.resize(rest.size());  // the vertical grid's cell of every point of the stage
     for (std::size_t k = 0; k < rest.size(); ++k) {
-      const Eigen::Vector3f& q = rp[k];
+      const Eigen::Vector3f& q = rp(k);
       const int c = g.cellOf(q);
       vcell[k] = c;
       auto& cnt = r.vertical_image.counts[std::size_t(c)];
@@ -904,7 +893,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       for (std::size_t k = 0; k < rest.size(); ++k) {
         const int gi = group_of_rest[k];
         if (gi < 0) continue;
-        const Eigen::Vector3f& q = rp[k];
+        const Eigen::Vector3f& q = rp(k);
         group_points[std::size_t(gi)].push_back(int(k));
         group_box[std::size_t(gi)].extend(q);
         ++group_hist[std::size_t(gi) * std::size_t(nbins) +
@@ -942,7 +931,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         if (cur == 0) continue;
         std::vector<std::vector<int>> parts(std::size_t(cur) + 1);
         for (int i : group_points[gi]) {
-          const int b = std::min(nbins - 1, std::max(0, int((rp[std::size_t(i)].z() - p.floor_threshold) * inv_bin)));
+          const int b = std::min(nbins - 1, std::max(0, int((rp(std::size_t(i)).z() - p.floor_threshold) * inv_bin)));
           parts[std::size_t(seg[std::size_t(b)])].push_back(i);
         }
         group_points[gi] = std::move(parts[0]);
@@ -989,7 +978,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         if (pts.size() < std::size_t(p.min_component_points)) continue;
         if (!box_ok[gi]) {
           group_box[gi].setEmpty();
-          for (int i : pts) group_box[gi].extend(rp[std::size_t(i)]);
+          for (int i : pts) group_box[gi].extend(rp(std::size_t(i)));
           box_ok[gi] = 1;
         }
         const Eigen::AlignedBox3f bb = group_box[gi];
@@ -999,7 +988,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
           if (!grown.intersects(Eigen::AlignedBox2f(bb.min().head<2>(), bb.max().head<2>()))) continue;
           std::vector<int> below, above_h;
           // Points just under the plane (its slab's edge faces, which join the legs) go with the part above.
-          for (int i : pts) (rp[std::size_t(i)].z() < hz - p.vertical_gap ? below : above_h).push_back(i);
+          for (int i : pts) (rp(std::size_t(i)).z() < hz - p.vertical_gap ? below : above_h).push_back(i);
           // What is below must be legs: 8-connected pieces of leg size.
           std::vector<std::vector<int>> legs;
           {
@@ -1025,7 +1014,8 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
           bool all_legs = !legs.empty();
           for (const auto& l : legs) {
             if (!all_legs) break;
-            gather(rp, l, leg_pts);
+            leg_pts.resize(l.size());
+            for (std::size_t j = 0; j < l.size(); ++j) leg_pts[j] = rp(std::size_t(l[j]));
             all_legs = isLegLike(leg_pts, 1.5f * p.leg_max_extent);
           }
           if (!all_legs || above_h.size() < std::size_t(p.min_component_points)) continue;
@@ -1043,7 +1033,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       if (box_ok[gi]) {
         z0 = group_box[gi].min().z(), z1 = group_box[gi].max().z();
       } else {
-        for (int i : pts) z0 = std::min(z0, rp[std::size_t(i)].z()), z1 = std::max(z1, rp[std::size_t(i)].z());
+        for (int i : pts) z0 = std::min(z0, rp(std::size_t(i)).z()), z1 = std::max(z1, rp(std::size_t(i)).z());
       }
       if (z1 - z0 < p.min_vertical_height) continue;
       Component comp;

@@ -173,7 +173,9 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
   FurnitureGraph& g = m.graph;
   g.front = r.vec<2>(j, "", "front");
   if (g.front.norm() < 1e-6f) r.fail("front", "must not be zero");
-  g.front.normalize();
+  // A unit vector as written is kept bit for bit: normalising it again can move its last bit, and
+  // a model must read back as it was written (found by fuzz_model).
+  if (std::abs(g.front.squaredNorm() - 1.0f) > 4 * std::numeric_limits<float>::epsilon()) g.front.normalize();
   const json& nodes = r.array(j, "", "nodes");
   if (nodes.empty()) r.fail("nodes", "must not be empty");
   std::set<int> ids;

@@ -186,6 +186,21 @@ TEST(ModelFile, RoundTripIsIdentical) {
   writeModel(m, dir.file("m.fgm.json"), true);
 }
 
+TEST(ModelFile, FrontReadsBackBitForBit) {
+  // fuzz_model's finding: a front normalised on every read drifted in its last bit, so a model did
+  // not read back as it was written. Fronts that are (and are not) unit vectors in float:
+  for (const Eigen::Vector2f& front : {Eigen::Vector2f(-0.98059982f, -0.19602032f), Eigen::Vector2f(-5.0f, -1.0f),
+                                      Eigen::Vector2f(0.6f, 0.8f), Eigen::Vector2f(1e-3f, 3e-3f)}) {
+    nlohmann::json j = nlohmann::json::parse(modelToJson(sampleModel()));
+    j["front"] = {front.x(), front.y()};
+    const std::string once = modelToJson(parseModel(j.dump(), "front.fgm.json"));
+    const FurnitureModelFile back = parseModel(once, "once.fgm.json");
+    EXPECT_EQ(modelToJson(back), once) << front.transpose();
+    EXPECT_NEAR(back.graph.front.norm(), 1.0f, 1e-6f);
+    EXPECT_NEAR(back.graph.front.normalized().dot(front.normalized()), 1.0f, 1e-6f);
+  }
+}
+
 struct Broken {
   const char* name;
   std::function<void(nlohmann::json&)> edit;

@@ -1,0 +1,49 @@
+// Exact order statistics by histogram selection, for the extraction's leg test (components.cpp).
+// Internal to core; tested against std::nth_element in tests/core/test_select.cpp.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+namespace fg::detail {
+
+/// The lo-th and hi-th smallest of `a` (0-based ranks, lo <= hi < a.size()), exactly as two
+/// std::nth_element calls would give them, in about three passes: a 256-bin histogram between the
+/// minimum and the maximum (the bin index is monotone in the value), then a selection among the
+/// few values of the two bins that hold those ranks. `tmp` is scratch space.
+inline std::pair<float, float> orderStatistics(const std::vector<float>& a, std::size_t lo, std::size_t hi, std::vector<float>& tmp) {
+  const auto mm = std::minmax_element(a.begin(), a.end());
+  const float mn = *mm.first, mx = *mm.second;
+  if (!(mx > mn)) return {mn, mn};
+  constexpr int kBins = 256;
+  const float scale = float(kBins) / (mx - mn);
+  if (!std::isfinite(mx - mn) || !std::isfinite(scale) || !(scale > 0)) {  // a spread a float scale cannot hold: select on a copy
+    tmp = a;
+    std::nth_element(tmp.begin(), tmp.begin() + std::ptrdiff_t(lo), tmp.end());
+    const float x_lo = tmp[lo];
+    std::nth_element(tmp.begin(), tmp.begin() + std::ptrdiff_t(hi), tmp.end());
+    return {x_lo, tmp[hi]};
+  }
+  auto binOf = [&](float x) { return std::min(kBins - 1, int((x - mn) * scale)); };
+  std::array<std::uint32_t, kBins + 1> cum{};
+  for (float x : a) ++cum[std::size_t(binOf(x)) + 1];
+  for (int b = 0; b < kBins; ++b) cum[std::size_t(b) + 1] += cum[std::size_t(b)];
+  auto select = [&](std::size_t rank) {
+    int b = 0;
+    while (cum[std::size_t(b) + 1] <= rank) ++b;
+    tmp.clear();
+    for (float x : a)
+      if (binOf(x) == b) tmp.push_back(x);
+    const std::size_t r = rank - cum[std::size_t(b)];
+    std::nth_element(tmp.begin(), tmp.begin() + std::ptrdiff_t(r), tmp.end());
+    return tmp[r];
+  };
+  const float x_lo = select(lo);
+  return {x_lo, select(hi)};
+}
+
+}  // namespace fg::detail
