@@ -125,8 +125,8 @@ bool isLegLike(const std::vector<Eigen::Vector3f>& pts, float max_extent) {
   // Exact early rejection (most candidates are walls and planes): if the scan below accepts at some
   // orientation (u, v), both 5-95 % ranges are at most 0.9 B with B = 1.5 max_extent, so at least
   // n - 4 (n / 20) points lie in a 0.9 B square, and along any direction w their projections span at
-  // most 0.9 sqrt(2) B. Along the principal axis, a 256-bin histogram bounds from below the shortest
-  // window holding that many points (runs of whole bins); wider means no orientation can accept.
+  // most 0.9 sqrt(2) B. Along the principal axis, a histogram bounds from below the shortest window
+  // holding that many points (core/src/select.h); wider means no orientation can accept.
   // Whatever this test lets through gets the full scan, so the answer is the scan's own.
   {
     Eigen::Matrix2f cov = Eigen::Matrix2f::Zero();
@@ -134,28 +134,9 @@ bool isLegLike(const std::vector<Eigen::Vector3f>& pts, float max_extent) {
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix2f> es(cov);
     Eigen::Vector2f w = es.eigenvectors().col(1);
     if (!w.allFinite() || w.norm() < 0.5f) w = Eigen::Vector2f::UnitX();
-    float mn = std::numeric_limits<float>::max(), mx = std::numeric_limits<float>::lowest();
-    for (std::size_t k = 0; k < d.size(); ++k) {
-      a[k] = d[k].dot(w);
-      mn = std::min(mn, a[k]), mx = std::max(mx, a[k]);
-    }
+    for (std::size_t k = 0; k < d.size(); ++k) a[k] = d[k].dot(w);
     const float bound = 0.9f * std::sqrt(2.0f) * 1.5f * max_extent;
-    if (mx - mn > bound && std::isfinite(mx - mn)) {
-      constexpr int kBins = 256;
-      const float width = (mx - mn) / float(kBins), scale = float(kBins) / (mx - mn);
-      std::array<std::uint32_t, kBins> count{};
-      for (float x : a) ++count[std::size_t(std::min(kBins - 1, int((x - mn) * scale)))];
-      const std::size_t keep = a.size() - 4 * (a.size() / 20);
-      // Shortest run of bins i..j holding `keep` points: its points span at least (j - i - 1) bins.
-      int shortest = kBins;
-      std::size_t held = 0;
-      for (int i = 0, j = -1; i < kBins; held -= count[std::size_t(i++)]) {
-        while (held < keep && j + 1 < kBins) held += count[std::size_t(++j)];
-        if (held < keep) break;
-        shortest = std::min(shortest, j - i + 1);
-      }
-      if (float(shortest - 2) * width * (1.0f - 1e-4f) - 1e-5f > bound) return false;
-    }
+    if (detail::shortestWindowLowerBound(a, a.size() - 4 * (a.size() / 20)) > bound) return false;
   }
   std::vector<float> tmp;
   auto extent = [&](const Eigen::Vector2f& dir) {
@@ -881,24 +862,14 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     std::vector<Eigen::AlignedBox3f> group_box(static_cast<std::size_t>(groups));
     std::vector<char> box_ok(static_cast<std::size_t>(groups), 1);
     std::vector<std::uint32_t> group_hist(std::size_t(groups) * std::size_t(nbins), 0);
-    {
-      std::vector<int> group_of_rest(rest.size());
-      std::vector<std::size_t> group_n(static_cast<std::size_t>(groups), 0);
-      for (std::size_t k = 0; k < rest.size(); ++k) {
-        const int gi = group_of_cell[std::size_t(vcell[k])];
-        group_of_rest[k] = gi;
-        if (gi >= 0) ++group_n[std::size_t(gi)];
-      }
-      for (int gi = 0; gi < groups; ++gi) group_points[std::size_t(gi)].reserve(group_n[std::size_t(gi)]);
-      for (std::size_t k = 0; k < rest.size(); ++k) {
-        const int gi = group_of_rest[k];
-        if (gi < 0) continue;
-        const Eigen::Vector3f& q = rp(k);
-        group_points[std::size_t(gi)].push_back(int(k));
-        group_box[std::size_t(gi)].extend(q);
-        ++group_hist[std::size_t(gi) * std::size_t(nbins) +
-                     std::size_t(std::min(nbins - 1, std::max(0, int((q.z() - p.floor_threshold) * inv_bin))))];
-      }
+    for (std::size_t k = 0; k < rest.size(); ++k) {
+      const int gi = group_of_cell[std::size_t(vcell[k])];
+      if (gi < 0) continue;
+      const Eigen::Vector3f& q = rp(k);
+      group_points[std::size_t(gi)].push_back(int(k));
+      group_box[std::size_t(gi)].extend(q);
+      ++group_hist[std::size_t(gi) * std::size_t(nbins) +
+                   std::size_t(std::min(nbins - 1, std::max(0, int((q.z() - p.floor_threshold) * inv_bin))))];
     }
     auto addPiece = [&](std::vector<int>&& pts) {
       group_points.push_back(std::move(pts));

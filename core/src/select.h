@@ -1,5 +1,6 @@
-// Exact order statistics by histogram selection, for the extraction's leg test (components.cpp).
-// Internal to core; tested against std::nth_element in tests/core/test_select.cpp.
+// Histogram selections for the extraction's leg test (components.cpp): exact order statistics, and a
+// lower bound on the shortest window holding a given number of values. Internal to core; tested
+// against std::nth_element and a sorted scan in tests/core/test_select.cpp.
 #pragma once
 
 #include <algorithm>
@@ -44,6 +45,30 @@ inline std::pair<float, float> orderStatistics(const std::vector<float>& a, std:
   };
   const float x_lo = select(lo);
   return {x_lo, select(hi)};
+}
+
+/// A lower bound on the length of the shortest interval that holds `keep` of the values of `a`
+/// (1 <= keep <= a.size()), in two passes: the shortest run of bins i..j of a 256-bin histogram
+/// holding `keep` values spans at least j - i - 1 whole bins (less a margin for float rounding).
+/// Exact enough to reject a wall at a glance; 0 when the spread is too small to tell.
+inline float shortestWindowLowerBound(const std::vector<float>& a, std::size_t keep) {
+  if (a.empty() || keep == 0) return 0.0f;
+  const auto mm = std::minmax_element(a.begin(), a.end());
+  const float mn = *mm.first, mx = *mm.second;
+  if (!(mx > mn) || !std::isfinite(mx - mn)) return 0.0f;
+  constexpr int kBins = 256;
+  const float width = (mx - mn) / float(kBins), scale = float(kBins) / (mx - mn);
+  if (!std::isfinite(scale)) return 0.0f;
+  std::array<std::uint32_t, kBins> count{};
+  for (float x : a) ++count[std::size_t(std::min(kBins - 1, int((x - mn) * scale)))];
+  int shortest = kBins;
+  std::size_t held = 0;  // values in bins i..j
+  for (int i = 0, j = -1; i < kBins; held -= count[std::size_t(i++)]) {
+    while (held < keep && j + 1 < kBins) held += count[std::size_t(++j)];
+    if (held < keep) break;
+    shortest = std::min(shortest, j - i + 1);
+  }
+  return std::max(0.0f, float(shortest - 2) * width * (1.0f - 1e-4f) - 1e-5f);
 }
 
 }  // namespace fg::detail
