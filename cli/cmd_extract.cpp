@@ -82,10 +82,15 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
   j["counts"] = {{"input", r.input_points}, {"finite", r.finite_points}, {"floor", r.floor_points},
                  {"above_floor", r.above_points}, {"horizontal", r.horizontal_points},
                  {"vertical_and_legs", r.vertical_points}, {"unassigned", r.unassigned_points}};
-  j["histogram"] = {{"z0", r.histogram_z0}, {"bin_size", r.bin_size}, {"counts", r.histogram}};
+  j["histogram"] = {{"z0", r.histogram_z0},
+                    {"bin_size", r.bin_size},
+                    {"counts", r.histogram},
+                    {"peak_counts", r.peak_histogram},
+                    {"residual_counts", r.residual_histogram}};
   nlohmann::json peaks = nlohmann::json::array();
   for (const auto& pk : r.peaks)
-    peaks.push_back({{"z_lo", pk.z_lo}, {"z_hi", pk.z_hi}, {"z_max", pk.z_max}, {"points", pk.points}, {"kept", pk.kept}});
+    peaks.push_back({{"z_lo", pk.z_lo}, {"z_hi", pk.z_hi}, {"z_max", pk.z_max}, {"points", pk.points}, {"kept", pk.kept},
+                     {"round", pk.round}});
   j["peaks"] = peaks;
   j["components"] = nlohmann::json::array();
   for (const Component& c : r.components) j["components"].push_back(componentJson(c));

@@ -182,6 +182,8 @@ std::vector<ParamSpec> ExtractionParams::describe() {
       .real("rdp-epsilon", &ExtractionParams::rdp_epsilon, "", 0.001, 0.5,
             "Douglas-Peucker tolerance, share of the highest histogram count")
       .integer("min-peak-points", &ExtractionParams::min_peak_points, "", 1, 10000000, "peaks with fewer points are dropped")
+      .boolean("residual-peaks", &ExtractionParams::residual_peaks,
+               "search the histogram again without the planes found (a small seat beside a large table top)")
       .real("cell-size", &ExtractionParams::cell_size, "m", 0.002, 0.2, "cell of the floor-projection images")
       .real("min-plane-area", &ExtractionParams::min_plane_area, "m^2", 0, 100, "smaller regions are noise or slivers")
       .real("min-plane-width", &ExtractionParams::min_plane_width, "m", 0, 2, "thinner regions are wall slivers")
@@ -454,15 +456,21 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       sortIn(k, q, hc);
     }
   }
-  const std::uint32_t top = r.peak_histogram.empty() ? 0 : *std::max_element(r.peak_histogram.begin(), r.peak_histogram.end());
   in_plane.assign(cloud.size(), 0);  // point belongs to an H component
-  if (top > 0) {
+  // A round-2 peak's maximum is at least this many times the higher of its band's ends.
+  constexpr float kResidualProminence = 1.5f;
+  // Peaks of `hist` (§4.1.1-4.1.2), appended to r.peaks with their round; `polyline` gets the
+  // simplified curve. Round 2 (the residual histogram) skips the bins `taken` by round 1's bands.
+  auto findPeaks = [&](const std::vector<std::uint32_t>& hist, std::vector<Eigen::Vector2f>& polyline, int round,
+                       const std::vector<char>* taken) {
+    const std::uint32_t top = hist.empty() ? 0 : *std::max_element(hist.begin(), hist.end());
+    if (top == 0) return;
     std::vector<Eigen::Vector2f> norm(static_cast<std::size_t>(nbins));
     for (int b = 0; b < nbins; ++b)
-      norm[std::size_t(b)] = Eigen::Vector2f((float(b) + 0.5f) / float(nbins), float(r.peak_histogram[std::size_t(b)]) / float(top));
+      norm[std::size_t(b)] = Eigen::Vector2f((float(b) + 0.5f) / float(nbins), float(hist[std::size_t(b)]) / float(top));
     const std::vector<int> keep = simplifyPolyline(norm, p.rdp_epsilon);
     for (int k : keep)
-      r.polyline.emplace_back(p.floor_threshold + (float(k) + 0.5f) * p.bin_size, float(r.peak_histogram[std::size_t(k)]));
+      polyline.emplace_back(p.floor_threshold + (float(k) + 0.5f) * p.bin_size, float(hist[std::size_t(k)]));
     int prev_hi = -1;
     for (std::size_t j = 0; j < keep.size(); ++j) {
       const float y = norm[std::size_t(keep[j])].y();
@@ -476,27 +484,42 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       prev_hi = pk.bin_hi;
       pk.bin_max = pk.bin_lo;
       for (int b = pk.bin_lo; b <= pk.bin_hi; ++b)
-        if (r.peak_histogram[std::size_t(b)] > r.peak_histogram[std::size_t(pk.bin_max)]) pk.bin_max = b;
+        if (hist[std::size_t(b)] > hist[std::size_t(pk.bin_max)]) pk.bin_max = b;
       // A small peak on a high background (a chest's top among walls' points) sits between
       // vertices far apart: its band would span half a metre, and the plane test would see the
       // walls' heights in it. A band wider than max_band keeps the bins around the maximum that
       // stand above half-way between the band's lower end and the maximum (docs/EXTRACTION.md).
       if (float(pk.bin_hi - pk.bin_lo + 1) * p.bin_size > p.max_band) {
-        const float base = float(std::min(r.peak_histogram[std::size_t(pk.bin_lo)], r.peak_histogram[std::size_t(pk.bin_hi)]));
-        const float half = 0.5f * (base + float(r.peak_histogram[std::size_t(pk.bin_max)]));
+        const float base = float(std::min(hist[std::size_t(pk.bin_lo)], hist[std::size_t(pk.bin_hi)]));
+        const float half = 0.5f * (base + float(hist[std::size_t(pk.bin_max)]));
         int lo = pk.bin_max, hi = pk.bin_max;
-        while (lo > pk.bin_lo && float(r.peak_histogram[std::size_t(lo - 1)]) >= half) --lo;
-        while (hi < pk.bin_hi && float(r.peak_histogram[std::size_t(hi + 1)]) >= half) ++hi;
+        while (lo > pk.bin_lo && float(hist[std::size_t(lo - 1)]) >= half) --lo;
+        while (hi < pk.bin_hi && float(hist[std::size_t(hi + 1)]) >= half) ++hi;
         pk.bin_lo = lo, pk.bin_hi = hi;
       }
-      for (int b = pk.bin_lo; b <= pk.bin_hi; ++b) pk.points += r.peak_histogram[std::size_t(b)];
+      if (taken) {  // round 2: what round 1 examined is not examined again
+        if ((*taken)[std::size_t(pk.bin_max)]) continue;
+        // On the residual, whatever structure is left (a headboard's points, spread over its
+        // height) makes plateaus whose corners are vertices; a peak must stand out of its ends.
+        float ends = 0.0f;
+        if (j > 0) ends = std::max(ends, float(hist[std::size_t(keep[j - 1])]));
+        if (j + 1 < keep.size()) ends = std::max(ends, float(hist[std::size_t(keep[j + 1])]));
+        if (float(hist[std::size_t(pk.bin_max)]) < kResidualProminence * ends) continue;
+        int lo = pk.bin_max, hi = pk.bin_max;  // the bins around the maximum up to a taken one
+        while (lo > pk.bin_lo && !(*taken)[std::size_t(lo - 1)]) --lo;
+        while (hi < pk.bin_hi && !(*taken)[std::size_t(hi + 1)]) ++hi;
+        pk.bin_lo = lo, pk.bin_hi = hi;
+      }
+      pk.round = round;
+      for (int b = pk.bin_lo; b <= pk.bin_hi; ++b) pk.points += hist[std::size_t(b)];
       pk.z_lo = p.floor_threshold + float(pk.bin_lo) * p.bin_size;
       pk.z_hi = p.floor_threshold + float(pk.bin_hi + 1) * p.bin_size;
       pk.z_max = p.floor_threshold + (float(pk.bin_max) + 0.5f) * p.bin_size;
       pk.kept = pk.points >= std::size_t(p.min_peak_points);
       r.peaks.push_back(pk);
     }
-  }
+  };
+  findPeaks(r.peak_histogram, r.polyline, 1, nullptr);
   r.timings.peaks_ms = msSince(t);
 
   // ---- 4. Horizontal planes: per peak, a floor-projection image; regions separate planes at the
@@ -516,9 +539,9 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     Eigen::AlignedBox2f footprint;
   };
   std::vector<PlaneSums> plane_sums;
-  for (std::size_t pi = 0; pi < r.peaks.size(); ++pi) {
+  auto planesAt = [&](std::size_t pi) {
     const HistogramPeak& pk = r.peaks[pi];
-    if (!pk.kept) continue;
+    if (!pk.kept) return;
     reportProgress(progress, 0.1 + 0.4 * double(pi) / double(r.peaks.size()), "horizontal planes");
     const std::size_t b0 = std::size_t(start[std::size_t(pk.bin_lo)]), b1 = std::size_t(start[std::size_t(pk.bin_hi) + 1]);
     std::vector<int> idx(by_bin.begin() + std::ptrdiff_t(b0), by_bin.begin() + std::ptrdiff_t(b1));
@@ -648,7 +671,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     }
     r.peak_point_indices.push_back(std::move(idx));
     r.peak_images.push_back(std::move(img));
-  }
+  };
   // Drop H regions with too few points (a region can be large but sparse) or whose heights spread
   // like a wall's over the whole band.
   auto z_std = [&](std::size_t ci) {
@@ -656,12 +679,39 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     const double a = plane_sums[ci].z, b = plane_sums[ci].zz;
     return std::sqrt(std::max(0.0, b / n - (a / n) * (a / n)));
   };
-  for (std::size_t ci = 0; ci < r.components.size(); ++ci) {
-    Component& c = r.components[ci];
-    if (c.indices.size() < std::size_t(p.min_component_points) || z_std(ci) > double(p.max_plane_std)) {
-      for (int i : c.indices) in_plane[std::size_t(i)] = 0;
-      c.indices.clear();
+  auto dropWeak = [&](std::size_t from) {
+    for (std::size_t ci = from; ci < r.components.size(); ++ci) {
+      Component& c = r.components[ci];
+      if (c.indices.size() < std::size_t(p.min_component_points) || z_std(ci) > double(p.max_plane_std)) {
+        for (int i : c.indices) in_plane[std::size_t(i)] = 0;
+        c.indices.clear();
+      }
     }
+  };
+  const std::size_t round1_peaks = r.peaks.size();
+  for (std::size_t pi = 0; pi < round1_peaks; ++pi) planesAt(pi);
+  dropWeak(0);
+  // Round 2 (a decision of ours, docs/EXTRACTION.md): eq. 4.1's tolerance is a share of the
+  // highest count, so one large plane (a dining table's 80,000 points in a bin) hides the peak of
+  // a chair's seat 1,000 points high beside it. The residual histogram, without the points of the
+  // planes found, is simplified and searched again with its own highest count; the bands round 1
+  // examined are not examined again.
+  if (p.residual_peaks && !r.peak_histogram.empty()) {
+    r.residual_histogram = r.peak_histogram;
+    for (const Component& c : r.components)
+      for (int i : c.indices) {
+        const float z = cloud.points[std::size_t(i)].z();
+        auto& n = r.residual_histogram[std::size_t(std::min(nbins - 1, int((z - p.floor_threshold) * inv_bin)))];
+        if (n > 0) --n;
+      }
+    std::vector<char> taken(std::size_t(nbins), 0);
+    for (std::size_t pi = 0; pi < round1_peaks; ++pi)
+      if (r.peaks[pi].kept)
+        std::fill(taken.begin() + r.peaks[pi].bin_lo, taken.begin() + r.peaks[pi].bin_hi + 1, char(1));
+    findPeaks(r.residual_histogram, r.residual_polyline, 2, &taken);
+    const std::size_t from = r.components.size();
+    for (std::size_t pi = round1_peaks; pi < r.peaks.size(); ++pi) planesAt(pi);
+    dropWeak(from);
   }
   r.timings.horizontal_ms = msSince(t);
 

@@ -29,10 +29,20 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .real("wall-length", &DetectionParams::wall_length, "m", 0.1, 50, "see wall-height")
       .real("min-area-share", &DetectionParams::min_area_share, "", 0, 10,
             "the matched scene components' area must be at least this share of the subgraph's area")
+      .real("no-match-share", &DetectionParams::no_match_share, "", 0, 1,
+            "a scene component of a type the subgraph has no node of rules the subgraph out (Table 6.2) if it holds "
+            "at least this share of the scene graph's area; a smaller one (a 139-point sliver of a chest's edge taken "
+            "for a leg) only counts against it, unmatched")
       .real("min-match", &DetectionParams::min_match, "", 0, 1,
             "a scene component and a model node less similar than this are no match")
       .boolean("unmatched-rules-out", &DetectionParams::unmatched_rules_out,
                "a scene component no node matches rules the subgraph out (not only one whose type it lacks)")
+      .real("main-fit", &DetectionParams::main_fit, "", 0, 10,
+            "a scene H whose floor extents exceed this times the model main node's (+ 5 cm) is no candidate: "
+            "occlusion only shrinks a plane (0: off)")
+      .real("rise-height", &DetectionParams::rise_height, "m", 0, 2,
+            "a part whose top is this far above the main plane rises above it (a backrest, a headboard); a scene "
+            "component matches a node only if both rise or neither does, within 5 cm (0: off)")
       .real("merge-height", &DetectionParams::merge_height, "m", 0, 0.5,
             "adjacent H components this close in height are one surface split by occlusion")
       .real("suppress-overlap", &DetectionParams::suppress_overlap, "", 0, 1,
@@ -76,6 +86,19 @@ using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 Features featuresOf(const Component& c) { return {c.height, c.height_std, c.area}; }
+
+float topOf(const OrientedBox& b) { return b.center.z() + 0.5f * b.size.z(); }
+
+/// The floor extents of a box, longer first.
+std::pair<float, float> floorExtents(const OrientedBox& b) {
+  return {std::max(b.size.x(), b.size.y()), std::min(b.size.x(), b.size.y())};
+}
+
+/// Slack of the rise test on the scene's side [m]: a scene part whose top is within this of
+/// rise_height above its main plane may match a node that rises and one that does not.
+constexpr float kRiseSlack = 0.05f;
+/// Absolute slack of the main-fit test [m] (noise at a plane's edges).
+constexpr float kFitSlack = 0.05f;
 
 const char* typePhrase(ComponentType t) {
   switch (t) {
@@ -150,7 +173,36 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
                                 p.zero_guard);
   mc.candidate = mc.main.s >= p.candidate_threshold;
   if (!mc.candidate) return mc;
+  // Main fit (a decision of ours, docs/DETECTION.md): occlusion and partial views only shrink a
+  // plane, so a scene H much longer or wider than the model's main node is another piece (a
+  // couch's 1.9 m backrest top is no 0.9 m chest top, however alike their heights). It rules out
+  // every subgraph not ruled out already (the candidate stays a candidate, as in Table 6.1).
+  std::string misfit;
+  if (p.main_fit > 0) {
+    const auto [sl, sw] = floorExtents(h.box);
+    const auto [ml, mw] = floorExtents(main->box);
+    if (sl > p.main_fit * ml + kFitSlack || sw > p.main_fit * mw + kFitSlack) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "the scene plane (%.2f x %.2f m) is larger than the model's main node (%.2f x %.2f m)",
+                    double(sl), double(sw), double(ml), double(mw));
+      misfit = buf;
+    }
+  }
+  // Rise (a decision of ours): whether a part rises above the main plane (a backrest, a
+  // headboard) or stays below it (legs, sides, a front) is part of the piece's structure. A
+  // scene component matches a node only if both rise or neither does; the scene's side has
+  // kRiseSlack either way (noise, a part partly hidden).
+  const float scene_h = h.height, model_h = main->features.height;
+  auto riseCompatible = [&](const Component& c, const Node& n) {
+    if (p.rise_height <= 0) return true;
+    const bool node_rises = topOf(n.box) - model_h > p.rise_height;
+    const float up = topOf(c.box) - scene_h;
+    return node_rises ? up > p.rise_height - kRiseSlack : up < p.rise_height + kRiseSlack;
+  };
 
+
+  double graph_area = double(h.area);  // the scene graph's area: its H and every adjacent component
+  for (int c : graph.components) graph_area += double(comps[std::size_t(c)].area);
   std::vector<Subgraph> subs = model.subgraphs;
   if (subs.empty()) {  // a model without partial views: its whole graph
     Subgraph whole;
@@ -185,7 +237,11 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
         if (n && n->id != main->id && n->type == t) cols.push_back(id);
       }
       if (!rows.empty() && cols.empty() && ss.rejection.empty())
-        ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows.front()) + ")";
+        for (int c : rows)
+          if (comps[std::size_t(c)].area >= p.no_match_share * graph_area) {
+            ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")";
+            break;
+          }
       std::vector<ComponentSimilarity> sims(rows.size() * cols.size());
       std::vector<float> gain(rows.size() * cols.size(), 0.0f);
       for (std::size_t r = 0; r < rows.size(); ++r)
@@ -193,8 +249,9 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
           const Node* n = model.node(cols[c]);
           sims[r * cols.size() + c] = componentSimilarity(n->features, n->uncertainty, featuresOf(comps[std::size_t(rows[r])]),
                                                           fw[std::size_t(t)], p.zero_guard);
-          // A pair below min_match is no match (a couch's arm top is not a bed's 0.5 % sliver).
-          if (sims[r * cols.size() + c].s >= p.min_match) gain[r * cols.size() + c] = weightOf(n->id) * sims[r * cols.size() + c].s;
+          // A pair below min_match is no match (a couch's arm top is not a bed's 0.5 % sliver),
+          // nor is a part below the main plane for a node above it (a box's side for a backrest).
+          if (sims[r * cols.size() + c].s >= p.min_match && riseCompatible(comps[std::size_t(rows[r])], *n)) gain[r * cols.size() + c] = weightOf(n->id) * sims[r * cols.size() + c].s;
         }
       const std::vector<int> asg = assignMaxGain(gain, int(rows.size()), int(cols.size()));
       for (std::size_t c = 0; c < cols.size(); ++c) {
@@ -221,6 +278,7 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     }
     ss.score = float(score);
     ss.area_share = model_area > 0 ? float(seen / model_area) : 0.0f;
+    if (ss.rejection.empty() && !misfit.empty()) ss.rejection = misfit;
     // The similarity saturates (d <= 1): a box's 0.04 m^2 top at a bed's height is 0.75 similar
     // to a 2.5 m^2 mattress. What the scene shows must be a fair share of what the subgraph holds.
     if (ss.rejection.empty() && ss.area_share < p.min_area_share) {
@@ -272,25 +330,12 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     std::sort(g.components.begin(), g.components.end());
     r.graphs.push_back(g);
   }
-  // The main node of a piece is its largest H (METHOD.md): an H whose graph shares a component
-  // with the graph of a larger H (a couch's arm top and its seat share the arm) is a secondary
-  // surface of that piece and starts no detection.
-  for (SceneGraph& g : r.graphs)
-    for (const SceneGraph& o : r.graphs) {
-      if (&o == &g || comps[std::size_t(o.main)].area <= comps[std::size_t(g.main)].area) continue;
-      const bool touches = std::find(o.components.begin(), o.components.end(), g.main) != o.components.end();
-      bool shares = touches;
-      for (int c : g.components)
-        shares = shares || std::find(o.components.begin(), o.components.end(), c) != o.components.end();
-      if (shares && (g.secondary_to < 0 || comps[std::size_t(o.main)].area > comps[std::size_t(g.secondary_to)].area))
-        g.secondary_to = o.main;
-    }
   r.timings.graphs_ms = msSince(t0);
   const auto t1 = Clock::now();
   r.comparisons.assign(r.graphs.size(), {});
-  std::vector<Detection> found;
+  std::vector<int> best_model(r.graphs.size(), -1);
   for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
-    int best = -1;
+    int& best = best_model[gi];
     for (std::size_t m = 0; m < lib.models.size(); ++m) {
       ModelComparison mc = compareWithModel(comps, r.graphs[gi], lib.models[m].graph, p);
       mc.model = int(m);
@@ -298,6 +343,25 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
       if (mc.best < 0 || mc.score < p.detection_threshold) continue;
       if (best < 0 || mc.score > r.comparisons[gi][std::size_t(best)].score) best = int(m);
     }
+  }
+  // The main node of a piece is its largest H (METHOD.md): an H whose graph shares a component
+  // with the graph of a larger H that is detected as a piece (a couch's arm top shares the arm
+  // with the seat) is a secondary surface of that piece and starts no detection. A larger H that
+  // is no piece at all (a couch's sloping back cushion, 0.06 m spread) does not silence the seat.
+  for (SceneGraph& g : r.graphs)
+    for (std::size_t oi = 0; oi < r.graphs.size(); ++oi) {
+      const SceneGraph& o = r.graphs[oi];
+      if (&o == &g || best_model[oi] < 0 || comps[std::size_t(o.main)].area <= comps[std::size_t(g.main)].area) continue;
+      const bool touches = std::find(o.components.begin(), o.components.end(), g.main) != o.components.end();
+      bool shares = touches;
+      for (int c : g.components)
+        shares = shares || std::find(o.components.begin(), o.components.end(), c) != o.components.end();
+      if (shares && (g.secondary_to < 0 || comps[std::size_t(o.main)].area > comps[std::size_t(g.secondary_to)].area))
+        g.secondary_to = o.main;
+    }
+  std::vector<Detection> found;
+  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
+    const int best = best_model[gi];
     if (best < 0 || r.graphs[gi].secondary_to >= 0) continue;
     const ModelComparison& mc = r.comparisons[gi][std::size_t(best)];
     const SubgraphScore& ss = mc.subgraphs[std::size_t(mc.best)];

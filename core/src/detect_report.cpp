@@ -68,6 +68,7 @@ std::string sceneReportJson(const std::string& file, const std::string& level, c
                                {"height_std", k.height_std},
                                {"area", k.area},
                                {"center", vec3(k.center)},
+                               {"box", {{"center", vec3(k.box.center)}, {"size", vec3(k.box.size)}, {"yaw", k.box.yaw}}},
                                {"wall", bool(r.wall[c])},
                                {"extracted", r.merged_from[c]}});
   }

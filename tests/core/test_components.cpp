@@ -144,6 +144,49 @@ TEST(Extraction, PlanesAtTheSameHeightAreSeparated) {
   }
 }
 
+TEST(Extraction, ASmallSeatBesideALargeTopIsFoundInTheResidualHistogram) {
+  // A dining table close to the sensor and a chair far behind it: the top's 5 % of the highest
+  // count (eq. 4.1's tolerance) is more than the seat's whole peak, so round 1 misses the seat.
+  const sim::FurnitureModel table = sim::makeFurniture(FurnitureClass::DiningTable);
+  const sim::FurnitureModel chair = sim::makeFurniture(FurnitureClass::Chair);
+  Scene s = render({{table, V(0, -0.5f, 0), 0.0f}, {chair, V(1.4f, 1.9f, 0), 0.3f}}, V(0, -2.2f, 1.4f), V(0.3f, 0.6f, 0.3f),
+                   true, 7.0f);
+  auto seats = [&] {
+    std::size_t n = 0;
+    for (const Component* c : s.of(kFirst + 1, ComponentType::Horizontal))
+      n += std::abs(c->height - chair.main_height) < 0.03f && s.purity(*c) > 0.98;
+    return n;
+  };
+  EXPECT_EQ(seats(), 1u) << s.dump();
+  EXPECT_EQ(s.of(kFirst, ComponentType::Horizontal).size(), 1u) << "the top is not examined twice" << s.dump();
+  ASSERT_FALSE(s.result.residual_histogram.empty());
+  const auto round2 = std::count_if(s.result.peaks.begin(), s.result.peaks.end(),
+                                    [](const HistogramPeak& pk) { return pk.round == 2 && pk.kept; });
+  EXPECT_GE(round2, 1);
+  for (const HistogramPeak& pk : s.result.peaks)  // round 2's bands stay out of round 1's
+    if (pk.round == 2)
+      for (const HistogramPeak& q : s.result.peaks)
+        if (q.round == 1 && q.kept) EXPECT_TRUE(pk.bin_hi < q.bin_lo || pk.bin_lo > q.bin_hi);
+  ExtractionParams one_round;
+  one_round.residual_peaks = false;
+  s.result = extractComponents(s.cloud, one_round);
+  EXPECT_EQ(seats(), 0u) << "round 1 alone finds the seat: the scene no longer tests round 2";
+  EXPECT_TRUE(s.result.residual_histogram.empty());
+}
+
+TEST(Extraction, AHeadboardsPlateauInTheResidualHistogramIsNoPlane) {
+  // Seen from its foot end, a bed's headboard shows from the mattress up: its points spread evenly
+  // over 0.5 m of height (too little spread for tall structure), a plateau in the residual
+  // histogram whose corners the simplification keeps. It is no peak and gives no plane. (The
+  // pose of scene 35 of `simulate scenes --seed 1000`; without the prominence test round 2 makes
+  // a 1.27 x 0.09 m "plane" with a 5.7 cm spread there.)
+  const sim::FurnitureModel bed = sim::makeFurniture(FurnitureClass::Bed);
+  const Scene s = render({{bed, V(-0.48f, -0.93f, 0), -0.51f}}, V(-1.04f, -3.23f, 1.37f), V(-0.48f, -0.6f, 0.5f), true, 6.5f);
+  const auto tops = s.of(kFirst, ComponentType::Horizontal);
+  ASSERT_EQ(tops.size(), 1u) << s.dump();
+  EXPECT_NEAR(tops[0]->height, bed.main_height, 0.03f);
+}
+
 TEST(Extraction, WallPointsAtTableHeightStayOutOfTheTablePlane) {
   // A table 1 cm from the wall: the wall's points at the top's height must not join the top.
   const sim::FurnitureModel table = sim::makeFurniture(FurnitureClass::DiningTable);

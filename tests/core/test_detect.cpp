@@ -106,6 +106,140 @@ TEST(Assignment, MatchesBruteForceOnRandomMatrices) {
   }
 }
 
+// ---- The structural rules of compareWithModel (docs/DETECTION.md), on hand-made components.
+
+/// A box standing on z0..z1 with the given floor extents.
+OrientedBox boxOf(float sx, float sy, float z0, float z1, float x = 0, float y = 0) {
+  OrientedBox b;
+  b.center = Eigen::Vector3f(x, y, 0.5f * (z0 + z1));
+  b.size = Eigen::Vector3f(sx, sy, z1 - z0);
+  return b;
+}
+
+Component partOf(ComponentType t, float height, float area, const OrientedBox& box) {
+  Component c;
+  c.type = t;
+  c.height = height;
+  c.height_std = t == ComponentType::Horizontal ? 0.005f : (box.size.z() / std::sqrt(12.0f));
+  c.area = area;
+  c.box = box;
+  c.center = box.center;
+  return c;
+}
+
+Node nodeOf(int id, const Component& c, bool main) {
+  Node n;
+  n.id = id;
+  n.type = c.type;
+  n.main = main;
+  n.features = {c.height, c.height_std, c.area};
+  n.uncertainty = {0.02f, 0.01f, 0.1f * c.area};
+  n.box = c.box;
+  n.center = c.center;
+  return n;
+}
+
+/// A model of the given parts (the first is the main node), one subgraph holding all of them.
+FurnitureGraph modelOf(const std::vector<Component>& parts) {
+  FurnitureGraph g;
+  double total = 0;
+  for (const Component& c : parts) total += double(c.area);
+  Subgraph whole;
+  whole.quadrants = {Quadrant::FrontLeft};
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    g.nodes.push_back(nodeOf(int(k), parts[k], k == 0));
+    whole.nodes.push_back(int(k));
+    whole.weights.push_back(float(double(parts[k].area) / total));
+  }
+  g.subgraphs.push_back(whole);
+  return g;
+}
+
+/// The scene graph of components[0] with all the others adjacent.
+SceneGraph graphOfAll(const std::vector<Component>& comps) {
+  SceneGraph g;
+  g.main = 0;
+  for (std::size_t k = 1; k < comps.size(); ++k) g.components.push_back(int(k));
+  return g;
+}
+
+FurnitureGraph chestModel() {
+  return modelOf({partOf(ComponentType::Horizontal, 0.90f, 0.40f, boxOf(0.90f, 0.45f, 0.89f, 0.91f)),
+                  partOf(ComponentType::Vertical, 0.45f, 0.80f, boxOf(0.90f, 0.03f, 0.03f, 0.90f, 0, -0.22f)),
+                  partOf(ComponentType::Vertical, 0.45f, 0.40f, boxOf(0.03f, 0.45f, 0.03f, 0.90f, 0.45f, 0))});
+}
+
+TEST(DetectRules, AScenePlaneLargerThanTheMainNodeIsAnotherPiece) {
+  // A couch's backrest top: at a chest's height, 1.9 m long and 0.2 m deep, over the couch's back.
+  const std::vector<Component> scene = {
+      partOf(ComponentType::Horizontal, 0.88f, 0.30f, boxOf(1.90f, 0.20f, 0.86f, 0.90f)),
+      partOf(ComponentType::Vertical, 0.45f, 1.20f, boxOf(1.90f, 0.03f, 0.03f, 0.88f, 0, 0.1f))};
+  const FurnitureGraph chest = chestModel();
+  DetectionParams p;
+  const ModelComparison mc = compareWithModel(scene, graphOfAll(scene), chest, p);
+  EXPECT_TRUE(mc.candidate) << "Table 6.1 is the similarity alone: " << mc.main.s;
+  EXPECT_LT(mc.best, 0);
+  EXPECT_NE(mc.rejection.find("larger than the model's main node (0.90 x 0.45 m)"), std::string::npos) << mc.rejection;
+  p.main_fit = 0;
+  const ModelComparison off = compareWithModel(scene, graphOfAll(scene), chest, p);
+  EXPECT_GE(off.best, 0) << off.rejection;
+  EXPECT_GT(off.score, p.detection_threshold);
+  // A chest top seen in part (a chair in front of it) is smaller, and fits.
+  std::vector<Component> partial = scene;
+  partial[0] = partOf(ComponentType::Horizontal, 0.90f, 0.15f, boxOf(0.60f, 0.30f, 0.89f, 0.91f));
+  p.main_fit = DetectionParams{}.main_fit;
+  EXPECT_GE(compareWithModel(partial, graphOfAll(partial), chest, p).best, 0);
+  // Within the factor and the slack: a 1.1 m top for a 0.9 m model (the simulator's chests vary so).
+  partial[0] = partOf(ComponentType::Horizontal, 0.90f, 0.45f, boxOf(1.10f, 0.50f, 0.89f, 0.91f));
+  EXPECT_GE(compareWithModel(partial, graphOfAll(partial), chest, p).best, 0);
+}
+
+TEST(DetectRules, APartBelowTheMainPlaneIsNoBackrest) {
+  const FurnitureGraph chair =
+      modelOf({partOf(ComponentType::Horizontal, 0.45f, 0.16f, boxOf(0.45f, 0.40f, 0.43f, 0.47f)),
+               partOf(ComponentType::Vertical, 0.68f, 0.18f, boxOf(0.45f, 0.04f, 0.45f, 0.92f, 0, 0.2f))});
+  // A clutter box: its top at 0.32 m, its side from the floor up to the top.
+  const std::vector<Component> box = {partOf(ComponentType::Horizontal, 0.32f, 0.15f, boxOf(0.45f, 0.40f, 0.31f, 0.33f)),
+                                      partOf(ComponentType::Vertical, 0.17f, 0.15f, boxOf(0.45f, 0.03f, 0.02f, 0.33f, 0, 0.2f))};
+  DetectionParams p;
+  const ModelComparison mc = compareWithModel(box, graphOfAll(box), chair, p);
+  ASSERT_GE(mc.best, 0) << mc.rejection;
+  const SubgraphScore& ss = mc.subgraphs[std::size_t(mc.best)];
+  EXPECT_EQ(ss.unmatched, std::vector<int>{1}) << "the box's side took the backrest";
+  EXPECT_LT(mc.score, p.detection_threshold);
+  p.rise_height = 0;
+  const ModelComparison off = compareWithModel(box, graphOfAll(box), chair, p);
+  EXPECT_TRUE(off.subgraphs[std::size_t(off.best)].unmatched.empty());
+  EXPECT_GT(off.score, mc.score);
+  // A chair's backrest seen over the seat with its lower half hidden still rises: it matches.
+  const std::vector<Component> real = {partOf(ComponentType::Horizontal, 0.44f, 0.15f, boxOf(0.44f, 0.40f, 0.42f, 0.46f)),
+                                       partOf(ComponentType::Vertical, 0.78f, 0.09f, boxOf(0.44f, 0.03f, 0.66f, 0.90f, 0, 0.2f))};
+  p = DetectionParams{};
+  const ModelComparison ok = compareWithModel(real, graphOfAll(real), chair, p);
+  EXPECT_TRUE(ok.subgraphs[std::size_t(ok.best)].unmatched.empty());
+  EXPECT_GT(ok.score, p.detection_threshold);
+}
+
+TEST(DetectRules, ASmallComponentOfAMissingTypeCountsAgainstOnly) {
+  const FurnitureGraph chest = chestModel();
+  std::vector<Component> scene = {partOf(ComponentType::Horizontal, 0.90f, 0.38f, boxOf(0.90f, 0.45f, 0.89f, 0.91f)),
+                                  partOf(ComponentType::Vertical, 0.45f, 0.78f, boxOf(0.90f, 0.03f, 0.03f, 0.90f, 0, -0.22f)),
+                                  partOf(ComponentType::Leg, 0.47f, 0.01f, boxOf(0.025f, 0.01f, 0.04f, 0.90f, 0.45f, -0.22f))};
+  DetectionParams p;  // the 0.01 m^2 sliver of the chest's edge is 0.9 % of the graph's 1.17 m^2
+  const ModelComparison small = compareWithModel(scene, graphOfAll(scene), chest, p);
+  ASSERT_GE(small.best, 0) << small.rejection;
+  EXPECT_EQ(small.subgraphs[std::size_t(small.best)].unmatched, std::vector<int>{2});
+  // A table's legs (here 0.1 m^2 of them, 8 %) rule the chest out, as in Table 6.2.
+  scene[2].area = 0.10f;
+  const ModelComparison legs = compareWithModel(scene, graphOfAll(scene), chest, p);
+  EXPECT_LT(legs.best, 0);
+  EXPECT_EQ(legs.rejection, "no match for leg (component 2)");
+  // no-match-share 0: any component of a missing type rules out (the thesis' rule as printed).
+  scene[2].area = 0.01f;
+  p.no_match_share = 0;
+  EXPECT_LT(compareWithModel(scene, graphOfAll(scene), chest, p).best, 0);
+}
+
 // ---- Detection on a rendered scene: the thesis' chapter 6 worked example.
 
 ModelLibrary typicalModels() {
@@ -230,6 +364,51 @@ TEST(Detect, ThresholdsRerunTheMatchingOnly) {
   EXPECT_TRUE(r.detections.empty());
   matchScene(scene, lib, DetectionParams{}, ExtractionParams{}, r);
   EXPECT_EQ(r.detections.size(), before);
+}
+
+TEST(Detect, ALargerHThatIsNoPieceDoesNotSilenceTheSeat) {
+  // Scene 37 of `simulate scenes --seed 2000 --mesh-share 0 --distractors 0`: a couch whose
+  // sloping back cushion is an H (0.17 m^2 at 0.55 m, 5.6 cm spread) larger than the seat beside
+  // it (0.14 m^2). The cushion is no piece of any model; it must not make the seat secondary.
+  sim::ScenesParams sp;
+  sp.mesh_probability = 0;
+  sp.distractor_probability = 0;
+  const sim::SimulatedScene s = sim::simulateScene(sp, sim::SensorParams{}, 200006037, std::string(FG_SOURCE_DIR) + "/resources/meshes");
+  Eigen::Vector2f couch_at(1e9f, 1e9f);
+  for (const auto& o : s.room.objects)
+    if (o.model.cls == "couch") couch_at = o.pose.translation().head<2>();
+  ASSERT_LT(couch_at.norm(), 1e3f) << "the scene has no couch";
+  Cloud c = s.view.cloud;
+  applyViewpoint(c);
+  const ModelLibrary lib = loadModelLibrary(std::string(FG_SOURCE_DIR) + "/models");
+  const DetectionResult r = detectFurniture(c, lib);
+  bool couch = false;
+  for (const Detection& d : r.detections)
+    couch = couch || (d.cls == "couch" && (d.box.center.head<2>() - couch_at).norm() < 0.6f);
+  EXPECT_TRUE(couch) << "the couch is not detected";
+  // What the scene tests: a graph touching the couch's seat has a larger H that detects nothing.
+  bool larger_silent_h = false;
+  std::vector<char> detected(r.graphs.size(), 0);
+  for (const Detection& d : r.detections) detected[std::size_t(d.graph)] = 1;
+  for (const Detection& d : r.suppressed) detected[std::size_t(d.graph)] = 1;
+  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
+    const SceneGraph& g = r.graphs[gi];
+    if (g.secondary_to >= 0) {  // secondary only to an H that is detected as a piece
+      const auto it = std::find_if(r.graphs.begin(), r.graphs.end(), [&](const SceneGraph& o) { return o.main == g.secondary_to; });
+      ASSERT_NE(it, r.graphs.end());
+      EXPECT_TRUE(detected[std::size_t(it - r.graphs.begin())]) << "graph " << gi << " silenced by an undetected H";
+    }
+    const Component& h = r.components[std::size_t(g.main)];
+    if ((h.center.head<2>() - couch_at).norm() > 1.0f) continue;
+    for (const SceneGraph& o : r.graphs)
+      if (&o != &g && r.components[std::size_t(o.main)].area > h.area &&
+          std::find(o.components.begin(), o.components.end(), g.main) != o.components.end()) {
+        bool o_detected = false;
+        for (std::size_t k = 0; k < r.graphs.size(); ++k) o_detected = o_detected || (&r.graphs[k] == &o && detected[k]);
+        larger_silent_h = larger_silent_h || !o_detected;
+      }
+  }
+  EXPECT_TRUE(larger_silent_h) << "no larger undetected H touches an H of the couch: the scene no longer tests the rule";
 }
 
 TEST(ModelLibrary, BrokenFilesAreListedAndTheRestLoads) {

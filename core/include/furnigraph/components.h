@@ -48,6 +48,7 @@ struct ExtractionParams {
   float bin_size = 0.02f;            ///< [m] height-histogram bin (thesis Fig. 4.3)
   float rdp_epsilon = 0.05f;         ///< Douglas-Peucker tolerance, share of the highest count (§4.1.2)
   int min_peak_points = 150;         ///< peaks with fewer points are dropped
+  bool residual_peaks = true;        ///< round 2: peaks of the histogram without the planes found (docs/EXTRACTION.md)
   float wall_cell = 0.05f;           ///< [m] floor grid cell that finds tall vertical structure
   float wall_cell_std = 0.20f;       ///< [m] a cell whose heights spread more is left out of the peak histogram (0: none)
   float max_band = 0.30f;            ///< [m] a wider peak band shrinks to the bins above half its height
@@ -78,6 +79,7 @@ struct HistogramPeak {
   float z_lo = 0.0f, z_hi = 0.0f, z_max = 0.0f;
   std::size_t points = 0;
   bool kept = false;  ///< has at least min_peak_points
+  int round = 1;      ///< 1: a peak of peak_histogram; 2: of residual_histogram (bands round 1 examined excluded)
 };
 
 /// A floor-projection image (counts per cell) with its labelled regions and contours.
@@ -102,7 +104,9 @@ struct ExtractionResult {
   std::vector<std::uint32_t> histogram;         ///< points per bin
   std::vector<std::uint32_t> peak_histogram;    ///< the same without tall vertical structure: the peaks are found on it
   std::vector<Eigen::Vector2f> polyline;        ///< simplified peak_histogram: (bin centre z, count)
-  std::vector<HistogramPeak> peaks;
+  std::vector<std::uint32_t> residual_histogram;  ///< peak_histogram without round 1's plane points (empty: no round 2)
+  std::vector<Eigen::Vector2f> residual_polyline;  ///< simplified residual_histogram
+  std::vector<HistogramPeak> peaks;             ///< round 1's, then round 2's
   std::vector<ProjectionImage> peak_images;     ///< one per kept peak, same order as the kept peaks
   ProjectionImage vertical_image;               ///< 2D histogram of the non-H points
   std::vector<std::vector<int>> peak_point_indices;  ///< per kept peak: its points (input indices)
