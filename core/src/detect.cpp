@@ -192,6 +192,13 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
   // headboard) or stays below it (legs, sides, a front) is part of the piece's structure. A
   // scene component matches a node only if both rise or neither does; the scene's side has
   // kRiseSlack either way (noise, a part partly hidden).
+  // Part fit: the same for every other part, along its longer floor extent and its height (a
+  // couch's 1.6 m back is no 0.9 m chest back).
+  auto partFits = [&](const Component& c, const Node& n) {
+    if (p.main_fit <= 0) return true;
+    return floorExtents(c.box).first <= p.main_fit * floorExtents(n.box).first + kFitSlack &&
+           c.box.size.z() <= p.main_fit * n.box.size.z() + kFitSlack;
+  };
   const float scene_h = h.height, model_h = main->features.height;
   auto riseCompatible = [&](const Component& c, const Node& n) {
     if (p.rise_height <= 0) return true;
@@ -251,7 +258,9 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
                                                           fw[std::size_t(t)], p.zero_guard);
           // A pair below min_match is no match (a couch's arm top is not a bed's 0.5 % sliver),
           // nor is a part below the main plane for a node above it (a box's side for a backrest).
-          if (sims[r * cols.size() + c].s >= p.min_match && riseCompatible(comps[std::size_t(rows[r])], *n)) gain[r * cols.size() + c] = weightOf(n->id) * sims[r * cols.size() + c].s;
+          if (sims[r * cols.size() + c].s >= p.min_match && riseCompatible(comps[std::size_t(rows[r])], *n) &&
+              partFits(comps[std::size_t(rows[r])], *n))
+            gain[r * cols.size() + c] = weightOf(n->id) * sims[r * cols.size() + c].s;
         }
       const std::vector<int> asg = assignMaxGain(gain, int(rows.size()), int(cols.size()));
       for (std::size_t c = 0; c < cols.size(); ++c) {

@@ -186,12 +186,34 @@ TEST(DetectRules, AScenePlaneLargerThanTheMainNodeIsAnotherPiece) {
   EXPECT_GT(off.score, p.detection_threshold);
   // A chest top seen in part (a chair in front of it) is smaller, and fits.
   std::vector<Component> partial = scene;
+  partial[1] = partOf(ComponentType::Vertical, 0.45f, 0.78f, boxOf(0.90f, 0.03f, 0.03f, 0.90f, 0, -0.22f));
   partial[0] = partOf(ComponentType::Horizontal, 0.90f, 0.15f, boxOf(0.60f, 0.30f, 0.89f, 0.91f));
   p.main_fit = DetectionParams{}.main_fit;
   EXPECT_GE(compareWithModel(partial, graphOfAll(partial), chest, p).best, 0);
   // Within the factor and the slack: a 1.1 m top for a 0.9 m model (the simulator's chests vary so).
   partial[0] = partOf(ComponentType::Horizontal, 0.90f, 0.45f, boxOf(1.10f, 0.50f, 0.89f, 0.91f));
   EXPECT_GE(compareWithModel(partial, graphOfAll(partial), chest, p).best, 0);
+}
+
+TEST(DetectRules, APartLongerThanItsNodeIsAnotherPart) {
+  // A couch seen from behind: its back's top strip fits a chest's top, but its back is 1.6 m long
+  // against the chest's 0.9 m back: no match.
+  const FurnitureGraph chest = chestModel();
+  std::vector<Component> scene = {partOf(ComponentType::Horizontal, 0.88f, 0.17f, boxOf(0.90f, 0.19f, 0.87f, 0.89f)),
+                                  partOf(ComponentType::Vertical, 0.45f, 1.10f, boxOf(1.60f, 0.04f, 0.03f, 0.85f, 0, -0.1f))};
+  DetectionParams p;
+  const ModelComparison mc = compareWithModel(scene, graphOfAll(scene), chest, p);
+  ASSERT_GE(mc.best, 0) << mc.rejection;
+  EXPECT_EQ(mc.subgraphs[std::size_t(mc.best)].unmatched, std::vector<int>{1});
+  EXPECT_LT(mc.score, p.detection_threshold);
+  p.main_fit = 0;
+  const ModelComparison off = compareWithModel(scene, graphOfAll(scene), chest, p);
+  EXPECT_TRUE(off.subgraphs[std::size_t(off.best)].unmatched.empty());
+  EXPECT_GT(off.score, p.detection_threshold) << "the rule is what keeps the couch's back from the chest";
+  // The chest's own back, partly hidden (0.6 m of it seen), matches.
+  scene[1] = partOf(ComponentType::Vertical, 0.45f, 0.50f, boxOf(0.60f, 0.03f, 0.03f, 0.88f, 0, -0.22f));
+  p = DetectionParams{};
+  EXPECT_TRUE(compareWithModel(scene, graphOfAll(scene), chest, p).subgraphs[0].unmatched.empty());
 }
 
 TEST(DetectRules, APartBelowTheMainPlaneIsNoBackrest) {
