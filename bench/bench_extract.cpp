@@ -93,6 +93,7 @@ std::vector<std::vector<int>> ours(const fg::Cloud& c) {
   g_stage_sum.histogram_ms += r.timings.histogram_ms;
   g_stage_sum.peaks_ms += r.timings.peaks_ms;
   g_stage_sum.horizontal_ms += r.timings.horizontal_ms;
+  g_stage_sum.residual_ms += r.timings.residual_ms;
   g_stage_sum.vertical_ms += r.timings.vertical_ms;
   g_stage_sum.features_ms += r.timings.features_ms;
   g_stage_sum.total_ms += r.timings.total_ms;
@@ -244,8 +245,9 @@ int runExtractBenchmark(const Options& opt) {
               " its best plane; both on the simulated scenes. PCL's planes are all planes, ours the H components.)\n",
               opt.repeat);
   const double n = double(std::max(1, g_stage_n));
-  std::printf("\nours, mean per stage (ms): histogram %.2f, peaks %.2f, horizontal %.2f, vertical %.2f, features %.2f, total %.2f\n",
-              g_stage_sum.histogram_ms / n, g_stage_sum.peaks_ms / n, g_stage_sum.horizontal_ms / n,
+  std::printf("\nours, mean per stage (ms): histogram %.2f, peaks %.2f, horizontal %.2f (round 2 %.2f), vertical %.2f, features %.2f, total "
+              "%.2f\n",
+              g_stage_sum.histogram_ms / n, g_stage_sum.peaks_ms / n, g_stage_sum.horizontal_ms / n, g_stage_sum.residual_ms / n,
               g_stage_sum.vertical_ms / n, g_stage_sum.features_ms / n, g_stage_sum.total_ms / n);
   std::printf("\nper frame (ms):\n");
   for (std::size_t i = 0; i < frames.size(); ++i) {

@@ -77,7 +77,8 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
   j["level"] = lr.summary;
   j["time_ms"] = r.timings.total_ms;
   j["timings_ms"] = {{"histogram", r.timings.histogram_ms}, {"peaks", r.timings.peaks_ms},
-                     {"horizontal", r.timings.horizontal_ms}, {"vertical", r.timings.vertical_ms},
+                     {"horizontal", r.timings.horizontal_ms}, {"residual", r.timings.residual_ms},
+                     {"vertical", r.timings.vertical_ms},
                      {"features", r.timings.features_ms}};
   j["counts"] = {{"input", r.input_points}, {"finite", r.finite_points}, {"floor", r.floor_points},
                  {"above_floor", r.above_points}, {"horizontal", r.horizontal_points},

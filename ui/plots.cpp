@@ -99,6 +99,25 @@ void HistogramPlot::setExtraction(const ExtractionResult* r) {
   poly->setPointsVisible(true);
   for (const Eigen::Vector2f& v : r->polyline) poly->append(v.x(), v.y());
   attach(poly);
+  // Round 2 (docs/EXTRACTION.md): the histogram without round 1's planes and its simplification,
+  // drawn when it gave a peak of its own.
+  const bool round2 = std::any_of(r->peaks.begin(), r->peaks.end(), [](const HistogramPeak& p) { return p.round == 2 && p.kept; });
+  if (round2 && r->residual_histogram.size() == r->histogram.size()) {
+    auto* res = new QLineSeries;
+    res->setName(tr("residual (round 2)"));
+    for (std::size_t i = 0; i < r->residual_histogram.size(); ++i)
+      res->append(z0 + (double(i) + 0.5) * bin, r->residual_histogram[i]);
+    QPen pen(QColor(200, 90, 30), 1.5);
+    pen.setStyle(Qt::DashLine);
+    res->setPen(pen);
+    attach(res);
+    auto* rpoly = new QLineSeries;
+    rpoly->setName(tr("its Douglas–Peucker"));
+    rpoly->setPen(QPen(QColor(200, 90, 30), 2.0));
+    rpoly->setPointsVisible(true);
+    for (const Eigen::Vector2f& v : r->residual_polyline) rpoly->append(v.x(), v.y());
+    attach(rpoly);
+  }
   // Up to a little above the highest occupied bin (the histogram runs to max-height, 3 m).
   std::size_t last = 0;
   for (std::size_t i = 0; i < r->histogram.size(); ++i)
@@ -128,7 +147,10 @@ void ProjectionView::setExtraction(const ExtractionResult* r) {
     int k = 0;
     for (const HistogramPeak& p : r->peaks)
       if (p.kept && std::size_t(k) < r->peak_images.size())
-        choice_->addItem(tr("peak %1: z %2–%3 m (§4.3.1)").arg(k++).arg(p.z_lo, 0, 'f', 2).arg(p.z_hi, 0, 'f', 2));
+        choice_->addItem((p.round == 2 ? tr("peak %1 (round 2): z %2–%3 m (§4.3.1)") : tr("peak %1: z %2–%3 m (§4.3.1)"))
+                             .arg(k++)
+                             .arg(p.z_lo, 0, 'f', 2)
+                             .arg(p.z_hi, 0, 'f', 2));
     choice_->addItem(tr("vertical structure (§4.3.2)"));
   }
   showImage(0);

@@ -457,8 +457,10 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     }
   }
   in_plane.assign(cloud.size(), 0);  // point belongs to an H component
-  // A round-2 peak's maximum is at least this many times the higher of its band's ends.
+  // A round-2 peak's maximum is at least this many times the median count between its vertices.
   constexpr float kResidualProminence = 1.5f;
+  // A round-2 maximum this many bins or fewer from a band round 1 examined is that band's shoulder.
+  constexpr int kShoulderBins = 2;
   // Peaks of `hist` (§4.1.1-4.1.2), appended to r.peaks with their round; `polyline` gets the
   // simplified curve. Round 2 (the residual histogram) skips the bins `taken` by round 1's bands.
   auto findPeaks = [&](const std::vector<std::uint32_t>& hist, std::vector<Eigen::Vector2f>& polyline, int round,
@@ -498,13 +500,19 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         pk.bin_lo = lo, pk.bin_hi = hi;
       }
       if (taken) {  // round 2: what round 1 examined is not examined again
-        if ((*taken)[std::size_t(pk.bin_max)]) continue;
-        // On the residual, whatever structure is left (a headboard's points, spread over its
-        // height) makes plateaus whose corners are vertices; a peak must stand out of its ends.
-        float ends = 0.0f;
-        if (j > 0) ends = std::max(ends, float(hist[std::size_t(keep[j - 1])]));
-        if (j + 1 < keep.size()) ends = std::max(ends, float(hist[std::size_t(keep[j + 1])]));
-        if (float(hist[std::size_t(pk.bin_max)]) < kResidualProminence * ends) continue;
+        // Nor its shoulders: the bins beside a plane's band hold its edges and its spread
+        // (a table top's rim), not another plane.
+        bool near = false;
+        for (int b = std::max(0, pk.bin_max - kShoulderBins); b <= std::min(nbins - 1, pk.bin_max + kShoulderBins); ++b)
+          near = near || (*taken)[std::size_t(b)];
+        if (near) continue;
+        // On the residual, whatever structure is left (a headboard's or a leg's points, spread
+        // over their height) makes plateaus whose corners are vertices; a peak must stand out of
+        // the bins between its neighbouring vertices (their median).
+        const int v0 = j > 0 ? keep[j - 1] : keep[j], v1 = j + 1 < keep.size() ? keep[j + 1] : keep[j];
+        std::vector<std::uint32_t> span(hist.begin() + v0, hist.begin() + v1 + 1);
+        std::nth_element(span.begin(), span.begin() + std::ptrdiff_t(span.size() / 2), span.end());
+        if (float(hist[std::size_t(pk.bin_max)]) < kResidualProminence * float(span[span.size() / 2])) continue;
         int lo = pk.bin_max, hi = pk.bin_max;  // the bins around the maximum up to a taken one
         while (lo > pk.bin_lo && !(*taken)[std::size_t(lo - 1)]) --lo;
         while (hi < pk.bin_hi && !(*taken)[std::size_t(hi + 1)]) ++hi;
@@ -539,6 +547,8 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     Eigen::AlignedBox2f footprint;
   };
   std::vector<PlaneSums> plane_sums;
+  std::vector<float> zs_scratch, zq_scratch;
+  std::vector<int> label_scratch;
   auto planesAt = [&](std::size_t pi) {
     const HistogramPeak& pk = r.peaks[pi];
     if (!pk.kept) return;
@@ -562,7 +572,12 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     ProjectionImage img;
     fillImage(img, g);
     const std::size_t cell_base = r.peak_point_cells.size();
-    std::vector<float> zs(img.counts.size(), 0.0f), zq(img.counts.size(), 0.0f);
+    // Per-cell height sums: scratch reused from peak to peak (a band's image spans the room, and a
+    // fresh 0.4 MB vector per peak costs its page faults).
+    std::vector<float>& zs = zs_scratch;
+    std::vector<float>& zq = zq_scratch;
+    zs.assign(img.counts.size(), 0.0f);
+    zq.assign(img.counts.size(), 0.0f);
     for (std::size_t k = b0; k < b1; ++k) {
       const float z = bin_z[k] - pk.z_max;
       const int c = local(bin_cell[k]);
@@ -594,7 +609,8 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         if (planar) mu0 = std::min(mu0, u), mv0 = std::min(mv0, v), mu1 = std::max(mu1, u), mv1 = std::max(mv1, v);
       }
     }
-    std::vector<int> cell_label(img.counts.size(), 0);
+    std::vector<int>& cell_label = label_scratch;
+    cell_label.assign(img.counts.size(), 0);
     int max_label = 0;
     cv::Rect roi;
     if (mu1 >= 0) {
@@ -697,21 +713,27 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // planes found, is simplified and searched again with its own highest count; the bands round 1
   // examined are not examined again.
   if (p.residual_peaks && !r.peak_histogram.empty()) {
+    const auto t2 = Clock::now();
+    // The planes' points are in round 1's bands: each band bin loses the points that are in a
+    // plane (a plane point in a tall cell was never counted: the count stops at 0).
     r.residual_histogram = r.peak_histogram;
-    for (const Component& c : r.components)
-      for (int i : c.indices) {
-        const float z = cloud.points[std::size_t(i)].z();
-        auto& n = r.residual_histogram[std::size_t(std::min(nbins - 1, int((z - p.floor_threshold) * inv_bin)))];
-        if (n > 0) --n;
-      }
     std::vector<char> taken(std::size_t(nbins), 0);
-    for (std::size_t pi = 0; pi < round1_peaks; ++pi)
-      if (r.peaks[pi].kept)
-        std::fill(taken.begin() + r.peaks[pi].bin_lo, taken.begin() + r.peaks[pi].bin_hi + 1, char(1));
+    for (std::size_t pi = 0; pi < round1_peaks; ++pi) {
+      const HistogramPeak& pk = r.peaks[pi];
+      if (!pk.kept) continue;
+      for (int b = pk.bin_lo; b <= pk.bin_hi; ++b) {
+        taken[std::size_t(b)] = 1;
+        std::uint32_t planar = 0;
+        for (int k = start[std::size_t(b)]; k < start[std::size_t(b) + 1]; ++k) planar += in_plane[std::size_t(by_bin[std::size_t(k)])];
+        auto& n = r.residual_histogram[std::size_t(b)];
+        n = n > planar ? n - planar : 0;
+      }
+    }
     findPeaks(r.residual_histogram, r.residual_polyline, 2, &taken);
     const std::size_t from = r.components.size();
     for (std::size_t pi = round1_peaks; pi < r.peaks.size(); ++pi) planesAt(pi);
     dropWeak(from);
+    r.timings.residual_ms = msSince(t2);
   }
   r.timings.horizontal_ms = msSince(t);
 
