@@ -547,8 +547,6 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     Eigen::AlignedBox2f footprint;
   };
   std::vector<PlaneSums> plane_sums;
-  std::vector<float> zs_scratch, zq_scratch;
-  std::vector<int> label_scratch;
   auto planesAt = [&](std::size_t pi) {
     const HistogramPeak& pk = r.peaks[pi];
     if (!pk.kept) return;
@@ -572,12 +570,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     ProjectionImage img;
     fillImage(img, g);
     const std::size_t cell_base = r.peak_point_cells.size();
-    // Per-cell height sums: scratch reused from peak to peak (a band's image spans the room, and a
-    // fresh 0.4 MB vector per peak costs its page faults).
-    std::vector<float>& zs = zs_scratch;
-    std::vector<float>& zq = zq_scratch;
-    zs.assign(img.counts.size(), 0.0f);
-    zq.assign(img.counts.size(), 0.0f);
+    std::vector<float> zs(img.counts.size(), 0.0f), zq(img.counts.size(), 0.0f);
     for (std::size_t k = b0; k < b1; ++k) {
       const float z = bin_z[k] - pk.z_max;
       const int c = local(bin_cell[k]);
@@ -609,8 +602,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         if (planar) mu0 = std::min(mu0, u), mv0 = std::min(mv0, v), mu1 = std::max(mu1, u), mv1 = std::max(mv1, v);
       }
     }
-    std::vector<int>& cell_label = label_scratch;
-    cell_label.assign(img.counts.size(), 0);
+    std::vector<int> cell_label(img.counts.size(), 0);
     int max_label = 0;
     cv::Rect roi;
     if (mu1 >= 0) {

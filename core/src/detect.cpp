@@ -38,8 +38,8 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .boolean("unmatched-rules-out", &DetectionParams::unmatched_rules_out,
                "a scene component no node matches rules the subgraph out (not only one whose type it lacks)")
       .real("main-fit", &DetectionParams::main_fit, "", 0, 10,
-            "a scene H whose floor extents exceed this times the model main node's (+ 5 cm) is no candidate: "
-            "occlusion only shrinks a plane (0: off)")
+            "occlusion only shrinks a plane: a scene H whose floor extents exceed this times the model main node's "
+            "(+ 5 cm) rules the model out, and a part that exceeds its node so (floor length, height) is no match (0: off)")
       .real("rise-height", &DetectionParams::rise_height, "m", 0, 2,
             "a part whose top is this far above the main plane rises above it (a backrest, a headboard); a scene "
             "component matches a node only if both rise or neither does, within 5 cm (0: off)")
@@ -188,17 +188,17 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       misfit = buf;
     }
   }
-  // Rise (a decision of ours): whether a part rises above the main plane (a backrest, a
-  // headboard) or stays below it (legs, sides, a front) is part of the piece's structure. A
-  // scene component matches a node only if both rise or neither does; the scene's side has
-  // kRiseSlack either way (noise, a part partly hidden).
   // Part fit: the same for every other part, along its longer floor extent and its height (a
-  // couch's 1.6 m back is no 0.9 m chest back).
+  // couch's 1.6 m back is no 0.9 m chest back): a pair that does not fit is no match.
   auto partFits = [&](const Component& c, const Node& n) {
     if (p.main_fit <= 0) return true;
     return floorExtents(c.box).first <= p.main_fit * floorExtents(n.box).first + kFitSlack &&
            c.box.size.z() <= p.main_fit * n.box.size.z() + kFitSlack;
   };
+  // Rise (a decision of ours): whether a part rises above the main plane (a backrest, a
+  // headboard) or stays below it (legs, sides, a front) is part of the piece's structure. A
+  // scene component matches a node only if both rise or neither does; the scene's side has
+  // kRiseSlack either way (noise, a part partly hidden).
   const float scene_h = h.height, model_h = main->features.height;
   auto riseCompatible = [&](const Component& c, const Node& n) {
     if (p.rise_height <= 0) return true;
@@ -206,7 +206,6 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     const float up = topOf(c.box) - scene_h;
     return node_rises ? up > p.rise_height - kRiseSlack : up < p.rise_height + kRiseSlack;
   };
-
 
   double graph_area = double(h.area);  // the scene graph's area: its H and every adjacent component
   for (int c : graph.components) graph_area += double(comps[std::size_t(c)].area);
@@ -257,7 +256,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
           sims[r * cols.size() + c] = componentSimilarity(n->features, n->uncertainty, featuresOf(comps[std::size_t(rows[r])]),
                                                           fw[std::size_t(t)], p.zero_guard);
           // A pair below min_match is no match (a couch's arm top is not a bed's 0.5 % sliver),
-          // nor is a part below the main plane for a node above it (a box's side for a backrest).
+          // nor is a part below the main plane for a node above it (a box's side for a backrest),
+          // nor a part larger than its node.
           if (sims[r * cols.size() + c].s >= p.min_match && riseCompatible(comps[std::size_t(rows[r])], *n) &&
               partFits(comps[std::size_t(rows[r])], *n))
             gain[r * cols.size() + c] = weightOf(n->id) * sims[r * cols.size() + c].s;

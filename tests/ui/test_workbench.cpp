@@ -12,6 +12,7 @@
 #include <sys/resource.h>
 
 #include <QAbstractItemModelTester>
+#include <QComboBox>
 #include <QDir>
 #include <QElapsedTimer>
 #include <QProcess>
@@ -103,6 +104,39 @@ bool openViewsAndWait(MainWindow& w, const QStringList& paths) {
 class WorkbenchTest : public QObject {
   Q_OBJECT
  private slots:
+  void histogramDrawsRoundTwoOnlyWhenItFoundAPeak() {
+    // A result by hand: 10 bins, one round-1 peak, then a round-2 peak on the residual.
+    ExtractionResult r;
+    r.histogram_z0 = 0.03f;
+    r.bin_size = 0.02f;
+    r.histogram = {0, 5, 900, 5, 0, 40, 0, 0, 0, 0};
+    r.peak_histogram = r.histogram;
+    r.polyline = {{0.04f, 0}, {0.08f, 900}, {0.12f, 0}};
+    HistogramPeak p1;
+    p1.bin_lo = 1, p1.bin_hi = 3, p1.bin_max = 2, p1.z_lo = 0.05f, p1.z_hi = 0.11f, p1.points = 910, p1.kept = true;
+    r.peaks = {p1};
+    r.residual_histogram = {0, 5, 10, 5, 0, 40, 0, 0, 0, 0};
+    r.residual_polyline = {{0.04f, 0}, {0.14f, 40}, {0.16f, 0}};
+    HistogramPlot plot;
+    plot.setExtraction(&r);
+    const int one_round = plot.seriesCount();
+    HistogramPeak p2 = p1;
+    p2.bin_lo = p2.bin_hi = p2.bin_max = 5, p2.z_lo = 0.13f, p2.z_hi = 0.15f, p2.points = 40, p2.round = 2;
+    r.peaks.push_back(p2);
+    plot.setExtraction(&r);
+    // One more band, the residual curve and its polyline.
+    QCOMPARE(plot.seriesCount(), one_round + 3);
+    r.peaks.back().kept = false;  // a round-2 peak too small to examine: no residual drawn
+    plot.setExtraction(&r);
+    QCOMPARE(plot.seriesCount(), one_round);
+    ProjectionView view;
+    r.peaks.back().kept = true;
+    r.peak_images.resize(2);
+    view.setExtraction(&r);
+    QVERIFY(view.findChild<QComboBox*>()->itemText(1).contains(QStringLiteral("round 2")));
+    QVERIFY(!view.findChild<QComboBox*>()->itemText(0).contains(QStringLiteral("round 2")));
+  }
+
   void itemModelsPassTheTesterAndEditsAreUndoable() {
     AuthorSession s;
     ComponentsModel comps(&s);

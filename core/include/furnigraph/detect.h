@@ -39,7 +39,7 @@ struct DetectionParams {
   float no_match_share = 0.02f;      ///< a component of a type the subgraph lacks rules it out if it holds this share of the graph's area
   float min_match = 0.0f;            ///< a scene component and a model node less similar than this are no match
   bool unmatched_rules_out = false;  ///< a scene component no node matches rules the subgraph out (Table 6.2's "no match")
-  float main_fit = 1.3f;             ///< a scene H wider or longer than this times the model's main node (+ 5 cm) is no candidate (0: off)
+  float main_fit = 1.3f;             ///< a scene H (or part) larger than this times the model's main node (its node) + 5 cm: ruled out (no match); 0: off
   float rise_height = 0.10f;         ///< [m] a part whose top is this far above the main plane rises above it (a backrest); 0: off
   float merge_height = 0.03f;        ///< [m] adjacent H components this close in height are one surface split by occlusion
   float suppress_overlap = 0.3f;     ///< a detection whose floor box overlaps a better one's by this share (IoU) is a duplicate
