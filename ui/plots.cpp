@@ -93,12 +93,16 @@ void HistogramPlot::setExtraction(const ExtractionResult* r) {
   peak->setPen(QPen(QColor(60, 60, 60), 1.5));
   attach(all);
   attach(peak);
-  auto* poly = new QLineSeries;
-  poly->setName(tr("Douglas–Peucker"));
-  poly->setPen(QPen(QColor(30, 100, 220), 2.0));
-  poly->setPointsVisible(true);
-  for (const Eigen::Vector2f& v : r->polyline) poly->append(v.x(), v.y());
-  attach(poly);
+  // A simplified curve (§4.1.2) with its vertices.
+  auto attachPolyline = [&](const QString& name, const QColor& color, const std::vector<Eigen::Vector2f>& vertices) {
+    auto* poly = new QLineSeries;
+    poly->setName(name);
+    poly->setPen(QPen(color, 2.0));
+    poly->setPointsVisible(true);
+    for (const Eigen::Vector2f& v : vertices) poly->append(v.x(), v.y());
+    attach(poly);
+  };
+  attachPolyline(tr("Douglas–Peucker"), QColor(30, 100, 220), r->polyline);
   // Round 2 (docs/EXTRACTION.md): the histogram without round 1's planes and its simplification,
   // drawn when it gave a peak of its own.
   const bool round2 = std::any_of(r->peaks.begin(), r->peaks.end(), [](const HistogramPeak& p) { return p.round == 2 && p.kept; });
@@ -111,12 +115,7 @@ void HistogramPlot::setExtraction(const ExtractionResult* r) {
     pen.setStyle(Qt::DashLine);
     res->setPen(pen);
     attach(res);
-    auto* rpoly = new QLineSeries;
-    rpoly->setName(tr("its Douglas–Peucker"));
-    rpoly->setPen(QPen(QColor(200, 90, 30), 2.0));
-    rpoly->setPointsVisible(true);
-    for (const Eigen::Vector2f& v : r->residual_polyline) rpoly->append(v.x(), v.y());
-    attach(rpoly);
+    attachPolyline(tr("its Douglas–Peucker"), QColor(200, 90, 30), r->residual_polyline);
   }
   // Up to a little above the highest occupied bin (the histogram runs to max-height, 3 m).
   std::size_t last = 0;

@@ -461,9 +461,9 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   constexpr float kResidualProminence = 1.5f;
   // A round-2 maximum this many bins or fewer from a band round 1 examined is that band's shoulder.
   constexpr int kShoulderBins = 2;
-  // Peaks of `hist` (§4.1.1-4.1.2), appended to r.peaks with their round; `polyline` gets the
-  // simplified curve. Round 2 (the residual histogram) skips the bins `taken` by round 1's bands.
-  auto findPeaks = [&](const std::vector<std::uint32_t>& hist, std::vector<Eigen::Vector2f>& polyline, int round,
+  // Peaks of `hist` (§4.1.1-4.1.2), appended to r.peaks; `polyline` gets the simplified curve.
+  // Round 2 (the residual histogram) is the call with `taken`, the bins of round 1's bands.
+  auto findPeaks = [&](const std::vector<std::uint32_t>& hist, std::vector<Eigen::Vector2f>& polyline,
                        const std::vector<char>* taken) {
     const std::uint32_t top = hist.empty() ? 0 : *std::max_element(hist.begin(), hist.end());
     if (top == 0) return;
@@ -518,7 +518,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         while (hi < pk.bin_hi && !(*taken)[std::size_t(hi + 1)]) ++hi;
         pk.bin_lo = lo, pk.bin_hi = hi;
       }
-      pk.round = round;
+      pk.round = taken ? 2 : 1;
       for (int b = pk.bin_lo; b <= pk.bin_hi; ++b) pk.points += hist[std::size_t(b)];
       pk.z_lo = p.floor_threshold + float(pk.bin_lo) * p.bin_size;
       pk.z_hi = p.floor_threshold + float(pk.bin_hi + 1) * p.bin_size;
@@ -527,7 +527,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       r.peaks.push_back(pk);
     }
   };
-  findPeaks(r.peak_histogram, r.polyline, 1, nullptr);
+  findPeaks(r.peak_histogram, r.polyline, nullptr);
   r.timings.peaks_ms = msSince(t);
 
   // ---- 4. Horizontal planes: per peak, a floor-projection image; regions separate planes at the
@@ -721,7 +721,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         n = n > planar ? n - planar : 0;
       }
     }
-    findPeaks(r.residual_histogram, r.residual_polyline, 2, &taken);
+    findPeaks(r.residual_histogram, r.residual_polyline, &taken);
     const std::size_t from = r.components.size();
     for (std::size_t pi = round1_peaks; pi < r.peaks.size(); ++pi) planesAt(pi);
     dropWeak(from);
