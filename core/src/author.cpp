@@ -223,7 +223,14 @@ void buildModelGraph(AuthorResult& r, const std::vector<Cloud>& views, const Aut
   for (const Component& c : r.extraction.components) in_components += c.indices.size();
   for (const Component& c : r.extraction.components)
     if (double(c.indices.size()) >= double(p.min_node_share) * double(in_components)) parts.push_back(c);
-  r.graph = buildGraph(merged, parts, front.normalized(), p.graph);
+  // Where each merged point was seen from: its view's sensor, corrected (V planes face it).
+  std::vector<Eigen::Vector3f> seen_from;
+  const std::vector<std::uint16_t>& from = r.registration.merged_view;
+  if (from.size() == merged.size()) {
+    seen_from.reserve(from.size());
+    for (std::uint16_t k : from) seen_from.push_back(r.views[k].final_pose.translation());
+  }
+  r.graph = buildGraph(merged, parts, front.normalized(), p.graph, seen_from.empty() ? nullptr : &seen_from);
 
   std::vector<std::vector<Component>> per_view;
   const std::size_t n = views.size();

@@ -1,6 +1,8 @@
 // The furniture graph (thesis §5.2.1-5.2.2, §5.3.2-5.3.3).
 #include "furnigraph/graph.h"
 
+#include "furnigraph/error.h"
+
 #include "voxel.h"
 
 #include <algorithm>
@@ -16,6 +18,15 @@ namespace {
 constexpr float kDeg = float(M_PI / 180.0);
 /// [m] a V plane whose top is this far above the main node's height shows its inner face.
 constexpr float kInnerFaceRise = 0.15f;
+/// A V plane faces its sensors when the share of its points seen from one side exceeds the share
+/// seen from the other by this much (of all its points).
+constexpr double kSeenFromOneSide = 0.5;
+
+/// True for a V node whose top rises kInnerFaceRise above the main node (`main_top`, its height):
+/// its inner face shows above the main surface (a backrest, a headboard; docs/AUTHORING.md).
+bool showsInnerFace(const Node& n, float main_top) {
+  return n.type == ComponentType::Vertical && n.box.center.z() + 0.5f * n.box.size.z() > main_top + kInnerFaceRise;
+}
 
 /// A component's points hashed into voxels of the adjacency distance.
 using VoxelPoints = std::unordered_map<std::int64_t, std::vector<int>>;
@@ -108,10 +119,7 @@ void updateSubgraphs(FurnitureGraph& g) {
   // rises clear above the main surface: the backrest of a chair or a couch and a headboard are seen
   // from the front (METHOD.md leaves this open; docs/AUTHORING.md "Partial views").
   const Node* main = g.node(g.mainNode());
-  const float main_top = main ? main->features.height : 0.0f;
-  auto risesAboveMain = [&](const Node& n) {
-    return main && n.box.center.z() + 0.5f * n.box.size.z() > main_top + kInnerFaceRise;
-  };
+  auto risesAboveMain = [&](const Node& n) { return main && showsInnerFace(n, main->features.height); };
   for (const auto& [q, deg] : quads) {
     const Eigen::Vector2f view = rotate(front, deg);
     std::vector<int> visible;
@@ -221,8 +229,11 @@ MergedComponents mergeSurfaceFragments(const Cloud& cloud, const std::vector<Com
 }
 
 FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& parts, const Eigen::Vector2f& front,
-                          const GraphParams& p) {
+                          const GraphParams& p, const std::vector<Eigen::Vector3f>* seen_from) {
   validateParams(GraphParams::describe(), &p);
+  if (seen_from && seen_from->size() != cloud.size())
+    throw InputError("", "graph: " + std::to_string(seen_from->size()) + " sensor positions for " +
+                             std::to_string(cloud.size()) + " points");
   // Fragments of one surface are one node, as in the scenes a model is compared with (detect.h).
   MergedComponents merged = mergeSurfaceFragments(cloud, parts, p.adjacency_distance, p.merge_height, p.area_cell);
   const std::vector<Component>& comps = merged.components;
@@ -237,6 +248,7 @@ FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& part
   }
   if (total) centre /= float(total);
   int counts[3] = {0, 0, 0};
+  std::vector<char> seen_both_sides(comps.size(), 0);  // V nodes whose points were seen from both sides
   for (const Component& c : comps) {
     Node n;
     n.id = int(g.nodes.size());
@@ -246,7 +258,20 @@ FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& part
     n.uncertainty = {p.default_height_eps, p.default_std_eps, p.default_area_eps * c.area};
     n.center = c.center;
     n.normal = c.normal;
-    if (c.type == ComponentType::Vertical && n.normal.head<2>().dot((c.center - centre).head<2>()) < 0) n.normal = -n.normal;
+    if (c.type == ComponentType::Vertical) {
+      // Outward (§5.2.2): a surface is seen from the side it faces. The share of its points seen
+      // from the normal's side, minus the share seen from behind it, decides when it is clear.
+      double side = 0;
+      if (seen_from)
+        for (int i : c.indices) {
+          const float d = n.normal.head<2>().dot(((*seen_from)[std::size_t(i)] - cloud.points[std::size_t(i)]).head<2>());
+          side += d > 0 ? 1.0 : d < 0 ? -1.0 : 0.0;
+        }
+      const double balance = c.indices.empty() ? 0.0 : side / double(c.indices.size());
+      const bool one_side = std::abs(balance) >= kSeenFromOneSide;
+      if (one_side ? balance < 0 : n.normal.head<2>().dot((c.center - centre).head<2>()) < 0) n.normal = -n.normal;
+      seen_both_sides[std::size_t(n.id)] = seen_from && !one_side;
+    }
     n.eigenvalues = c.eigenvalues;
     n.eigenvectors = c.eigenvectors;
     n.box = c.box;
@@ -262,12 +287,23 @@ FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& part
   if (main >= 0) g.nodes[std::size_t(main)].main = true;
   // Edges: components whose point sets come within adjacency_distance (§5.2.1, METHOD.md).
   g.edges = std::move(merged.edges);
-  // Suggested opposite pairs (§5.2.2): V planes whose outward normals point away from each other.
+  // Suggested opposite pairs (§5.2.2): V planes whose outward normals point away from each other,
+  // and that no view shows together. A plane seen from both sides is in no pair: it shows from
+  // the other plane's side too (a thin headboard from the foot end; docs/AUTHORING.md). Without
+  // the sensors, a plane rising above the main surface is taken for such a plane.
   const float cos_opp = std::cos(p.opposite_angle_deg * kDeg);
+  const float main_top = main >= 0 ? g.nodes[std::size_t(main)].features.height : 0.0f;
+  // A plane whose inner face may show above the main surface: it rises above it and its points
+  // were seen from both sides (or nobody knows from where).
+  auto innerShows = [&](const Node& n) {
+    return main >= 0 && showsInnerFace(n, main_top) && (!seen_from || seen_both_sides[std::size_t(n.id)] != 0);
+  };
+  auto rises = [&](const Node& n) { return main >= 0 && showsInnerFace(n, main_top); };
   for (const Node& a : g.nodes)
     for (const Node& b : g.nodes)
       if (a.id < b.id && a.type == ComponentType::Vertical && b.type == ComponentType::Vertical &&
-          a.normal.head<2>().normalized().dot(b.normal.head<2>().normalized()) <= cos_opp)
+          a.normal.head<2>().normalized().dot(b.normal.head<2>().normalized()) <= cos_opp &&
+          !(innerShows(a) && !rises(b)) && !(innerShows(b) && !rises(a)))
         g.opposite.emplace_back(a.id, b.id);
   updateSubgraphs(g);
   return g;

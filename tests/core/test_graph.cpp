@@ -159,6 +159,99 @@ TEST(Graph, ChestOfDrawersSuggestsFrontBackAndSideOppositePairs) {
   EXPECT_GE(g.subgraphs.size(), 2u);
 }
 
+/// A couch cut down to its seat (H at 0.43 m), its seat's front (y = -0.3), its backrest's inner
+/// face (y = 0.2, rising to 0.85 m) and its backrest's rear (y = 0.45, floor to 0.85 m); each
+/// point's sensor: the front and the inner face seen from (0, -3), the rear from (0, 3).
+struct CouchCut {
+  Cloud cloud;
+  std::vector<Component> parts;
+  std::vector<Eigen::Vector3f> seen_from;
+  int front = -1, inner = -1, rear = -1;  // component (= node) ids
+};
+
+CouchCut couchCut() {
+  CouchCut k;
+  const Eigen::Vector3f ahead(0, -3, 1), behind(0, 3, 1);
+  auto add = [&](ComponentType type, const Eigen::Vector3f& sensor, auto point, int nu, int nv) {
+    Component c;
+    c.type = type;
+    for (int u = 0; u <= nu; ++u)
+      for (int v = 0; v <= nv; ++v) {
+        c.indices.push_back(int(k.cloud.points.size()));
+        k.cloud.points.push_back(point(float(u) / float(nu), float(v) / float(nv)));
+        k.seen_from.push_back(sensor);
+      }
+    c.id = int(k.parts.size());
+    k.parts.push_back(c);
+    return c.id;
+  };
+  add(ComponentType::Horizontal, ahead, [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, -0.3f + 0.5f * v, 0.43f); }, 150, 50);
+  k.front = add(ComponentType::Vertical, ahead, [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, -0.3f, 0.43f * v); }, 150, 43);
+  k.inner = add(ComponentType::Vertical, ahead, [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, 0.2f, 0.43f + 0.42f * v); }, 150, 42);
+  k.rear = add(ComponentType::Vertical, behind, [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, 0.45f, 0.85f * v); }, 150, 85);
+  k.cloud.width = std::uint32_t(k.cloud.size());
+  for (Component& c : k.parts) computeFeatures(k.cloud, c, 0.02f);
+  return k;
+}
+
+bool hasPair(const FurnitureGraph& g, int a, int b) {
+  return std::any_of(g.opposite.begin(), g.opposite.end(), [&](const std::pair<int, int>& p) {
+    return (p.first == a && p.second == b) || (p.first == b && p.second == a);
+  });
+}
+
+bool inQuadrant(const FurnitureGraph& g, Quadrant q, int node) {
+  for (const Subgraph& s : g.subgraphs)
+    if (std::find(s.quadrants.begin(), s.quadrants.end(), q) != s.quadrants.end())
+      return std::find(s.nodes.begin(), s.nodes.end(), node) != s.nodes.end();
+  return false;
+}
+
+TEST(Graph, APlaneFacesTheSensorsThatSawIt) {
+  const CouchCut k = couchCut();
+  const FurnitureGraph g = buildGraph(k.cloud, k.parts, Eigen::Vector2f(0, -1), {}, &k.seen_from);
+  ASSERT_EQ(g.nodes.size(), 4u);
+  // The backrest's inner face is behind the piece's centre, and faces the front all the same.
+  EXPECT_LT(g.node(k.inner)->normal.y(), -0.9f);
+  EXPECT_LT(g.node(k.front)->normal.y(), -0.9f);
+  EXPECT_GT(g.node(k.rear)->normal.y(), 0.9f);
+  // Opposite: what no view shows together (the rear with the front, the rear with the inner face).
+  EXPECT_TRUE(hasPair(g, k.rear, k.front));
+  EXPECT_TRUE(hasPair(g, k.rear, k.inner));
+  EXPECT_FALSE(hasPair(g, k.inner, k.front));
+  // From the front the inner face and the seat's front show; from behind the rear alone.
+  for (Quadrant q : {Quadrant::FrontLeft, Quadrant::FrontRight}) {
+    EXPECT_TRUE(inQuadrant(g, q, k.inner));
+    EXPECT_TRUE(inQuadrant(g, q, k.front));
+    EXPECT_FALSE(inQuadrant(g, q, k.rear));
+  }
+  for (Quadrant q : {Quadrant::BackLeft, Quadrant::BackRight}) {
+    EXPECT_TRUE(inQuadrant(g, q, k.rear));
+    EXPECT_FALSE(inQuadrant(g, q, k.inner));
+    EXPECT_FALSE(inQuadrant(g, q, k.front));
+  }
+}
+
+TEST(Graph, WithoutItsSensorsAPlaneFacesAwayFromTheCentreAndARisingOneIsNoPairOfALowOne) {
+  const CouchCut k = couchCut();
+  const FurnitureGraph g = buildGraph(k.cloud, k.parts, Eigen::Vector2f(0, -1));
+  EXPECT_GT(g.node(k.inner)->normal.y(), 0.9f);  // away from the centre: the wrong side here
+  EXPECT_GT(g.node(k.rear)->normal.y(), 0.9f);
+  // The backrest's planes rise above the seat, the seat's front does not: either may show its
+  // inner face from the front, so neither is the front's pair, though their normals are opposite.
+  EXPECT_FALSE(hasPair(g, k.inner, k.front));
+  EXPECT_FALSE(hasPair(g, k.rear, k.front));
+  EXPECT_TRUE(inQuadrant(g, Quadrant::FrontLeft, k.inner));
+  EXPECT_TRUE(inQuadrant(g, Quadrant::FrontLeft, k.front));
+  EXPECT_FALSE(inQuadrant(g, Quadrant::BackLeft, k.front));
+}
+
+TEST(Graph, SensorPositionsMustBeOnePerPoint) {
+  CouchCut k = couchCut();
+  k.seen_from.pop_back();
+  EXPECT_THROW(buildGraph(k.cloud, k.parts, Eigen::Vector2f(0, -1), {}, &k.seen_from), InputError);
+}
+
 FurnitureModelFile sampleModel() {
   FurnitureModelFile m;
   m.name = "chest_t52";

@@ -38,7 +38,7 @@ struct Node {
   Features features;
   Features uncertainty;       ///< ε per feature (§5.3.2)
   Eigen::Vector3f center = Eigen::Vector3f::Zero();
-  Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  ///< V: outward (away from the furniture's centre)
+  Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  ///< V: outward: towards the sensors that saw it, else away from the furniture's centre
   Eigen::Vector3f eigenvalues = Eigen::Vector3f::Zero();
   Eigen::Matrix3f eigenvectors = Eigen::Matrix3f::Identity();
   OrientedBox box;
@@ -110,8 +110,12 @@ MergedComponents mergeSurfaceFragments(const Cloud& cloud, const std::vector<Com
 /// Builds the graph of the components of a (merged, segmented) cloud: H fragments merged
 /// (mergeSurfaceFragments), nodes, adjacency edges, the main node (the largest H), suggested
 /// opposite pairs, default uncertainties, then subgraphs and weights (updateSubgraphs).
+/// `seen_from`, when given, holds for every point of `cloud` the position of the sensor that saw
+/// it: a V plane's outward normal then faces the sensors that saw most of its points (a couch's
+/// backrest shows its inner face to the front), and points away from the furniture's centre only
+/// where its points were seen from both sides in like numbers (a thin headboard).
 FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& components, const Eigen::Vector2f& front,
-                          const GraphParams& params = {});
+                          const GraphParams& params = {}, const std::vector<Eigen::Vector3f>* seen_from = nullptr);
 
 /// Recomputes the quadrant subgraphs (§5.2.2) and all node weights (§5.3.3) from the nodes, the
 /// opposite pairs and the front direction; call it after every edit.
