@@ -50,6 +50,7 @@ CloudStats computeStats(const Cloud& cloud) {
 void transformPoints(Cloud& cloud, const Eigen::Isometry3f& t) {
   for (auto& p : cloud.points)
     if (p.allFinite()) p = t * p;
+  cloud.origin = t * cloud.origin;
 }
 
 Eigen::Isometry3f applyViewpoint(Cloud& cloud) {
@@ -62,6 +63,7 @@ Eigen::Isometry3f applyViewpoint(Cloud& cloud) {
 Cloud finitePoints(const Cloud& cloud) {
   Cloud out;
   out.viewpoint = cloud.viewpoint;
+  out.origin = cloud.origin;
   out.fields = cloud.fields;
   out.points.reserve(cloud.size());
   for (std::size_t i = 0; i < cloud.size(); ++i) {

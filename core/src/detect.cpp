@@ -43,6 +43,12 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .real("rise-height", &DetectionParams::rise_height, "m", 0, 2,
             "a part whose top is this far above the main plane rises above it (a backrest, a headboard); a scene "
             "component matches a node only if both rise or neither does, within 5 cm (0: off)")
+      .real("whole-edge", &DetectionParams::whole_edge, "", 0, 1,
+            "a scene H whose outline in the sensor's image is at least this share its own edge (nothing nearer the "
+            "sensor beside it) is seen whole")
+      .real("whole-fit", &DetectionParams::whole_fit, "", 0, 1,
+            "a scene H seen whole (whole-edge) whose longer or shorter floor extent is less than this times the "
+            "model main node's is another piece: it rules the model out (0: off)")
       .real("merge-height", &DetectionParams::merge_height, "m", 0, 0.5,
             "adjacent H components this close in height are one surface split by occlusion")
       .real("suppress-overlap", &DetectionParams::suppress_overlap, "", 0, 1,
@@ -188,6 +194,24 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       misfit = buf;
     }
   }
+  // Whole fit (a decision of ours, docs/DETECTION.md): the other way round, a plane seen whole
+  // (its outline is its own edge, not an occluder's or the frame's) is as large as it will get: a
+  // chair's whole seat (0.45 m) is no 1.05 m centre table top, a couch's 0.2 m deep backrest top
+  // no 0.45 m deep chest top.
+  // Its floor extents, not its area: a far plane seen at a grazing angle is sampled in rows, and
+  // its area (occupied cells) can be a third of its outline's.
+  if (misfit.empty() && p.whole_fit > 0 && graph.free_outline >= p.whole_edge) {
+    const auto [sl, sw] = floorExtents(h.box);
+    const auto [ml, mw] = floorExtents(main->box);
+    if (sl < p.whole_fit * ml || sw < p.whole_fit * mw) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "the scene plane is seen whole (%.0f %% of its outline is its edge) and is %.2f x %.2f m, the "
+                    "model's main node %.2f x %.2f m",
+                    100.0 * double(graph.free_outline), double(sl), double(sw), double(ml), double(mw));
+      misfit = buf;
+    }
+  }
   // Part fit: the same for every other part, along its longer floor extent and its height (a
   // couch's 1.6 m back is no 0.9 m chest back): a pair that does not fit is no match.
   auto partFits = [&](const Component& c, const Node& n) {
@@ -307,6 +331,38 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
   return mc;
 }
 
+float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const std::vector<int>& owner, int c,
+                  float margin) {
+  const std::size_t w = scene.width, h = scene.height;
+  const Component& k = comps[std::size_t(c)];
+  if (!scene.organized() || scene.size() != w * h || owner.size() != scene.size() || k.indices.empty()) return -1.0f;
+  std::size_t free = 0, hidden = 0;
+  for (int i : k.indices) {
+    const std::size_t u = std::size_t(i) % w, v = std::size_t(i) / w;
+    const float range = (scene.points[std::size_t(i)] - scene.origin).norm();
+    const int du[4] = {-1, 1, 0, 0}, dv[4] = {0, 0, -1, 1};
+    for (int d = 0; d < 4; ++d) {
+      const long u1 = long(u) + du[d], v1 = long(v) + dv[d];
+      if (u1 < 0 || v1 < 0 || u1 >= long(w) || v1 >= long(h)) {
+        ++hidden;  // the frame cuts the surface
+        continue;
+      }
+      const std::size_t n = std::size_t(v1) * w + std::size_t(u1);
+      const int o = owner[n];
+      if (o == c) continue;
+      const Eigen::Vector3f& q = scene.points[n];
+      if (!q.allFinite()) continue;
+      // Nearer: an occluder. Another H component at the plane's height: the surface goes on
+      // beyond this one (cut by the extraction's region test, or by something in front of it).
+      const bool cut = (q - scene.origin).norm() < range - margin ||
+                       (o >= 0 && comps[std::size_t(o)].type == ComponentType::Horizontal &&
+                        std::abs(comps[std::size_t(o)].height - k.height) <= margin);
+      (cut ? hidden : free) += 1;
+    }
+  }
+  return free + hidden ? float(double(free) / double(free + hidden)) : -1.0f;
+}
+
 void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionParams& p, const ExtractionParams& ep,
                 DetectionResult& r) {
   validateParams(DetectionParams::describe(), &p);
@@ -328,10 +384,21 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
   }
   // Scene graphs (chapter 6): each H component with the components adjacent to it.
   r.graphs.clear();
+  // Which H component holds each scene point (the outlines' test below): a per-thread buffer,
+  // all -1 between calls (only the H points are set, and reset after).
+  thread_local std::vector<int> owner_buffer;
+  std::vector<int>& owner = owner_buffer;
+  const bool outlines = p.whole_fit > 0 && scene.organized();
+  if (outlines && owner.size() != scene.size()) owner.assign(scene.size(), -1);
+  if (outlines)
+    for (std::size_t c = 0; c < comps.size(); ++c)
+      if (comps[c].type == ComponentType::Horizontal)
+        for (int i : comps[c].indices) owner[std::size_t(i)] = int(c);
   for (std::size_t c = 0; c < comps.size(); ++c) {
     if (comps[c].type != ComponentType::Horizontal) continue;
     SceneGraph g;
     g.main = int(c);
+    if (outlines) g.free_outline = freeOutline(scene, comps, owner, int(c));
     for (const Edge& e : r.adjacency) {
       const int other = e.a == int(c) ? e.b : e.b == int(c) ? e.a : -1;
       if (other >= 0 && !r.wall[std::size_t(other)]) g.components.push_back(other);
@@ -339,6 +406,10 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     std::sort(g.components.begin(), g.components.end());
     r.graphs.push_back(g);
   }
+  if (outlines)
+    for (const Component& k : comps)
+      if (k.type == ComponentType::Horizontal)
+        for (int i : k.indices) owner[std::size_t(i)] = -1;
   r.timings.graphs_ms = msSince(t0);
   const auto t1 = Clock::now();
   r.comparisons.assign(r.graphs.size(), {});

@@ -90,7 +90,11 @@ std::string sceneReportJson(const std::string& file, const std::string& level, c
       e["best_subgraph"] = mc.best >= 0 ? json(mc.subgraphs[std::size_t(mc.best)].name) : json(nullptr);
       models.push_back(e);
     }
-    j["graphs"].push_back({{"main", r.graphs[gi].main}, {"components", r.graphs[gi].components}, {"models", models}});
+    const SceneGraph& g = r.graphs[gi];
+    j["graphs"].push_back({{"main", g.main},
+                           {"components", g.components},
+                           {"free_outline", g.free_outline >= 0 ? json(g.free_outline) : json()},
+                           {"models", models}});
   }
   j["detections"] = json::array();
   for (const Detection& d : r.detections) j["detections"].push_back(detectionJson(d, lib));

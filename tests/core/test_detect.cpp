@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <numeric>
 #include <random>
 
@@ -260,6 +261,114 @@ TEST(DetectRules, ASmallComponentOfAMissingTypeCountsAgainstOnly) {
   scene[2].area = 0.01f;
   p.no_match_share = 0;
   EXPECT_LT(compareWithModel(scene, graphOfAll(scene), chest, p).best, 0);
+}
+
+TEST(DetectRules, AScenePlaneSeenWholeAndMuchShorterThanTheMainNodeIsAnotherPiece) {
+  // A plane 0.45 m long at a chest's top height, seen whole: no top of a 0.9 m chest (a chair's
+  // seat is no centre table so). Seen in part (its outline an occluder's), it may be one.
+  FurnitureGraph chest = chestModel();
+  std::vector<Component> scene = {partOf(ComponentType::Horizontal, 0.90f, 0.17f, boxOf(0.45f, 0.42f, 0.89f, 0.91f)),
+                                  partOf(ComponentType::Vertical, 0.45f, 0.40f, boxOf(0.45f, 0.03f, 0.03f, 0.90f, 0, -0.2f))};
+  DetectionParams p;
+  SceneGraph g = graphOfAll(scene);
+  g.free_outline = 0.95f;
+  const ModelComparison whole = compareWithModel(scene, g, chest, p);
+  EXPECT_TRUE(whole.candidate);
+  EXPECT_LT(whole.best, 0);
+  EXPECT_NE(whole.rejection.find("seen whole (95 % of its outline is its edge) and is 0.45 x 0.42 m, the model's main node 0.90 x 0.45 m"),
+            std::string::npos)
+      << whole.rejection;
+  g.free_outline = 0.5f;  // half its outline behind something nearer
+  EXPECT_GE(compareWithModel(scene, g, chest, p).best, 0);
+  g.free_outline = -1.0f;  // unknown (an unorganized cloud)
+  EXPECT_GE(compareWithModel(scene, g, chest, p).best, 0);
+  g.free_outline = 0.95f;
+  p.whole_fit = 0;
+  EXPECT_GE(compareWithModel(scene, g, chest, p).best, 0);
+  // Whole and large enough: a 0.6 x 0.42 m top is 0.67 x 0.93 of the chest's 0.9 x 0.45 m.
+  p.whole_fit = DetectionParams{}.whole_fit;
+  scene[0] = partOf(ComponentType::Horizontal, 0.90f, 0.25f, boxOf(0.60f, 0.42f, 0.89f, 0.91f));
+  EXPECT_GE(compareWithModel(scene, g, chest, p).best, 0);
+  // Whole and too narrow: a couch's 0.2 m deep backrest top, 0.9 m long, is no 0.45 m deep chest top.
+  scene[0] = partOf(ComponentType::Horizontal, 0.90f, 0.18f, boxOf(0.90f, 0.20f, 0.89f, 0.91f));
+  EXPECT_LT(compareWithModel(scene, g, chest, p).best, 0);
+}
+
+/// An organized 40 x 30 image of a sensor at (0, 0, 2) looking down: each pixel (u, v) a point at
+/// (u, v) cm on the floor (z = 0), except where `height` gives another z.
+Cloud imageOf(const std::function<float(int, int)>& height) {
+  Cloud c;
+  c.width = 40;
+  c.height = 30;
+  for (int v = 0; v < 30; ++v)
+    for (int u = 0; u < 40; ++u) c.points.emplace_back(0.01f * float(u), 0.01f * float(v), height(u, v));
+  c.origin = Eigen::Vector3f(0.2f, 0.15f, 2.0f);
+  return c;
+}
+
+Component hPatch(const Cloud& c, int u0, int u1, int v0, int v1, float z) {
+  Component k;
+  k.type = ComponentType::Horizontal;
+  k.height = z;
+  for (int v = v0; v < v1; ++v)
+    for (int u = u0; u < u1; ++u) k.indices.push_back(v * int(c.width) + u);
+  return k;
+}
+
+std::vector<int> ownerOf(const Cloud& c, const std::vector<Component>& comps) {
+  std::vector<int> owner(c.size(), -1);
+  for (std::size_t k = 0; k < comps.size(); ++k)
+    for (int i : comps[k].indices) owner[std::size_t(i)] = int(k);
+  return owner;
+}
+
+TEST(FreeOutline, AnOccluderTheFrameAndTheSurfacesOtherPartsHideTheOutline) {
+  // A 10 x 10 pixel seat at 0.45 m over the floor: its whole outline is its edge.
+  auto seat = [](int u, int v) { return u >= 10 && u < 20 && v >= 10 && v < 20 ? 0.45f : 0.0f; };
+  {
+    const Cloud c = imageOf(seat);
+    const std::vector<Component> comps = {hPatch(c, 10, 20, 10, 20, 0.45f)};
+    EXPECT_FLOAT_EQ(freeOutline(c, comps, ownerOf(c, comps), 0), 1.0f);
+  }
+  // Something nearer the sensor (1 m up) along its left side: a quarter of the outline is hidden.
+  {
+    const Cloud c = imageOf([&](int u, int v) { return u == 9 && v >= 10 && v < 20 ? 1.0f : seat(u, v); });
+    const std::vector<Component> comps = {hPatch(c, 10, 20, 10, 20, 0.45f)};
+    EXPECT_FLOAT_EQ(freeOutline(c, comps, ownerOf(c, comps), 0), 0.75f);
+  }
+  // No return beside its right side: those pixels do not count.
+  {
+    Cloud c = imageOf(seat);
+    for (int v = 10; v < 20; ++v) c.points[std::size_t(v * 40 + 20)] = Eigen::Vector3f::Constant(NAN);
+    const std::vector<Component> comps = {hPatch(c, 10, 20, 10, 20, 0.45f)};
+    EXPECT_FLOAT_EQ(freeOutline(c, comps, ownerOf(c, comps), 0), 1.0f);
+  }
+  // The same surface goes on in another H component at its height (the top's other half): hidden.
+  {
+    const Cloud c = imageOf([](int u, int v) { return u >= 10 && u < 30 && v >= 10 && v < 20 ? 0.45f : 0.0f; });
+    const std::vector<Component> comps = {hPatch(c, 10, 20, 10, 20, 0.45f), hPatch(c, 20, 30, 10, 20, 0.45f)};
+    EXPECT_FLOAT_EQ(freeOutline(c, comps, ownerOf(c, comps), 0), 0.75f);
+  }
+  // At the frame's border: the frame cuts it.
+  {
+    const Cloud c = imageOf([](int u, int v) { return u < 10 && v >= 10 && v < 20 ? 0.45f : 0.0f; });
+    const std::vector<Component> comps = {hPatch(c, 0, 10, 10, 20, 0.45f)};
+    EXPECT_FLOAT_EQ(freeOutline(c, comps, ownerOf(c, comps), 0), 0.75f);
+  }
+  // An unorganized cloud: unknown.
+  Cloud flat = imageOf(seat);
+  flat.width = std::uint32_t(flat.size());
+  flat.height = 1;
+  const std::vector<Component> comps = {hPatch(imageOf(seat), 10, 20, 10, 20, 0.45f)};
+  EXPECT_FLOAT_EQ(freeOutline(flat, comps, ownerOf(flat, comps), 0), -1.0f);
+}
+
+TEST(FreeOutline, LevellingMovesTheSensorWithThePoints) {
+  Cloud c = imageOf([](int, int) { return 0.0f; });
+  Eigen::Isometry3f t = Eigen::Isometry3f::Identity();
+  t.translation() = Eigen::Vector3f(1, 2, 3);
+  transformPoints(c, t);
+  EXPECT_TRUE(c.origin.isApprox(Eigen::Vector3f(1.2f, 2.15f, 5.0f)));
 }
 
 // ---- Detection on a rendered scene: the thesis' chapter 6 worked example.

@@ -29,6 +29,9 @@ struct Cloud {
   std::vector<std::uint32_t> rgb;       ///< empty, or one 0xAARRGGBB per point (PCL's rgb/rgba layout)
   std::vector<std::uint32_t> label;     ///< empty, or one label per point (e.g. the simulator's object id)
   Pose viewpoint;                       ///< sensor pose in the world frame (PCD VIEWPOINT)
+  /// The sensor's position in the points' frame: 0 as read; transformPoints moves it with the
+  /// points (after levelCloud it is where the sensor stood in the levelled frame).
+  Eigen::Vector3f origin = Eigen::Vector3f::Zero();
   std::vector<std::string> fields;      ///< field names as found in the file (x y z rgb ...)
 
   std::size_t size() const { return points.size(); }
@@ -48,7 +51,7 @@ struct CloudStats {
 };
 CloudStats computeStats(const Cloud& cloud);
 
-/// Applies `t` to every finite point (NaNs stay NaN). Does not touch the viewpoint.
+/// Applies `t` to every finite point (NaNs stay NaN) and to `origin`. Does not touch the viewpoint.
 void transformPoints(Cloud& cloud, const Eigen::Isometry3f& t);
 
 /// Brings the points into the world frame by applying the VIEWPOINT, which becomes the identity.

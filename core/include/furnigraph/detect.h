@@ -41,6 +41,8 @@ struct DetectionParams {
   bool unmatched_rules_out = false;  ///< a scene component no node matches rules the subgraph out (Table 6.2's "no match")
   float main_fit = 1.3f;             ///< a scene H (or part) larger than this times the model's main node (its node) + 5 cm: ruled out (no match); 0: off
   float rise_height = 0.10f;         ///< [m] a part whose top is this far above the main plane rises above it (a backrest); 0: off
+  float whole_edge = 0.8f;           ///< a scene H whose image outline is at least this share its own edge is seen whole
+  float whole_fit = 0.6f;            ///< a whole scene H with a floor extent under this times a main node's rules that model out; 0: off
   float merge_height = 0.03f;        ///< [m] adjacent H components this close in height are one surface split by occlusion
   float suppress_overlap = 0.3f;     ///< a detection whose floor box overlaps a better one's by this share (IoU) is a duplicate
   float zero_guard = 1e-3f;          ///< model features below this divide by it (eq. 5.3)
@@ -53,6 +55,7 @@ struct SceneGraph {
   int main = -1;                ///< index into the scene's components
   std::vector<int> components;  ///< adjacent components (indices into DetectionResult::components), ascending; walls excluded
   int secondary_to = -1;        ///< >= 0: the larger H of the same piece (they share a component); no detection starts here
+  float free_outline = -1;      ///< share of the main H's outline in the sensor's image that is its own edge; -1: unknown
 };
 
 /// One model node matched by a scene component in a subgraph comparison.
@@ -130,6 +133,15 @@ void matchScene(const Cloud& scene, const ModelLibrary& library, const Detection
 /// the inspector exports the same.
 std::string sceneReportJson(const std::string& file, const std::string& level_summary, const DetectionResult& result,
                             const ModelLibrary& library);
+
+/// Share of the outline of H component `c` in an organized scene's image that is the surface's
+/// own edge (the whole-fit rule): the pixel beside it holds a return neither nearer the sensor
+/// (`scene.origin`) by more than `margin` (an occluder) nor in another H component within `margin`
+/// of its height (the surface goes on beyond it). `owner`: per scene point, the H component
+/// holding it or -1. Pixels beside it without a return do not count; the image border counts as
+/// hidden (the frame cuts the surface). -1 when the scene is not organized or nothing counts.
+float freeOutline(const Cloud& scene, const std::vector<Component>& components, const std::vector<int>& owner, int c,
+                  float margin = 0.03f);
 
 /// Compares a scene graph with one model (Table 6.1 entry and, if a candidate, every subgraph).
 ModelComparison compareWithModel(const std::vector<Component>& components, const SceneGraph& graph,
