@@ -339,6 +339,10 @@ float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const
   std::size_t free = 0, hidden = 0;
   for (int i : k.indices) {
     const std::size_t u = std::size_t(i) % w, v = std::size_t(i) / w;
+    // Inside the component (the most of its pixels): nothing to look at.
+    if (u > 0 && v > 0 && u + 1 < w && v + 1 < h && owner[std::size_t(i) - 1] == c && owner[std::size_t(i) + 1] == c &&
+        owner[std::size_t(i) - w] == c && owner[std::size_t(i) + w] == c)
+      continue;
     const float range = (scene.points[std::size_t(i)] - scene.origin).norm();
     const int du[4] = {-1, 1, 0, 0}, dv[4] = {0, 0, -1, 1};
     for (int d = 0; d < 4; ++d) {
