@@ -288,9 +288,10 @@ FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& part
   // Edges: components whose point sets come within adjacency_distance (§5.2.1, METHOD.md).
   g.edges = std::move(merged.edges);
   // Suggested opposite pairs (§5.2.2): V planes whose outward normals point away from each other,
-  // and that no view shows together. A plane seen from both sides is in no pair: it shows from
-  // the other plane's side too (a thin headboard from the foot end; docs/AUTHORING.md). Without
-  // the sensors, a plane rising above the main surface is taken for such a plane.
+  // and that no view shows together. A plane whose inner face may show above the main surface is
+  // no pair of one that does not rise: both show from the low one's side (a thin headboard and the
+  // foot end; docs/AUTHORING.md). A rising plane seen from one side only faces that side (a
+  // couch's rear panel): its pairs stand.
   const float cos_opp = std::cos(p.opposite_angle_deg * kDeg);
   const float main_top = main >= 0 ? g.nodes[std::size_t(main)].features.height : 0.0f;
   // A plane whose inner face may show above the main surface: it rises above it and its points
