@@ -246,6 +246,45 @@ TEST(Graph, WithoutItsSensorsAPlaneFacesAwayFromTheCentreAndARisingOneIsNoPairOf
   EXPECT_FALSE(inQuadrant(g, Quadrant::BackLeft, k.front));
 }
 
+TEST(Graph, AThinHeadboardSeenFromBothSidesIsNoPairOfTheFootEnd) {
+  // A mattress (H at 0.5 m), a headboard (y = 1, up to 1.1 m) whose points were seen from in
+  // front and from behind in equal numbers, and the foot end (y = -1, up to 0.5 m) seen from in front.
+  Cloud cloud;
+  std::vector<Component> parts;
+  std::vector<Eigen::Vector3f> seen_from;
+  auto add = [&](ComponentType type, auto point, auto sensor, int nu, int nv) {
+    Component c;
+    c.type = type;
+    for (int u = 0; u <= nu; ++u)
+      for (int v = 0; v <= nv; ++v) {
+        c.indices.push_back(int(cloud.points.size()));
+        cloud.points.push_back(point(float(u) / float(nu), float(v) / float(nv)));
+        seen_from.push_back(sensor(u + v));
+      }
+    c.id = int(parts.size());
+    parts.push_back(c);
+    return c.id;
+  };
+  const auto ahead = [](int) { return Eigen::Vector3f(0, -4, 1); };
+  add(ComponentType::Horizontal, [](float u, float v) { return Eigen::Vector3f(-0.7f + 1.4f * u, -1.0f + 2.0f * v, 0.5f); },
+      ahead, 70, 100);
+  const int head = add(ComponentType::Vertical, [](float u, float v) { return Eigen::Vector3f(-0.7f + 1.4f * u, 1.0f, 1.1f * v); },
+                       [](int k) { return Eigen::Vector3f(0, k % 2 ? 4.0f : -4.0f, 1); }, 70, 55);
+  const int foot = add(ComponentType::Vertical, [](float u, float v) { return Eigen::Vector3f(-0.7f + 1.4f * u, -1.0f, 0.5f * v); },
+                       ahead, 70, 25);
+  cloud.width = std::uint32_t(cloud.size());
+  for (Component& c : parts) computeFeatures(cloud, c, 0.02f);
+  const FurnitureGraph g = buildGraph(cloud, parts, Eigen::Vector2f(0, -1), {}, &seen_from);
+  ASSERT_EQ(g.nodes.size(), 3u);
+  EXPECT_GT(g.node(head)->normal.y(), 0.9f) << "seen from both sides: away from the centre";
+  EXPECT_LT(g.node(foot)->normal.y(), -0.9f);
+  EXPECT_FALSE(hasPair(g, head, foot)) << "from the foot end both show";
+  EXPECT_TRUE(inQuadrant(g, Quadrant::FrontLeft, head));
+  EXPECT_TRUE(inQuadrant(g, Quadrant::FrontLeft, foot));
+  EXPECT_TRUE(inQuadrant(g, Quadrant::BackRight, head));
+  EXPECT_FALSE(inQuadrant(g, Quadrant::BackRight, foot));
+}
+
 TEST(Graph, SensorPositionsMustBeOnePerPoint) {
   CouchCut k = couchCut();
   k.seen_from.pop_back();
