@@ -268,7 +268,7 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       }
       if (!rows.empty() && cols.empty() && ss.rejection.empty())
         for (int c : rows)
-          if (comps[std::size_t(c)].area >= p.no_match_share * graph_area) {
+          if (double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area) {
             ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")";
             break;
           }

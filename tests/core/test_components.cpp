@@ -166,7 +166,9 @@ TEST(Extraction, ASmallSeatBesideALargeTopIsFoundInTheResidualHistogram) {
   for (const HistogramPeak& pk : s.result.peaks)  // round 2's bands stay out of round 1's
     if (pk.round == 2)
       for (const HistogramPeak& q : s.result.peaks)
-        if (q.round == 1 && q.kept) EXPECT_TRUE(pk.bin_hi < q.bin_lo || pk.bin_lo > q.bin_hi);
+        if (q.round == 1 && q.kept) {
+          EXPECT_TRUE(pk.bin_hi < q.bin_lo || pk.bin_lo > q.bin_hi);
+        }
   ExtractionParams one_round;
   one_round.residual_peaks = false;
   s.result = extractComponents(s.cloud, one_round);
