@@ -296,10 +296,8 @@ FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& part
   const float main_top = main >= 0 ? g.nodes[std::size_t(main)].features.height : 0.0f;
   // A plane whose inner face may show above the main surface: it rises above it and its points
   // were seen from both sides (or nobody knows from where).
-  auto innerShows = [&](const Node& n) {
-    return main >= 0 && showsInnerFace(n, main_top) && (!seen_from || seen_both_sides[std::size_t(n.id)] != 0);
-  };
   auto rises = [&](const Node& n) { return main >= 0 && showsInnerFace(n, main_top); };
+  auto innerShows = [&](const Node& n) { return rises(n) && (!seen_from || seen_both_sides[std::size_t(n.id)] != 0); };
   for (const Node& a : g.nodes)
     for (const Node& b : g.nodes)
       if (a.id < b.id && a.type == ComponentType::Vertical && b.type == ComponentType::Vertical &&

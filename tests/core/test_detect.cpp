@@ -12,6 +12,7 @@
 #include "furnigraph/detect.h"
 #include "furnigraph/error.h"
 #include "furnigraph/evaluate.h"
+#include "furnigraph/level.h"
 #include "furnigraph/similarity.h"
 #include "furnigraph/sim/generate.h"
 #include "furnigraph/sim/sensor.h"
@@ -369,6 +370,17 @@ TEST(FreeOutline, LevellingMovesTheSensorWithThePoints) {
   t.translation() = Eigen::Vector3f(1, 2, 3);
   transformPoints(c, t);
   EXPECT_TRUE(c.origin.isApprox(Eigen::Vector3f(1.2f, 2.15f, 5.0f)));
+  // As read, the points are in the sensor's frame; levelling applies the VIEWPOINT (here the
+  // sensor 1.5 m up, the floor 1.5 m below it, a box 0.5 m high on it) and the sensor ends where
+  // the VIEWPOINT put it.
+  Cloud read = imageOf([](int u, int) { return u < 10 ? -1.0f : -1.5f; });
+  read.origin = Eigen::Vector3f::Zero();
+  read.viewpoint.translation = Eigen::Vector3f(0.5f, -2.0f, 1.5f);
+  LevelParams lp;
+  lp.mode = LevelMode::Off;
+  levelCloud(read, lp, "frame");
+  EXPECT_TRUE(read.origin.isApprox(Eigen::Vector3f(0.5f, -2.0f, 1.5f))) << read.origin.transpose();
+  EXPECT_NEAR(read.points[10].z(), 0.0f, 1e-6f);
 }
 
 // ---- Detection on a rendered scene: the thesis' chapter 6 worked example.
