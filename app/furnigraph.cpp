@@ -20,6 +20,7 @@
 #include <QTimer>
 #include <QVTKOpenGLNativeWidget.h>
 
+#include "furnigraph/components.h"
 #include "furnigraph/error.h"
 #include "furnigraph/version.h"
 #include "inspector.h"
@@ -97,6 +98,7 @@ int main(int argc, char** argv) {
     ::mkdir(dir.c_str(), 0700);
     ::setenv("XDG_RUNTIME_DIR", dir.c_str(), 0);
   }
+  fg::setImageThreads(1);  // the extraction's images are too small for a thread pool (docs/PERFORMANCE.md)
   // Must run before the QApplication exists (VTK's OpenGL context needs it).
   QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
   QApplication app(argc, argv);

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -87,17 +88,25 @@ void scorePlanes(const Frame& f, const std::vector<std::vector<int>>& planes, Qu
 
 fg::ExtractionTimings g_stage_sum;  // summed over the frames, for the stage breakdown
 int g_stage_n = 0;
+fg::ExtractionTimings g_frame_sum;  // summed over the current frame's repetitions
+int g_frame_n = 0;
+
+void addTimings(fg::ExtractionTimings& sum, const fg::ExtractionTimings& t) {
+  sum.histogram_ms += t.histogram_ms;
+  sum.peaks_ms += t.peaks_ms;
+  sum.horizontal_ms += t.horizontal_ms;
+  sum.residual_ms += t.residual_ms;
+  sum.vertical_ms += t.vertical_ms;
+  sum.features_ms += t.features_ms;
+  sum.total_ms += t.total_ms;
+}
 
 std::vector<std::vector<int>> ours(const fg::Cloud& c) {
   const fg::ExtractionResult r = fg::extractComponents(c);
-  g_stage_sum.histogram_ms += r.timings.histogram_ms;
-  g_stage_sum.peaks_ms += r.timings.peaks_ms;
-  g_stage_sum.horizontal_ms += r.timings.horizontal_ms;
-  g_stage_sum.residual_ms += r.timings.residual_ms;
-  g_stage_sum.vertical_ms += r.timings.vertical_ms;
-  g_stage_sum.features_ms += r.timings.features_ms;
-  g_stage_sum.total_ms += r.timings.total_ms;
+  addTimings(g_stage_sum, r.timings);
   ++g_stage_n;
+  addTimings(g_frame_sum, r.timings);
+  ++g_frame_n;
   std::vector<std::vector<int>> planes;
   for (const auto& comp : r.components)
     if (comp.type == fg::ComponentType::Horizontal) planes.push_back(comp.indices);
@@ -211,6 +220,8 @@ int runExtractBenchmark(const Options& opt) {
     fg::levelCloud(f.cloud);
     frames.push_back(std::move(f));
   }
+  // Per frame, ours' stage times summed over its repetitions (total_ms holds the repetitions).
+  std::vector<fg::ExtractionTimings> frame_stages;
   std::vector<Method> methods = {{"ours (height histogram)", ours, {}, {}},
                                  {"PCL SACSegmentation, sequential (thesis Table 4.1)", ransacPlanes, {}, {}},
                                  {"PCL OrganizedMultiPlaneSegmentation + integral normals", organizedPlanes, {}, {}}};
@@ -222,12 +233,15 @@ int runExtractBenchmark(const Options& opt) {
       const int reps = &m == &methods[0] ? opt.repeat : 1;
       std::vector<std::vector<int>> planes;
       std::vector<double> runs;
+      g_frame_sum = {};
+      g_frame_n = 0;
       for (int r = 0; r < reps; ++r) {
         const auto t0 = Clock::now();
         planes = m.run(f.cloud);
         runs.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
       }
       m.ms.push_back(median(runs));  // the frame's median over its repetitions
+      if (&m == &methods[0]) frame_stages.push_back(g_frame_sum), frame_stages.back().total_ms = double(std::max(1, g_frame_n));
       scorePlanes(f, planes, m.q);
     }
   }
@@ -249,11 +263,34 @@ int runExtractBenchmark(const Options& opt) {
               "%.2f\n",
               g_stage_sum.histogram_ms / n, g_stage_sum.peaks_ms / n, g_stage_sum.horizontal_ms / n, g_stage_sum.residual_ms / n,
               g_stage_sum.vertical_ms / n, g_stage_sum.features_ms / n, g_stage_sum.total_ms / n);
-  std::printf("\nper frame (ms):\n");
+  // The stages of the frames around the median: the median is what the goal is about, and the
+  // large real frames dominate the means above.
+  std::vector<std::size_t> order(methods[0].ms.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return methods[0].ms[a] < methods[0].ms[b]; });
+  if (order.size() >= 5) {
+    fg::ExtractionTimings mid;
+    double reps = 0;
+    for (std::size_t k = order.size() / 2 - 2; k <= order.size() / 2 + 2; ++k) {
+      addTimings(mid, frame_stages[order[k]]);
+      reps += frame_stages[order[k]].total_ms;
+    }
+    std::printf("ours, mean per stage of the 5 frames around the median (ms): histogram %.2f, peaks %.2f, horizontal %.2f "
+                "(round 2 %.2f), vertical %.2f, features %.2f\n",
+                mid.histogram_ms / reps, mid.peaks_ms / reps, mid.horizontal_ms / reps, mid.residual_ms / reps,
+                mid.vertical_ms / reps, mid.features_ms / reps);
+  }
+  std::printf("\nper frame (ms; for ours also its stages: histogram, peaks, horizontal, vertical, features):\n");
   for (std::size_t i = 0; i < frames.size(); ++i) {
     std::printf("  %-34s", frames[i].name.c_str());
     for (const Method& m : methods)
       if (i < m.ms.size()) std::printf(" %10.2f", m.ms[i]);
+    if (i < frame_stages.size()) {
+      const fg::ExtractionTimings& st = frame_stages[i];
+      const double reps = st.total_ms;
+      std::printf("   (%.2f %.2f %.2f %.2f %.2f)", st.histogram_ms / reps, st.peaks_ms / reps, st.horizontal_ms / reps,
+                  st.vertical_ms / reps, st.features_ms / reps);
+    }
     std::printf("\n");
   }
   return 0;

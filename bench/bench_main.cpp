@@ -11,8 +11,10 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_common.h"
+#include "furnigraph/components.h"
 
 int main(int argc, char** argv) {
+  fg::setImageThreads(1);  // single-threaded, ours and the baselines alike
   const std::string what = argc > 1 && argv[1][0] != '-' ? argv[1] : "all";
   for (int i = 1; i < argc; ++i)
     if (what != "sim" && (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h"))) {

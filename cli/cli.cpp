@@ -4,12 +4,14 @@
 #include <iostream>
 
 #include "common.h"
+#include "furnigraph/components.h"
 #include "furnigraph/error.h"
 #include "furnigraph/version.h"
 
 namespace fg::cli {
 
 int run(int argc, char** argv) {
+  setImageThreads(1);  // the image steps are too small for a thread pool (docs/PERFORMANCE.md)
   GlobalOptions g;
   CLI::App app{"furnigraph-cli: author and check graph models of furniture from RGB-D point clouds",
                "furnigraph-cli"};

@@ -7,9 +7,12 @@
 #include <chrono>
 #include <cmath>
 #include <array>
+#include <memory>
 #include <numeric>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "furnigraph/error.h"
@@ -30,6 +33,14 @@ struct Grid {
   int cellOf(const Eigen::Vector3f& p) const {
     const int u = std::clamp(int((p.x() - origin.x()) * inv), 0, w - 1);
     const int v = std::clamp(int((p.y() - origin.y()) * inv), 0, h - 1);
+    return v * w + u;
+  }
+  /// The cell as v * w + u, and packed as (v << 16) | u (gridOver keeps w and h below 2^16): the
+  /// passes over a peak's band read u and v back without a division per point.
+  int cellOf(const Eigen::Vector3f& p, int& packed) const {
+    const int u = std::clamp(int((p.x() - origin.x()) * inv), 0, w - 1);
+    const int v = std::clamp(int((p.y() - origin.y()) * inv), 0, h - 1);
+    packed = (v << 16) | u;
     return v * w + u;
   }
   Eigen::Vector2f centre(int u, int v) const {
@@ -92,30 +103,35 @@ std::pair<float, float> robustRange(const std::vector<float>& v) {
   return {lo + float(a) / scale, lo + float(b + 1) / scale};
 }
 
-/// The points of `idx`, copied in order into `out` (one gather, then the passes over a component
-/// read contiguous memory instead of the cloud at random).
-void gather(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& idx, std::vector<Eigen::Vector3f>& out) {
-  out.resize(idx.size());
-  for (std::size_t k = 0; k < idx.size(); ++k) out[k] = points[std::size_t(idx[k])];
-}
+/// The xy bounding box of points and the float sum of their xy, in the order of the points (the
+/// leg test's first pass; the features compute the same in their own pass).
+struct FootprintSums {
+  Eigen::Vector2f lo{1e30f, 1e30f}, hi{-1e30f, -1e30f}, sum = Eigen::Vector2f::Zero();
+  void add(const Eigen::Vector3f& p) {
+    const Eigen::Vector2f q = p.head<2>();
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+    sum += q;
+  }
+};
 
 /// A leg's horizontal cross-section: both extents at most `max_extent`. Measured like a minimum-area
 /// rectangle (orientations every 5 degrees; a square leg seen diagonally shows an L whose principal
 /// axis is its diagonal), each extent noise-robustly as the 5th-95th percentile range / 0.9 (the
 /// share of a uniform width that range spans).
-bool isLegLike(const std::vector<Eigen::Vector3f>& pts, float max_extent) {
+bool isLegLike(const std::vector<Eigen::Vector3f>& pts, float max_extent, const FootprintSums* known = nullptr) {
   const std::size_t n = pts.size();
   if (n < 3) return false;
-  // One pass: a structure whose bounding box is far larger than a leg is no leg (walls).
-  Eigen::Vector2f box_lo(1e30f, 1e30f), box_hi(-1e30f, -1e30f), m = Eigen::Vector2f::Zero();
-  for (const Eigen::Vector3f& p : pts) {
-    const Eigen::Vector2f q = p.head<2>();
-    box_lo = box_lo.cwiseMin(q);
-    box_hi = box_hi.cwiseMax(q);
-    m += q;
+  // One pass (unless the caller has made it): a structure whose bounding box is far larger than a
+  // leg is no leg (walls).
+  FootprintSums f;
+  if (known) {
+    f = *known;
+  } else {
+    for (const Eigen::Vector3f& p : pts) f.add(p);
   }
-  if ((box_hi - box_lo).minCoeff() > 2.5f * max_extent) return false;
-  m /= float(n);
+  if ((f.hi - f.lo).minCoeff() > 2.5f * max_extent) return false;
+  const Eigen::Vector2f m = f.sum / float(n);
   // The orientation scan on at most 512 evenly spaced points.
   const std::size_t step = std::max<std::size_t>(1, n / 512);
   std::vector<Eigen::Vector2f> d;
@@ -158,13 +174,43 @@ bool isLegLike(const std::vector<Eigen::Vector3f>& pts, float max_extent) {
   return false;
 }
 
+/// An allocator whose resize leaves new elements uninitialised: every per-point buffer below is
+/// written before it is read, and resize, which grows each back to the cloud's size on every frame,
+/// would otherwise zero 1.2 MB a buffer per 640x480 frame for nothing.
+template <class T>
+struct NoInitAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = NoInitAllocator<U>;
+  };
+  NoInitAllocator() = default;
+  template <class U>
+  NoInitAllocator(const NoInitAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* at) noexcept {
+    ::new (static_cast<void*>(at)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* at, Args&&... args) {
+    ::new (static_cast<void*>(at)) U(std::forward<Args>(args)...);
+  }
+};
+template <class T>
+using Scratch = std::vector<T, NoInitAllocator<T>>;
+
+/// A point sorted by height bin: its cell of the peaks' grid (packed, Grid::cellOf) and its height.
+struct CellZ {
+  int cell;
+  float z;
+};
+
 /// Per-point buffers, kept per thread between calls (capacity reused: no page faults on every frame
 /// at camera rate); each call clears them first. Reached through a function that is not inlined:
 /// a thread_local in a shared library costs a __tls_get_addr call on every access the compiler
 /// does not hoist (3 % of the extraction's time), and a reference bound to it directly is no help.
 struct Buffers {
-  std::vector<int> above, bin_of, by_bin, bin_cell, wall_cell;
-  std::vector<float> bin_z;
+  Scratch<int> above, bin_of, by_bin, wall_cell;
+  Scratch<CellZ> bin_cz;
   std::vector<char> in_plane;
 };
 [[gnu::noinline]] Buffers& threadBuffers() {
@@ -250,15 +296,21 @@ std::vector<int> simplifyPolyline(const std::vector<Eigen::Vector2f>& pts, float
 
 namespace {
 
-/// computeFeatures on the component's points copied in order (`pts[k]` is point c.indices[k]).
-void featuresOf(const std::vector<Eigen::Vector3f>& pts, Component& c, float area_cell) {
-  const std::size_t n = pts.size();
+/// computeFeatures on the component's points, which its first pass copies in order into `pts`
+/// (`pts[k]` is point c.indices[k]: the later passes, and the leg test, read contiguous memory
+/// instead of the cloud at random). `footprint` gets the points' xy box and sum (the leg test).
+void featuresOf(const std::vector<Eigen::Vector3f>& points, std::vector<Eigen::Vector3f>& pts, Component& c,
+                float area_cell, FootprintSums& footprint) {
+  const std::size_t n = c.indices.size();
+  pts.resize(n);
   if (n == 0) return;
-  // Pass 1: mean and covariance (relative to the first point, for precision in float sums).
-  const Eigen::Vector3f ref = pts[0];
+  // Pass 1: the copy, mean and covariance (relative to the first point, for precision in float sums).
+  const Eigen::Vector3f ref = points[std::size_t(c.indices[0])];
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d sq = Eigen::Matrix3d::Zero();
-  for (const Eigen::Vector3f& pt : pts) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::Vector3f pt = points[std::size_t(c.indices[k])];
+    pts[k] = pt;
     const Eigen::Vector3d q = (pt - ref).cast<double>();
     sum += q;
     sq.noalias() += q * q.transpose();
@@ -288,18 +340,21 @@ void featuresOf(const std::vector<Eigen::Vector3f>& pts, Component& c, float are
   s.reserve(n / step + 1);
   t.reserve(n / step + 1);
   float s_lo = 1e30f, s_hi = -1e30f, b_lo = 1e30f, b_hi = -1e30f, zlo = 1e30f, zhi = -1e30f;
-  for (std::size_t k = 0, next = 0; k < n; ++k) {
+  FootprintSums f;
+  for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Vector3f& q = pts[k];
     const Eigen::Vector2f d = q.head<2>() - m2;
     const float a = d.dot(major), b = horizontal ? d.dot(minor) : q.z();
     s_lo = std::min(s_lo, a), s_hi = std::max(s_hi, a);
     b_lo = std::min(b_lo, b), b_hi = std::max(b_hi, b);
     zlo = std::min(zlo, q.z()), zhi = std::max(zhi, q.z());
-    if (k == next) {  // every step-th point
-      s.push_back(a);
-      t.push_back(d.dot(minor));
-      next += step;
-    }
+    f.add(q);
+  }
+  footprint = f;
+  for (std::size_t k = 0; k < n; k += step) {  // every step-th point
+    const Eigen::Vector2f d = pts[k].head<2>() - m2;
+    s.push_back(d.dot(major));
+    t.push_back(d.dot(minor));
   }
   // Pass 3: area (§5.1.1), occupied cells of a grid in the component's own plane, in a bitmap.
   const float inv = 1.0f / area_cell;
@@ -340,10 +395,12 @@ void featuresOf(const std::vector<Eigen::Vector3f>& pts, Component& c, float are
 
 }  // namespace
 
+void setImageThreads(int threads) { cv::setNumThreads(threads < 0 ? -1 : threads); }
+
 void computeFeatures(const Cloud& cloud, Component& c, float area_cell) {
   std::vector<Eigen::Vector3f> pts;
-  gather(cloud.points, c.indices, pts);
-  featuresOf(pts, c, area_cell);
+  FootprintSums footprint;
+  featuresOf(cloud.points, pts, c, area_cell, footprint);
 }
 
 ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p, Progress* progress) {
@@ -360,25 +417,29 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   const int nbins = std::max(1, int(std::ceil((p.max_height - p.floor_threshold) / p.bin_size)));
   r.histogram.assign(std::size_t(nbins), 0);
   Buffers& buffers = threadBuffers();  // per-thread per-point buffers, reused between calls
-  std::vector<int>&above = buffers.above, &bin_of = buffers.bin_of, &by_bin = buffers.by_bin,
-                  &bin_cell = buffers.bin_cell, &cell_of = buffers.wall_cell;
-  // The vertical stage's per-point arrays take the storage of two the peaks stage is done with
-  // (the peak memory of a 4-million-point cloud stays within docs/RELIABILITY.md's budget).
-  std::vector<int>&rest = buffers.wall_cell, &vcell = buffers.bin_of;
-  std::vector<float>& bin_z = buffers.bin_z;
+  Scratch<int>&above = buffers.above, &bin_of = buffers.bin_of, &by_bin = buffers.by_bin,
+               &cell_of = buffers.wall_cell;
+  // The vertical stage's per-point arrays take the storage of three the peaks and horizontal stages
+  // are done with (the peak memory of a 4-million-point cloud stays within docs/RELIABILITY.md's
+  // budget).
+  Scratch<int>&rest = buffers.wall_cell, &vcell = buffers.bin_of;
+  Scratch<CellZ>& bin_cz = buffers.bin_cz;
+  // The vertical stage keeps its points' heights in the z of bin_cz (free by then).
+  auto rest_z = [&bin_cz](std::size_t k) -> float& { return bin_cz[k].z; };
   std::vector<char>& in_plane = buffers.in_plane;
   above.resize(cloud.size());
   bin_of.resize(cloud.size());
   std::size_t n_above = 0;
   const float inv_bin = 1.0f / p.bin_size;
   Eigen::Vector2f above_lo(1e30f, 1e30f), above_hi(-1e30f, -1e30f);  // xy bounds of the points above the floor
+  std::size_t n_finite = 0, n_floor = 0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f& q = cloud.points[i];
     // x - x is 0 for a finite x and NaN for an infinite or NaN one: one test for all three.
     if (!((q.x() - q.x()) + (q.y() - q.y()) + (q.z() - q.z()) == 0.0f)) continue;
-    ++r.finite_points;
+    ++n_finite;
     if (q.z() < p.floor_threshold) {
-      ++r.floor_points;
+      ++n_floor;
       continue;
     }
     if (q.z() >= p.max_height) continue;
@@ -389,6 +450,8 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     above_lo = above_lo.cwiseMin(q.head<2>());
     above_hi = above_hi.cwiseMax(q.head<2>());
   }
+  r.finite_points = n_finite;
+  r.floor_points = n_floor;
   above.resize(n_above);
   bin_of.resize(n_above);
   r.above_points = above.size();
@@ -411,14 +474,12 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   std::vector<int> start(std::size_t(nbins) + 1, 0);
   for (int b = 0; b < nbins; ++b) start[std::size_t(b) + 1] = start[std::size_t(b)] + int(r.histogram[std::size_t(b)]);
   by_bin.resize(above.size());
-  bin_cell.resize(above.size());
-  bin_z.resize(above.size());
+  bin_cz.resize(above.size());
   std::vector<int> fill(start.begin(), start.end() - 1);
-  auto sortIn = [&](std::size_t k, const Eigen::Vector3f& q, int hc) {
+  auto sortIn = [&](std::size_t k, const Eigen::Vector3f& q, int packed) {
     const std::size_t at = std::size_t(fill[std::size_t(bin_of[k])]++);
     by_bin[at] = above[k];
-    bin_cell[at] = hc;
-    bin_z[at] = q.z();
+    bin_cz[at] = {packed, q.z()};
   };
   if (p.wall_cell_std > 0 && !above.empty()) {
     const Grid wg = gridOver(above_lo, above_hi, p.wall_cell);
@@ -435,9 +496,9 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       m.n += 1.0f;
       m.z += q.z();
       m.zz += q.z() * q.z();
-      const int hc = hg.cellOf(q);
-      ++all_count[std::size_t(hc)];
-      sortIn(k, q, hc);
+      int packed;
+      ++all_count[std::size_t(hg.cellOf(q, packed))];
+      sortIn(k, q, packed);
     }
     const float max_var = p.wall_cell_std * p.wall_cell_std;
     std::vector<char> tall(sums.size(), 0);
@@ -451,9 +512,9 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   } else {
     for (std::size_t k = 0; k < above.size(); ++k) {
       const Eigen::Vector3f& q = cloud.points[std::size_t(above[k])];
-      const int hc = hg.cellOf(q);
-      ++all_count[std::size_t(hc)];
-      sortIn(k, q, hc);
+      int packed;
+      ++all_count[std::size_t(hg.cellOf(q, packed))];
+      sortIn(k, q, packed);
     }
   }
   in_plane.assign(cloud.size(), 0);  // point belongs to an H component
@@ -556,7 +617,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     // The peak's image: the global grid cropped to its points' cells (plus a margin for morphology).
     int u0 = hg.w, v0 = hg.h, u1 = -1, v1 = -1;
     for (std::size_t k = b0; k < b1; ++k) {
-      const int c = bin_cell[k], u = c % hg.w, v = c / hg.w;
+      const int u = bin_cz[k].cell & 0xFFFF, v = bin_cz[k].cell >> 16;
       u0 = std::min(u0, u), v0 = std::min(v0, v), u1 = std::max(u1, u), v1 = std::max(v1, v);
     }
     const int margin = 2 * open_r + 2;
@@ -566,14 +627,14 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     g.w = u1 - u0 + 1;
     g.h = v1 - v0 + 1;
     g.origin = hg.origin + Eigen::Vector2f(float(u0) * hg.cell, float(v0) * hg.cell);
-    auto local = [&](int c) { return (c / hg.w - v0) * g.w + (c % hg.w - u0); };
+    auto local = [&](int packed) { return ((packed >> 16) - v0) * g.w + ((packed & 0xFFFF) - u0); };
     ProjectionImage img;
     fillImage(img, g);
     const std::size_t cell_base = r.peak_point_cells.size();
     std::vector<float> zs(img.counts.size(), 0.0f), zq(img.counts.size(), 0.0f);
     for (std::size_t k = b0; k < b1; ++k) {
-      const float z = bin_z[k] - pk.z_max;
-      const int c = local(bin_cell[k]);
+      const float z = bin_cz[k].z - pk.z_max;
+      const int c = local(bin_cz[k].cell);
       r.peak_point_cells.push_back(c);
       if (img.counts[std::size_t(c)] < 65535) ++img.counts[std::size_t(c)];
       zs[std::size_t(c)] += z;
@@ -650,7 +711,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       r.components[std::size_t(ci)].indices.push_back(idx[k]);
       in_plane[std::size_t(idx[k])] = 1;
       PlaneSums& ps = plane_sums[std::size_t(ci)];
-      const double z = double(bin_z[b0 + k]);
+      const double z = double(bin_cz[b0 + k].z);
       ps.z += z;
       ps.zz += z * z;
       ps.footprint.extend(cloud.points[std::size_t(idx[k])].head<2>());
@@ -697,6 +758,14 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     }
   };
   const std::size_t round1_peaks = r.peaks.size();
+  // Every kept band's points get their cell in r.peak_point_cells: room for them all at once.
+  auto reserveCells = [&](std::size_t from) {
+    std::size_t n = r.peak_point_cells.size();
+    for (std::size_t pi = from; pi < r.peaks.size(); ++pi)
+      if (r.peaks[pi].kept) n += std::size_t(start[std::size_t(r.peaks[pi].bin_hi) + 1] - start[std::size_t(r.peaks[pi].bin_lo)]);
+    r.peak_point_cells.reserve(n);
+  };
+  reserveCells(0);
   for (std::size_t pi = 0; pi < round1_peaks; ++pi) planesAt(pi);
   dropWeak(0);
   // Round 2 (a decision of ours, docs/EXTRACTION.md): eq. 4.1's tolerance is a share of the
@@ -723,6 +792,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     }
     findPeaks(r.residual_histogram, r.residual_polyline, &taken);
     const std::size_t from = r.components.size();
+    reserveCells(round1_peaks);
     for (std::size_t pi = round1_peaks; pi < r.peaks.size(); ++pi) planesAt(pi);
     dropWeak(from);
     r.timings.residual_ms = msSince(t2);
@@ -734,10 +804,23 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // vertical plane by PCA (§5.3.2).
   t = Clock::now();
   reportProgress(progress, 0.5, "vertical structure");
-  // Point k of the stage is cloud point rest[k] (`rp(k)`); the groups hold stage indices k, turned
-  // into cloud indices when they become components.
+  // Point k of the stage is cloud point rest[k] (`rp(k)`), its height rest_z(k); the groups hold
+  // stage indices k, turned into cloud indices when they become components.
+  // The vertical grid's cell of every point of the stage (vcell) and the cells' counts and height
+  // ranges come from the same pass when the vertical grid is the peaks' grid hg: the same cell size
+  // and the same bounds, i.e. the stage's points reach as far as all points above the floor (walls
+  // and clutter define them, as a rule). Otherwise a second pass makes them on the stage's own grid.
   rest.resize(above.size());
+  vcell.resize(above.size());
   Eigen::Vector2f rest_lo(1e30f, 1e30f), rest_hi(-1e30f, -1e30f);
+  const bool try_shared = p.vertical_cell == p.cell_size && !above.empty();
+  std::vector<std::uint16_t> shared_count;
+  std::vector<float> zlo, zhi;
+  if (try_shared) {
+    shared_count.assign(all_count.size(), 0);
+    zlo.assign(all_count.size(), 1e30f);
+    zhi.assign(all_count.size(), -1e30f);
+  }
   {
     std::size_t n_rest = 0;
     for (int i : above)
@@ -745,25 +828,40 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         const Eigen::Vector3f& q = cloud.points[std::size_t(i)];
         rest_lo = rest_lo.cwiseMin(q.head<2>());
         rest_hi = rest_hi.cwiseMax(q.head<2>());
+        if (try_shared) {
+          const int c = hg.cellOf(q);
+          vcell[n_rest] = c;
+          auto& cnt = shared_count[std::size_t(c)];
+          if (cnt < 65535) ++cnt;
+          zlo[std::size_t(c)] = std::min(zlo[std::size_t(c)], q.z());
+          zhi[std::size_t(c)] = std::max(zhi[std::size_t(c)], q.z());
+        }
+        rest_z(n_rest) = q.z();
         rest[n_rest++] = i;
       }
     rest.resize(n_rest);
+    vcell.resize(n_rest);
   }
   auto rp = [&](std::size_t k) -> const Eigen::Vector3f& { return cloud.points[std::size_t(rest[k])]; };
   if (!rest.empty()) {
     const Grid g = gridOver(rest_lo, rest_hi, p.vertical_cell);
+    const bool shared = try_shared && g.origin == hg.origin && g.cell == hg.cell && g.w == hg.w && g.h == hg.h;
     fillImage(r.vertical_image, g);
     const std::size_t ncell = r.vertical_image.counts.size();
-    std::vector<float> zlo(ncell, 1e30f), zhi(ncell, -1e30f);
-    vcell.resize(rest.size());  // the vertical grid's cell of every point of the stage
-    for (std::size_t k = 0; k < rest.size(); ++k) {
-      const Eigen::Vector3f& q = rp(k);
-      const int c = g.cellOf(q);
-      vcell[k] = c;
-      auto& cnt = r.vertical_image.counts[std::size_t(c)];
-      if (cnt < 65535) ++cnt;
-      zlo[std::size_t(c)] = std::min(zlo[std::size_t(c)], q.z());
-      zhi[std::size_t(c)] = std::max(zhi[std::size_t(c)], q.z());
+    if (shared) {
+      std::copy(shared_count.begin(), shared_count.end(), r.vertical_image.counts.begin());
+    } else {
+      zlo.assign(ncell, 1e30f);
+      zhi.assign(ncell, -1e30f);
+      for (std::size_t k = 0; k < rest.size(); ++k) {
+        const Eigen::Vector3f& q = rp(k);
+        const int c = g.cellOf(q);
+        vcell[k] = c;
+        auto& cnt = r.vertical_image.counts[std::size_t(c)];
+        if (cnt < 65535) ++cnt;
+        zlo[std::size_t(c)] = std::min(zlo[std::size_t(c)], q.z());
+        zhi[std::size_t(c)] = std::max(zhi[std::size_t(c)], q.z());
+      }
     }
     cv::Mat lit(g.h, g.w, CV_8U);
     for (std::size_t c = 0; c < ncell; ++c)
@@ -824,6 +922,9 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         } else {
           for (int k = 0; k < 256; ++k) sample.push_back(set[rnd(set.size())]);
         }
+        // The samples' coordinates once (not a division per sample and hypothesis).
+        std::vector<float> sx(sample.size()), sy(sample.size());
+        for (std::size_t k = 0; k < sample.size(); ++k) sx[k] = float(sample[k] % g.w), sy[k] = float(sample[k] / g.w);
         std::size_t best_n = 0;
         for (int it = 0; it < 96 && set.size() >= 2; ++it) {
           const int c1 = set[rnd(set.size())], c2 = set[rnd(set.size())];
@@ -833,7 +934,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
           const Eigen::Vector2f nrm = Eigen::Vector2f(-d.y(), d.x()).normalized();
           const Eigen::Vector3f line(nrm.x(), nrm.y(), -nrm.dot(a));
           std::size_t n = 0;
-          for (int c : sample) n += std::abs(line.x() * float(c % g.w) + line.y() * float(c / g.w) + line.z()) <= band;
+          for (std::size_t k = 0; k < sx.size(); ++k) n += std::abs(line.x() * sx[k] + line.y() * sy[k] + line.z()) <= band;
           if (n > best_n) best_n = n, best = line;
         }
         std::size_t all = 0;
@@ -920,26 +1021,79 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       }
       return pieces;
     };
-    // Each group's points, with (in the same pass) its height histogram and its bounding box. A
-    // group split later drops its box (box_ok); the pieces added are recomputed where needed.
+    // Each group's points, with (in the same pass) its height histogram; its height range from its
+    // cells' (every point of a cell is in the cell's group), its xy box when the straddle test
+    // below needs it. A group split later drops both (z_ok, xy_ok); they are recomputed where needed.
     std::vector<std::vector<int>> group_points(static_cast<std::size_t>(groups));
     std::vector<Eigen::AlignedBox3f> group_box(static_cast<std::size_t>(groups));
-    std::vector<char> box_ok(static_cast<std::size_t>(groups), 1);
+    std::vector<char> z_ok(static_cast<std::size_t>(groups), 1), xy_ok(static_cast<std::size_t>(groups), 0);
     std::vector<std::uint32_t> group_hist(std::size_t(groups) * std::size_t(nbins), 0);
-    for (std::size_t k = 0; k < rest.size(); ++k) {
-      const int gi = group_of_cell[std::size_t(vcell[k])];
-      if (gi < 0) continue;
-      const Eigen::Vector3f& q = rp(k);
-      group_points[std::size_t(gi)].push_back(int(k));
-      group_box[std::size_t(gi)].extend(q);
-      ++group_hist[std::size_t(gi) * std::size_t(nbins) +
-                   std::size_t(std::min(nbins - 1, std::max(0, int((q.z() - p.floor_threshold) * inv_bin))))];
+    {  // each group's size from its cells' counts (exact unless a count has saturated at 65535)
+      std::vector<std::size_t> group_size(static_cast<std::size_t>(groups), 0);
+      for (std::size_t c = 0; c < ncell; ++c) {
+        const int gi = group_of_cell[c];
+        if (gi < 0 || r.vertical_image.counts[c] == 0) continue;
+        group_size[std::size_t(gi)] += r.vertical_image.counts[c];
+        Eigen::AlignedBox3f& b = group_box[std::size_t(gi)];
+        b.min().z() = std::min(b.min().z(), zlo[c]);
+        b.max().z() = std::max(b.max().z(), zhi[c]);
+      }
+      const bool exact = std::find(r.vertical_image.counts.begin(), r.vertical_image.counts.end(), 65535) ==
+                         r.vertical_image.counts.end();
+      if (exact) {
+        // The sizes are exact: the points go straight to their places, the current group's write
+        // position and histogram row in registers while its run lasts (a row of an organized
+        // cloud across a wall is one long run).
+        std::vector<int*> cursor(group_size.size());
+        for (std::size_t gi = 0; gi < group_size.size(); ++gi) {
+          group_points[gi].resize(group_size[gi]);
+          cursor[gi] = group_points[gi].data();
+        }
+        int cur = -1;
+        int* out = nullptr;
+        std::uint32_t* row = nullptr;
+        for (std::size_t k = 0; k < rest.size(); ++k) {
+          const int gi = group_of_cell[std::size_t(vcell[k])];
+          if (gi < 0) continue;
+          if (gi != cur) {
+            if (cur >= 0) cursor[std::size_t(cur)] = out;
+            cur = gi;
+            out = cursor[std::size_t(gi)];
+            row = group_hist.data() + std::size_t(gi) * std::size_t(nbins);
+          }
+          *out++ = int(k);
+          ++row[std::size_t(std::min(nbins - 1, std::max(0, int((rest_z(k) - p.floor_threshold) * inv_bin))))];
+        }
+      } else {
+        for (std::size_t gi = 0; gi < group_size.size(); ++gi) group_points[gi].reserve(group_size[gi]);
+        for (std::size_t k = 0; k < rest.size(); ++k) {
+          const int gi = group_of_cell[std::size_t(vcell[k])];
+          if (gi < 0) continue;
+          group_points[std::size_t(gi)].push_back(int(k));
+          ++group_hist[std::size_t(gi) * std::size_t(nbins) +
+                       std::size_t(std::min(nbins - 1, std::max(0, int((rest_z(k) - p.floor_threshold) * inv_bin))))];
+        }
+      }
     }
+    // The box of a group's points (all three axes, or xy only when its heights are known).
+    auto boxOf = [&](std::size_t gi, bool with_z) {
+      Eigen::AlignedBox3f& b = group_box[gi];
+      if (with_z) b.setEmpty();
+      Eigen::Vector2f lo(1e30f, 1e30f), hi(-1e30f, -1e30f);
+      for (int i : group_points[gi]) {
+        const Eigen::Vector3f& q = rp(std::size_t(i));
+        lo = lo.cwiseMin(q.head<2>()), hi = hi.cwiseMax(q.head<2>());
+        if (with_z) b.min().z() = std::min(b.min().z(), q.z()), b.max().z() = std::max(b.max().z(), q.z());
+      }
+      b.min().head<2>() = lo, b.max().head<2>() = hi;
+      z_ok[gi] = xy_ok[gi] = 1;
+    };
     auto addPiece = [&](std::vector<int>&& pts) {
       group_points.push_back(std::move(pts));
       comp_of_group.push_back(-1);
       group_box.emplace_back();
-      box_ok.push_back(0);
+      z_ok.push_back(0);
+      xy_ok.push_back(0);
     };
     // A structure is split where its height profile has a gap (a chair's back legs below its
     // backrest share the backrest's cells; the seat between them is gone).
@@ -966,11 +1120,11 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         if (cur == 0) continue;
         std::vector<std::vector<int>> parts(std::size_t(cur) + 1);
         for (int i : group_points[gi]) {
-          const int b = std::min(nbins - 1, std::max(0, int((rp(std::size_t(i)).z() - p.floor_threshold) * inv_bin)));
+          const int b = std::min(nbins - 1, std::max(0, int((rest_z(std::size_t(i)) - p.floor_threshold) * inv_bin)));
           parts[std::size_t(seg[std::size_t(b)])].push_back(i);
         }
         group_points[gi] = std::move(parts[0]);
-        box_ok[gi] = 0;
+        z_ok[gi] = xy_ok[gi] = 0;
         for (std::size_t k = 1; k < parts.size(); ++k) addPiece(std::move(parts[k]));
       }
       // Each piece is split again into its 8-connected groups of cells (the two back legs under a
@@ -991,7 +1145,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
           std::vector<std::vector<int>> parts(static_cast<std::size_t>(ncomp));
           for (int i : group_points[gi]) parts[std::size_t(mark[std::size_t(vcell[std::size_t(i)])])].push_back(i);
           group_points[gi] = std::move(parts[0]);
-          box_ok[gi] = 0;
+          z_ok[gi] = xy_ok[gi] = 0;
           for (std::size_t k = 1; k < parts.size(); ++k) addPiece(std::move(parts[k]));
         }
         for (int c : cells) mark[std::size_t(c)] = -1;
@@ -1007,56 +1161,71 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         planes.emplace_back(float(plane_sums[ci].z / double(h.indices.size())), plane_sums[ci].footprint);
       }
       std::vector<Eigen::Vector3f> leg_pts;
+      std::vector<int> below, uniq, by_piece;
+      std::vector<std::size_t> piece_start;
       const std::size_t n_pieces = planes.empty() ? 0 : group_points.size();
       for (std::size_t gi = 0; gi < n_pieces; ++gi) {
         auto& pts = group_points[gi];
         if (pts.size() < std::size_t(p.min_component_points)) continue;
-        if (!box_ok[gi]) {
-          group_box[gi].setEmpty();
-          for (int i : pts) group_box[gi].extend(rp(std::size_t(i)));
-          box_ok[gi] = 1;
-        }
-        const Eigen::AlignedBox3f bb = group_box[gi];
+        if (!z_ok[gi]) boxOf(gi, true);
         for (const auto& [hz, fb] : planes) {
           const Eigen::AlignedBox2f grown(fb.min() - Eigen::Vector2f::Constant(0.05f), fb.max() + Eigen::Vector2f::Constant(0.05f));
-          if (hz < bb.min().z() + 0.1f || hz > bb.max().z() - 0.1f) continue;
+          if (hz < group_box[gi].min().z() + 0.1f || hz > group_box[gi].max().z() - 0.1f) continue;
+          if (!xy_ok[gi]) boxOf(gi, false);
+          const Eigen::AlignedBox3f& bb = group_box[gi];
           if (!grown.intersects(Eigen::AlignedBox2f(bb.min().head<2>(), bb.max().head<2>()))) continue;
-          std::vector<int> below, above_h;
-          // Points just under the plane (its slab's edge faces, which join the legs) go with the part above.
-          for (int i : pts) (rp(std::size_t(i)).z() < hz - p.vertical_gap ? below : above_h).push_back(i);
-          // What is below must be legs: 8-connected pieces of leg size.
-          std::vector<std::vector<int>> legs;
-          {
-            // 8-connected pieces of the cells below, with the shared mark array (reset after use).
-            std::vector<int> cells(below.size());
-            std::vector<int> uniq;
-            for (std::size_t k = 0; k < below.size(); ++k) {
-              cells[k] = vcell[std::size_t(below[k])];
-              if (mark[std::size_t(cells[k])] == -1) {
-                mark[std::size_t(cells[k])] = -2;
-                uniq.push_back(cells[k]);
-              }
+          // Points just under the plane (its slab's edge faces, which join the legs) go with the part
+          // above. Most pairs fail (a wall behind a table): the part above is only made for a success,
+          // and the buffers keep their capacity from pair to pair.
+          const float cut = hz - p.vertical_gap;
+          below.clear();
+          for (int i : pts)
+            if (rest_z(std::size_t(i)) < cut) below.push_back(i);
+          if (pts.size() - below.size() < std::size_t(p.min_component_points)) continue;
+          // What is below must be legs: 8-connected pieces of leg size (the cells below, labelled with
+          // the shared mark array, reset after use), each piece's points a contiguous run of `by_piece`
+          // (a stable counting sort: in the order of `pts`).
+          uniq.clear();
+          for (int i : below) {
+            const int c = vcell[std::size_t(i)];
+            if (mark[std::size_t(c)] == -1) {
+              mark[std::size_t(c)] = -2;
+              uniq.push_back(c);
             }
-            const int pieces = labelPieces(uniq);
-            legs.resize(std::size_t(pieces));
-            for (std::size_t k = 0; k < below.size(); ++k) legs[std::size_t(mark[std::size_t(cells[k])])].push_back(below[k]);
-            for (int c : uniq) mark[std::size_t(c)] = -1;
           }
+          const int pieces = labelPieces(uniq);
+          piece_start.assign(std::size_t(pieces) + 1, 0);
+          for (int i : below) ++piece_start[std::size_t(mark[std::size_t(vcell[std::size_t(i)])]) + 1];
+          for (int k = 0; k < pieces; ++k) piece_start[std::size_t(k) + 1] += piece_start[std::size_t(k)];
+          by_piece.resize(below.size());
+          {
+            std::vector<std::size_t> at(piece_start.begin(), piece_start.end() - 1);
+            for (int i : below) by_piece[at[std::size_t(mark[std::size_t(vcell[std::size_t(i)])])]++] = i;
+          }
+          for (int c : uniq) mark[std::size_t(c)] = -1;
           // Stray cells of lateral noise are not pieces.
-          legs.erase(std::remove_if(legs.begin(), legs.end(),
-                                    [&](const std::vector<int>& l) { return l.size() < std::size_t(p.min_component_points / 4 + 3); }),
-                     legs.end());
-          bool all_legs = !legs.empty();
-          for (const auto& l : legs) {
-            if (!all_legs) break;
-            leg_pts.resize(l.size());
-            for (std::size_t j = 0; j < l.size(); ++j) leg_pts[j] = rp(std::size_t(l[j]));
+          const std::size_t stray = std::size_t(p.min_component_points / 4 + 3);
+          bool all_legs = false;
+          for (int k = 0; k < pieces; ++k) {
+            const std::size_t k0 = piece_start[std::size_t(k)], k1 = piece_start[std::size_t(k) + 1];
+            if (k1 - k0 < stray) continue;
+            leg_pts.resize(k1 - k0);
+            for (std::size_t j = k0; j < k1; ++j) leg_pts[j - k0] = rp(std::size_t(by_piece[j]));
             all_legs = isLegLike(leg_pts, 1.5f * p.leg_max_extent);
+            if (!all_legs) break;
           }
-          if (!all_legs || above_h.size() < std::size_t(p.min_component_points)) continue;
-          pts = std::move(above_h);
-          box_ok[gi] = 0;
-          for (auto& l : legs) addPiece(std::move(l));
+          if (!all_legs) continue;
+          std::vector<int> above_h;
+          above_h.reserve(pts.size() - below.size());
+          for (int i : pts)
+            if (rest_z(std::size_t(i)) >= cut) above_h.push_back(i);
+          for (int k = 0; k < pieces; ++k) {
+            const std::size_t k0 = piece_start[std::size_t(k)], k1 = piece_start[std::size_t(k) + 1];
+            if (k1 - k0 >= stray)
+              addPiece(std::vector<int>(by_piece.begin() + std::ptrdiff_t(k0), by_piece.begin() + std::ptrdiff_t(k1)));
+          }
+          group_points[gi] = std::move(above_h);  // after addPiece: `pts` may have moved with the vector
+          z_ok[gi] = xy_ok[gi] = 0;
           break;
         }
       }
@@ -1065,10 +1234,10 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       auto& pts = group_points[gi];
       if (pts.size() < std::size_t(p.min_component_points)) continue;
       float z0 = 1e30f, z1 = -1e30f;
-      if (box_ok[gi]) {
+      if (z_ok[gi]) {
         z0 = group_box[gi].min().z(), z1 = group_box[gi].max().z();
       } else {
-        for (int i : pts) z0 = std::min(z0, rp(std::size_t(i)).z()), z1 = std::max(z1, rp(std::size_t(i)).z());
+        for (int i : pts) z0 = std::min(z0, rest_z(std::size_t(i))), z1 = std::max(z1, rest_z(std::size_t(i)));
       }
       if (z1 - z0 < p.min_vertical_height) continue;
       Component comp;
@@ -1091,12 +1260,12 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     Component& c = r.components[k];
     c.id = int(k);  // index before sorting
     if (c.indices.size() < 3) continue;
-    gather(cloud.points, c.indices, pts);
-    featuresOf(pts, c, p.area_cell);
+    FootprintSums footprint;
+    featuresOf(cloud.points, pts, c, p.area_cell, footprint);
     // H regions must cover min_plane_area by the area feature itself (fine grid), not only by cells.
     if (c.type == ComponentType::Horizontal && c.area < p.min_plane_area) c.indices.clear();
     // Leg or vertical plane (§5.3.2): a leg has a small horizontal cross-section both ways.
-    if (c.type != ComponentType::Horizontal && isLegLike(pts, p.leg_max_extent)) c.type = ComponentType::Leg;
+    if (c.type != ComponentType::Horizontal && isLegLike(pts, p.leg_max_extent, &footprint)) c.type = ComponentType::Leg;
     // A leg stands on the floor: a thin upright that ends higher is something else (a column of
     // drawer handles, a lamp's stem) and is no component (docs/EXTRACTION.md).
     if (c.type == ComponentType::Leg) {

@@ -122,6 +122,13 @@ struct ExtractionResult {
 ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& params = {},
                                    Progress* progress = nullptr);
 
+/// Threads OpenCV may use in the image steps (morphology, labelling) of the extraction and the
+/// detection: 1 runs them in the calling thread; a negative value restores OpenCV's default (a
+/// pool of one thread per core). The images are a few hundred cells a side, and handing each one
+/// to the pool costs more than it saves (docs/PERFORMANCE.md). The CLI, the GUI and the benchmark
+/// set 1 at start-up. Process-wide: call it before any extraction runs, not during one.
+void setImageThreads(int threads);
+
 /// Features of a set of points as a component of `type` (used by extraction and by tests).
 void computeFeatures(const Cloud& cloud, Component& c, float area_cell);
 
