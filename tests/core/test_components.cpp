@@ -1,5 +1,6 @@
 // The height-histogram extraction (thesis chapter 4, §5.1, §5.3.2) on simulated Kinect frames
 // with ground truth (the id image) and on real clouds.
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <sstream>
@@ -262,6 +263,65 @@ TEST(Extraction, NeverReturnsNanFeaturesAndKeepsIntermediates) {
           EXPECT_EQ(r.components[std::size_t(v)].type, ComponentType::Horizontal);
         }
   }
+}
+
+// A table top that reaches farther than its legs: the points the vertical stage works on span less
+// than all points above the floor, so it makes its own grid (docs/EXTRACTION.md, "Vertical
+// structure") instead of sharing the peaks' grid; the legs come out all the same.
+TEST(Extraction, ATopReachingBeyondItsLegsStillGivesFourLegs) {
+  Cloud c;
+  for (float x = -1.5f; x < 1.5f; x += 0.02f)
+    for (float y = -1.5f; y < 1.5f; y += 0.02f) c.points.emplace_back(x, y, 0.0f);
+  for (float x = -0.6f; x < 0.6f; x += 0.01f)
+    for (float y = -0.4f; y < 0.4f; y += 0.01f) c.points.emplace_back(x, y, 0.75f);
+  for (float sx : {-0.5f, 0.5f})
+    for (float sy : {-0.3f, 0.3f})
+      for (float z = 0.02f; z < 0.73f; z += 0.01f)
+        for (int k = 0; k < 16; ++k) {  // a hollow 4 x 4 cm square leg, a point every cm of its outline
+          const float t = float(k % 4) * 0.01f - 0.02f;
+          const Eigen::Vector2f e = k < 4 ? Eigen::Vector2f(t, -0.02f) : k < 8 ? Eigen::Vector2f(0.02f, t)
+                                  : k < 12 ? Eigen::Vector2f(-t, 0.02f) : Eigen::Vector2f(-0.02f, -t);
+          c.points.emplace_back(sx + e.x(), sy + e.y(), z);
+        }
+  c.width = std::uint32_t(c.points.size());
+  const ExtractionResult r = extractComponents(c);
+  std::size_t h = 0, legs = 0;
+  for (const Component& comp : r.components) {
+    if (comp.type == ComponentType::Horizontal) {
+      ++h;
+      EXPECT_NEAR(comp.height, 0.75f, 0.005f);
+      EXPECT_NEAR(comp.area, 0.96f, 0.096f);
+    }
+    if (comp.type == ComponentType::Leg) {
+      ++legs;
+      EXPECT_EQ(comp.indices.size(), 71u * 16u);
+    }
+  }
+  EXPECT_EQ(h, 1u);
+  EXPECT_EQ(legs, 4u);
+  EXPECT_EQ(r.components.size(), 5u);
+  // The vertical image is the legs' own grid: it starts two cells before the outermost leg point,
+  // not before the top's edge.
+  EXPECT_NEAR(r.vertical_image.origin.x(), -0.52f - 2 * 0.02f, 1e-4f);
+  EXPECT_NEAR(r.vertical_image.origin.y(), -0.32f - 2 * 0.02f, 1e-4f);
+}
+
+// A cell holding more points than a projection image's 16-bit count: the count saturates, and the
+// vertical stage still gives every point to its component (the group sizes it takes from the cells'
+// counts are then only a hint).
+TEST(Extraction, ACellWithMoreThan65535PointsKeepsThemAll) {
+  Cloud c;
+  for (int k = 0; k < 70000; ++k)  // a pole 8 mm across and 0.96 m high, inside one 2 cm cell
+    c.points.emplace_back(0.006f + 0.008f * float(k % 7) / 6.0f, 0.006f + 0.008f * float(k % 11) / 10.0f,
+                          0.04f + 0.96f * float(k) / 70000.0f);
+  for (float x = -1.0f; x < 1.0f; x += 0.02f)
+    for (float y = -1.0f; y < 1.0f; y += 0.02f) c.points.emplace_back(x, y, 0.0f);
+  c.width = std::uint32_t(c.points.size());
+  const ExtractionResult r = extractComponents(c);
+  ASSERT_EQ(r.components.size(), 1u);
+  EXPECT_EQ(r.components[0].type, ComponentType::Leg);
+  EXPECT_EQ(r.components[0].indices.size(), 70000u);
+  EXPECT_EQ(*std::max_element(r.vertical_image.counts.begin(), r.vertical_image.counts.end()), 65535);
 }
 
 TEST(Extraction, DouglasPeuckerKeepsCornersAndDropsNoise) {
