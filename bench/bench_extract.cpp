@@ -220,8 +220,12 @@ int runExtractBenchmark(const Options& opt) {
     fg::levelCloud(f.cloud);
     frames.push_back(std::move(f));
   }
-  // Per frame, ours' stage times summed over its repetitions (total_ms holds the repetitions).
-  std::vector<fg::ExtractionTimings> frame_stages;
+  // Per frame, ours' stage times summed over its repetitions, and their number.
+  struct FrameStages {
+    fg::ExtractionTimings sum;
+    int runs = 0;
+  };
+  std::vector<FrameStages> frame_stages;
   std::vector<Method> methods = {{"ours (height histogram)", ours, {}, {}},
                                  {"PCL SACSegmentation, sequential (thesis Table 4.1)", ransacPlanes, {}, {}},
                                  {"PCL OrganizedMultiPlaneSegmentation + integral normals", organizedPlanes, {}, {}}};
@@ -241,7 +245,7 @@ int runExtractBenchmark(const Options& opt) {
         runs.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
       }
       m.ms.push_back(median(runs));  // the frame's median over its repetitions
-      if (&m == &methods[0]) frame_stages.push_back(g_frame_sum), frame_stages.back().total_ms = double(std::max(1, g_frame_n));
+      if (&m == &methods[0]) frame_stages.push_back({g_frame_sum, std::max(1, g_frame_n)});
       scorePlanes(f, planes, m.q);
     }
   }
@@ -272,8 +276,8 @@ int runExtractBenchmark(const Options& opt) {
     fg::ExtractionTimings mid;
     double reps = 0;
     for (std::size_t k = order.size() / 2 - 2; k <= order.size() / 2 + 2; ++k) {
-      addTimings(mid, frame_stages[order[k]]);
-      reps += frame_stages[order[k]].total_ms;
+      addTimings(mid, frame_stages[order[k]].sum);
+      reps += double(frame_stages[order[k]].runs);
     }
     std::printf("ours, mean per stage of the 5 frames around the median (ms): histogram %.2f, peaks %.2f, horizontal %.2f "
                 "(round 2 %.2f), vertical %.2f, features %.2f\n",
@@ -286,8 +290,8 @@ int runExtractBenchmark(const Options& opt) {
     for (const Method& m : methods)
       if (i < m.ms.size()) std::printf(" %10.2f", m.ms[i]);
     if (i < frame_stages.size()) {
-      const fg::ExtractionTimings& st = frame_stages[i];
-      const double reps = st.total_ms;
+      const fg::ExtractionTimings& st = frame_stages[i].sum;
+      const double reps = double(frame_stages[i].runs);
       std::printf("   (%.2f %.2f %.2f %.2f %.2f)", st.histogram_ms / reps, st.peaks_ms / reps, st.horizontal_ms / reps,
                   st.vertical_ms / reps, st.features_ms / reps);
     }
