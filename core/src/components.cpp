@@ -30,11 +30,6 @@ struct Grid {
   float cell = 0.02f;
   float inv = 50.0f;  // 1 / cell: a multiply per point, not a division
   int w = 0, h = 0;
-  int cellOf(const Eigen::Vector3f& p) const {
-    const int u = std::clamp(int((p.x() - origin.x()) * inv), 0, w - 1);
-    const int v = std::clamp(int((p.y() - origin.y()) * inv), 0, h - 1);
-    return v * w + u;
-  }
   /// The cell as v * w + u, and packed as (v << 16) | u (gridOver keeps w and h below 2^16): the
   /// passes over a peak's band read u and v back without a division per point.
   int cellOf(const Eigen::Vector3f& p, int& packed) const {
@@ -42,6 +37,10 @@ struct Grid {
     const int v = std::clamp(int((p.y() - origin.y()) * inv), 0, h - 1);
     packed = (v << 16) | u;
     return v * w + u;
+  }
+  int cellOf(const Eigen::Vector3f& p) const {
+    int packed;
+    return cellOf(p, packed);
   }
   Eigen::Vector2f centre(int u, int v) const {
     return origin + Eigen::Vector2f((float(u) + 0.5f) * cell, (float(v) + 0.5f) * cell);
@@ -843,6 +842,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     vcell.resize(n_rest);
   }
   auto rp = [&](std::size_t k) -> const Eigen::Vector3f& { return cloud.points[std::size_t(rest[k])]; };
+  auto binOf = [&](float z) { return std::size_t(std::min(nbins - 1, std::max(0, int((z - p.floor_threshold) * inv_bin)))); };
   if (!rest.empty()) {
     const Grid g = gridOver(rest_lo, rest_hi, p.vertical_cell);
     const bool shared = try_shared && g.origin == hg.origin && g.cell == hg.cell && g.w == hg.w && g.h == hg.h;
@@ -1062,7 +1062,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
             row = group_hist.data() + std::size_t(gi) * std::size_t(nbins);
           }
           *out++ = int(k);
-          ++row[std::size_t(std::min(nbins - 1, std::max(0, int((rest_z(k) - p.floor_threshold) * inv_bin))))];
+          ++row[binOf(rest_z(k))];
         }
       } else {
         for (std::size_t gi = 0; gi < group_size.size(); ++gi) group_points[gi].reserve(group_size[gi]);
@@ -1070,8 +1070,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
           const int gi = group_of_cell[std::size_t(vcell[k])];
           if (gi < 0) continue;
           group_points[std::size_t(gi)].push_back(int(k));
-          ++group_hist[std::size_t(gi) * std::size_t(nbins) +
-                       std::size_t(std::min(nbins - 1, std::max(0, int((rest_z(k) - p.floor_threshold) * inv_bin))))];
+          ++group_hist[std::size_t(gi) * std::size_t(nbins) + binOf(rest_z(k))];
         }
       }
     }
@@ -1120,8 +1119,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         if (cur == 0) continue;
         std::vector<std::vector<int>> parts(std::size_t(cur) + 1);
         for (int i : group_points[gi]) {
-          const int b = std::min(nbins - 1, std::max(0, int((rest_z(std::size_t(i)) - p.floor_threshold) * inv_bin)));
-          parts[std::size_t(seg[std::size_t(b)])].push_back(i);
+          parts[std::size_t(seg[binOf(rest_z(std::size_t(i)))])].push_back(i);
         }
         group_points[gi] = std::move(parts[0]);
         z_ok[gi] = xy_ok[gi] = 0;
