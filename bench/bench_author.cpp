@@ -1,9 +1,12 @@
 // furnigraph-bench author: the whole authoring pipeline on 8 simulated Kinect views (640x480 =
 // 307,200 points each) of each furniture class, with our registration (point-to-plane ICP in x, y,
 // yaw, normal-compatible matches) and with plain PCL point-to-point ICP, on the same inputs:
-// time and accuracy side by side.
+// time and accuracy side by side, per class (the worst view, the views within the issue's
+// 0.5 cm / 0.3 deg) and at the fixed point (noise-free views started at their true poses).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <string>
 
 #include "bench_common.h"
 #include "furnigraph/author.h"
@@ -14,9 +17,20 @@ namespace fgbench {
 
 namespace {
 
+/// The per-view accuracy goal: every view within this of its true pose, at the object.
+constexpr double kGoalMm = 5.0, kGoalDeg = 0.3;
+
 struct Run {
   std::vector<double> total_ms, register_ms, err_mm, err_deg;
   std::size_t accepted = 0, views = 0, failed = 0;
+  /// Views within kGoalMm and kGoalDeg of their true pose.
+  std::size_t withinGoal() const {
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < err_mm.size(); ++k) n += err_mm[k] <= kGoalMm && err_deg[k] <= kGoalDeg;
+    return n;
+  }
+  double worstMm() const { return err_mm.empty() ? 0.0 : *std::max_element(err_mm.begin(), err_mm.end()); }
+  double worstDeg() const { return err_deg.empty() ? 0.0 : *std::max_element(err_deg.begin(), err_deg.end()); }
 };
 
 void once(const fg::sim::ViewSet& set, const fg::AuthorParams& p, Run& run) {
@@ -52,30 +66,61 @@ int runAuthorBenchmark(const Options& opt) {
   fg::AuthorParams plain = ours;
   plain.registration.method = fg::IcpMethod::PointToPoint;
   plain.registration.full_dof = true;
-  Run a, b;
+  // The fixed point: noise-free views that start at their true poses. What error remains is the
+  // method's own bias (where ICP's minimum lies), not noise or convergence (docs/AUTHORING.md).
+  fg::sim::ViewsParams exact = vp;
+  exact.pose_error_translation = 0.0f;
+  exact.pose_error_rotation_deg = 0.0f;
+  fg::sim::SensorParams noise_free;
+  noise_free.noise = false;
+  Run a, b, fixed;
   std::printf("furnigraph-bench author: 8 views x 640x480 per class, pose error 2 cm / 1.5 deg, %d repeat(s)\n",
               opt.repeat);
+  std::printf("  %-18s %8s %8s  %-28s %-28s %s\n", "class", "ours", "plain", "worst view: ours", "plain",
+              "fixed point (noise-free, true start)");
   for (int c = 0; c < 6; ++c) {
     const auto cls = fg::sim::FurnitureClass(c);
     const fg::sim::ViewSet set = fg::sim::simulateViews(cls, vp, fg::sim::SensorParams{}, 40 + std::uint64_t(c));
+    Run ca, cb, cf;  // this class alone
     for (int r = 0; r < opt.repeat; ++r) {
-      once(set, ours, a);
-      once(set, plain, b);
+      once(set, ours, ca);
+      once(set, plain, cb);
     }
-    std::printf("  %-18s ours %6.0f ms  plain %6.0f ms\n", fg::sim::className(cls), a.total_ms.back(),
-                b.total_ms.empty() ? 0.0 : b.total_ms.back());
+    once(fg::sim::simulateViews(cls, exact, noise_free, 40 + std::uint64_t(c)), ours, cf);
+    auto worst = [](const Run& r) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%5.1f mm %4.2f deg (%zu/%zu ok)", r.worstMm(), r.worstDeg(), r.withinGoal(),
+                    r.err_mm.size());
+      return std::string(buf);
+    };
+    std::printf("  %-18s %5.0f ms %5.0f ms  %-28s %-28s %s\n", fg::sim::className(cls), median(ca.total_ms),
+                median(cb.total_ms), worst(ca).c_str(), worst(cb).c_str(), worst(cf).c_str());
+    for (auto [from, to] : {std::pair<Run*, Run*>{&ca, &a}, {&cb, &b}, {&cf, &fixed}}) {
+      to->total_ms.insert(to->total_ms.end(), from->total_ms.begin(), from->total_ms.end());
+      to->register_ms.insert(to->register_ms.end(), from->register_ms.begin(), from->register_ms.end());
+      to->err_mm.insert(to->err_mm.end(), from->err_mm.begin(), from->err_mm.end());
+      to->err_deg.insert(to->err_deg.end(), from->err_deg.begin(), from->err_deg.end());
+      to->accepted += from->accepted, to->views += from->views, to->failed += from->failed;
+    }
   }
   auto row = [](const char* name, const Run& r, double ref_ms) {
-    std::printf("| %-34s | %7.0f ms | %7.0f ms | %5.2fx | %6.1f mm | %6.1f mm | %5.2f deg | %5.2f deg | %zu/%zu |\n", name,
-                median(r.total_ms), median(r.register_ms), median(r.total_ms) / ref_ms, median(r.err_mm),
-                percentile(r.err_mm, 0.95), median(r.err_deg), percentile(r.err_deg, 0.95), r.accepted, r.views);
+    std::printf("| %-34s | %7.0f ms | %7.0f ms | %5.2fx | %6.1f mm | %6.1f mm | %5.2f deg | %5.2f deg | %zu/%zu | %zu/%zu |\n",
+                name, median(r.total_ms), median(r.register_ms), median(r.total_ms) / ref_ms, median(r.err_mm),
+                percentile(r.err_mm, 0.95), median(r.err_deg), percentile(r.err_deg, 0.95), r.accepted, r.views,
+                r.withinGoal(), r.err_mm.size());
   };
   std::printf("\n| registration | end to end (median) | registration | vs ours | error at the object (median) | p95 | "
-              "rotation (median) | p95 | views accepted |\n|---|---|---|---|---|---|---|---|---|\n");
+              "rotation (median) | p95 | views accepted | views within %.0f mm / %.1f deg |\n"
+              "|---|---|---|---|---|---|---|---|---|---|\n",
+              kGoalMm, kGoalDeg);
   row("ours: point-to-plane, x/y/yaw", a, median(a.total_ms));
   row("PCL point-to-point ICP (6 DOF)", b, median(a.total_ms));
+  row("ours, fixed point (no noise/error)", fixed, median(a.total_ms));
   std::printf("\ngoal: <= 3000 ms end to end for 8 views; ours %s\n", median(a.total_ms) <= 3000 ? "meets it" : "misses it");
-  return a.failed ? 1 : 0;
+  std::printf("goal: every view within %.0f mm / %.1f deg; ours %s (%zu of %zu views)\n", kGoalMm, kGoalDeg,
+              a.withinGoal() == a.err_mm.size() && a.accepted == a.views ? "meets it" : "misses it", a.withinGoal(),
+              a.err_mm.size());
+  return a.failed || fixed.failed ? 1 : 0;
 }
 
 }  // namespace fgbench

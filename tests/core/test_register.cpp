@@ -141,6 +141,28 @@ TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
 INSTANTIATE_TEST_SUITE_P(AllClasses, RegisterClass, ::testing::Range(0, 6),
                          [](const auto& param_info) { return std::string(sim::className(sim::FurnitureClass(param_info.param))); });
 
+// The fixed point (docs/AUTHORING.md "Where the remaining error comes from"): noise-free views
+// that start at their true poses must stay there, within the 0.5 cm / 0.3 deg, for the
+// pieces whose parts every view sees alike (a top on four legs). Pieces whose views see different
+// faces at a corner (the chest, the bed, the chair) move by 6-13 mm here: that bias is the open
+// part of the goal, and this test keeps it from spreading to the tables.
+TEST(Register, NoiseFreeViewsAtTheirTruePosesStayThere) {
+  sim::ViewsParams vp;  // no pose error: every VIEWPOINT is the true pose
+  sim::SensorParams exact;
+  exact.noise = false;
+  for (const auto cls : {sim::FurnitureClass::DiningTable, sim::FurnitureClass::CenterTable}) {
+    const sim::ViewSet set = sim::simulateViews(cls, vp, exact, 40 + std::uint64_t(cls));
+    const AuthorResult r = authorSet(set);
+    ASSERT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
+    std::vector<PoseError> rel, abs;
+    poseErrors(r, set, rel, abs);
+    for (std::size_t k = 0; k < rel.size(); ++k) {
+      EXPECT_LE(rel[k].translation, 0.005) << sim::className(cls) << " view " << k;
+      EXPECT_LE(rel[k].rotation_deg, 0.3) << sim::className(cls) << " view " << k;
+    }
+  }
+}
+
 TEST(Register, LargePoseErrorsConvergeOrAreRejectedNeverMergedWrong) {
   sim::ViewsParams vp;
   vp.pose_error_translation = 0.10f;
