@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <sstream>
 #include <unordered_map>
@@ -243,28 +244,56 @@ struct Prepared {
   std::size_t object_count = 0;
 };
 
-/// One real point per voxel (the first): voxel centroids would move surfaces at edges and
-/// corners (a voxel across a box's edge holds one face in one view, both in another), by up to a
-/// quarter voxel, and bias ICP by millimetres even on noise-free views.
-XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf) {
-  XYZCloud::Ptr out(new XYZCloud);
-  std::unordered_map<std::int64_t, char> seen;
-  seen.reserve(pts.size() / 4);
+/// One real point per voxel: the one nearest the middle of the voxel's points, in the sensor's
+/// image when `pix` gives each point's pixel (an organized view), else in space. Voxel centroids
+/// themselves would move surfaces at edges and corners (a voxel across a box's edge holds one face
+/// in one view, both in another), by up to a quarter voxel. The first point in scan order (before
+/// session 11) sat at the corner of each voxel's patch that the view scans first, so two views
+/// sampled a face up to a voxel apart along it, in a direction set by where they looked from. Where
+/// the target's normal is not square to that offset (a chest's front lip, the edges) the residual
+/// was not zero at the true pose: two noise-free chest views registered 8.2 mm apart, 1.0 mm with
+/// the middle point (docs/AUTHORING.md, "Where the remaining error comes from"). In the image, the
+/// choice does not depend on the depth noise: the point nearest the 3D centroid is the one whose
+/// noise carried it towards the voxel's middle, and the bed's views slid further with it.
+XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf, const std::vector<Eigen::Vector2f>* pix = nullptr) {
+  std::unordered_map<std::int64_t, std::uint32_t> slot_of;
+  slot_of.reserve(pts.size() / 4);
+  std::vector<Eigen::Vector3f> sum;
+  std::vector<Eigen::Vector2f> psum;
+  std::vector<std::uint32_t> count, slot(pts.size());
   const float inv = 1.0f / leaf;
-  for (const auto& p : pts)
-    if (seen.try_emplace(detail::voxelKey(p, inv, 0, 0, 0), 1).second) out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const auto [it, fresh] = slot_of.try_emplace(detail::voxelKey(pts[i], inv, 0, 0, 0), std::uint32_t(sum.size()));
+    if (fresh) sum.emplace_back(Eigen::Vector3f::Zero()), count.push_back(0), psum.emplace_back(Eigen::Vector2f::Zero());
+    sum[it->second] += pts[i];
+    if (pix) psum[it->second] += (*pix)[i];
+    ++count[it->second];
+    slot[i] = it->second;
+  }
+  std::vector<float> best_d(sum.size(), std::numeric_limits<float>::max());
+  std::vector<std::uint32_t> best(sum.size(), 0);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const std::uint32_t s = slot[i];
+    const float d = pix ? ((*pix)[i] - psum[s] / float(count[s])).squaredNorm() : (pts[i] - sum[s] / float(count[s])).squaredNorm();
+    if (d < best_d[s]) best_d[s] = d, best[s] = std::uint32_t(i);
+  }
+  XYZCloud::Ptr out(new XYZCloud);
+  out->reserve(sum.size());
+  for (std::uint32_t i : best) out->push_back(pcl::PointXYZ(pts[i].x(), pts[i].y(), pts[i].z()));
   return out;
 }
 
 Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
   const Cloud& c = *v.cloud;
   std::vector<Eigen::Vector3f> object, floor;
+  std::vector<Eigen::Vector2f> object_pix;
   object.reserve(v.object.size());
   Eigen::AlignedBox2f box;
   for (int i : v.object) {
     const Eigen::Vector3f& q = c.points[std::size_t(i)];
     if (!q.allFinite() || q.z() < p.floor_height) continue;
     object.push_back(q);
+    if (c.organized()) object_pix.emplace_back(float(std::size_t(i) % c.width), float(std::size_t(i) / c.width));
     box.extend(q.head<2>());
   }
   Prepared out;
@@ -273,10 +302,11 @@ Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
   box.max().array() += p.floor_margin;
   for (const auto& q : c.points)
     if (q.allFinite() && std::abs(q.z()) < p.floor_height && box.contains(q.head<2>())) floor.push_back(q);
-  XYZCloud::Ptr xyz = voxelized(object, p.voxel);
+  const std::vector<Eigen::Vector2f>* pix = object_pix.size() == object.size() ? &object_pix : nullptr;
+  XYZCloud::Ptr xyz = voxelized(object, p.voxel, pix);
   for (float leaf = p.voxel; p.max_points > 0 && xyz->size() > std::size_t(p.max_points);) {
     leaf *= std::sqrt(float(xyz->size()) / float(p.max_points)) * 1.05f;  // surfaces: points ~ 1 / leaf^2
-    xyz = voxelized(object, leaf);
+    xyz = voxelized(object, leaf, pix);
   }
   // Normals as PCL's NormalEstimation computes them (the plane of the neighbours within
   // normal_radius, turned to face the sensor), the neighbours from a hash grid (nn.h): a third of

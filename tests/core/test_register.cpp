@@ -108,10 +108,10 @@ void expectClassGraph(const FurnitureGraph& g, const sim::ViewSet& set, sim::Fur
 
 class RegisterClass : public ::testing::TestWithParam<int> {};
 
-// The goal is 0.5 cm / 0.3 deg per view; measured now (docs/AUTHORING.md): median 3-9 mm
-// and 0.15-0.45 deg, every view within 2.2 cm and 0.8 deg. This test holds what is reached, with a
-// margin (small changes of the segmentation move single views by a centimetre), so that it fails
-// when registration gets worse.
+// The goal is 0.5 cm / 0.3 deg per view; measured now (docs/AUTHORING.md, session 11): 35
+// of the 48 views within it, every view within 1.5 cm and 0.5 deg (the bed's slide along its long
+// axis). This test holds what is reached, with a margin (small changes of the segmentation move
+// single views by a centimetre), so that it fails when registration gets worse.
 TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
   const auto cls = sim::FurnitureClass(GetParam());
   sim::ViewsParams vp;
@@ -142,25 +142,31 @@ INSTANTIATE_TEST_SUITE_P(AllClasses, RegisterClass, ::testing::Range(0, 6),
                          [](const auto& param_info) { return std::string(sim::className(sim::FurnitureClass(param_info.param))); });
 
 // The fixed point (docs/AUTHORING.md "Where the remaining error comes from"): noise-free views
-// that start at their true poses must stay there, within the 0.5 cm / 0.3 deg, for the
-// pieces whose parts every view sees alike (a top on four legs). Pieces whose views see different
-// faces at a corner (the chest, the bed, the chair) move by 6-13 mm here: that bias is the open
-// part of the goal, and this test keeps it from spreading to the tables.
+// that start at their true poses must stay near them. With the copies' first point per voxel in
+// scan order they did not (the chest's views moved 8 mm along their faces, the bed's 13 mm, 38 of
+// 48 views within the 0.5 cm / 0.3 deg); with the point nearest the voxel's middle in the
+// image, 45 of 48 are within, and every view within 6.5 mm. The tables have no such bias at all.
 TEST(Register, NoiseFreeViewsAtTheirTruePosesStayThere) {
   sim::ViewsParams vp;  // no pose error: every VIEWPOINT is the true pose
   sim::SensorParams exact;
   exact.noise = false;
-  for (const auto cls : {sim::FurnitureClass::DiningTable, sim::FurnitureClass::CenterTable}) {
-    const sim::ViewSet set = sim::simulateViews(cls, vp, exact, 40 + std::uint64_t(cls));
+  std::size_t within = 0, views = 0;
+  for (int c = 0; c < 6; ++c) {
+    const auto cls = sim::FurnitureClass(c);
+    const sim::ViewSet set = sim::simulateViews(cls, vp, exact, 40 + std::uint64_t(c));
     const AuthorResult r = authorSet(set);
     ASSERT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
     std::vector<PoseError> rel, abs;
     poseErrors(r, set, rel, abs);
+    const bool table = cls == sim::FurnitureClass::DiningTable || cls == sim::FurnitureClass::CenterTable;
     for (std::size_t k = 0; k < rel.size(); ++k) {
-      EXPECT_LE(rel[k].translation, 0.005) << sim::className(cls) << " view " << k;
+      EXPECT_LE(rel[k].translation, table ? 0.005 : 0.0065) << sim::className(cls) << " view " << k;
       EXPECT_LE(rel[k].rotation_deg, 0.3) << sim::className(cls) << " view " << k;
+      within += rel[k].translation <= 0.005 && rel[k].rotation_deg <= 0.3;
+      ++views;
     }
   }
+  EXPECT_GE(within, 44u) << "of " << views << " views within 0.5 cm / 0.3 deg";
 }
 
 TEST(Register, LargePoseErrorsConvergeOrAreRejectedNeverMergedWrong) {

@@ -51,7 +51,7 @@ struct ExtractionParams {
   bool residual_peaks = true;        ///< round 2: peaks of the histogram without the planes found (docs/EXTRACTION.md)
   float wall_cell = 0.05f;           ///< [m] floor grid cell that finds tall vertical structure
   float wall_cell_std = 0.20f;       ///< [m] a cell whose heights spread more is left out of the peak histogram (0: none)
-  float max_band = 0.30f;            ///< [m] a wider peak band shrinks to the bins above half its height
+  float max_band = 0.25f;            ///< [m] a wider peak band shrinks to the bins above half its height
   float cell_size = 0.02f;           ///< [m] cell of the floor-projection images (§4.3.1)
   float min_plane_area = 0.01f;      ///< [m^2] smaller regions are noise or slivers (Fig. 4.7)
   float min_plane_width = 0.08f;     ///< [m] regions thinner than this are wall slivers, not planes

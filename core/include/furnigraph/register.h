@@ -39,7 +39,7 @@ struct RegistrationParams {
   float max_rmse = 0.012f;            ///< [m] inlier RMSE above this rejects the view
   float max_translation = 0.2f;       ///< [m] a larger correction means ICP diverged
   float max_rotation_deg = 15.0f;     ///< [deg] idem for the rotation
-  int global_rounds = 1;              ///< passes re-registering every view against all the others
+  int global_rounds = 2;              ///< passes re-registering every view against all the others
   bool remove_gauge = true;           ///< take out the mean x, y, yaw correction (the views' errors average out)
   float merge_voxel = 0.005f;         ///< [m] leaf of the merged cloud (0 = keep every point)
 
