@@ -145,7 +145,7 @@ INSTANTIATE_TEST_SUITE_P(AllClasses, RegisterClass, ::testing::Range(0, 6),
 // that start at their true poses must stay near them. With the copies' first point per voxel in
 // scan order they did not (the chest's views moved 8 mm along their faces, the bed's 13 mm, 38 of
 // 48 views within the 0.5 cm / 0.3 deg); with the point nearest the voxel's middle in the
-// image, 45 of 48 are within, and every view within 6.5 mm. The tables have no such bias at all.
+// image, 45 of 48 are within, and every view within 6.5 mm; the tables' views within 5 mm.
 TEST(Register, NoiseFreeViewsAtTheirTruePosesStayThere) {
   sim::ViewsParams vp;  // no pose error: every VIEWPOINT is the true pose
   sim::SensorParams exact;
