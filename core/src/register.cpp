@@ -256,29 +256,30 @@ struct Prepared {
 /// choice does not depend on the depth noise: the point nearest the 3D centroid is the one whose
 /// noise carried it towards the voxel's middle, and the bed's views slid further with it.
 XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf, const std::vector<Eigen::Vector2f>* pix = nullptr) {
+  // The middle is the mean of the voxel's points: in the image (u, v, 0) or in space.
+  auto where = [&](std::size_t i) { return pix ? Eigen::Vector3f((*pix)[i].x(), (*pix)[i].y(), 0.0f) : pts[i]; };
   std::unordered_map<std::int64_t, std::uint32_t> slot_of;
   slot_of.reserve(pts.size() / 4);
-  std::vector<Eigen::Vector3f> sum;
-  std::vector<Eigen::Vector2f> psum;
+  std::vector<Eigen::Vector3f> mean;
   std::vector<std::uint32_t> count, slot(pts.size());
   const float inv = 1.0f / leaf;
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    const auto [it, fresh] = slot_of.try_emplace(detail::voxelKey(pts[i], inv, 0, 0, 0), std::uint32_t(sum.size()));
-    if (fresh) sum.emplace_back(Eigen::Vector3f::Zero()), count.push_back(0), psum.emplace_back(Eigen::Vector2f::Zero());
-    sum[it->second] += pts[i];
-    if (pix) psum[it->second] += (*pix)[i];
+    const auto [it, fresh] = slot_of.try_emplace(detail::voxelKey(pts[i], inv, 0, 0, 0), std::uint32_t(mean.size()));
+    if (fresh) mean.emplace_back(Eigen::Vector3f::Zero()), count.push_back(0);
+    mean[it->second] += where(i);
     ++count[it->second];
     slot[i] = it->second;
   }
-  std::vector<float> best_d(sum.size(), std::numeric_limits<float>::max());
-  std::vector<std::uint32_t> best(sum.size(), 0);
+  for (std::size_t s = 0; s < mean.size(); ++s) mean[s] /= float(count[s]);
+  std::vector<float> best_d(mean.size(), std::numeric_limits<float>::max());
+  std::vector<std::uint32_t> best(mean.size(), 0);
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const std::uint32_t s = slot[i];
-    const float d = pix ? ((*pix)[i] - psum[s] / float(count[s])).squaredNorm() : (pts[i] - sum[s] / float(count[s])).squaredNorm();
+    const float d = (where(i) - mean[s]).squaredNorm();
     if (d < best_d[s]) best_d[s] = d, best[s] = std::uint32_t(i);
   }
   XYZCloud::Ptr out(new XYZCloud);
-  out->reserve(sum.size());
+  out->reserve(mean.size());
   for (std::uint32_t i : best) out->push_back(pcl::PointXYZ(pts[i].x(), pts[i].y(), pts[i].z()));
   return out;
 }

@@ -169,6 +169,32 @@ TEST(Register, NoiseFreeViewsAtTheirTruePosesStayThere) {
   EXPECT_GE(within, 44u) << "of " << views << " views within 0.5 cm / 0.3 deg";
 }
 
+// An unorganized view (a PLY, a merged scan) has no image: its copy keeps the point nearest each
+// voxel's centroid in space (voxelized). The chest's views, unorganized, end within 3.7 mm and
+// 0.29 deg of their true poses, noisy from 2 cm / 1.5 deg or noise-free from the truth; with the
+// first point of each voxel in scan order they ended up to 9.9 mm off.
+TEST(Register, UnorganizedViewsAreCorrectedToo) {
+  for (const bool noisy : {true, false}) {
+    sim::ViewsParams vp;
+    sim::SensorParams sp;
+    if (noisy) vp.pose_error_translation = 0.02f, vp.pose_error_rotation_deg = 1.5f;
+    sp.noise = noisy;
+    sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::ChestOfDrawers, vp, sp, 45);
+    for (auto& v : set.views) {
+      v.cloud = finitePoints(v.cloud);
+      ASSERT_FALSE(v.cloud.organized());
+    }
+    const AuthorResult r = authorSet(set);
+    ASSERT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
+    std::vector<PoseError> rel, abs;
+    poseErrors(r, set, rel, abs);
+    for (std::size_t k = 0; k < rel.size(); ++k) {
+      EXPECT_LE(rel[k].translation, 0.005) << (noisy ? "noisy" : "noise-free") << " view " << k;
+      EXPECT_LE(rel[k].rotation_deg, noisy ? 0.35 : 0.1) << (noisy ? "noisy" : "noise-free") << " view " << k;
+    }
+  }
+}
+
 TEST(Register, LargePoseErrorsConvergeOrAreRejectedNeverMergedWrong) {
   sim::ViewsParams vp;
   vp.pose_error_translation = 0.10f;
