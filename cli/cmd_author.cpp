@@ -147,7 +147,7 @@ void runAuthor(const AuthorArgs& a, const GlobalOptions& g) {
   const AuthorResult r = run(args, g, true);
 
   std::vector<std::string> sources;
-  for (const std::string& v : a.views) sources.push_back(fs::absolute(v).string());
+  for (const std::string& v : a.views) sources.push_back(sourcePathFor(v, a.out));
   const FurnitureModelFile m = makeModelFile(r, r.graph, args.params, a.name, a.cls, sources);
   OutputSet files;  // model, cloud and report: all or none
   writeModelAndCloud(m, r.registration.merged, a.out, a.force, &files);

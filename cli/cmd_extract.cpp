@@ -69,6 +69,7 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
         if (cloud.hasColor()) part.rgb.push_back(cloud.rgb[std::size_t(i)]);
       }
       part.width = std::uint32_t(part.size());
+      part.known_level = cloud.known_level;
       savePcd(part, (fs::path(a.points_out) / names[k]).string(), so);
     }
   }

@@ -38,7 +38,7 @@ void runInfo(const InfoArgs& a, const GlobalOptions& g) {
                      {cloud.viewpoint.rotation.w(), cloud.viewpoint.rotation.x(), cloud.viewpoint.rotation.y(),
                       cloud.viewpoint.rotation.z()}},
                     {"identity", cloud.viewpoint.isIdentity()}};
-  j["level"] = {{"level", lc.level}, {"floor_found", lc.floor_found}};
+  j["level"] = {{"level", lc.level}, {"floor_found", lc.floor_found}, {"marked", lc.marked}};
   if (lc.floor_found) {
     j["level"]["floor_height"] = lc.floor_height;
     j["level"]["tilt_deg"] = lc.tilt_deg;
@@ -64,7 +64,9 @@ void runInfo(const InfoArgs& a, const GlobalOptions& g) {
                 double(t.y()), double(t.z()), double(aa.angle() * 180.0f / float(M_PI)), double(aa.axis().x()),
                 double(aa.axis().y()), double(aa.axis().z()));
   }
-  if (lc.level)
+  if (lc.marked)
+    std::printf("level       yes (marked so by the file: an object cloud without its floor)\n");
+  else if (lc.level)
     std::printf("level       yes (floor %.1f cm from z = 0, tilt %.2f deg)\n", double(lc.floor_height * 100.0f),
                 double(lc.tilt_deg));
   else if (lc.floor_found)

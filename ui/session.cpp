@@ -341,6 +341,7 @@ void AuthorSession::saveModel(const QString& path, bool overwrite) {
     m.name = name_.toStdString();
     m.cls = cls_.toStdString();
     m.date = isoNow();
+    if (!model_path_.isEmpty()) rebaseSources(m, model_path_.toStdString(), path.toStdString());
     if (!m.cloud.empty()) {
       m.cloud = m.name + ".pcd";
       opened_cloud = result_.registration.merged;
@@ -348,13 +349,14 @@ void AuthorSession::saveModel(const QString& path, bool overwrite) {
     }
   } else {
     std::vector<std::string> files;
-    for (const QString& p : paths_) files.push_back(QFileInfo(p).absoluteFilePath().toStdString());
+    for (const QString& p : paths_) files.push_back(sourcePathFor(p.toStdString(), path.toStdString()));
     m = makeModelFile(result_, graph_, params_, name_.toStdString(), cls_.toStdString(), files);
     cloud = &result_.registration.merged;
   }
   if (cloud && cloud->empty()) m.cloud.clear(), cloud = nullptr;
   if (cloud) writeModelAndCloud(m, *cloud, path.toStdString(), overwrite);
   else writeModel(m, path.toStdString(), overwrite);
+  if (!opened_.name.empty()) opened_.sources = m.sources;  // now relative to where it was saved
   model_path_ = path;
   undo_.setClean();
   setDirty(false);

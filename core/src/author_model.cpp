@@ -118,6 +118,19 @@ std::string viewRegistrationJson(const ViewRegistration& r) {
       .dump();
 }
 
+std::string sourcePathFor(const std::string& file, const std::string& model_path) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::absolute(model_path).parent_path();
+  return fs::absolute(file).lexically_normal().lexically_relative(dir.lexically_normal()).generic_string();
+}
+
+void rebaseSources(FurnitureModelFile& m, const std::string& from, const std::string& to) {
+  namespace fs = std::filesystem;
+  const fs::path from_dir = fs::absolute(from).parent_path();
+  for (ModelSource& s : m.sources)
+    if (!s.file.empty() && fs::path(s.file).is_relative()) s.file = sourcePathFor((from_dir / s.file).string(), to);
+}
+
 FurnitureModelFile makeModelFile(const AuthorResult& r, const FurnitureGraph& graph, const AuthorParams& params,
                                  const std::string& name, const std::string& cls,
                                  const std::vector<std::string>& view_files) {

@@ -48,9 +48,11 @@ CloudStats computeStats(const Cloud& cloud) {
 }
 
 void transformPoints(Cloud& cloud, const Eigen::Isometry3f& t) {
+  if (t.matrix() == Eigen::Matrix4f::Identity()) return;  // exactly: a 0.01 mm correction is a move
   for (auto& p : cloud.points)
     if (p.allFinite()) p = t * p;
   cloud.origin = t * cloud.origin;
+  cloud.known_level = false;
 }
 
 Eigen::Isometry3f applyViewpoint(Cloud& cloud) {
@@ -65,6 +67,7 @@ Cloud finitePoints(const Cloud& cloud) {
   out.viewpoint = cloud.viewpoint;
   out.origin = cloud.origin;
   out.fields = cloud.fields;
+  out.known_level = cloud.known_level;
   out.points.reserve(cloud.size());
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     if (!cloud.points[i].allFinite()) continue;

@@ -267,6 +267,12 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
   // Clouds no step can use (one spot, line or plane; millimetres) are refused here, in every mode.
   requireUsableGeometry(cloud, source);
   if (p.mode == LevelMode::Off) return finish(vp_note + "levelling off");
+  // An object cloud FurniGraph wrote (register, author) is level but has no floor left to find:
+  // a floor search would take one of its sides for the floor.
+  if (p.mode == LevelMode::Auto && cloud.known_level && !r.viewpoint_applied) {
+    r.was_level = true;
+    return finish("marked level by its file (an object cloud without its floor); kept as it is");
+  }
 
   reportProgress(progress, 0.0, "levelling");
   const auto world = toPcl(cloud, r.transform);
@@ -332,11 +338,16 @@ LevelResult levelCloud(Cloud& cloud, const LevelParams& params, const std::strin
   LevelResult r = estimateLevel(cloud, params, source, progress);
   transformPoints(cloud, r.transform);
   cloud.viewpoint = Pose{};
+  if (r.levelled || r.was_level) cloud.known_level = true;  // what it writes says so (Cloud::known_level)
   return r;
 }
 
 LevelCheck checkLevel(const Cloud& cloud, const LevelParams& params) {
   LevelCheck c;
+  if (cloud.known_level && cloud.viewpoint.isIdentity()) {
+    c.level = c.marked = true;
+    return c;
+  }
   LevelParams p = params;
   p.mode = LevelMode::Auto;
   const auto world = toPcl(cloud, cloud.viewpoint.matrix());

@@ -34,6 +34,7 @@ struct PcdHeader {
   std::uint64_t width = 0, height = 1, points = 0;
   bool has_points = false;
   Pose viewpoint;
+  bool known_level = false;  // a `# furnigraph level` comment line
   std::string data;
   std::size_t data_offset = 0;  // first byte after the DATA line
   std::size_t point_step = 0;
@@ -78,7 +79,11 @@ PcdHeader parseHeader(const std::string& path, const std::string& bytes, const L
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
-    if (line[0] == '#') continue;
+    if (line[0] == '#') {
+      const auto c = splitWords(line.substr(1));
+      if (c.size() == 2 && c[0] == "furnigraph" && c[1] == "level") h.known_level = true;
+      continue;
+    }
     auto w = splitWords(line);
     if (w.empty()) continue;
     const std::string& key = w[0];
@@ -335,6 +340,7 @@ Cloud parsePcd(const std::string& bytes, const std::string& path, const LoadOpti
   cloud.width = std::uint32_t(h.width);
   cloud.height = std::uint32_t(h.height);
   cloud.viewpoint = h.viewpoint;
+  cloud.known_level = h.known_level && h.viewpoint.isIdentity();
   for (const auto& f : h.fields) cloud.fields.push_back(f.name);
   const std::size_t avail = bytes.size() - h.data_offset;
   const std::size_t need = std::size_t(h.points) * h.point_step;
@@ -374,7 +380,9 @@ void savePcd(const Cloud& cloud, const std::string& path, const SaveOptions& opt
     const char* data = options.pcd_encoding == PcdEncoding::Ascii    ? "ascii"
                        : options.pcd_encoding == PcdEncoding::Binary ? "binary"
                                                                       : "binary_compressed";
-    os << "# .PCD v0.7 - Point Cloud Data file format (written by FurniGraph)\nVERSION 0.7\n"
+    os << "# .PCD v0.7 - Point Cloud Data file format (written by FurniGraph)\n";
+    if (cloud.known_level && vp.isIdentity()) os << "# furnigraph level\n";
+    os << "VERSION 0.7\n"
        << "FIELDS x y z" << (rgb ? " rgb" : "") << (label ? " label" : "") << "\n"
        << "SIZE 4 4 4" << (rgb ? " 4" : "") << (label ? " 4" : "") << "\n"
        << "TYPE F F F" << (rgb ? " U" : "") << (label ? " U" : "") << "\n"

@@ -2,7 +2,8 @@
 // Reads the `vertex` element's x, y, z (float or double), red/green/blue[/alpha] and label;
 // skips every other element and property, lists included. Organized clouds keep their grid
 // through `obj_info num_cols/num_rows` (as PCL writes them), the VIEWPOINT through a
-// `comment furnigraph viewpoint tx ty tz qw qx qy qz` line.
+// `comment furnigraph viewpoint tx ty tz qw qx qy qz` line, and Cloud::known_level through a
+// `comment furnigraph level` line.
 // Own reader for the same reason as pcd.cpp: pcl::PLYReader lives in the VTK-linked pcl_io.
 #include <algorithm>
 #include <charconv>
@@ -107,6 +108,7 @@ Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOpti
   std::vector<PlyElement> elements;
   std::uint64_t cols = 0, rows = 0;
   Pose viewpoint;
+  bool known_level = false;
   int line_no = 0;
   while (std::getline(hs, line)) {
     ++line_no;
@@ -163,6 +165,8 @@ Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOpti
         for (double& x : v) ls >> x;
         Pose pose;
         if (ls && detail::poseFrom(v, pose).empty()) viewpoint = pose;  // a broken comment is only a comment
+      } else if (tag == "furnigraph" && what == "level") {
+        known_level = true;
       }
     } else {
       throw InputError(path, where + ": unknown keyword '" + key + "'");
@@ -205,6 +209,7 @@ Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOpti
 
   Cloud cloud;
   cloud.viewpoint = viewpoint;
+  cloud.known_level = known_level && viewpoint.isIdentity();
   cloud.fields = {"x", "y", "z"};
   if (color) cloud.fields.insert(cloud.fields.end(), {"red", "green", "blue"});
   if (il >= 0) cloud.fields.push_back("label");
@@ -301,6 +306,7 @@ void savePly(const Cloud& cloud, const std::string& path, const SaveOptions& opt
        << "comment furnigraph viewpoint " << vp.translation.x() << ' ' << vp.translation.y() << ' '
        << vp.translation.z() << ' ' << vp.rotation.w() << ' ' << vp.rotation.x() << ' ' << vp.rotation.y() << ' '
        << vp.rotation.z() << "\n";
+    if (cloud.known_level && vp.isIdentity()) os << "comment furnigraph level\n";
     if (cloud.organized()) os << "obj_info num_cols " << cloud.width << "\nobj_info num_rows " << cloud.height << "\n";
     os << "element vertex " << n << "\nproperty float x\nproperty float y\nproperty float z\n";
     if (rgb) os << "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n";

@@ -680,6 +680,7 @@ RegistrationResult registerViews(const std::vector<RegistrationView>& views, con
   for (std::size_t i = 0; i < m.points.size(); ++i) m.points[i] = (sum[i] / double(count[i])).cast<float>();
   m.width = std::uint32_t(m.points.size());
   m.height = 1;
+  m.known_level = true;  // the views are level and the corrections keep z up: its file says so, floor or not
   m.fields = {"x", "y", "z"};
   if (color) m.fields.push_back("rgb");
   if (label) m.fields.push_back("label");

@@ -424,6 +424,9 @@ class Author(unittest.TestCase):
         self.assertGreaterEqual(types.count("leg"), 3, types)
         self.assertEqual(len(m["provenance"]["sources"]), 8)
         self.assertEqual(m["provenance"]["sources"][0]["registration"]["verdict"], "accepted")
+        # Sources relative to the model file, as its cloud is.
+        self.assertEqual(m["provenance"]["sources"][0]["file"],
+                         os.path.relpath(self.views[0], d).replace(os.sep, "/"))
         self.assertAlmostEqual(m["front"][1], -1.0, delta=0.1)  # facing the first view (in front of the chair)
         r = load_json(rep)
         self.assertEqual(len(r["views"]), 8)
@@ -434,6 +437,29 @@ class Author(unittest.TestCase):
         self.assertEqual(rc, 2)
         self.assertIn("--force", err)
         self.assertEqual(slurp(out), before)
+
+    def test_the_authored_cloud_is_level_as_it_is_and_builds_the_same_model(self):
+        # The merged cloud has no floor: a floor search would take a side of the chair for it. Its
+        # file says it is level, and `model build` (one merged cloud) keeps it so.
+        d = os.path.join(self.tmp, "rebuild")
+        os.makedirs(d)
+        out = os.path.join(d, "chair_r.fgm.json")
+        rc, _, err = run("author", "--name", "chair_r", "--class", "chair", "--out", out, *self.views)
+        self.assertEqual(rc, 0, err)
+        cloud = os.path.join(d, "chair_r.pcd")
+        rc, text, err = run("info", "--json", "-", cloud)
+        self.assertEqual(rc, 0, err)
+        info = json.loads(text)
+        self.assertTrue(info["level"]["level"])
+        self.assertTrue(info["level"]["marked"])
+        again = os.path.join(self.tmp, "chair_b.fgm.json")
+        rc, text, err = run("model", "build", cloud, "--name", "chair_b", "--class", "chair", "--out", again)
+        self.assertEqual(rc, 0, err)
+        self.assertIn("marked level", text + err)
+        main = lambda m: next(n for n in m["nodes"] if n["main"])
+        a, b = main(load_json(out)), main(load_json(again))
+        self.assertAlmostEqual(a["features"]["height"], b["features"]["height"], delta=0.01)
+        self.assertAlmostEqual(a["features"]["area"], b["features"]["area"], delta=0.1 * a["features"]["area"])
 
     def test_register_writes_the_merged_cloud(self):
         out = os.path.join(self.tmp, "merged.pcd")

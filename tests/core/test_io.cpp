@@ -47,6 +47,7 @@ void expectSameCloud(const Cloud& a, const Cloud& b, bool compare_alpha = true) 
   EXPECT_EQ(a.label, b.label);
   EXPECT_TRUE(a.viewpoint.translation.isApprox(b.viewpoint.translation, 1e-6f));
   EXPECT_TRUE(a.viewpoint.rotation.isApprox(b.viewpoint.rotation, 1e-6f));
+  EXPECT_EQ(a.known_level, b.known_level);
 }
 
 class PcdRoundTrip : public ::testing::TestWithParam<PcdEncoding> {};
@@ -72,6 +73,24 @@ TEST_P(PcdRoundTrip, UnorganizedCloudIsIdentical) {
   expectSameCloud(c, d);
 }
 
+// A merged object cloud has no floor left to level on; its file says it is level (Cloud::known_level).
+TEST_P(PcdRoundTrip, TheLevelMarkIsKeptAndOnlyWithTheIdentityViewpoint) {
+  TempDir dir;
+  Cloud c = test::levelScene(1.0f, 0.05f);
+  c.known_level = true;
+  SaveOptions so;
+  so.pcd_encoding = GetParam();
+  savePcd(c, dir.file("m.pcd"), so);
+  expectSameCloud(c, loadPcd(dir.file("m.pcd")));
+  c.viewpoint.translation = Eigen::Vector3f(0, 0, 1);  // a sensor-frame cloud is not level as it stands
+  savePcd(c, dir.file("s.pcd"), so);
+  EXPECT_FALSE(loadPcd(dir.file("s.pcd")).known_level);
+  c.viewpoint = Pose{};
+  c.known_level = false;
+  savePcd(c, dir.file("u.pcd"), so);
+  EXPECT_FALSE(loadPcd(dir.file("u.pcd")).known_level);
+}
+
 INSTANTIATE_TEST_SUITE_P(AllEncodings, PcdRoundTrip,
                          ::testing::Values(PcdEncoding::Ascii, PcdEncoding::Binary, PcdEncoding::BinaryCompressed));
 
@@ -87,6 +106,10 @@ TEST(PlyRoundTrip, BinaryAndAsciiKeepGridColourLabelAndViewpoint) {
     EXPECT_TRUE(d.organized());
     expectSameCloud(c, d);
   }
+  Cloud m = test::levelScene(1.0f, 0.05f);
+  m.known_level = true;
+  savePly(m, dir.file("m.ply"));
+  EXPECT_TRUE(loadPly(dir.file("m.ply")).known_level);
 }
 
 TEST(PlyReader, ReadsBigEndianAndSkipsFacesAndUnknownProperties) {

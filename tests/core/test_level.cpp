@@ -168,6 +168,55 @@ TEST(Level, OffModeOnlyAppliesTheViewpoint) {
   EXPECT_TRUE(c.points[0].isApprox(before + Eigen::Vector3f(0, 0, 1)));
 }
 
+// An object cloud without its floor (what register and author write): a floor search takes one of
+// its sides for the floor, so a cloud whose file marks it level is kept as it is in auto mode.
+TEST(Level, AMarkedObjectCloudWithoutFloorIsKeptAsItIs) {
+  Cloud object;
+  for (const auto& p : test::levelScene().points)
+    if (p.z() > 0.03f) object.points.push_back(p);  // the table alone
+  // and a 1 m x 0.7 m side panel, the largest plane, upright
+  for (float x = -0.5f; x < 0.5f; x += 0.01f)
+    for (float z = 0.05f; z < 0.75f; z += 0.01f) object.points.emplace_back(x, 0.45f, z);
+  object.width = std::uint32_t(object.size());
+  object.known_level = true;
+  Cloud kept = object;
+  const LevelResult r = levelCloud(kept);
+  EXPECT_TRUE(r.was_level) << r.summary;
+  EXPECT_FALSE(r.levelled);
+  EXPECT_NE(r.summary.find("marked level"), std::string::npos) << r.summary;
+  EXPECT_TRUE(kept.known_level);
+  for (std::size_t i = 0; i < object.size(); i += 17) EXPECT_EQ(kept.points[i], object.points[i]);
+  EXPECT_TRUE(checkLevel(object).level);
+  EXPECT_TRUE(checkLevel(object).marked);
+  // Force re-estimates the floor whatever the file says.
+  Cloud forced = object;
+  LevelParams force;
+  force.mode = LevelMode::Force;
+  try {
+    EXPECT_FALSE(levelCloud(forced, force).was_level);
+  } catch (const InputError&) {
+  }
+  // Moving the points ends the mark.
+  Cloud moved = object;
+  Eigen::Isometry3f t = Eigen::Isometry3f::Identity();
+  t.translation().z() = 0.2f;
+  transformPoints(moved, t);
+  EXPECT_FALSE(moved.known_level);
+  EXPECT_FALSE(checkLevel(moved).marked);
+}
+
+TEST(Level, ALevelledCloudIsMarkedSo) {
+  Cloud c = test::levelScene();
+  EXPECT_FALSE(c.known_level);
+  levelCloud(c);
+  EXPECT_TRUE(c.known_level);
+  Cloud off = test::levelScene();
+  LevelParams p;
+  p.mode = LevelMode::Off;
+  levelCloud(off, p);
+  EXPECT_FALSE(off.known_level);
+}
+
 TEST(Level, ParamsDescribeEveryFieldWithItsDefault) {
   const auto specs = LevelParams::describe();
   const LevelParams d;

@@ -134,6 +134,7 @@ TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
   // The merged cloud is the furniture's: the id image says so.
   std::size_t mine = 0;
   for (std::uint32_t id : r.registration.merged.label) mine += id == set.furniture_id;
+  EXPECT_TRUE(r.registration.merged.known_level);  // its file says so: it has no floor to level on
   EXPECT_GE(double(mine) / double(r.registration.merged.size()), 0.97);
   expectClassGraph(r.graph, set, cls);
 }

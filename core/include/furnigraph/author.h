@@ -93,6 +93,12 @@ std::string authorParamsJson(const AuthorParams& params);
 void authorParamsFromJson(const std::string& json, AuthorParams& params, const std::string& source);
 /// JSON text of one view's registration (the model file's sources[].registration).
 std::string viewRegistrationJson(const ViewRegistration& r);
+/// A source file's path as the model file at `model_path` records it: relative to the model's
+/// folder, as its cloud is (the names stay true when the folder moves with its views).
+std::string sourcePathFor(const std::string& file, const std::string& model_path);
+/// The same sources, recorded for a model file at `from`, re-expressed for one saved at `to`
+/// (absolute paths stay as they are).
+void rebaseSources(FurnitureModelFile& m, const std::string& from, const std::string& to);
 /// The model file of an authoring run: `graph` (the run's or an edited one), the parameters, one
 /// source per view (`view_files` as they should be recorded), the tool and today's date.
 FurnitureModelFile makeModelFile(const AuthorResult& r, const FurnitureGraph& graph, const AuthorParams& params,

@@ -33,6 +33,11 @@ struct Cloud {
   /// points (after levelCloud it is where the sensor stood in the levelled frame).
   Eigen::Vector3f origin = Eigen::Vector3f::Zero();
   std::vector<std::string> fields;      ///< field names as found in the file (x y z rgb ...)
+  /// The file says its points are level (z up, floor at z = 0) though they hold no floor to find:
+  /// FurniGraph marks so the merged object clouds it writes (`# furnigraph level` in a PCD header,
+  /// `comment furnigraph level` in a PLY's). levelCloud's auto mode keeps such a cloud as it is;
+  /// transformPoints by anything but the identity clears the mark.
+  bool known_level = false;
 
   std::size_t size() const { return points.size(); }
   bool empty() const { return points.empty(); }
