@@ -265,6 +265,29 @@ TEST(Furniture, CatalogMeshesAreScaledToTheirRealSizeZUpOnTheFloor) {
     EXPECT_NEAR(size.z(), e->size_cm.z() / 100, 1e-3f) << name;  // the catalog's height is the model's y
     EXPECT_NEAR(m.mesh.bounds().min().z(), 0.0f, 1e-5f) << name;
   }
+  // The main surface of each piece of the six classes, seen from above (the evaluation counts its
+  // returns as it does a parametric piece's top): within its class's range, one 4 cm band, and most
+  // of the piece's footprint (a seat 0.43 x 0.41 m of a 0.49 x 0.50 m chair).
+  const std::map<std::string, std::pair<float, float>> range = {
+      {"dining_table", {0.72f, 0.78f}}, {"chair", {0.42f, 0.48f}}, {"couch", {0.30f, 0.48f}},
+      {"center_table", {0.35f, 0.50f}}, {"bed", {0.45f, 0.65f}},   {"chest_of_drawers", {0.60f, 1.20f}}};
+  int classed = 0;
+  for (const CatalogEntry& e : catalog) {
+    if (e.cls.empty()) continue;
+    ++classed;
+    const FurnitureModel m = loadCatalogFurniture(meshDir(), e.name);
+    const auto top = std::find_if(m.parts.begin(), m.parts.end(), [](const Part& p) { return p.name == "top"; });
+    ASSERT_NE(top, m.parts.end()) << e.name;
+    EXPECT_EQ(top->component, "horizontal") << e.name;
+    EXPECT_FLOAT_EQ(m.main_height, top->box.max().z()) << e.name;
+    EXPECT_GE(m.main_height, range.at(e.cls).first) << e.name;
+    EXPECT_LE(m.main_height, range.at(e.cls).second) << e.name;
+    EXPECT_LE(top->box.sizes().z(), 0.045f) << e.name;
+    EXPECT_GE(top->box.sizes().x() * top->box.sizes().y(), 0.5f * m.size.x() * m.size.y()) << e.name;
+  }
+  EXPECT_EQ(classed, 13);
+  EXPECT_NEAR(loadCatalogFurniture(meshDir(), "table").main_height, 0.74f, 0.005f);
+  EXPECT_NEAR(loadCatalogFurniture(meshDir(), "chest").main_height, 0.80f, 0.005f);
   EXPECT_EQ(loadCatalogFurniture(meshDir(), "bookcase").cls, "distractor:bookcase");
   EXPECT_EQ(loadCatalogFurniture(meshDir(), "dresser").cls, "chest_of_drawers");
 }

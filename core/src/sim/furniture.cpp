@@ -2,10 +2,15 @@
 // realistic dimension ranges, and the catalog of real meshes (Sweet Home 3D, CC-BY 3.0).
 #include "furnigraph/sim/furniture.h"
 
+#include <algorithm>
 #include <array>
+#include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
+#include <vector>
 
 #include "furnigraph/error.h"
 
@@ -47,6 +52,49 @@ struct Builder {
     return std::move(m);
   }
 };
+
+/// The main surface of a mesh seen from above (ground truth for a catalog piece, whose mesh has
+/// no parts): a top-down height map (1 cm cells, the highest triangle over each) and, of its
+/// heights in 4 cm bands, the band covering the most area, as the H component of largest area
+/// (METHOD.md's main node) would be found. Returns its local bounds (xy of its cells, z of its
+/// heights), or an empty box for a mesh with no such surface. Independent of the triangles'
+/// winding: an underside is hidden by what is above it.
+Eigen::AlignedBox3f topSurface(const TriangleMesh& mesh) {
+  constexpr float kCell = 0.01f, kBand = 0.04f, kMinZ = 0.05f;
+  const Eigen::AlignedBox3f b = mesh.bounds();
+  const int w = int(std::ceil(b.sizes().x() / kCell)) + 1, h = int(std::ceil(b.sizes().y() / kCell)) + 1;
+  if (w <= 0 || h <= 0 || std::int64_t(w) * h > 4000000) return {};
+  std::vector<float> top(std::size_t(w) * std::size_t(h), -std::numeric_limits<float>::infinity());
+  auto splat = [&](const V& p) {
+    const int u = std::clamp(int((p.x() - b.min().x()) / kCell), 0, w - 1);
+    const int v = std::clamp(int((p.y() - b.min().y()) / kCell), 0, h - 1);
+    float& t = top[std::size_t(v) * std::size_t(w) + std::size_t(u)];
+    t = std::max(t, p.z());
+  };
+  for (const Eigen::Vector3i& tri : mesh.triangles) {
+    const V a = mesh.vertices[std::size_t(tri[0])], e1 = mesh.vertices[std::size_t(tri[1])] - a,
+            e2 = mesh.vertices[std::size_t(tri[2])] - a;
+    // Samples at most half a cell apart along both edges cover every cell the triangle spans.
+    const int n = std::max(1, int(std::ceil(2.0f * std::max(e1.head<2>().norm(), e2.head<2>().norm()) / kCell)));
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; i + j <= n; ++j) splat(a + (float(i) / float(n)) * e1 + (float(j) / float(n)) * e2);
+  }
+  const int nb = int(std::ceil(b.sizes().z() / kBand)) + 2;
+  std::vector<int> band_cells(std::size_t(std::max(nb, 1)), 0);
+  auto bandOf = [&](float z) { return std::clamp(int((z - b.min().z()) / kBand + 0.5f), 0, nb - 1); };
+  for (float z : top)
+    if (std::isfinite(z) && z - b.min().z() > kMinZ) ++band_cells[std::size_t(bandOf(z))];
+  const int best = int(std::max_element(band_cells.begin(), band_cells.end()) - band_cells.begin());
+  if (band_cells[std::size_t(best)] == 0) return {};
+  Eigen::AlignedBox3f out;
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const float z = top[std::size_t(v) * std::size_t(w) + std::size_t(u)];
+      if (std::isfinite(z) && z - b.min().z() > kMinZ && bandOf(z) == best)
+        out.extend(V(b.min().x() + (float(u) + 0.5f) * kCell, b.min().y() + (float(v) + 0.5f) * kCell, z));
+    }
+  return out;
+}
 
 float pick(std::mt19937* rng, float lo, float hi) {
   if (!rng) return 0.5f * (lo + hi);
@@ -209,6 +257,11 @@ FurnitureModel loadCatalogFurniture(const std::string& mesh_dir, const std::stri
     m.instance = name + "_mesh";
     m.size = m.mesh.bounds().sizes();
     m.parts.push_back({"whole", "", m.mesh.bounds()});
+    // Its main surface, as a parametric piece's (the evaluation counts its returns).
+    if (const Eigen::AlignedBox3f top = topSurface(m.mesh); !top.isEmpty()) {
+      m.parts.push_back({"top", "horizontal", top});
+      m.main_height = top.max().z();
+    }
     return m;
   }
   throw InputError(mesh_dir, "no catalog mesh named '" + name + "'");
