@@ -657,5 +657,46 @@ TEST(Evaluate, ReadsTheSimulatorsGroundTruth) {
   EXPECT_THROW(readSceneTruth((dir.path() / "none.json").string()), InputError);
 }
 
+// A catalog mesh has no parts, but its ground truth names its main surface seen from above
+// (sim::loadCatalogFurniture): a mesh piece whose top the sensor does not see is not expected,
+// however many returns its sides give, as a parametric piece's.
+TEST(Evaluate, AMeshPieceIsExpectedOnlyWhenItsMainSurfaceIsSeen) {
+  test::TempDir dir;
+  const std::string meshes = std::string(FG_SOURCE_DIR) + "/resources/meshes";
+  for (std::uint64_t seed = 1; seed < 40; ++seed) {
+    const sim::SimulatedScene s = sim::simulateScene(sim::ScenesParams{}, sim::SensorParams{}, seed, meshes);
+    const std::string path = (dir.path() / "scene.json").string();
+    std::ofstream(path) << sim::sceneGroundTruthJson(s, "scene.pcd", seed);
+    SceneTruth t = readSceneTruth(path);
+    Cloud c = s.view.cloud;
+    applyViewpoint(c);
+    markExpected(t, c, EvaluationParams{});
+    for (const TruthObject& o : t.objects) {
+      if (o.kind != "furniture" || o.instance.find("_mesh") == std::string::npos || !o.expected) continue;
+      ASSERT_TRUE(o.has_main_part) << o.instance;
+      EXPECT_GE(o.main_pixels, EvaluationParams{}.min_main_pixels) << o.instance;
+      EXPECT_NEAR(o.main_part.max().z(), o.main_height, 1e-5f) << o.instance;
+      // Its top hidden (its returns above the main surface's lower edge gone), the rest seen.
+      Cloud hidden = c;
+      std::size_t left = 0;
+      for (std::size_t i = 0; i < hidden.size(); ++i) {
+        if (hidden.label[i] != o.id || !hidden.points[i].allFinite()) continue;
+        if (hidden.points[i].z() > o.main_height - 0.04f) hidden.points[i].setConstant(std::numeric_limits<float>::quiet_NaN());
+        else ++left;
+      }
+      if (left < EvaluationParams{}.min_pixels) continue;  // too little of it below its top: try the next
+      SceneTruth u = readSceneTruth(path);
+      markExpected(u, hidden, EvaluationParams{});
+      for (const TruthObject& h : u.objects)
+        if (h.id == o.id) {
+          EXPECT_EQ(h.main_pixels, 0u) << h.instance;
+          EXPECT_FALSE(h.expected) << h.instance << " shows no top";
+        }
+      return;
+    }
+  }
+  FAIL() << "no scene of seeds 1-39 has a catalog piece seen well enough";
+}
+
 }  // namespace
 }  // namespace fg
