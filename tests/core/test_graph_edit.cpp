@@ -258,5 +258,24 @@ TEST(AuthorParamsJson, RoundTripsAndRefusesUnknownOrOutOfRange) {
   EXPECT_FLOAT_EQ(q.extraction.bin_size, 0.03f) << "a refused parameter set changes nothing";
 }
 
+// Provenance names the source files relative to the model file, as its cloud (cloud, sources):
+// saved elsewhere, an opened model's relative names are re-expressed for the new folder.
+TEST(ModelSources, AreRelativeToTheModelFileAndFollowASaveElsewhere) {
+  EXPECT_EQ(sourcePathFor("/data/chair/view_00.pcd", "/data/chair/chair.fgm.json"), "view_00.pcd");
+  EXPECT_EQ(sourcePathFor("/data/sim/view_00.pcd", "/data/models/chair.fgm.json"), "../sim/view_00.pcd");
+  EXPECT_EQ(sourcePathFor("/data/a/./b/../v.pcd", "/data/a/m.fgm.json"), "v.pcd");
+  FurnitureModelFile m;
+  m.sources.resize(3);
+  m.sources[0].file = "view_00.pcd";
+  m.sources[1].file = "../sim/view_01.pcd";
+  m.sources[2].file = "/abs/view_02.pcd";
+  rebaseSources(m, "/data/chair/chair.fgm.json", "/data/library/chair.fgm.json");
+  EXPECT_EQ(m.sources[0].file, "../chair/view_00.pcd");
+  EXPECT_EQ(m.sources[1].file, "../sim/view_01.pcd");
+  EXPECT_EQ(m.sources[2].file, "/abs/view_02.pcd") << "an absolute name stays as it is";
+  rebaseSources(m, "/data/library/chair.fgm.json", "/data/chair/copy.fgm.json");
+  EXPECT_EQ(m.sources[0].file, "view_00.pcd");
+}
+
 }  // namespace
 }  // namespace fg
