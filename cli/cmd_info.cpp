@@ -65,7 +65,7 @@ void runInfo(const InfoArgs& a, const GlobalOptions& g) {
                 double(aa.axis().y()), double(aa.axis().z()));
   }
   if (lc.marked)
-    std::printf("level       yes (marked so by the file: an object cloud without its floor)\n");
+    std::printf("level       yes (no floor at z = 0, but marked level by the file: an object cloud without its floor)\n");
   else if (lc.level)
     std::printf("level       yes (floor %.1f cm from z = 0, tilt %.2f deg)\n", double(lc.floor_height * 100.0f),
                 double(lc.tilt_deg));

@@ -267,12 +267,6 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
   // Clouds no step can use (one spot, line or plane; millimetres) are refused here, in every mode.
   requireUsableGeometry(cloud, source);
   if (p.mode == LevelMode::Off) return finish(vp_note + "levelling off");
-  // An object cloud FurniGraph wrote (register, author) is level but has no floor left to find:
-  // a floor search would take one of its sides for the floor.
-  if (p.mode == LevelMode::Auto && cloud.known_level && !r.viewpoint_applied) {
-    r.was_level = true;
-    return finish("marked level by its file (an object cloud without its floor); kept as it is");
-  }
 
   reportProgress(progress, 0.0, "levelling");
   const auto world = toPcl(cloud, r.transform);
@@ -307,6 +301,14 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
       }
     }
     r.floor_found = false;
+    // No floor at z = 0 to check it on, but the file says it is level: an object cloud FurniGraph
+    // wrote (register, author) has no floor left, and the search below would take one of its
+    // sides for the floor.
+    if (cloud.known_level && !r.viewpoint_applied) {
+      r.was_level = true;
+      return finish("no floor at z = 0, but marked level by its file (an object cloud without its floor); kept as it "
+                    "is");
+    }
   }
 
   Eigen::Vector3f prior = axisOf(p.up);
@@ -344,17 +346,21 @@ LevelResult levelCloud(Cloud& cloud, const LevelParams& params, const std::strin
 
 LevelCheck checkLevel(const Cloud& cloud, const LevelParams& params) {
   LevelCheck c;
-  if (cloud.known_level && cloud.viewpoint.isIdentity()) {
-    c.level = c.marked = true;
-    return c;
-  }
+  // A cloud whose file marks it level and shows no level floor is level on the file's word.
+  const bool marked = cloud.known_level && cloud.viewpoint.isIdentity();
   LevelParams p = params;
   p.mode = LevelMode::Auto;
   const auto world = toPcl(cloud, cloud.viewpoint.matrix());
-  if (world->size() < 3) return c;
+  if (world->size() < 3) {
+    c.level = c.marked = marked;
+    return c;
+  }
   const float eps = std::max(4.0f * p.level_tolerance_deg, 5.0f);
   FloorSearch s = findFloor(downsample(world, p), Eigen::Vector3f::UnitZ(), eps, p, nullptr, 0, 1);
-  if (s.chosen < 0) return c;
+  if (s.chosen < 0) {
+    c.level = c.marked = marked;
+    return c;
+  }
   Eigen::Vector3f n = s.candidates[std::size_t(s.chosen)].normal;
   float d = s.candidates[std::size_t(s.chosen)].offset;
   std::size_t count = 0;
@@ -364,6 +370,7 @@ LevelCheck checkLevel(const Cloud& cloud, const LevelParams& params) {
   c.tilt_deg = std::acos(std::clamp(n.z(), -1.0f, 1.0f)) / kDeg;
   c.floor_height = center.z();
   c.level = c.tilt_deg <= p.level_tolerance_deg && std::abs(c.floor_height) <= p.level_tolerance;
+  if (!c.level && marked) c.level = c.marked = true;  // a mattress at 0.48 m is no floor
   return c;
 }
 

@@ -210,6 +210,14 @@ TEST(Level, ALevelledCloudIsMarkedSo) {
   EXPECT_FALSE(c.known_level);
   levelCloud(c);
   EXPECT_TRUE(c.known_level);
+  // Marked and with its floor: the floor is measured, the mark not needed.
+  const LevelCheck lc = checkLevel(c);
+  EXPECT_TRUE(lc.level);
+  EXPECT_TRUE(lc.floor_found);
+  EXPECT_FALSE(lc.marked);
+  const LevelResult again = levelCloud(c);
+  EXPECT_TRUE(again.was_level);
+  EXPECT_NE(again.summary.find("already level (floor"), std::string::npos) << again.summary;
   Cloud off = test::levelScene();
   LevelParams p;
   p.mode = LevelMode::Off;

@@ -82,7 +82,7 @@ LevelResult levelCloud(Cloud& cloud, const LevelParams& params = {}, const std::
 /// applied). Cheap check used by `info`.
 struct LevelCheck {
   bool level = false;
-  bool marked = false;  ///< level because the file says so (Cloud::known_level), no floor searched
+  bool marked = false;  ///< level because the file says so (Cloud::known_level): no level floor was found
   bool floor_found = false;
   float tilt_deg = 0.0f;
   float floor_height = 0.0f;  ///< [m] z of the floor points' centroid
