@@ -169,8 +169,15 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
     }
     nlohmann::json missed = nlohmann::json::array();
     for (int m : j.missed) missed.push_back(truth.objects[std::size_t(m)].cls + " (" + truth.objects[std::size_t(m)].instance + ")");
-    for (const auto& o : truth.objects) not_expected += o.kind == "furniture" && !o.expected;
-    per_scene.push_back({{"file", file}, {"time_ms", r.timings.total_ms}, {"detections", dets}, {"missed", missed}});
+    nlohmann::json pieces = nlohmann::json::array();
+    for (const auto& o : truth.objects) {
+      if (o.kind != "furniture") continue;
+      not_expected += !o.expected;
+      pieces.push_back({{"instance", o.instance}, {"class", o.cls}, {"expected", o.expected}, {"returns", o.pixels},
+                        {"top_returns", o.main_pixels}, {"top_share", o.main_share}});
+    }
+    per_scene.push_back({{"file", file}, {"time_ms", r.timings.total_ms}, {"detections", dets}, {"missed", missed},
+                         {"furniture", pieces}});
     if (!g.quiet && a.json != "-") {
       std::size_t tps = 0, fps = 0;
       for (const auto& jd : j.detections) tps += jd.verdict == Verdict::TruePositive, fps += jd.verdict == Verdict::FalsePositive;
@@ -182,7 +189,8 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
                       j.detections[k].truth >= 0 ? truth.objects[std::size_t(j.detections[k].truth)].instance.c_str() : "nothing");
       for (int m : j.missed) {
         const TruthObject& o = truth.objects[std::size_t(m)];
-        std::printf("      missed: %s (%zu returns, %zu on its top)\n", o.instance.c_str(), o.pixels, o.main_pixels);
+        std::printf("      missed: %s (%zu returns, %zu on its top: %.0f %% of it)\n", o.instance.c_str(), o.pixels,
+                    o.main_pixels, 100.0 * double(o.main_share));
       }
     }
   }

@@ -521,6 +521,32 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   constexpr float kResidualProminence = 1.5f;
   // A round-2 maximum this many bins or fewer from a band round 1 examined is that band's shoulder.
   constexpr int kShoulderBins = 2;
+  // Round 2: the cells of round 1's planes, grown by kFootprintGrow cells.
+  constexpr int kFootprintGrow = 2;
+  cv::Mat plane_cells;
+  // Is a round-2 maximum beside a taken band another surface at nearly that height (a far centre
+  // table 3 cm below a near one)? Its bins' points that are in no plane must mostly lie outside
+  // round 1's planes, and be a peak's worth; a plane's shoulder (its rim, its spread) lies on it.
+  bool round2 = false;
+  auto besidePlanes = [&](const HistogramPeak& pk) {
+    if (!round2) return false;
+    if (plane_cells.empty()) {  // made when round 2 first needs it
+      plane_cells = cv::Mat::zeros(hg.h, hg.w, CV_8U);
+      for (std::size_t k = 0; k < by_bin.size(); ++k)
+        if (in_plane[std::size_t(by_bin[k])]) plane_cells.at<unsigned char>(bin_cz[k].cell >> 16, bin_cz[k].cell & 0xFFFF) = 1;
+      cv::dilate(plane_cells, plane_cells,
+                 cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * kFootprintGrow + 1, 2 * kFootprintGrow + 1)));
+    }
+    std::size_t outside = 0, all = 0;
+    for (int b = std::max(0, pk.bin_max - 1); b <= std::min(nbins - 1, pk.bin_max + 1); ++b)
+      for (int k = start[std::size_t(b)]; k < start[std::size_t(b) + 1]; ++k) {
+        if (in_plane[std::size_t(by_bin[std::size_t(k)])]) continue;
+        const int cell = bin_cz[std::size_t(k)].cell;
+        ++all;
+        outside += plane_cells.at<unsigned char>(cell >> 16, cell & 0xFFFF) == 0;
+      }
+    return outside >= std::size_t(p.min_peak_points) && 2 * outside >= all;
+  };
   // Peaks of `hist` (§4.1.1-4.1.2), appended to r.peaks; `polyline` gets the simplified curve.
   // Round 2 (the residual histogram) is the call with `taken`, the bins of round 1's bands.
   auto findPeaks = [&](const std::vector<std::uint32_t>& hist, std::vector<Eigen::Vector2f>& polyline,
@@ -565,7 +591,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         bool near = false;
         for (int b = std::max(0, pk.bin_max - kShoulderBins); b <= std::min(nbins - 1, pk.bin_max + kShoulderBins); ++b)
           near = near || (*taken)[std::size_t(b)];
-        if (near) continue;
+        if (near && !besidePlanes(pk)) continue;
         // On the residual, whatever structure is left (a headboard's or a leg's points, spread
         // over their height) makes plateaus whose corners are vertices; a peak must stand out of
         // the bins between its neighbouring vertices (their median).
@@ -789,11 +815,50 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         n = n > planar ? n - planar : 0;
       }
     }
+    round2 = true;
     findPeaks(r.residual_histogram, r.residual_polyline, &taken);
     const std::size_t from = r.components.size();
     reserveCells(round1_peaks);
     for (std::size_t pi = round1_peaks; pi < r.peaks.size(); ++pi) planesAt(pi);
     dropWeak(from);
+    // A round-2 plane at a round-1 plane's height (within kSameHeight) that touches its cells
+    // holds that plane's own points which round 1's band left out (the noise, growing with the
+    // range, spreads them into the next bin): it joins that plane. The dining table of
+    // Extraction.DiningTableGivesOneHorizontalTopAndFourLegs came out as two planes at 0.745 m,
+    // 12,051 and 5,551 points on the same cells, when round 2 first looked beside the bands.
+    constexpr float kSameHeight = 0.015f;
+    const float grow = float(kFootprintGrow) * hg.cell;
+    for (std::size_t ci = from; ci < r.components.size() && !plane_cells.empty(); ++ci) {
+      Component& c = r.components[ci];
+      if (c.indices.empty()) continue;
+      const double zi = plane_sums[ci].z / double(c.indices.size());
+      bool touches = false;
+      for (int i : c.indices) {
+        int packed;
+        hg.cellOf(cloud.points[std::size_t(i)], packed);
+        if (plane_cells.at<unsigned char>(packed >> 16, packed & 0xFFFF)) {
+          touches = true;
+          break;
+        }
+      }
+      if (!touches) continue;
+      Eigen::AlignedBox2f box = plane_sums[ci].footprint;
+      box.min().array() -= grow;
+      box.max().array() += grow;
+      for (std::size_t cj = 0; cj < from; ++cj) {
+        Component& o = r.components[cj];
+        if (o.indices.empty() || o.type != ComponentType::Horizontal) continue;
+        if (std::abs(plane_sums[cj].z / double(o.indices.size()) - zi) >= double(kSameHeight) ||
+            !box.intersects(plane_sums[cj].footprint))
+          continue;
+        o.indices.insert(o.indices.end(), c.indices.begin(), c.indices.end());
+        plane_sums[cj].z += plane_sums[ci].z;
+        plane_sums[cj].zz += plane_sums[ci].zz;
+        plane_sums[cj].footprint.extend(plane_sums[ci].footprint);
+        c.indices.clear();
+        break;
+      }
+    }
     r.timings.residual_ms = msSince(t2);
   }
   r.timings.horizontal_ms = msSince(t);

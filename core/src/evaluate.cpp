@@ -18,6 +18,8 @@ std::vector<ParamSpec> EvaluationParams::describe() {
   t.integer("min-pixels", &EvaluationParams::min_pixels, "", 0, 1e9, "an object with fewer returns need not be found")
       .integer("min-main-pixels", &EvaluationParams::min_main_pixels, "", 0, 1e9,
                "nor one whose main surface shows fewer returns")
+      .real("min-main-share", &EvaluationParams::min_main_share, "", 0, 1,
+            "nor one that shows less of its main surface's area (organized scenes: the returns' footprints)")
       .real("hit-margin", &EvaluationParams::margin, "m", 0, 5,
             "a detection's centre this far outside a true box still hits it");
   return t.specs();
@@ -48,6 +50,13 @@ SceneTruth readSceneTruth(const std::string& path) {
     if (j.value("format", std::string()) != "furnigraph-sim-scene")
       throw InputError(path, "not a simulator scene ground truth (format is not \"furnigraph-sim-scene\")");
     t.file = j.at("file").get<std::string>();
+    if (j.contains("sensor") && j.at("sensor").contains("intrinsics")) {
+      const auto& intr = j.at("sensor").at("intrinsics");
+      t.fx = intr.at("fx").get<double>(), t.fy = intr.at("fy").get<double>();
+      t.cx = intr.at("cx").get<double>(), t.cy = intr.at("cy").get<double>();
+      if (!(t.fx > 0 && t.fy > 0 && std::isfinite(t.cx) && std::isfinite(t.cy)))
+        throw InputError(path, "sensor.intrinsics: the focal lengths must be positive");
+    }
     const auto& objs = j.at("objects");
     for (std::size_t k = 0; k < objs.size(); ++k) {
       const auto& o = objs[k];
@@ -91,6 +100,8 @@ void markExpected(SceneTruth& truth, const Cloud& scene, const EvaluationParams&
     // The main part's top face: within 3 cm of it in height and 3 cm inside its edges (the seat,
     // not the backrest at the seat's height seen from behind, nor a chest's front below its top).
     o.main_pixels = 0;
+    o.main_area = 0.0f;
+    o.main_share = 1.0f;
     if (scene.hasLabel() && o.has_main_part) {
       Eigen::AlignedBox3f top = o.main_part;
       top.min().z() = top.max().z() - 0.03f;
@@ -98,11 +109,30 @@ void markExpected(SceneTruth& truth, const Cloud& scene, const EvaluationParams&
       top.min().head<2>().array() += 0.03f;
       top.max().head<2>().array() -= 0.03f;
       const Eigen::Isometry3f to_local = o.pose.inverse();
-      for (std::size_t i = 0; i < scene.size(); ++i)
-        o.main_pixels += scene.label[i] == o.id && scene.points[i].allFinite() && top.contains(to_local * scene.points[i]);
+      const Eigen::Vector3f up = o.pose.linear().col(2);
+      // A return's footprint on the top: the pixel's solid angle cos^3(a) / (fx fy) (a: the ray's
+      // angle off the optical axis, from the pixel's place in the image) times range^2, over the
+      // cosine of the ray's incidence on the top (capped at 80 deg). Organized scenes only: the
+      // grid gives the pixel; the levelled cloud's origin is the sensor.
+      const bool area = scene.organized() && scene.width > 0;
+      for (std::size_t i = 0; i < scene.size(); ++i) {
+        if (scene.label[i] != o.id || !scene.points[i].allFinite() || !top.contains(to_local * scene.points[i])) continue;
+        ++o.main_pixels;
+        if (!area) continue;
+        const double u = double(i % scene.width), v = double(i / scene.width);
+        const double x = (u - truth.cx) / truth.fx, y = (v - truth.cy) / truth.fy;
+        const double cos_a = 1.0 / std::sqrt(1.0 + x * x + y * y);
+        const Eigen::Vector3f ray = scene.points[i] - scene.origin;
+        const double r2 = double(ray.squaredNorm());
+        const double cos_t = std::max(0.17, double(std::abs(ray.dot(up))) / std::sqrt(std::max(r2, 1e-12)));
+        o.main_area += float(r2 * cos_a * cos_a * cos_a / (truth.fx * truth.fy) / cos_t);
+      }
+      const float full = std::max(top.sizes().x(), 0.0f) * std::max(top.sizes().y(), 0.0f);
+      if (area && full > 0.0f) o.main_share = std::min(1.0f, o.main_area / full);
     }
     o.expected = o.kind == "furniture" && o.pixels >= p.min_pixels &&
-                 (!o.has_main_part || !scene.hasLabel() || o.main_pixels >= p.min_main_pixels);
+                 (!o.has_main_part || !scene.hasLabel() ||
+                  (o.main_pixels >= p.min_main_pixels && o.main_share >= p.min_main_share));
   }
 }
 

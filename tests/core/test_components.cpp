@@ -86,8 +86,12 @@ TEST(Extraction, DiningTableGivesOneHorizontalTopAndFourLegs) {
   const sim::FurnitureModel table = sim::makeFurniture(FurnitureClass::DiningTable);
   const Scene s = render({{table}}, V(1.5f, -1.9f, 1.2f), V(0, 0, 0.4f));
   const auto tops = s.of(kFirst, ComponentType::Horizontal);
-  ASSERT_EQ(tops.size(), 1u);
+  ASSERT_EQ(tops.size(), 1u) << s.dump();
   EXPECT_NEAR(tops[0]->height, table.main_height, 0.02f);
+  // One top, not two: the top's points that round 1 left out of its band (5,551 of 17,602 here),
+  // found again by round 2 beside the band at the same height, join it rather than make a second
+  // plane (session 13).
+  EXPECT_GT(tops[0]->indices.size(), 15000u) << s.dump();
   EXPECT_EQ(s.of(kFirst, ComponentType::Leg).size(), 4u) << s.dump();
   EXPECT_TRUE(s.of(kFirst, ComponentType::Vertical).empty()) << s.dump();
 }
@@ -96,7 +100,7 @@ TEST(Extraction, ChairGivesSeatBackrestAndLegs) {
   const sim::FurnitureModel chair = sim::makeFurniture(FurnitureClass::Chair);
   const Scene s = render({{chair}}, V(1.1f, -1.5f, 1.2f), V(0, 0, 0.45f));
   const auto seats = s.of(kFirst, ComponentType::Horizontal);
-  ASSERT_EQ(seats.size(), 1u);
+  ASSERT_EQ(seats.size(), 1u) << s.dump();
   EXPECT_NEAR(seats[0]->height, chair.main_height, 0.02f);
   const auto backs = s.of(kFirst, ComponentType::Vertical);
   ASSERT_GE(backs.size(), 1u);
@@ -175,6 +179,27 @@ TEST(Extraction, ASmallSeatBesideALargeTopIsFoundInTheResidualHistogram) {
   s.result = extractComponents(s.cloud, one_round);
   EXPECT_EQ(seats(), 0u) << "round 1 alone finds the seat: the scene no longer tests round 2";
   EXPECT_TRUE(s.result.residual_histogram.empty());
+}
+
+TEST(Extraction, ATopJustBelowANearerOnesBandIsAnotherPlane) {
+  // Two centre tables 3 cm apart in height, the near one large in the image: the far top's peak
+  // in the residual histogram sits beside the near top's band, where a plane's shoulder (its rim)
+  // would. Its points lie outside the near top's cells, so it is a plane of its own (scene 12 of
+  // `simulate scenes --seed 5000 --count 120`: a whole far top lost until session 13).
+  const sim::FurnitureModel near_table = sim::makeFurniture(FurnitureClass::CenterTable, nullptr, 0.5f);
+  const sim::FurnitureModel far_table = sim::makeFurniture(FurnitureClass::CenterTable, nullptr, 0.3f);
+  ASSERT_NEAR(near_table.main_height - far_table.main_height, 0.03f, 1e-4f);
+  Scene s = render({{near_table, V(0, -0.6f, 0), 0.0f}, {far_table, V(-0.3f, 1.3f, 0), 0.6f}}, V(0, -2.0f, 1.3f),
+                   V(0, 0.3f, 0.2f), true, 6.0f);
+  auto tops = [&](std::uint32_t id, float h) {
+    std::size_t n = 0;
+    for (const Component* c : s.of(id, ComponentType::Horizontal))
+      n += std::abs(c->height - h) < 0.02f && s.purity(*c) > 0.95;
+    return n;
+  };
+  EXPECT_EQ(tops(kFirst, near_table.main_height), 1u) << s.dump();
+  EXPECT_EQ(s.of(kFirst, ComponentType::Horizontal).size(), 1u) << "the near top's rim is no plane" << s.dump();
+  EXPECT_EQ(tops(kFirst + 1, far_table.main_height), 1u) << s.dump();
 }
 
 TEST(Extraction, AHeadboardsPlateauInTheResidualHistogramIsNoPlane) {

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -636,6 +637,8 @@ TEST(Evaluate, ReadsTheSimulatorsGroundTruth) {
   std::ofstream(path) << sim::sceneGroundTruthJson(s, "scene_000.pcd", 5);
   SceneTruth t = readSceneTruth(path);
   EXPECT_EQ(t.file, "scene_000.pcd");
+  EXPECT_DOUBLE_EQ(t.fx, sim::SensorParams{}.fx);  // written as sensor.intrinsics
+  EXPECT_DOUBLE_EQ(t.cy, sim::SensorParams{}.cy);
   std::size_t furniture = 0;
   for (const auto& o : s.room.objects) furniture += o.kind == "furniture";
   std::size_t read = 0;
@@ -652,9 +655,68 @@ TEST(Evaluate, ReadsTheSimulatorsGroundTruth) {
       EXPECT_GE(o.main_pixels, EvaluationParams{}.min_main_pixels);
     }
   }
+  std::ofstream(dir.path() / "focal.json")
+      << R"({"format": "furnigraph-sim-scene", "file": "a.pcd", "objects": [], "sensor": {"intrinsics": {"fx": 0, "fy": 525, "cx": 1, "cy": 1}}})";
+  EXPECT_THROW(readSceneTruth((dir.path() / "focal.json").string()), InputError);
   std::ofstream(dir.path() / "bad.json") << R"({"format": "furnigraph-sim-scene", "objects": 3})";
   EXPECT_THROW(readSceneTruth((dir.path() / "bad.json").string()), InputError);
   EXPECT_THROW(readSceneTruth((dir.path() / "none.json").string()), InputError);
+}
+
+// The share of a top the sensor sees is the sum of its returns' footprints over the top's area:
+// a 1.0 x 0.6 m top filling part of a 640x480 image, seen 45 deg down from 1.7 m, whole and
+// with the half at x > 0 hidden.
+TEST(Evaluate, TheShareOfATopSeenIsItsReturnsFootprintsOverItsArea) {
+  SceneTruth t;
+  TruthObject o;
+  o.id = 100;
+  o.kind = "furniture";
+  o.cls = "dining_table";
+  o.pixels = 1000000;
+  o.has_main_part = true;
+  o.main_part = Eigen::AlignedBox3f(Eigen::Vector3f(-0.5f, -0.3f, 0.72f), Eigen::Vector3f(0.5f, 0.3f, 0.75f));
+  t.objects.push_back(o);
+  Cloud c;
+  c.width = 640;
+  c.height = 480;
+  c.origin = Eigen::Vector3f(0, -1.2f, 1.95f);
+  const float k = std::sqrt(0.5f);
+  Eigen::Matrix3f cam_to_world;  // columns: the image's x (right), y (down), the optical axis
+  cam_to_world.col(0) = Eigen::Vector3f(1, 0, 0);
+  cam_to_world.col(1) = Eigen::Vector3f(0, -k, -k);
+  cam_to_world.col(2) = Eigen::Vector3f(0, k, -k);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 0; v < 480; ++v)
+    for (int u = 0; u < 640; ++u) {
+      const Eigen::Vector3f d = cam_to_world * Eigen::Vector3f(float((u - t.cx) / t.fx), float((v - t.cy) / t.fy), 1.0f);
+      const Eigen::Vector3f q = c.origin + d * ((0.75f - c.origin.z()) / d.z());
+      const bool on = std::abs(q.x()) <= 0.5f && std::abs(q.y()) <= 0.3f;
+      c.points.push_back(on ? q : Eigen::Vector3f::Constant(nan));
+      c.label.push_back(on ? 100u : 0u);
+    }
+  markExpected(t, c, EvaluationParams{});
+  EXPECT_GT(t.objects[0].main_pixels, 10000u);
+  EXPECT_NEAR(t.objects[0].main_area, 0.94f * 0.54f, 0.01f);  // the top 3 cm inside its edges
+  EXPECT_NEAR(t.objects[0].main_share, 1.0f, 0.02f);
+  EXPECT_TRUE(t.objects[0].expected);
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (c.label[i] == 100u && c.points[i].x() > 0) c.points[i].setConstant(nan), c.label[i] = 0;
+  EvaluationParams half;
+  half.min_main_share = 0.6f;
+  markExpected(t, c, half);
+  EXPECT_NEAR(t.objects[0].main_share, 0.5f, 0.02f);
+  EXPECT_FALSE(t.objects[0].expected) << "half a top is under min_main_share 0.6";
+  half.min_main_share = 0.4f;
+  markExpected(t, c, half);
+  EXPECT_TRUE(t.objects[0].expected);
+  // Unorganized, the footprints are unknown: the share says nothing (1) and the rule is silent.
+  Cloud flat = c;
+  flat.width = std::uint32_t(c.size());
+  flat.height = 1;
+  half.min_main_share = 0.9f;
+  markExpected(t, flat, half);
+  EXPECT_FLOAT_EQ(t.objects[0].main_share, 1.0f);
+  EXPECT_TRUE(t.objects[0].expected);
 }
 
 // A catalog mesh has no parts, but its ground truth names its main surface seen from above

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "furnigraph/error.h"
 #include "furnigraph/io.h"
 #include "furnigraph/sim/generate.h"
 #include "test_util.h"
@@ -247,6 +248,25 @@ TEST(Furniture, ParametricModelsRespectTheirDimensionRanges) {
       EXPECT_EQ(main->component, "horizontal");
       EXPECT_NEAR(main->box.max().z(), m.main_height, 1e-5f);
     }
+  // Without a generator, every dimension sits at the quantile asked for: 0 the smallest piece,
+  // 1 the largest, 0.5 (the default) the middle of every range.
+  for (const Range& r : ranges) {
+    EXPECT_NEAR(makeFurniture(r.c, nullptr, 0.0f).main_height, r.lo, 1e-6f);
+    EXPECT_NEAR(makeFurniture(r.c, nullptr, 1.0f).main_height, r.hi, 1e-6f);
+    EXPECT_NEAR(makeFurniture(r.c, nullptr, 0.25f).main_height, r.lo + 0.25f * (r.hi - r.lo), 1e-6f);
+    EXPECT_NEAR(makeFurniture(r.c).main_height, 0.5f * (r.lo + r.hi), 1e-6f);
+    EXPECT_LT(makeFurniture(r.c, nullptr, 0.0f).size.x(), makeFurniture(r.c, nullptr, 1.0f).size.x()) << className(r.c);
+  }
+  EXPECT_THROW(makeFurniture(FurnitureClass::Bed, nullptr, 1.5f), InputError);
+  EXPECT_THROW(makeFurniture(FurnitureClass::Bed, nullptr, -0.1f), InputError);
+  ViewsParams sized;
+  sized.count = 1;
+  sized.size = 1.0f;
+  const ViewSet set = simulateViews(FurnitureClass::ChestOfDrawers, sized, SensorParams{}, 1);
+  const auto piece = std::find_if(set.room.objects.begin(), set.room.objects.end(),
+                                  [&](const PlacedObject& o) { return o.id == set.furniture_id; });
+  ASSERT_NE(piece, set.room.objects.end());
+  EXPECT_NEAR(piece->model.main_height, 1.20f, 1e-6f);
   const FurnitureModel table = makeFurniture(FurnitureClass::DiningTable);
   EXPECT_EQ(std::count_if(table.parts.begin(), table.parts.end(), [](const Part& p) { return p.component == "leg"; }), 4);
   const FurnitureModel chair = makeFurniture(FurnitureClass::Chair);

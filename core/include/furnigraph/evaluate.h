@@ -26,17 +26,22 @@ struct TruthObject {
   Eigen::AlignedBox3f main_part;    ///< its local box
   std::size_t pixels = 0;    ///< returns in the scene
   std::size_t main_pixels = 0;  ///< returns on the top of the main part (counted from the cloud's labels)
+  float main_area = 0.0f;       ///< [m^2] of that top the sensor sees: the footprints of those returns
+  float main_share = 0.0f;      ///< main_area / the top's area, at most 1 (1 when it cannot be measured)
   bool expected = false;     ///< visible enough that a detector should find it
 };
 
 struct SceneTruth {
   std::string file;  ///< the scene's PCD, as the JSON names it
+  /// The sensor's pinhole intrinsics (`sensor.intrinsics`; the simulator's defaults when absent).
+  double fx = 525.0, fy = 525.0, cx = 319.5, cy = 239.5;
   std::vector<TruthObject> objects;
 };
 
 struct EvaluationParams {
   std::size_t min_pixels = 1500;      ///< an object with fewer returns need not be found
   std::size_t min_main_pixels = 300;  ///< ... nor one whose main surface shows fewer (parametric pieces)
+  float min_main_share = 0.0f;        ///< ... nor one that shows less of its main surface's area (0-1)
   float margin = 0.15f;               ///< [m] a detection's centre this far outside a true box still hits it
 
   static std::vector<ParamSpec> describe();

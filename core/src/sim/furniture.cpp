@@ -96,9 +96,15 @@ Eigen::AlignedBox3f topSurface(const TriangleMesh& mesh) {
   return out;
 }
 
-float pick(std::mt19937* rng, float lo, float hi) {
-  if (!rng) return 0.5f * (lo + hi);
-  return std::uniform_real_distribution<float>(lo, hi)(*rng);
+/// Where a dimension falls in its range: drawn from `rng`, or at quantile `q` of it without one.
+struct Draw {
+  std::mt19937* rng;
+  float q;
+};
+
+float pick(const Draw& d, float lo, float hi) {
+  if (!d.rng) return lo + d.q * (hi - lo);
+  return std::uniform_real_distribution<float>(lo, hi)(*d.rng);
 }
 
 }  // namespace
@@ -130,28 +136,31 @@ bool parseClassName(const std::string& name, FurnitureClass& out) {
   return false;
 }
 
-FurnitureModel makeFurniture(FurnitureClass cls, std::mt19937* rng) {
+FurnitureModel makeFurniture(FurnitureClass cls, std::mt19937* rng_in, float quantile) {
+  if (!(quantile >= 0.0f && quantile <= 1.0f)) throw InputError("", "the size quantile must lie in [0, 1]");
+  const Draw draw{rng_in, quantile};
+  std::mt19937* rng = rng_in;
   Builder b;
   switch (cls) {
     case FurnitureClass::DiningTable: {
-      const float h = pick(rng, 0.72f, 0.78f), t = pick(rng, 0.03f, 0.045f);
-      const float hx = pick(rng, 0.60f, 0.90f), hy = pick(rng, 0.40f, 0.50f);
-      const float side = pick(rng, 0.045f, 0.07f);
+      const float h = pick(draw, 0.72f, 0.78f), t = pick(draw, 0.03f, 0.045f);
+      const float hx = pick(draw, 0.60f, 0.90f), hy = pick(draw, 0.40f, 0.50f);
+      const float side = pick(draw, 0.045f, 0.07f);
       b.box("top", "horizontal", V(-hx, -hy, h - t), V(hx, hy, h));
-      b.legs(hx, hy, pick(rng, 0.04f, 0.08f), side, h - t, rng && (*rng)() % 3 == 0);
+      b.legs(hx, hy, pick(draw, 0.04f, 0.08f), side, h - t, rng && (*rng)() % 3 == 0);
       return b.done("dining_table", h);
     }
     case FurnitureClass::CenterTable: {
-      const float h = pick(rng, 0.35f, 0.50f), t = pick(rng, 0.025f, 0.04f);
-      const float hx = pick(rng, 0.45f, 0.60f), hy = pick(rng, 0.25f, 0.35f);
+      const float h = pick(draw, 0.35f, 0.50f), t = pick(draw, 0.025f, 0.04f);
+      const float hx = pick(draw, 0.45f, 0.60f), hy = pick(draw, 0.25f, 0.35f);
       b.box("top", "horizontal", V(-hx, -hy, h - t), V(hx, hy, h));
-      b.legs(hx, hy, pick(rng, 0.03f, 0.06f), pick(rng, 0.04f, 0.06f), h - t, false);
+      b.legs(hx, hy, pick(draw, 0.03f, 0.06f), pick(draw, 0.04f, 0.06f), h - t, false);
       return b.done("center_table", h);
     }
     case FurnitureClass::Chair: {
-      const float h = pick(rng, 0.42f, 0.48f), t = pick(rng, 0.03f, 0.045f);
-      const float hx = pick(rng, 0.20f, 0.24f), hy = pick(rng, 0.20f, 0.24f);
-      const float side = pick(rng, 0.03f, 0.04f), back_top = pick(rng, 0.85f, 0.98f), bt = pick(rng, 0.02f, 0.035f);
+      const float h = pick(draw, 0.42f, 0.48f), t = pick(draw, 0.03f, 0.045f);
+      const float hx = pick(draw, 0.20f, 0.24f), hy = pick(draw, 0.20f, 0.24f);
+      const float side = pick(draw, 0.03f, 0.04f), back_top = pick(draw, 0.85f, 0.98f), bt = pick(draw, 0.02f, 0.035f);
       b.box("seat", "horizontal", V(-hx, -hy, h - t), V(hx, hy, h));
       b.legs(hx, hy, 0.0f, side, h - t, false);
       // The backrest: a panel on the back edge from above the seat to the top.
@@ -162,13 +171,13 @@ FurnitureModel makeFurniture(FurnitureClass cls, std::mt19937* rng) {
       return b.done("chair", h);
     }
     case FurnitureClass::Couch: {
-      const float h = pick(rng, 0.40f, 0.48f), hx = pick(rng, 0.80f, 1.10f), hy = pick(rng, 0.40f, 0.48f);
-      const float arm_w = pick(rng, 0.14f, 0.20f), arm_h = pick(rng, 0.58f, 0.66f);
-      const float back_t = pick(rng, 0.16f, 0.24f), back_h = pick(rng, 0.78f, 0.90f);
-      const float base = pick(rng, 0.10f, 0.14f);
+      const float h = pick(draw, 0.40f, 0.48f), hx = pick(draw, 0.80f, 1.10f), hy = pick(draw, 0.40f, 0.48f);
+      const float arm_w = pick(draw, 0.14f, 0.20f), arm_h = pick(draw, 0.58f, 0.66f);
+      const float back_t = pick(draw, 0.16f, 0.24f), back_h = pick(draw, 0.78f, 0.90f);
+      const float base = pick(draw, 0.10f, 0.14f);
       // Base block (its front is a vertical plane), a curved seat cushion, backrest, two arms.
       b.box("front", "vertical", V(-hx + arm_w, -hy, base), V(hx - arm_w, hy - back_t, h - 0.12f));
-      b.cushion("seat", "horizontal", V(-hx + arm_w, -hy, h - 0.12f), V(hx - arm_w, hy - back_t, h), pick(rng, 0.012f, 0.025f));
+      b.cushion("seat", "horizontal", V(-hx + arm_w, -hy, h - 0.12f), V(hx - arm_w, hy - back_t, h), pick(draw, 0.012f, 0.025f));
       b.box("backrest", "vertical", V(-hx, hy - back_t, base), V(hx, hy, back_h));
       b.box("side_left", "vertical", V(-hx, -hy, base), V(-hx + arm_w, hy - back_t, arm_h));
       b.box("side_right", "vertical", V(hx - arm_w, -hy, base), V(hx, hy - back_t, arm_h));
@@ -178,17 +187,17 @@ FurnitureModel makeFurniture(FurnitureClass cls, std::mt19937* rng) {
       return b.done("couch", h);
     }
     case FurnitureClass::Bed: {
-      const float h = pick(rng, 0.45f, 0.65f), hx = pick(rng, 0.48f, 0.82f), hy = pick(rng, 1.0f, 1.06f);
-      const float frame = pick(rng, 0.18f, 0.28f), head_h = pick(rng, 0.90f, 1.15f);
+      const float h = pick(draw, 0.45f, 0.65f), hx = pick(draw, 0.48f, 0.82f), hy = pick(draw, 1.0f, 1.06f);
+      const float frame = pick(draw, 0.18f, 0.28f), head_h = pick(draw, 0.90f, 1.15f);
       // Frame box on the floor, a mattress on it, a headboard at the back (+y).
       b.box("frame", "vertical", V(-hx, -hy, 0.0f), V(hx, hy - 0.05f, frame));
       b.cushion("mattress", "horizontal", V(-hx + 0.01f, -hy + 0.01f, frame), V(hx - 0.01f, hy - 0.06f, h),
-                pick(rng, 0.01f, 0.02f));
+                pick(draw, 0.01f, 0.02f));
       b.box("headboard", "vertical", V(-hx, hy - 0.05f, 0.0f), V(hx, hy, head_h));
       return b.done("bed", h);
     }
     case FurnitureClass::ChestOfDrawers: {
-      const float h = pick(rng, 0.70f, 1.20f), hx = pick(rng, 0.30f, 0.60f), hy = pick(rng, 0.20f, 0.275f);
+      const float h = pick(draw, 0.70f, 1.20f), hx = pick(draw, 0.30f, 0.60f), hy = pick(draw, 0.20f, 0.275f);
       const float plinth = 0.06f, t = 0.025f;
       // The carcass: top, two sides, back; the front is a column of drawer fronts.
       b.box("top", "horizontal", V(-hx, -hy, h - t), V(hx, hy, h));

@@ -119,7 +119,10 @@ std::vector<ParamSpec> ViewsParams::describe() {
       .real("pose-error-deg", &ViewsParams::pose_error_rotation_deg, "deg", 0, 45, "VIEWPOINT rotation error, up to")
       .boolean("parametric", &ViewsParams::parametric, "parametric model (true) or the class's catalog mesh")
       .boolean("typical", &ViewsParams::typical,
-               "parametric model with the middle of every dimension range (the shipped models), not drawn from the seed");
+               "parametric model with the middle of every dimension range (size 0.5), not drawn from the seed")
+      .real("size", &ViewsParams::size, "", -1, 1,
+            "parametric model with every dimension at this quantile of its range (0 = the smallest piece, 1 = the "
+            "largest; the shipped models use 1/6, 1/2, 5/6); -1 = drawn from the seed");
   return t.specs();
 }
 
@@ -190,7 +193,10 @@ ViewSet simulateViews(FurnitureClass cls, const ViewsParams& p, const SensorPara
   f.id = kFirstFurnitureId;
   f.kind = "furniture";
   if (p.parametric) {
-    f.model = makeFurniture(cls, p.typical ? nullptr : &model_rng);
+    if (p.size >= 0.0f)
+      f.model = makeFurniture(cls, nullptr, p.size);
+    else
+      f.model = makeFurniture(cls, p.typical ? nullptr : &model_rng);
   } else {
     std::string name;
     for (const CatalogEntry& e : readCatalog(mesh_dir))
@@ -232,6 +238,7 @@ SimulatedScene simulateScene(const ScenesParams& p, const SensorParams& sensor, 
   auto uniform = [&](float lo, float hi) { return lo + (hi - lo) * u(rng); };
   const float sx = uniform(p.room_min, p.room_max), sy = uniform(p.room_min, p.room_max);
   SimulatedScene s;
+  s.sensor = sensor;
   s.room = makeRoom(Eigen::Vector2f(-sx / 2, -sy / 2), Eigen::Vector2f(sx / 2, sy / 2));
   const std::vector<CatalogEntry> catalog = mesh_dir.empty() ? std::vector<CatalogEntry>{} : readCatalog(mesh_dir);
 
@@ -359,7 +366,11 @@ std::string sceneGroundTruthJson(const SimulatedScene& s, const std::string& fil
   j["file"] = file;
   j["room"] = {{"min", {s.room.min.x(), s.room.min.y()}}, {"max", {s.room.max.x(), s.room.max.y()}},
                {"wall_height", s.room.wall_height}};
-  j["sensor"] = {{"true_pose", poseJson(s.view.true_pose)}, {"viewpoint", poseJson(s.view.given_pose)}};
+  j["sensor"] = {{"true_pose", poseJson(s.view.true_pose)},
+                 {"viewpoint", poseJson(s.view.given_pose)},
+                 {"intrinsics",
+                  {{"width", s.sensor.width}, {"height", s.sensor.height}, {"fx", s.sensor.fx}, {"fy", s.sensor.fy},
+                   {"cx", s.sensor.cx}, {"cy", s.sensor.cy}}}};
   j["objects"] = nlohmann::json::array();
   for (const PlacedObject& o : s.room.objects) j["objects"].push_back(objectJson(o, &s.view.pixels));
   return j.dump(2) + "\n";

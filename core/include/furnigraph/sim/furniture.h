@@ -36,10 +36,11 @@ struct FurnitureModel {
   float main_height = 0.0f;
 };
 
-/// A parametric model with dimensions drawn from realistic ranges (`rng`), or the middle of the
-/// ranges when `rng` is null. Ranges: table top 0.72-0.78 m, chair seat 0.42-0.48 m, couch seat
+/// A parametric model with dimensions drawn from realistic ranges (`rng`), or, when `rng` is null,
+/// every dimension at `quantile` of its range (0 = the smallest piece, 0.5 = the middle of every
+/// range, 1 = the largest). Ranges: table top 0.72-0.78 m, chair seat 0.42-0.48 m, couch seat
 /// 0.40-0.48 m, centre table 0.35-0.50 m, mattress 0.45-0.65 m, chest of drawers 0.70-1.20 m.
-FurnitureModel makeFurniture(FurnitureClass cls, std::mt19937* rng = nullptr);
+FurnitureModel makeFurniture(FurnitureClass cls, std::mt19937* rng = nullptr, float quantile = 0.5f);
 
 /// A real mesh from the bundled Sweet Home 3D catalog (resources/meshes): `name` is the model
 /// name of catalog_dimensions.tsv ("chair2", "sofa", "bookcase", ...). Its class is the catalog's

@@ -46,7 +46,8 @@ struct ViewsParams {
   float pose_error_translation = 0.0f; ///< [m] VIEWPOINT error, up to this much (uniform)
   float pose_error_rotation_deg = 0.0f;///< [deg] VIEWPOINT rotation error, up to this much
   bool parametric = true;              ///< parametric model (true) or the class's catalog mesh
-  bool typical = false;                ///< parametric with the middle of every range (not drawn from the seed)
+  bool typical = false;                ///< parametric with the middle of every range (not drawn from the seed): size 0.5
+  float size = -1.0f;                  ///< parametric: every dimension at this quantile of its range (0-1); -1 = drawn from the seed
   std::string mesh;                    ///< non-empty (parametric = false): this catalog mesh, not the class's first
   static std::vector<ParamSpec> describe();
 };
@@ -83,6 +84,7 @@ struct ScenesParams {
 struct SimulatedScene {
   Room room;
   SimulatedView view;
+  SensorParams sensor;  ///< the sensor that took it (its intrinsics go into the ground truth)
 };
 
 SimulatedScene simulateScene(const ScenesParams& params, const SensorParams& sensor, std::uint64_t seed,
