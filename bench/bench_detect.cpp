@@ -1,6 +1,6 @@
 // furnigraph-bench detect: the whole detection per 640x480 frame (extraction + scene graphs +
-// matching) and how it grows with the library: 6 models (the typical pieces), 50 and 200 (the 19
-// shipped models, cycled, their features scaled by up to +-15 % so that no two are alike). PCL has
+// matching) and how it grows with the library: 6 models (the typical pieces), the shipped library
+// (43 models), 50 and 200 (the shipped models, cycled, their features scaled by up to +-15 % so that no two are alike). PCL has
 // no furniture detector; its plane segmentation, the stage it does have, is compared in
 // `furnigraph-bench extract`.
 #include <chrono>
@@ -58,8 +58,11 @@ int runDetectBenchmark(const Options& opt) {
               opt.repeat);
   std::printf("| library | per frame (median) | p95 | extraction | graphs | matching | detections per frame |\n"
               "|---|---|---|---|---|---|---|\n");
-  const std::pair<const char*, fg::ModelLibrary> libs[] = {
-      {"6 models (typical pieces)", typical}, {"50 models", scaled(shipped, 50, 1)}, {"200 models", scaled(shipped, 200, 2)}};
+  const std::string shipped_name = std::to_string(shipped.models.size()) + " models (shipped)";
+  const std::pair<std::string, fg::ModelLibrary> libs[] = {{"6 models (typical pieces)", typical},
+                                                           {shipped_name, shipped},
+                                                           {"50 models", scaled(shipped, 50, 1)},
+                                                           {"200 models", scaled(shipped, 200, 2)}};
   double median6 = 0, median200 = 0;
   for (const auto& [name, lib] : libs) {
     std::vector<double> total, ex, gr, ma;
@@ -72,7 +75,7 @@ int runDetectBenchmark(const Options& opt) {
         ex.push_back(d.timings.extract_ms), gr.push_back(d.timings.graphs_ms), ma.push_back(d.timings.match_ms);
         found += d.detections.size();
       }
-    std::printf("| %-26s | %7.2f ms | %7.2f ms | %6.2f ms | %5.2f ms | %6.2f ms | %4.2f |\n", name, median(total),
+    std::printf("| %-26s | %7.2f ms | %7.2f ms | %6.2f ms | %5.2f ms | %6.2f ms | %4.2f |\n", name.c_str(), median(total),
                 percentile(total, 0.95), median(ex), median(gr), median(ma), double(found) / double(total.size()));
     if (lib.models.size() == 6) median6 = median(total);
     if (lib.models.size() == 200) median200 = median(total);

@@ -3,6 +3,7 @@
 // `furnigraph-cli detect --json` for the same scenes; a threshold re-runs the matching; Next steps
 // to the next scene; the running precision/recall; the headless --inspect screenshot; a render
 // test against a baseline.
+#include <QDir>
 #include <QJsonArray>
 #include <QJsonDocument>
 #include <QJsonObject>
@@ -81,7 +82,10 @@ class InspectorTest : public QObject {
     w.setInteractive(false);
     w.show();
     QCOMPARE(w.setModels(QStringLiteral(FG_MODELS_DIR)), QString());
-    QCOMPARE(w.library().models.size(), std::size_t(19));
+    // Every model file of the folder (the shipped library: 43 since session 13).
+    const int files = QDir(QStringLiteral(FG_MODELS_DIR)).entryList({QStringLiteral("*.fgm.json")}, QDir::Files).size();
+    QVERIFY(files >= 19);
+    QCOMPARE(w.library().models.size(), std::size_t(files));
     QCOMPARE(w.openFolder(scenes_), QString());
     QVERIFY(waitScene(w));
     QCOMPARE(w.scenes().size(), 2);
@@ -98,7 +102,7 @@ class InspectorTest : public QObject {
       const QJsonArray graphs = c.value(QStringLiteral("graphs")).toArray();
       SimilarityModel* sim = w.similarityModel();
       QCOMPARE(sim->rowCount(), graphs.size());
-      QCOMPARE(sim->columnCount(), 19);
+      QCOMPARE(sim->columnCount(), files);
       for (int g = 0; g < graphs.size(); ++g) {
         const QJsonArray models = graphs[g].toObject().value(QStringLiteral("models")).toArray();
         for (int m = 0; m < models.size(); ++m) {
