@@ -1,8 +1,8 @@
 // furnigraph-bench detect: the whole detection per 640x480 frame (extraction + scene graphs +
 // matching) and how it grows with the library: 6 models (the typical pieces), the shipped library
-// (43 models), 50 and 200 (the shipped models, cycled, their features scaled by up to +-15 % so that no two are alike). PCL has
-// no furniture detector; its plane segmentation, the stage it does have, is compared in
-// `furnigraph-bench extract`.
+// (43 models), 50 and 200 (the shipped models, cycled, their features scaled by up to +-15 % so
+// that no two are alike). PCL has no furniture detector; its plane segmentation, the stage it
+// does have, is compared in `furnigraph-bench extract`.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>

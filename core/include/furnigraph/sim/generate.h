@@ -47,7 +47,7 @@ struct ViewsParams {
   float pose_error_rotation_deg = 0.0f;///< [deg] VIEWPOINT rotation error, up to this much
   bool parametric = true;              ///< parametric model (true) or the class's catalog mesh
   bool typical = false;                ///< parametric with the middle of every range (not drawn from the seed): size 0.5
-  float size = -1.0f;                  ///< parametric: every dimension at this quantile of its range (0-1); -1 = drawn from the seed
+  float size = -1.0f;                  ///< parametric: every dimension at this quantile of its range (0-1); negative = drawn from the seed
   std::string mesh;                    ///< non-empty (parametric = false): this catalog mesh, not the class's first
   static std::vector<ParamSpec> describe();
 };
