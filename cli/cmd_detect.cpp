@@ -1,5 +1,6 @@
 // furnigraph-cli detect|evaluate: furniture in scenes against a model library (thesis chapter 6).
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
 
@@ -149,6 +150,10 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
   std::vector<double> times;
   nlohmann::json per_scene = nlohmann::json::array();
   std::size_t not_expected = 0;
+  // Recall by how much of its top each expected piece showed (top_share): where the misses are.
+  constexpr double kShareEdges[] = {0.0, 0.1, 0.25, 0.5, 1.0};
+  constexpr std::size_t kShareBins = std::size(kShareEdges) - 1;
+  std::array<std::size_t, kShareBins> share_expected{}, share_found{};
   for (const std::string& tp : truths) {
     SceneTruth truth = readSceneTruth(tp);
     const std::string file = (fs::path(tp).parent_path() / truth.file).string();
@@ -158,6 +163,14 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
     markExpected(truth, cloud, a.evaluation);
     const SceneJudgement j = judgeDetections(r.detections, truth, classes, a.evaluation);
     tally.add(j, r.detections, truth);
+    for (std::size_t k = 0; k < truth.objects.size(); ++k) {
+      const TruthObject& o = truth.objects[k];
+      if (!o.expected || std::find(classes.begin(), classes.end(), o.cls) == classes.end()) continue;
+      std::size_t b = 0;
+      while (b + 1 < kShareBins && double(o.main_share) >= kShareEdges[b + 1]) ++b;
+      ++share_expected[b];
+      share_found[b] += std::find(j.missed.begin(), j.missed.end(), int(k)) == j.missed.end();
+    }
     times.push_back(r.timings.total_ms);
     nlohmann::json dets = nlohmann::json::array();
     for (std::size_t k = 0; k < r.detections.size(); ++k) {
@@ -210,6 +223,12 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
   doc["confusion"] = tally.confusion;
   doc["time_ms"] = {{"median", percentile(times, 0.5)}, {"p95", percentile(times, 0.95)}};
   doc["not_expected"] = not_expected;
+  nlohmann::json by_share = nlohmann::json::array();
+  for (std::size_t b = 0; b < kShareBins; ++b)
+    by_share.push_back({{"from", kShareEdges[b]}, {"to", kShareEdges[b + 1]}, {"expected", share_expected[b]},
+                        {"found", share_found[b]},
+                        {"recall", share_expected[b] ? double(share_found[b]) / double(share_expected[b]) : 0.0}});
+  doc["recall_by_top_share"] = by_share;
   if (!a.json.empty()) writeJson(doc, a.json, a.force);
   if (g.quiet || a.json == "-") return;
   std::printf("\n%zu scenes, %zu pieces too little visible to count\n", truths.size(), not_expected);
@@ -218,6 +237,11 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
     std::printf("  %-18s %4zu %4zu %4zu  %9.3f %7.3f %6.3f\n", c.c_str(), k.tp, k.fp, k.fn, k.precision(), k.recall(), k.f1());
   const ClassCounts& o = tally.overall;
   std::printf("  %-18s %4zu %4zu %4zu  %9.3f %7.3f %6.3f\n", "overall", o.tp, o.fp, o.fn, o.precision(), o.recall(), o.f1());
+  std::printf("\nRecall by how much of its top an expected piece showed:");
+  for (std::size_t b = 0; b < kShareBins; ++b)
+    std::printf("%s %.0f-%.0f %%: %zu of %zu", b ? "," : "", 100 * kShareEdges[b], 100 * kShareEdges[b + 1], share_found[b],
+                share_expected[b]);
+  std::printf("\n");
   std::vector<std::string> cols = classes;
   cols.push_back("missed");
   std::printf("\nConfusion (rows: what a detection hit, or the class missed; columns: detected class)\n  %-18s", "");

@@ -608,6 +608,16 @@ class Detect(unittest.TestCase):
         self.assertEqual(o["fn"], sum(len(s["missed"]) for s in doc["scenes"]))
         self.assertTrue(0 <= o["f1"] <= 1)
         self.assertEqual(set(doc["classes"]), {"dining_table", "chair", "couch", "center_table", "bed", "chest_of_drawers"})
+        # Every expected piece in one bin of how much of its top it showed; found ones are the TPs.
+        bins = doc["recall_by_top_share"]
+        self.assertEqual([(b["from"], b["to"]) for b in bins], [(0, 0.1), (0.1, 0.25), (0.25, 0.5), (0.5, 1)])
+        self.assertEqual(sum(b["found"] for b in bins), o["tp"])
+        self.assertEqual(sum(b["expected"] for b in bins), o["tp"] + o["fn"])
+        self.assertIn("Recall by how much of its top", text)
+        for s in doc["scenes"]:
+            for piece in s["furniture"]:
+                self.assertTrue(0 <= piece["top_share"] <= 1, piece)
+                self.assertGreaterEqual(piece["returns"], piece["top_returns"])
         rc, _, err = run("evaluate", "--models", MODELS, os.path.join(self.tmp, "nowhere"))
         Cli.assertBadInput(self, rc, err, "nowhere")
 
