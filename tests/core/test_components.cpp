@@ -182,13 +182,15 @@ TEST(Extraction, ASmallSeatBesideALargeTopIsFoundInTheResidualHistogram) {
 }
 
 TEST(Extraction, ATopJustBelowANearerOnesBandIsAnotherPlane) {
-  // Two centre tables 3 cm apart in height, the near one large in the image: the far top's peak
-  // in the residual histogram sits beside the near top's band, where a plane's shoulder (its rim)
-  // would. Its points lie outside the near top's cells, so it is a plane of its own (scene 12 of
-  // `simulate scenes --seed 5000 --count 120`: a whole far top lost until session 13).
-  const sim::FurnitureModel near_table = sim::makeFurniture(FurnitureClass::CenterTable, nullptr, 0.5f);
-  const sim::FurnitureModel far_table = sim::makeFurniture(FurnitureClass::CenterTable, nullptr, 0.3f);
-  ASSERT_NEAR(near_table.main_height - far_table.main_height, 0.03f, 1e-4f);
+  // Two centre tables 3.5 cm apart in height (0.395 and 0.360 m, as in scene 12 of
+  // `simulate scenes --seed 5000 --count 120`), the near one large in the image: the far top's
+  // peak in the residual histogram sits beside the near top's band, where a plane's shoulder (its
+  // rim) would. Its points lie outside the near top's cells, so it is a plane of its own. Until
+  // session 13 round 2 dropped it as a shoulder and the far top was lost whole (this test then
+  // fails on the last line).
+  const sim::FurnitureModel near_table = sim::makeFurniture(FurnitureClass::CenterTable, nullptr, 0.3f);
+  const sim::FurnitureModel far_table = sim::makeFurniture(FurnitureClass::CenterTable, nullptr, 1.0f / 15.0f);
+  ASSERT_NEAR(near_table.main_height - far_table.main_height, 0.035f, 1e-4f);
   Scene s = render({{near_table, V(0, -0.6f, 0), 0.0f}, {far_table, V(-0.3f, 1.3f, 0), 0.6f}}, V(0, -2.0f, 1.3f),
                    V(0, 0.3f, 0.2f), true, 6.0f);
   auto tops = [&](std::uint32_t id, float h) {

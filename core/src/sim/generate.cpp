@@ -122,7 +122,7 @@ std::vector<ParamSpec> ViewsParams::describe() {
                "parametric model with the middle of every dimension range (size 0.5), not drawn from the seed")
       .real("size", &ViewsParams::size, "", -1, 1,
             "parametric model with every dimension at this quantile of its range (0 = the smallest piece, 1 = the "
-            "largest; the shipped models use 1/6, 1/2, 5/6); -1 = drawn from the seed");
+            "largest; the shipped models use 1/8, 3/8, 1/2, 5/8, 7/8); negative = drawn from the seed");
   return t.specs();
 }
 
