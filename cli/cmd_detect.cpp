@@ -50,6 +50,22 @@ ModelLibrary loadLibrary(const DetectArgs& a, const GlobalOptions& g) {
 /// Tables 6.1 and 6.2 of the thesis, for one scene.
 void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
   const auto& comps = r.components;
+  auto tag = [&](int c) {
+    const ComponentType t = comps[std::size_t(c)].type;
+    return (t == ComponentType::Leg ? "L" : t == ComponentType::Vertical ? "V" : "H") + std::to_string(c);
+  };
+  std::printf("  Scene graphs (an H and its adjacent components):\n");
+  for (const SceneGraph& g : r.graphs) {
+    std::string line;
+    for (int c : g.components) line += " " + tag(c);
+    if (!g.resting.empty()) {
+      line += "  (lying on it:";
+      for (int c : g.resting) line += " " + tag(c);
+      line += ")";
+    }
+    if (g.secondary_to >= 0) line += "  (secondary to " + tag(g.secondary_to) + ")";
+    std::printf("  %-6s%s\n", tag(g.main).c_str(), line.empty() ? " -" : line.c_str());
+  }
   std::printf("  Main-node similarity (Table 6.1; * = candidate):\n  %-6s", "");
   for (const auto& m : lib.models) std::printf(" %14.14s", m.name.c_str());
   std::printf("\n");
@@ -183,11 +199,14 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
     nlohmann::json missed = nlohmann::json::array();
     for (int m : j.missed) missed.push_back(truth.objects[std::size_t(m)].cls + " (" + truth.objects[std::size_t(m)].instance + ")");
     nlohmann::json pieces = nlohmann::json::array();
-    for (const auto& o : truth.objects) {
+    for (std::size_t k = 0; k < truth.objects.size(); ++k) {
+      const TruthObject& o = truth.objects[k];
       if (o.kind != "furniture") continue;
       not_expected += !o.expected;
-      pieces.push_back({{"instance", o.instance}, {"class", o.cls}, {"expected", o.expected}, {"returns", o.pixels},
-                        {"top_returns", o.main_pixels}, {"top_share", o.main_share}});
+      const bool is_missed = std::find(j.missed.begin(), j.missed.end(), int(k)) != j.missed.end();
+      // "id" names the piece when two share an instance name (two parametric couches).
+      pieces.push_back({{"id", o.id}, {"instance", o.instance}, {"class", o.cls}, {"expected", o.expected},
+                        {"missed", is_missed}, {"returns", o.pixels}, {"top_returns", o.main_pixels}, {"top_share", o.main_share}});
     }
     per_scene.push_back({{"file", file}, {"time_ms", r.timings.total_ms}, {"detections", dets}, {"missed", missed},
                          {"furniture", pieces}});

@@ -133,6 +133,13 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
     shape(c.type, p, QStringLiteral("%1%2 · %3 m · %4 m²").arg(QLatin1Char(t)).arg(comps[i]).arg(c.height, 0, 'f', 2).arg(c.area, 0, 'f', 2),
           k >= 0 && !matched.count(comps[i]));
   }
+  // Things lying on the H (a book, a pillow): shown below, grey, in no comparison.
+  for (std::size_t i = 0; i < sg.resting.size(); ++i) {
+    const Component& c = s.result->components[std::size_t(sg.resting[i])];
+    const char t = c.type == ComponentType::Horizontal ? 'H' : c.type == ComponentType::Vertical ? 'V' : 'L';
+    shape(c.type, QPointF(right, row * double(comps.size() + i)),
+          tr("%1%2 · lies on H%3").arg(QLatin1Char(t)).arg(sg.resting[i]).arg(sg.main), true);
+  }
   if (k >= 0) {
     const SubgraphScore& sc = mc.subgraphs[std::size_t(k)];
     for (std::size_t i = 0; i < sc.nodes.size(); ++i) {
@@ -154,7 +161,8 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
     auto* score = scene_->addSimpleText(sc.rejection.empty() ? tr("graph similarity s_F = %1").arg(double(sc.score), 0, 'f', 3)
                                                                : tr("ruled out: %1").arg(QString::fromStdString(sc.rejection)));
     score->setBrush(sc.rejection.empty() ? QColor(30, 120, 30) : QColor(190, 30, 30));
-    score->setPos(right / 2 - score->boundingRect().width() / 2, row * double(std::max(sc.nodes.size(), comps.size())) - 10);
+    score->setPos(right / 2 - score->boundingRect().width() / 2,
+                  row * double(std::max(sc.nodes.size(), comps.size() + sg.resting.size())) - 10);
   }
   scene_->setSceneRect(scene_->itemsBoundingRect().adjusted(-20, -20, 20, 20));
   fitInView(scene_->sceneRect(), Qt::KeepAspectRatio);

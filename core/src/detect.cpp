@@ -51,6 +51,13 @@ std::vector<ParamSpec> DetectionParams::describe() {
             "model main node's is another piece: it rules the model out (0: off)")
       .real("merge-height", &DetectionParams::merge_height, "m", 0, 0.5,
             "adjacent H components this close in height are one surface split by occlusion")
+      .real("rest-inside", &DetectionParams::rest_inside, "", 0, 1,
+            "a component adjacent to a scene graph's H, standing on it (an H above it by merge-height, a V or leg "
+            "whose foot is at its height or above) with at least this share of its points over it, rest-margin in "
+            "from its edges, lies on it (a book on a table, a pillow on a mattress): it joins no comparison of that "
+            "graph (0: off)")
+      .real("rest-margin", &DetectionParams::rest_margin, "m", 0, 1,
+            "see rest-inside: a part standing at the plane's edge (a backrest, an arm) is no thing lying on it")
       .real("suppress-overlap", &DetectionParams::suppress_overlap, "", 0, 1,
             "a detection whose floor box overlaps a better one's by this share (IoU) is a duplicate")
       .real("zero-guard", &DetectionParams::zero_guard, "", 1e-9, 1, "model features below this divide by it (eq. 5.3)");
@@ -367,6 +374,32 @@ float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const
   return free + hidden ? float(double(free) / double(free + hidden)) : -1.0f;
 }
 
+namespace {
+// Lying on (a decision of ours, docs/DETECTION.md): a component standing on the graph's H (an H
+// above it, a V or leg whose foot is at its height or above), with most of its points over that
+// H away from its edges, is a thing lying on the piece (a book on a table, a pillow on a
+// mattress), not one of its parts. The models hold no such node, and as a component of a type the
+// subgraph lacks it would rule the piece out (Table 6.2's "no match"). A chair's backrest and a
+// couch's back and arms stand at the edges of the seat; a headboard and a chest's sides reach
+// below the main plane.
+bool liesOn(const Cloud& scene, const Component& k, const Component& base, const DetectionParams& p) {
+  if (p.rest_inside <= 0 || base.type != ComponentType::Horizontal || k.indices.empty() || k.area >= base.area) return false;
+  constexpr float kFootSlack = 0.03f;  // [m] noise at the foot of a V, and the H's own spread
+  if (k.type == ComponentType::Horizontal ? k.height < base.height + p.merge_height
+                                          : k.box.center.z() - 0.5f * k.box.size.z() < base.height - kFootSlack)
+    return false;
+  const float hx = 0.5f * base.box.size.x() - p.rest_margin, hy = 0.5f * base.box.size.y() - p.rest_margin;
+  if (hx <= 0 || hy <= 0) return false;
+  const float c = std::cos(base.box.yaw), s = std::sin(base.box.yaw);
+  std::size_t over = 0;
+  for (int i : k.indices) {
+    const Eigen::Vector3f d = scene.points[std::size_t(i)] - base.box.center;
+    over += std::abs(c * d.x() + s * d.y()) <= hx && std::abs(-s * d.x() + c * d.y()) <= hy;
+  }
+  return double(over) >= double(p.rest_inside) * double(k.indices.size());
+}
+}  // namespace
+
 void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionParams& p, const ExtractionParams& ep,
                 DetectionResult& r) {
   validateParams(DetectionParams::describe(), &p);
@@ -405,9 +438,11 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     if (outlines) g.free_outline = freeOutline(scene, comps, owner, int(c));
     for (const Edge& e : r.adjacency) {
       const int other = e.a == int(c) ? e.b : e.b == int(c) ? e.a : -1;
-      if (other >= 0 && !r.wall[std::size_t(other)]) g.components.push_back(other);
+      if (other < 0 || r.wall[std::size_t(other)]) continue;
+      (liesOn(scene, comps[std::size_t(other)], comps[c], p) ? g.resting : g.components).push_back(other);
     }
     std::sort(g.components.begin(), g.components.end());
+    std::sort(g.resting.begin(), g.resting.end());
     r.graphs.push_back(g);
   }
   if (outlines)

@@ -27,7 +27,7 @@ def load_json(path):
 
 # Where the JSON outputs may hold null: "no component assigned", "no subgraph matched". Anywhere else a
 # null is a NaN that nlohmann::json wrote as null (docs/RELIABILITY.md: no NaN in any output).
-NULL_OK = {"component", "best_subgraph"}
+NULL_OK = {"component", "best_subgraph", "secondary_to", "free_outline"}
 
 
 def nan_free(doc, path=""):
@@ -522,6 +522,7 @@ class Detect(unittest.TestCase):
         self.assertEqual(rc, 0, err)
         self.assertIn("Table 6.1", text)
         self.assertIn("Table 6.2", text)
+        self.assertIn("Scene graphs", text)
         doc = load_json(out)
         self.assertEqual([s["file"] for s in doc["scenes"]], self.scenes)
         found = 0
@@ -530,6 +531,9 @@ class Detect(unittest.TestCase):
             ids = {c["id"] for c in s["components"]}
             for g in s["graphs"]:
                 self.assertIn(g["main"], ids)
+                # What lies on the H (a book on a table) is in no comparison: apart from its parts.
+                self.assertTrue(set(g["resting"]) <= ids and not set(g["resting"]) & set(g["components"]), g)
+                self.assertTrue(g["secondary_to"] is None or g["secondary_to"] in ids)
                 self.assertEqual(len(g["models"]), len(doc["models"]))
                 for m in g["models"]:
                     self.assertTrue(0 <= m["main_similarity"]["s"] <= 1)
@@ -618,6 +622,10 @@ class Detect(unittest.TestCase):
             for piece in s["furniture"]:
                 self.assertTrue(0 <= piece["top_share"] <= 1, piece)
                 self.assertGreaterEqual(piece["returns"], piece["top_returns"])
+                self.assertTrue(piece["expected"] or not piece["missed"], piece)
+            # Each piece by its id: the misses are the pieces marked missed, even with shared names.
+            self.assertEqual(len({p["id"] for p in s["furniture"]}), len(s["furniture"]))
+            self.assertEqual(sum(p["missed"] for p in s["furniture"]), len(s["missed"]))
         rc, _, err = run("evaluate", "--models", MODELS, os.path.join(self.tmp, "nowhere"))
         Cli.assertBadInput(self, rc, err, "nowhere")
 

@@ -478,6 +478,53 @@ TEST(Detect, Chapter6WorkedExample) {
   }
 }
 
+/// A dining table (0.75 m) with `things` lying on its top, seen from one pose.
+Cloud tableWithThingsOnIt(const std::vector<Eigen::AlignedBox3f>& things, const Eigen::Vector3f& eye) {
+  sim::Room room = sim::makeRoom(Eigen::Vector2f(-3, -3), Eigen::Vector2f(3, 3));
+  sim::PlacedObject table;
+  table.id = 100, table.kind = "furniture", table.model = sim::makeFurniture(sim::FurnitureClass::DiningTable);
+  room.objects.push_back(table);
+  const float top = table.model.main_height;
+  std::uint32_t id = sim::kFirstClutterId;
+  for (const Eigen::AlignedBox3f& b : things) {
+    sim::PlacedObject o;
+    o.id = id++, o.kind = "clutter", o.model.cls = "clutter", o.model.instance = "box";
+    o.model.mesh = sim::makeBox(b.min() + Eigen::Vector3f(0, 0, top), b.max() + Eigen::Vector3f(0, 0, top));
+    room.objects.push_back(o);
+  }
+  sim::Renderer renderer(room.worldObjects());
+  const Eigen::Isometry3f pose = sim::lookAt(eye, Eigen::Vector3f(0, 0, 0.5f));
+  Cloud c = renderer.render(pose, pose, sim::SensorParams{}, 5).cloud;
+  applyViewpoint(c);
+  return c;
+}
+
+TEST(Detect, ThingsLyingOnATableAreNoPartsOfIt) {
+  // A book and a box on a dining table: their tops are H components above the table's and their
+  // sides V components standing on it, adjacent to the top. The table's model has neither, and
+  // as components of a type it lacks they would rule it out (Table 6.2's "no match").
+  const ModelLibrary lib = typicalModels();
+  const std::vector<Eigen::AlignedBox3f> things = {
+      Eigen::AlignedBox3f(Eigen::Vector3f(-0.45f, -0.15f, 0), Eigen::Vector3f(-0.15f, 0.15f, 0.35f)),  // a box
+      Eigen::AlignedBox3f(Eigen::Vector3f(0.2f, -0.05f, 0), Eigen::Vector3f(0.45f, 0.25f, 0.08f))};   // a pile of books
+  const Cloud scene = tableWithThingsOnIt(things, Eigen::Vector3f(0.8f, -2.4f, 1.5f));
+  DetectionParams p;
+  const DetectionResult r = detectFurniture(scene, lib, p);
+  const int gt = graphAt(r, Eigen::AlignedBox2f(Eigen::Vector2f(-0.5f, -0.4f), Eigen::Vector2f(0.5f, 0.4f)));
+  ASSERT_GE(gt, 0) << "no H component on the table";
+  const SceneGraph& g = r.graphs[std::size_t(gt)];
+  EXPECT_GE(g.resting.size(), 2u) << "the things on the table are not seen as lying on it";
+  for (int c : g.components) EXPECT_LT(r.components[std::size_t(c)].height, 0.7f) << "component " << c << " on the table joins its graph";
+  ASSERT_EQ(r.detections.size(), 1u);
+  EXPECT_EQ(r.detections[0].cls, "dining_table");
+  // Without the rule the table is lost: what the scene tests.
+  p.rest_inside = 0;
+  const DetectionResult off = detectFurniture(scene, lib, p);
+  bool table = false;
+  for (const Detection& d : off.detections) table = table || d.cls == "dining_table";
+  EXPECT_FALSE(table) << "the scene no longer needs the rule";
+}
+
 TEST(Detect, EmptyRoomHasNoDetections) {
   const ModelLibrary lib = typicalModels();
   sim::Room room = sim::makeRoom(Eigen::Vector2f(-3, -3), Eigen::Vector2f(3, 3));

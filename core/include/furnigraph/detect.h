@@ -44,6 +44,8 @@ struct DetectionParams {
   float whole_edge = 0.8f;           ///< a scene H whose image outline is at least this share its own edge is seen whole
   float whole_fit = 0.6f;            ///< a whole scene H with a floor extent under this times a main node's rules that model out; 0: off
   float merge_height = 0.03f;        ///< [m] adjacent H components this close in height are one surface split by occlusion
+  float rest_inside = 0.75f;         ///< a component on a graph's H with this share of its points over it (rest-margin in) lies on it; 0: off
+  float rest_margin = 0.05f;         ///< [m] "over it": inside the H's floor box shrunk by this (a backrest stands at the edge)
   float suppress_overlap = 0.3f;     ///< a detection whose floor box overlaps a better one's by this share (IoU) is a duplicate
   float zero_guard = 1e-3f;          ///< model features below this divide by it (eq. 5.3)
 
@@ -54,6 +56,7 @@ struct DetectionParams {
 struct SceneGraph {
   int main = -1;                ///< index into the scene's components
   std::vector<int> components;  ///< adjacent components (indices into DetectionResult::components), ascending; walls excluded
+  std::vector<int> resting;     ///< adjacent components lying on the main H (a book, a pillow): in no comparison, ascending
   int secondary_to = -1;        ///< >= 0: the larger H of the same piece (they share a component); no detection starts here
   float free_outline = -1;      ///< share of the main H's outline in the sensor's image that is its own edge; -1: unknown
 };
