@@ -295,6 +295,9 @@ std::vector<int> simplifyPolyline(const std::vector<Eigen::Vector2f>& pts, float
 
 namespace {
 
+/// The cell of an H's per-area height and spread, in area cells (pass 4 of featuresOf).
+constexpr float kFeatureCellFactor = 4.0f;
+
 /// computeFeatures on the component's points, which its first pass copies in order into `pts`
 /// (`pts[k]` is point c.indices[k]: the later passes, and the leg test, read contiguous memory
 /// instead of the cloud at random). `footprint` gets the points' xy box and sum (the leg test).
@@ -382,6 +385,34 @@ void featuresOf(const std::vector<Eigen::Vector3f>& points, std::vector<Eigen::V
     cells = std::size_t(std::unique(keys.begin(), keys.end()) - keys.begin());
   }
   c.area = float(cells) * area_cell * area_cell;
+  // Pass 4, H only: height and its spread per area, not per point (a decision of ours,
+  // docs/EXTRACTION.md "Features"). The sensor samples a surface unevenly: a mattress seen from
+  // 3 m at a grazing angle gets a return every few centimetres on its flat top and many on its
+  // rounded rim facing the sensor, 3-6 cm lower, and per point the rim held half the plane
+  // (height_std 0.027 m against the model's 0.006: no candidate, Table 6.1). Each point weighs
+  // 1 / (the points in its cell of a grid four area cells wide, 4 cm by default), so each patch
+  // of surface counts by its area, as in a model merged from many views on a voxel grid.
+  if (horizontal && n > 1) {
+    const float ginv = inv / kFeatureCellFactor;
+    const std::size_t ga = std::size_t((s_hi - s_lo) * ginv) + 1, gb = std::size_t((b_hi - b_lo) * ginv) + 1;
+    if (ga * gb <= (std::size_t(1) << 22)) {
+      std::vector<std::uint32_t> count(ga * gb, 0);
+      auto cellOf = [&](std::size_t k) {
+        const auto [a, b] = coords(k);
+        return std::size_t((a - s_lo) * ginv) * gb + std::size_t((b - b_lo) * ginv);
+      };
+      for (std::size_t k = 0; k < n; ++k) ++count[cellOf(k)];
+      double w_sum = 0, z_sum = 0, zz_sum = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        const double w = 1.0 / double(count[cellOf(k)]);
+        const double z = double(pts[k].z() - ref.z());
+        w_sum += w, z_sum += w * z, zz_sum += w * z * z;
+      }
+      const double mz = z_sum / w_sum;
+      c.height = ref.z() + float(mz);
+      c.height_std = float(std::sqrt(std::max(0.0, zz_sum / w_sum - mz * mz)));
+    }
+  }
   // Oriented extent: the horizontal principal axis gives the box's yaw.
   const auto [s0, s1] = robustRange(s);
   const auto [t0, t1] = robustRange(t);

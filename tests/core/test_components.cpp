@@ -265,6 +265,37 @@ TEST(Extraction, NoiseFreeFeaturesMatchTheGroundTruth) {
   EXPECT_NEAR(tops[0]->box.size.x() * tops[0]->box.size.y(), area, 0.1f * area);
 }
 
+TEST(Features, AnHsHeightAndSpreadArePerAreaNotPerPoint) {
+  // A 1 x 1 m top at 0.60 m sampled every 5 cm (400 points), and a 1 m x 8 cm rim at 0.55 m along
+  // one edge sampled every 1 cm (800 points): a grazing view's sparse top and the dense rim that
+  // faces the sensor. Per point the rim is two thirds of the plane (mean 0.567 m, spread
+  // 0.024 m); per area it is 8 % of it: each point weighs 1 / (the points in its 4 cm cell).
+  Cloud cloud;
+  Component c;
+  c.type = ComponentType::Horizontal;
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 20; ++j) cloud.points.emplace_back(0.025f + 0.05f * float(i), 0.025f + 0.05f * float(j), 0.60f);
+  for (int i = 0; i < 100; ++i)
+    for (int j = 0; j < 8; ++j) cloud.points.emplace_back(0.005f + 0.01f * float(i), -0.075f + 0.01f * float(j), 0.55f);
+  for (std::size_t k = 0; k < cloud.points.size(); ++k) c.indices.push_back(int(k));
+  computeFeatures(cloud, c, 0.01f);
+  // The weights: a top point is alone in its cell (5 cm apart), a rim cell holds up to 16: the
+  // rim weighs as the cells it covers, 25 along it by 2 or 3 across (the grid follows the
+  // points' principal axes), 50-78 against the top's 400.
+  const double lo = 50.0 / 450.0, hi = 78.0 / 478.0;
+  EXPECT_GE(c.height, 0.60 - 0.05 * hi - 1e-3);
+  EXPECT_LE(c.height, 0.60 - 0.05 * lo + 1e-3);
+  EXPECT_GE(c.height_std, 0.05 * std::sqrt(lo * (1 - lo)) - 1e-3);
+  EXPECT_LE(c.height_std, 0.05 * std::sqrt(hi * (1 - hi)) + 1e-3) << "per point it would be 0.024 m";
+  EXPECT_NEAR(c.center.z(), 0.60f - 0.05f * 800.0f / 1200.0f, 1e-4f) << "the centre stays the points' mean";
+  // Evenly sampled, per area and per point agree.
+  Component even = c;
+  even.indices.resize(400);
+  computeFeatures(cloud, even, 0.01f);
+  EXPECT_NEAR(even.height, 0.60f, 1e-5f);
+  EXPECT_NEAR(even.height_std, 0.0f, 1e-5f);
+}
+
 TEST(Extraction, NeverReturnsNanFeaturesAndKeepsIntermediates) {
   for (int k = 0; k < 4; ++k) {
     const sim::SimulatedScene sc = sim::simulateScene(sim::ScenesParams{}, sim::SensorParams{}, 70 + std::uint64_t(k),

@@ -602,6 +602,37 @@ TEST(Detect, ALargerHThatIsNoPieceDoesNotSilenceTheSeat) {
   EXPECT_TRUE(larger_silent_h) << "no larger undetected H touches an H of the couch: the scene no longer tests the rule";
 }
 
+TEST(Detect, AFarTopsSpreadIsItsSurfacesNotItsSampling) {
+  // Scene 44 of `simulate scenes --count 120 --seed 6000 --mesh-share 0 --distractors 0` (set F of
+  // docs/DETECTION.md): a centre table 3.6 m from the sensor, its top seen at a grazing angle,
+  // sparsely, and its rounded rim densely. Per point its heights spread 4.5 cm (the models' tops:
+  // under 1 cm), Table 6.1 let no centre table in (0.69), and the table was missed.
+  sim::ScenesParams sp;
+  sp.mesh_probability = 0;
+  sp.distractor_probability = 0;
+  const sim::SimulatedScene s = sim::simulateScene(sp, sim::SensorParams{}, 6000ull * 100003ull + 44ull,
+                                                   std::string(FG_SOURCE_DIR) + "/resources/meshes");
+  Eigen::Vector2f table_at(1e9f, 1e9f);
+  for (const auto& o : s.room.objects)
+    if (o.model.cls == "center_table") table_at = o.pose.translation().head<2>();
+  ASSERT_LT(table_at.norm(), 1e3f) << "the scene has no centre table";
+  Cloud c = s.view.cloud;
+  applyViewpoint(c);
+  ASSERT_GT((c.origin.head<2>() - table_at).norm(), 3.0f) << "the table is no longer far";
+  const ModelLibrary lib = loadModelLibrary(std::string(FG_SOURCE_DIR) + "/models");
+  const DetectionResult r = detectFurniture(c, lib);
+  const Component* top = nullptr;
+  for (const Component& k : r.components)
+    if (k.type == ComponentType::Horizontal && (k.center.head<2>() - table_at).norm() < 0.4f && (!top || k.area > top->area))
+      top = &k;
+  ASSERT_NE(top, nullptr) << "no H on the table";
+  EXPECT_LT(top->height_std, 0.035f) << "per point 0.045 m";
+  bool found = false;
+  for (const Detection& d : r.detections)
+    found = found || (d.cls == "center_table" && (d.box.center.head<2>() - table_at).norm() < 0.5f);
+  EXPECT_TRUE(found) << "the far centre table is not detected";
+}
+
 TEST(ModelLibrary, BrokenFilesAreListedAndTheRestLoads) {
   test::TempDir dir;
   const std::string good = std::string(FG_SOURCE_DIR) + "/models/chair.fgm.json";
