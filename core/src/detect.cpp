@@ -53,9 +53,9 @@ std::vector<ParamSpec> DetectionParams::describe() {
             "adjacent H components this close in height are one surface split by occlusion")
       .real("rest-inside", &DetectionParams::rest_inside, "", 0, 1,
             "a component adjacent to a scene graph's H, standing on it (an H above it by merge-height, a V or leg "
-            "whose foot is at its height or above) with at least this share of its points over it, rest-margin in "
-            "from its edges, lies on it (a book on a table, a pillow on a mattress): it joins no comparison of that "
-            "graph (0: off)")
+            "whose foot is at its height or above) with at least this share of its points inside the outline "
+            "(convex hull) of the H's points, rest-margin in from its edge, lies on it (a book on a table): it joins "
+            "no comparison of that graph (0: off)")
       .real("rest-margin", &DetectionParams::rest_margin, "m", 0, 1,
             "see rest-inside: a part standing at the plane's edge (a backrest, an arm) is no thing lying on it")
       .real("suppress-overlap", &DetectionParams::suppress_overlap, "", 0, 1,
@@ -376,25 +376,32 @@ float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const
 
 namespace {
 // Lying on (a decision of ours, docs/DETECTION.md): a component standing on the graph's H (an H
-// above it, a V or leg whose foot is at its height or above), with most of its points over that
-// H away from its edges, is a thing lying on the piece (a book on a table, a pillow on a
-// mattress), not one of its parts. The models hold no such node, and as a component of a type the
-// subgraph lacks it would rule the piece out (Table 6.2's "no match"). A chair's backrest and a
-// couch's back and arms stand at the edges of the seat; a headboard and a chest's sides reach
-// below the main plane.
+// above it, a V or leg whose foot is at its height or above), with most of its points over the
+// H's surface away from its edges, is a thing lying on the piece (a book on a table), not one of
+// its parts. The models hold no such node, and as a component of a type the subgraph lacks it
+// would rule the piece out (Table 6.2's "no match"). "Over the surface": inside the floor
+// outline (convex hull) of the H's points, at least rest-margin from its edge; the outline
+// spans the surface the thing hides. A chair's backrest and a couch's back and arms stand at the
+// seat's edge; a headboard and a chest's sides reach below the main plane.
 bool liesOn(const Cloud& scene, const Component& k, const Component& base, const DetectionParams& p) {
   if (p.rest_inside <= 0 || base.type != ComponentType::Horizontal || k.indices.empty() || k.area >= base.area) return false;
   constexpr float kFootSlack = 0.03f;  // [m] noise at the foot of a V, and the H's own spread
   if (k.type == ComponentType::Horizontal ? k.height < base.height + p.merge_height
                                           : k.box.center.z() - 0.5f * k.box.size.z() < base.height - kFootSlack)
     return false;
-  const float hx = 0.5f * base.box.size.x() - p.rest_margin, hy = 0.5f * base.box.size.y() - p.rest_margin;
-  if (hx <= 0 || hy <= 0) return false;
-  const float c = std::cos(base.box.yaw), s = std::sin(base.box.yaw);
+  std::vector<cv::Point2f> xy;
+  const std::size_t step = std::max<std::size_t>(1, base.indices.size() / 4096);
+  for (std::size_t n = 0; n < base.indices.size(); n += step) {
+    const Eigen::Vector3f& q = scene.points[std::size_t(base.indices[n])];
+    xy.emplace_back(q.x(), q.y());
+  }
+  if (xy.size() < 3) return false;
+  std::vector<cv::Point2f> hull;
+  cv::convexHull(xy, hull);
   std::size_t over = 0;
   for (int i : k.indices) {
-    const Eigen::Vector3f d = scene.points[std::size_t(i)] - base.box.center;
-    over += std::abs(c * d.x() + s * d.y()) <= hx && std::abs(-s * d.x() + c * d.y()) <= hy;
+    const Eigen::Vector3f& q = scene.points[std::size_t(i)];
+    over += cv::pointPolygonTest(hull, cv::Point2f(q.x(), q.y()), true) >= double(p.rest_margin);
   }
   return double(over) >= double(p.rest_inside) * double(k.indices.size());
 }

@@ -525,6 +525,33 @@ TEST(Detect, ThingsLyingOnATableAreNoPartsOfIt) {
   EXPECT_FALSE(table) << "the scene no longer needs the rule";
 }
 
+TEST(Detect, ACouchsBackStandsAtItsSeatsEdgeAndLiesOnNothing) {
+  // Scene 74 of `simulate scenes --count 120 --seed 5000` (set E): a couch turned 24 deg, its
+  // seat partly seen, so the seat's floor box (its points' principal axes) lies askew and holds
+  // the foot of the back. "Over the seat" is inside the outline of the seat's points.
+  const sim::SimulatedScene s = sim::simulateScene(sim::ScenesParams{}, sim::SensorParams{}, 5000ull * 100003ull + 74ull,
+                                                   std::string(FG_SOURCE_DIR) + "/resources/meshes");
+  Eigen::Vector2f couch_at(1e9f, 1e9f);
+  for (const auto& o : s.room.objects)
+    if (o.model.cls == "couch") couch_at = o.pose.translation().head<2>();
+  ASSERT_LT(couch_at.norm(), 1e3f) << "the scene has no couch";
+  Cloud c = s.view.cloud;
+  applyViewpoint(c);
+  const DetectionResult r = detectFurniture(c, loadModelLibrary(std::string(FG_SOURCE_DIR) + "/models"));
+  int seat = -1;
+  for (std::size_t g = 0; g < r.graphs.size(); ++g) {
+    const Component& h = r.components[std::size_t(r.graphs[g].main)];
+    if ((h.center.head<2>() - couch_at).norm() < 0.6f && h.height < 0.55f &&
+        (seat < 0 || h.area > r.components[std::size_t(r.graphs[std::size_t(seat)].main)].area))
+      seat = int(g);
+  }
+  ASSERT_GE(seat, 0) << "no H on the couch's seat";
+  EXPECT_TRUE(r.graphs[std::size_t(seat)].resting.empty()) << "a part of the couch taken for a thing lying on its seat";
+  bool couch = false;
+  for (const Detection& d : r.detections) couch = couch || (d.cls == "couch" && (d.box.center.head<2>() - couch_at).norm() < 0.6f);
+  EXPECT_TRUE(couch);
+}
+
 TEST(Detect, EmptyRoomHasNoDetections) {
   const ModelLibrary lib = typicalModels();
   sim::Room room = sim::makeRoom(Eigen::Vector2f(-3, -3), Eigen::Vector2f(3, 3));
