@@ -133,7 +133,7 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
     shape(c.type, p, QStringLiteral("%1%2 · %3 m · %4 m²").arg(QLatin1Char(t)).arg(comps[i]).arg(c.height, 0, 'f', 2).arg(c.area, 0, 'f', 2),
           k >= 0 && !matched.count(comps[i]));
   }
-  // Things lying on the H (a book, a pillow): shown below, grey, in no comparison.
+  // Things lying on the H (a book, a box): shown below, grey, in no comparison.
   for (std::size_t i = 0; i < sg.resting.size(); ++i) {
     const Component& c = s.result->components[std::size_t(sg.resting[i])];
     const char t = c.type == ComponentType::Horizontal ? 'H' : c.type == ComponentType::Vertical ? 'V' : 'L';

@@ -56,7 +56,7 @@ struct DetectionParams {
 struct SceneGraph {
   int main = -1;                ///< index into the scene's components
   std::vector<int> components;  ///< adjacent components (indices into DetectionResult::components), ascending; walls excluded
-  std::vector<int> resting;     ///< adjacent components lying on the main H (a book, a pillow): in no comparison, ascending
+  std::vector<int> resting;     ///< adjacent components lying on the main H (a book, a box): in no comparison, ascending
   int secondary_to = -1;        ///< >= 0: the larger H of the same piece (they share a component); no detection starts here
   float free_outline = -1;      ///< share of the main H's outline in the sensor's image that is its own edge; -1: unknown
 };
