@@ -269,7 +269,7 @@ TEST(Features, AnHsHeightAndSpreadArePerAreaNotPerPoint) {
   // A 1 x 1 m top at 0.60 m sampled every 5 cm (400 points), and a 1 m x 8 cm rim at 0.55 m along
   // one edge sampled every 1 cm (800 points): a grazing view's sparse top and the dense rim that
   // faces the sensor. Per point the rim is two thirds of the plane (mean 0.567 m, spread
-  // 0.024 m); per area it is 8 % of it: each point weighs 1 / (the points in its 4 cm cell).
+  // 0.024 m); per area it is 11-16 % of it: each point weighs 1 / (the points in its 4 cm cell).
   Cloud cloud;
   Component c;
   c.type = ComponentType::Horizontal;
