@@ -87,9 +87,8 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
           const NodeMatch& nm = s->nodes[k];
           if (nm.component < 0) continue;
           char buf[96];
-          std::snprintf(buf, sizeof buf, "%s%d->%s %.3f ", comps[std::size_t(nm.component)].type == ComponentType::Leg ? "L"
-                                                              : comps[std::size_t(nm.component)].type == ComponentType::Vertical ? "V" : "H",
-                        nm.component, m.graph.node(nm.node)->label.c_str(), double(nm.similarity.s));
+          std::snprintf(buf, sizeof buf, "%s->%s %.3f ", tag(nm.component).c_str(), m.graph.node(nm.node)->label.c_str(),
+                        double(nm.similarity.s));
           adj += buf;
         }
       char head[64];

@@ -125,20 +125,21 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
   if (k >= 0)
     for (const NodeMatch& nm : mc.subgraphs[std::size_t(k)].nodes)
       if (nm.component >= 0) matched.insert(nm.component);
+  auto letter = [](const Component& c) {
+    return QLatin1Char(c.type == ComponentType::Horizontal ? 'H' : c.type == ComponentType::Vertical ? 'V' : 'L');
+  };
   for (std::size_t i = 0; i < comps.size(); ++i) {
     const Component& c = s.result->components[std::size_t(comps[i])];
-    const char t = c.type == ComponentType::Horizontal ? 'H' : c.type == ComponentType::Vertical ? 'V' : 'L';
     const QPointF p(right, row * double(i));
     at_scene[comps[i]] = p;
-    shape(c.type, p, QStringLiteral("%1%2 · %3 m · %4 m²").arg(QLatin1Char(t)).arg(comps[i]).arg(c.height, 0, 'f', 2).arg(c.area, 0, 'f', 2),
+    shape(c.type, p, QStringLiteral("%1%2 · %3 m · %4 m²").arg(letter(c)).arg(comps[i]).arg(c.height, 0, 'f', 2).arg(c.area, 0, 'f', 2),
           k >= 0 && !matched.count(comps[i]));
   }
   // Things lying on the H (a book, a box): shown below, grey, in no comparison.
   for (std::size_t i = 0; i < sg.resting.size(); ++i) {
     const Component& c = s.result->components[std::size_t(sg.resting[i])];
-    const char t = c.type == ComponentType::Horizontal ? 'H' : c.type == ComponentType::Vertical ? 'V' : 'L';
     shape(c.type, QPointF(right, row * double(comps.size() + i)),
-          tr("%1%2 · lies on H%3").arg(QLatin1Char(t)).arg(sg.resting[i]).arg(sg.main), true);
+          tr("%1%2 · lies on H%3").arg(letter(c)).arg(sg.resting[i]).arg(sg.main), true);
   }
   if (k >= 0) {
     const SubgraphScore& sc = mc.subgraphs[std::size_t(k)];

@@ -426,6 +426,39 @@ int graphAt(const DetectionResult& r, const Eigen::AlignedBox2f& box) {
   return -1;
 }
 
+/// Scene `index` of `simulate scenes --seed SET` (parametric only: `--mesh-share 0 --distractors
+/// 0`), levelled, and where the first piece of class `cls` stands (xy; NaN if there is none).
+struct SetScene {
+  Cloud cloud;
+  Eigen::Vector2f at = Eigen::Vector2f::Constant(std::numeric_limits<float>::quiet_NaN());
+};
+SetScene setScene(std::uint64_t set_seed, std::uint64_t index, bool parametric_only, const std::string& cls) {
+  sim::ScenesParams sp;
+  if (parametric_only) sp.mesh_probability = 0, sp.distractor_probability = 0;
+  // The CLI's seed of a set's scene (cli/cmd_simulate.cpp).
+  const sim::SimulatedScene s = sim::simulateScene(sp, sim::SensorParams{}, set_seed * 100003ull + index,
+                                                   std::string(FG_SOURCE_DIR) + "/resources/meshes");
+  SetScene out;
+  for (const auto& o : s.room.objects)
+    if (o.model.cls == cls && !out.at.allFinite()) out.at = o.pose.translation().head<2>();
+  out.cloud = s.view.cloud;
+  applyViewpoint(out.cloud);
+  return out;
+}
+
+/// The shipped library (models/), read once.
+const ModelLibrary& shippedModels() {
+  static const ModelLibrary lib = loadModelLibrary(std::string(FG_SOURCE_DIR) + "/models");
+  return lib;
+}
+
+/// Whether a detection of class `cls` has its box's centre within `radius` of `at` (xy).
+bool detectedNear(const DetectionResult& r, const std::string& cls, const Eigen::Vector2f& at, float radius) {
+  return std::any_of(r.detections.begin(), r.detections.end(), [&](const Detection& d) {
+    return d.cls == cls && (d.box.center.head<2>() - at).norm() < radius;
+  });
+}
+
 TEST(Detect, Chapter6WorkedExample) {
   const ModelLibrary lib = typicalModels();
   const Cloud scene = tableAndChairScene(Eigen::Vector3f(-0.6f, -2.6f, 1.3f));
@@ -529,15 +562,10 @@ TEST(Detect, ACouchsBackStandsAtItsSeatsEdgeAndLiesOnNothing) {
   // Scene 74 of `simulate scenes --count 120 --seed 5000` (set E): a couch turned 24 deg, its
   // seat partly seen, so the seat's floor box (its points' principal axes) lies askew and holds
   // the foot of the back. "Over the seat" is inside the outline of the seat's points.
-  const sim::SimulatedScene s = sim::simulateScene(sim::ScenesParams{}, sim::SensorParams{}, 5000ull * 100003ull + 74ull,
-                                                   std::string(FG_SOURCE_DIR) + "/resources/meshes");
-  Eigen::Vector2f couch_at(1e9f, 1e9f);
-  for (const auto& o : s.room.objects)
-    if (o.model.cls == "couch") couch_at = o.pose.translation().head<2>();
-  ASSERT_LT(couch_at.norm(), 1e3f) << "the scene has no couch";
-  Cloud c = s.view.cloud;
-  applyViewpoint(c);
-  const DetectionResult r = detectFurniture(c, loadModelLibrary(std::string(FG_SOURCE_DIR) + "/models"));
+  const SetScene s = setScene(5000, 74, false, "couch");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no couch";
+  const Eigen::Vector2f couch_at = s.at;
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
   int seat = -1;
   for (std::size_t g = 0; g < r.graphs.size(); ++g) {
     const Component& h = r.components[std::size_t(r.graphs[g].main)];
@@ -547,9 +575,7 @@ TEST(Detect, ACouchsBackStandsAtItsSeatsEdgeAndLiesOnNothing) {
   }
   ASSERT_GE(seat, 0) << "no H on the couch's seat";
   EXPECT_TRUE(r.graphs[std::size_t(seat)].resting.empty()) << "a part of the couch taken for a thing lying on its seat";
-  bool couch = false;
-  for (const Detection& d : r.detections) couch = couch || (d.cls == "couch" && (d.box.center.head<2>() - couch_at).norm() < 0.6f);
-  EXPECT_TRUE(couch);
+  EXPECT_TRUE(detectedNear(r, "couch", couch_at, 0.6f));
 }
 
 TEST(Detect, EmptyRoomHasNoDetections) {
@@ -588,22 +614,11 @@ TEST(Detect, ALargerHThatIsNoPieceDoesNotSilenceTheSeat) {
   // Scene 37 of `simulate scenes --seed 2000 --mesh-share 0 --distractors 0`: a couch whose
   // sloping back cushion is an H (0.17 m^2 at 0.55 m, 5.6 cm spread) larger than the seat beside
   // it (0.14 m^2). The cushion is no piece of any model; it must not make the seat secondary.
-  sim::ScenesParams sp;
-  sp.mesh_probability = 0;
-  sp.distractor_probability = 0;
-  const sim::SimulatedScene s = sim::simulateScene(sp, sim::SensorParams{}, 200006037, std::string(FG_SOURCE_DIR) + "/resources/meshes");
-  Eigen::Vector2f couch_at(1e9f, 1e9f);
-  for (const auto& o : s.room.objects)
-    if (o.model.cls == "couch") couch_at = o.pose.translation().head<2>();
-  ASSERT_LT(couch_at.norm(), 1e3f) << "the scene has no couch";
-  Cloud c = s.view.cloud;
-  applyViewpoint(c);
-  const ModelLibrary lib = loadModelLibrary(std::string(FG_SOURCE_DIR) + "/models");
-  const DetectionResult r = detectFurniture(c, lib);
-  bool couch = false;
-  for (const Detection& d : r.detections)
-    couch = couch || (d.cls == "couch" && (d.box.center.head<2>() - couch_at).norm() < 0.6f);
-  EXPECT_TRUE(couch) << "the couch is not detected";
+  const SetScene s = setScene(2000, 37, true, "couch");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no couch";
+  const Eigen::Vector2f couch_at = s.at;
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_TRUE(detectedNear(r, "couch", couch_at, 0.6f)) << "the couch is not detected";
   // What the scene tests: a graph touching the couch's seat has a larger H that detects nothing.
   bool larger_silent_h = false;
   std::vector<char> detected(r.graphs.size(), 0);
@@ -634,30 +649,18 @@ TEST(Detect, AFarTopsSpreadIsItsSurfacesNotItsSampling) {
   // docs/DETECTION.md): a centre table 3.6 m from the sensor, its top seen at a grazing angle,
   // sparsely, and its rounded rim densely. Per point its heights spread 4.5 cm (the models' tops:
   // under 1 cm), Table 6.1 let no centre table in (0.69), and the table was missed.
-  sim::ScenesParams sp;
-  sp.mesh_probability = 0;
-  sp.distractor_probability = 0;
-  const sim::SimulatedScene s = sim::simulateScene(sp, sim::SensorParams{}, 6000ull * 100003ull + 44ull,
-                                                   std::string(FG_SOURCE_DIR) + "/resources/meshes");
-  Eigen::Vector2f table_at(1e9f, 1e9f);
-  for (const auto& o : s.room.objects)
-    if (o.model.cls == "center_table") table_at = o.pose.translation().head<2>();
-  ASSERT_LT(table_at.norm(), 1e3f) << "the scene has no centre table";
-  Cloud c = s.view.cloud;
-  applyViewpoint(c);
-  ASSERT_GT((c.origin.head<2>() - table_at).norm(), 3.0f) << "the table is no longer far";
-  const ModelLibrary lib = loadModelLibrary(std::string(FG_SOURCE_DIR) + "/models");
-  const DetectionResult r = detectFurniture(c, lib);
+  const SetScene s = setScene(6000, 44, true, "center_table");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no centre table";
+  const Eigen::Vector2f table_at = s.at;
+  ASSERT_GT((s.cloud.origin.head<2>() - table_at).norm(), 3.0f) << "the table is no longer far";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
   const Component* top = nullptr;
   for (const Component& k : r.components)
     if (k.type == ComponentType::Horizontal && (k.center.head<2>() - table_at).norm() < 0.4f && (!top || k.area > top->area))
       top = &k;
   ASSERT_NE(top, nullptr) << "no H on the table";
   EXPECT_LT(top->height_std, 0.035f) << "per point 0.045 m";
-  bool found = false;
-  for (const Detection& d : r.detections)
-    found = found || (d.cls == "center_table" && (d.box.center.head<2>() - table_at).norm() < 0.5f);
-  EXPECT_TRUE(found) << "the far centre table is not detected";
+  EXPECT_TRUE(detectedNear(r, "center_table", table_at, 0.5f)) << "the far centre table is not detected";
 }
 
 TEST(ModelLibrary, BrokenFilesAreListedAndTheRestLoads) {
