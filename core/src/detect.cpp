@@ -29,6 +29,8 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .real("wall-length", &DetectionParams::wall_length, "m", 0.1, 50, "see wall-height")
       .real("min-area-share", &DetectionParams::min_area_share, "", 0, 10,
             "the matched scene components' area must be at least this share of the subgraph's area")
+      .real("leg-foot", &DetectionParams::leg_foot, "m", 0, 2,
+            "a leg whose foot is higher above the floor rules no subgraph out (0: every leg does)")
       .real("no-match-share", &DetectionParams::no_match_share, "", 0, 1,
             "a scene component of a type the subgraph has no node of rules the subgraph out (Table 6.2) if it holds "
             "at least this share of the scene graph's area; a smaller one (a 139-point sliver of a chest's edge taken "
@@ -275,7 +277,9 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       }
       if (!rows.empty() && cols.empty() && ss.rejection.empty())
         for (int c : rows)
-          if (double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area) {
+          if (double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area &&
+              !(t == ComponentType::Leg && p.leg_foot > 0 &&
+                comps[std::size_t(c)].box.center.z() - 0.5f * comps[std::size_t(c)].box.size.z() > p.leg_foot)) {
             ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")";
             break;
           }

@@ -663,6 +663,28 @@ TEST(Detect, AFarTopsSpreadIsItsSurfacesNotItsSampling) {
   EXPECT_TRUE(detectedNear(r, "center_table", table_at, 0.5f)) << "the far centre table is not detected";
 }
 
+TEST(Detect, ALegThatDoesNotReachTheFloorRulesNothingOut) {
+  // Scene 2 of `simulate scenes --count 120 --seed 5000` (set E): a sofa (a catalog mesh) whose
+  // arm's front gives a 13 cm wide vertical sliver that the extraction takes for a leg, its foot
+  // 9 cm above the floor. The sofa's models have no legs, and as a component of a type its
+  // subgraphs lack the sliver ruled every one of them out (Table 6.2); the couch was missed. A leg
+  // stands on the floor: one whose foot is higher than leg-foot (6 cm) now only counts as unmatched.
+  const SetScene s = setScene(5000, 2, false, "couch");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no couch";
+  const Eigen::Vector2f couch_at = s.at;
+  DetectionParams thesis;
+  thesis.leg_foot = 0;  // every leg rules a subgraph without legs out
+  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), thesis);
+  bool floating_leg = false;
+  for (const Component& k : before.components)
+    floating_leg |= k.type == ComponentType::Leg && (k.center.head<2>() - couch_at).norm() < 0.9f &&
+                    k.box.center.z() - 0.5f * k.box.size.z() > 0.06f;
+  ASSERT_TRUE(floating_leg) << "no leg above the floor at the couch";
+  EXPECT_FALSE(detectedNear(before, "couch", couch_at, 0.6f)) << "the couch is found without the rule: the test shows nothing";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_TRUE(detectedNear(r, "couch", couch_at, 0.6f)) << "the couch is not detected";
+}
+
 TEST(ModelLibrary, BrokenFilesAreListedAndTheRestLoads) {
   test::TempDir dir;
   const std::string good = std::string(FG_SOURCE_DIR) + "/models/chair.fgm.json";

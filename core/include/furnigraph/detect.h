@@ -36,6 +36,7 @@ struct DetectionParams {
   float wall_height = 1.6f;          ///< [m] V components reaching this high and ...
   float wall_length = 1.5f;          ///< [m] ... at least this long are walls: in no scene graph
   float min_area_share = 0.10f;      ///< the matched components' area must be this share of the subgraph's area
+  float leg_foot = 0.06f;            ///< [m] a leg whose foot is higher rules no subgraph out (a leg stands on the floor; 0: every leg does)
   float no_match_share = 0.02f;      ///< a component of a type the subgraph lacks rules it out if it holds this share of the graph's area
   float min_match = 0.0f;            ///< a scene component and a model node less similar than this are no match
   bool unmatched_rules_out = false;  ///< a scene component no node matches rules the subgraph out (Table 6.2's "no match")
