@@ -275,6 +275,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
         const Node* n = model.node(id);
         if (n && n->id != main->id && n->type == t) cols.push_back(id);
       }
+      // Not a sliver (no-match-share), and not a "leg" whose foot is off the floor (leg-foot: a
+      // leg stands on the floor; a vertical sliver of a sofa's arm does not; docs/DETECTION.md).
       if (!rows.empty() && cols.empty() && ss.rejection.empty())
         for (int c : rows)
           if (double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area &&
