@@ -63,6 +63,11 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
       for (int c : g.resting) line += " " + tag(c);
       line += ")";
     }
+    if (!g.occluders.empty()) {
+      line += "  (hiding its edge:";
+      for (int c : g.occluders) line += " " + tag(c);
+      line += ")";
+    }
     if (g.secondary_to >= 0) line += "  (secondary to " + tag(g.secondary_to) + ")";
     std::printf("  %-6s%s\n", tag(g.main).c_str(), line.empty() ? " -" : line.c_str());
   }

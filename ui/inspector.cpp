@@ -135,10 +135,20 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
     shape(c.type, p, QStringLiteral("%1%2 · %3 m · %4 m²").arg(letter(c)).arg(comps[i]).arg(c.height, 0, 'f', 2).arg(c.area, 0, 'f', 2),
           k >= 0 && !matched.count(comps[i]));
   }
+  // Occluders (not adjacent, hiding the H's edge): optional, grey unless a node took them.
+  const std::size_t adjacent = comps.size();
+  for (std::size_t i = 0; i < sg.occluders.size(); ++i) {
+    const int o = sg.occluders[i];
+    const Component& c = s.result->components[std::size_t(o)];
+    const QPointF p(right, row * double(adjacent + i));
+    at_scene[o] = p;
+    shape(c.type, p, tr("%1%2 · hides H%3's edge").arg(letter(c)).arg(o).arg(sg.main), !matched.count(o));
+  }
   // Things lying on the H (a book, a box): shown below, grey, in no comparison.
+  const std::size_t shown = adjacent + sg.occluders.size();
   for (std::size_t i = 0; i < sg.resting.size(); ++i) {
     const Component& c = s.result->components[std::size_t(sg.resting[i])];
-    shape(c.type, QPointF(right, row * double(comps.size() + i)),
+    shape(c.type, QPointF(right, row * double(shown + i)),
           tr("%1%2 · lies on H%3").arg(letter(c)).arg(sg.resting[i]).arg(sg.main), true);
   }
   if (k >= 0) {
@@ -163,7 +173,7 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
                                                                : tr("ruled out: %1").arg(QString::fromStdString(sc.rejection)));
     score->setBrush(sc.rejection.empty() ? QColor(30, 120, 30) : QColor(190, 30, 30));
     score->setPos(right / 2 - score->boundingRect().width() / 2,
-                  row * double(std::max(sc.nodes.size(), comps.size() + sg.resting.size())) - 10);
+                  row * double(std::max(sc.nodes.size(), shown + sg.resting.size())) - 10);
   }
   scene_->setSceneRect(scene_->itemsBoundingRect().adjusted(-20, -20, 20, 20));
   fitInView(scene_->sceneRect(), Qt::KeepAspectRatio);

@@ -6,7 +6,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <system_error>
+#include <unordered_map>
 
 #include <opencv2/imgproc.hpp>
 
@@ -29,6 +31,9 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .real("wall-length", &DetectionParams::wall_length, "m", 0.1, 50, "see wall-height")
       .real("min-area-share", &DetectionParams::min_area_share, "", 0, 10,
             "the matched scene components' area must be at least this share of the subgraph's area")
+      .real("occluder-reach", &DetectionParams::occluder_reach, "m", 0, 5,
+            "a component hiding the main H's edge, within this floor distance of it, joins its graph as optional (0: none)")
+      .real("occluder-share", &DetectionParams::occluder_share, "", 0, 1, "... if it hides at least this share of the outline")
       .real("leg-foot", &DetectionParams::leg_foot, "m", 0, 2,
             "a leg whose foot is higher above the floor rules no subgraph out (0: every leg does)")
       .real("no-match-share", &DetectionParams::no_match_share, "", 0, 1,
@@ -271,15 +276,18 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       std::vector<int> rows, cols;
       for (int c : graph.components)
         if (comps[std::size_t(c)].type == t) rows.push_back(c);
+      const std::size_t required = rows.size();  // then the optional ones: occluders
+      for (int c : graph.occluders)
+        if (comps[std::size_t(c)].type == t) rows.push_back(c);
       for (int id : sg.nodes) {
         const Node* n = model.node(id);
         if (n && n->id != main->id && n->type == t) cols.push_back(id);
       }
       // Not a sliver (no-match-share), and not a "leg" whose foot is off the floor (leg-foot: a
       // leg stands on the floor; a vertical sliver of a sofa's arm does not; docs/DETECTION.md).
-      if (!rows.empty() && cols.empty() && ss.rejection.empty())
-        for (int c : rows)
-          if (double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area &&
+      if (required > 0 && cols.empty() && ss.rejection.empty())
+        for (std::size_t r = 0; r < required; ++r)
+          if (const int c = rows[r]; double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area &&
               !(t == ComponentType::Leg && p.leg_foot > 0 &&
                 comps[std::size_t(c)].box.center.z() - 0.5f * comps[std::size_t(c)].box.size.z() > p.leg_foot)) {
             ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")";
@@ -308,7 +316,7 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
           if (asg[r] == int(c)) m.component = rows[r], m.similarity = sims[r * cols.size() + c];
         ss.nodes.push_back(m);
       }
-      for (std::size_t r = 0; r < rows.size(); ++r)
+      for (std::size_t r = 0; r < required; ++r)
         if (asg[r] < 0) {
           ss.unmatched.push_back(rows[r]);
           if (p.unmatched_rules_out && ss.rejection.empty())
@@ -320,7 +328,10 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     for (const NodeMatch& m : ss.nodes) {
       score += double(m.weight) * double(m.similarity.s);
       model_area += double(model.node(m.node)->features.area);
-      if (m.component >= 0) seen += double(comps[std::size_t(m.component)].area);
+      // What the scene shows of the piece: its graph's own components (an occluder may be another
+      // thing in front of it, and it cannot make a sliver of a plane a fair share of a model).
+      if (m.component >= 0 && std::find(graph.occluders.begin(), graph.occluders.end(), m.component) == graph.occluders.end())
+        seen += double(comps[std::size_t(m.component)].area);
     }
     ss.score = float(score);
     ss.area_share = model_area > 0 ? float(seen / model_area) : 0.0f;
@@ -389,6 +400,82 @@ namespace {
 // outline (convex hull) of the H's points, at least rest-margin from its edge; the outline
 // spans the surface the thing hides. A chair's backrest and a couch's back and arms stand at the
 // seat's edge; a headboard and a chest's sides reach below the main plane.
+/// Occluders of H component `c` (a decision of ours, docs/DETECTION.md): the components that hide
+/// at least occluder_share of its outline in the sensor's image (the neighbour pixel is theirs and
+/// nearer by 3 cm, as in freeOutline) and come within occluder_reach of its points' floor outline,
+/// but are not adjacent to it. A couch seen from the end of an arm: the back hides the seat's rear
+/// strip and stands 20 cm from what is seen of it; a bed's footboard hides the mattress's foot.
+std::vector<int> occludersOf(const Cloud& scene, const std::vector<Component>& comps, const std::vector<int>& owner, int c,
+                             const std::vector<int>& skip, const DetectionParams& p) {
+  std::vector<int> out;
+  const std::size_t w = scene.width, h = scene.height;
+  const Component& k = comps[std::size_t(c)];
+  if (p.occluder_reach <= 0 || !scene.organized() || scene.size() != w * h || owner.size() != scene.size() || k.indices.empty())
+    return out;
+  constexpr float kMargin = 0.03f;  // [m] nearer by this: an occluder (freeOutline's margin)
+  constexpr int kOccluderScan = 8;  // [px] how far out the occluder's component is looked for
+  std::unordered_map<int, std::size_t> hides;
+  std::size_t total = 0;
+  for (int i : k.indices) {
+    const std::size_t u = std::size_t(i) % w, v = std::size_t(i) / w;
+    if (u > 0 && v > 0 && u + 1 < w && v + 1 < h && owner[std::size_t(i) - 1] == c && owner[std::size_t(i) + 1] == c &&
+        owner[std::size_t(i) - w] == c && owner[std::size_t(i) + w] == c)
+      continue;
+    const float range = (scene.points[std::size_t(i)] - scene.origin).norm();
+    const int du[4] = {-1, 1, 0, 0}, dv[4] = {0, 0, -1, 1};
+    for (int d = 0; d < 4; ++d) {
+      const long u1 = long(u) + du[d], v1 = long(v) + dv[d];
+      if (u1 < 0 || v1 < 0 || u1 >= long(w) || v1 >= long(h)) {
+        ++total;
+        continue;
+      }
+      const std::size_t n = std::size_t(v1) * w + std::size_t(u1);
+      const int o = owner[n];
+      if (o == c || !scene.points[n].allFinite()) continue;
+      ++total;
+      if ((scene.points[n] - scene.origin).norm() >= range - kMargin) continue;
+      // Nearer: the occluder is the first component further out along this direction (the
+      // occluder's own edge pixels may belong to no component).
+      for (int step = 1; step <= kOccluderScan; ++step) {
+        const long u2 = long(u) + step * du[d], v2 = long(v) + step * dv[d];
+        if (u2 < 0 || v2 < 0 || u2 >= long(w) || v2 >= long(h)) break;
+        const std::size_t m = std::size_t(v2) * w + std::size_t(u2);
+        if (!scene.points[m].allFinite()) continue;
+        if (owner[m] == c || (scene.points[m] - scene.origin).norm() >= range - kMargin) break;
+        if (owner[m] >= 0) {
+          ++hides[owner[m]];
+          break;
+        }
+      }
+    }
+  }
+  std::vector<cv::Point2f> hull;  // the H points' floor outline, made for the first candidate
+  for (const auto& [o, count] : hides) {
+    if (double(count) < double(p.occluder_share) * double(total)) continue;
+    if (std::find(skip.begin(), skip.end(), o) != skip.end()) continue;
+    if (hull.empty()) {
+      std::vector<cv::Point2f> xy;
+      const std::size_t step = std::max<std::size_t>(1, k.indices.size() / 4096);
+      for (std::size_t n = 0; n < k.indices.size(); n += step) {
+        const Eigen::Vector3f& q = scene.points[std::size_t(k.indices[n])];
+        xy.emplace_back(q.x(), q.y());
+      }
+      if (xy.size() < 3) return out;
+      cv::convexHull(xy, hull);
+    }
+    const Component& q = comps[std::size_t(o)];
+    float nearest = std::numeric_limits<float>::max();
+    const std::size_t qs = std::max<std::size_t>(1, q.indices.size() / 512);
+    for (std::size_t n = 0; n < q.indices.size(); n += qs) {
+      const Eigen::Vector3f& a = scene.points[std::size_t(q.indices[n])];
+      nearest = std::min(nearest, float(-cv::pointPolygonTest(hull, cv::Point2f(a.x(), a.y()), true)));
+    }
+    if (nearest <= p.occluder_reach) out.push_back(o);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 bool liesOn(const Cloud& scene, const Component& k, const Component& base, const DetectionParams& p) {
   if (p.rest_inside <= 0 || base.type != ComponentType::Horizontal || k.indices.empty() || k.area >= base.area) return false;
   constexpr float kFootSlack = 0.03f;  // [m] noise at the foot of a V, and the H's own spread
@@ -434,16 +521,16 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
   }
   // Scene graphs (chapter 6): each H component with the components adjacent to it.
   r.graphs.clear();
-  // Which H component holds each scene point (the outlines' test below): a per-thread buffer,
-  // all -1 between calls (only the H points are set, and reset after).
+  // Which component holds each scene point (the outlines' and occluders' tests below): a
+  // per-thread buffer, all -1 between calls (only the components' points are set, and reset after).
   thread_local std::vector<int> owner_buffer;
   std::vector<int>& owner = owner_buffer;
   const bool outlines = p.whole_fit > 0 && scene.organized();
   if (outlines && owner.size() != scene.size()) owner.assign(scene.size(), -1);
+  // (Every component's points: freeOutline looks at the H ones, the occluders at all of them.)
   if (outlines)
     for (std::size_t c = 0; c < comps.size(); ++c)
-      if (comps[c].type == ComponentType::Horizontal)
-        for (int i : comps[c].indices) owner[std::size_t(i)] = int(c);
+      for (int i : comps[c].indices) owner[std::size_t(i)] = int(c);
   for (std::size_t c = 0; c < comps.size(); ++c) {
     if (comps[c].type != ComponentType::Horizontal) continue;
     SceneGraph g;
@@ -456,12 +543,18 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     }
     std::sort(g.components.begin(), g.components.end());
     std::sort(g.resting.begin(), g.resting.end());
+    if (p.occluder_reach > 0 && outlines) {
+      std::vector<int> skip = g.components;
+      skip.insert(skip.end(), g.resting.begin(), g.resting.end());
+      for (std::size_t o = 0; o < comps.size(); ++o)
+        if (r.wall[o] || comps[o].type == ComponentType::Horizontal) skip.push_back(int(o));
+      g.occluders = occludersOf(scene, comps, owner, int(c), skip, p);
+    }
     r.graphs.push_back(g);
   }
   if (outlines)
     for (const Component& k : comps)
-      if (k.type == ComponentType::Horizontal)
-        for (int i : k.indices) owner[std::size_t(i)] = -1;
+      for (int i : k.indices) owner[std::size_t(i)] = -1;
   r.timings.graphs_ms = msSince(t0);
   const auto t1 = Clock::now();
   r.comparisons.assign(r.graphs.size(), {});

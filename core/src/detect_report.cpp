@@ -94,6 +94,7 @@ std::string sceneReportJson(const std::string& file, const std::string& level, c
     j["graphs"].push_back({{"main", g.main},
                            {"components", g.components},
                            {"resting", g.resting},
+                           {"occluders", g.occluders},
                            {"secondary_to", g.secondary_to >= 0 ? json(g.secondary_to) : json()},
                            {"free_outline", g.free_outline >= 0 ? json(g.free_outline) : json()},
                            {"models", models}});

@@ -685,6 +685,38 @@ TEST(Detect, ALegThatDoesNotReachTheFloorRulesNothingOut) {
   EXPECT_TRUE(detectedNear(r, "couch", couch_at, 0.6f)) << "the couch is not detected";
 }
 
+TEST(Detect, AFootboardThatHidesTheMattressIsPartOfTheBed) {
+  // Scene 110 of `simulate scenes --count 120 --seed 5000` (set E): a 140x190 bed (a catalog mesh)
+  // seen from its foot. The footboard rises above the mattress and hides its foot end, so the
+  // mattress's H and the footboard's V are 30 cm apart and not adjacent: the scene graph was the
+  // mattress and a leg, the bed models scored 0.64 at best, and the single-node round table model
+  // took the mattress (0.759). The footboard hides the mattress's edge from near it: it joins the
+  // graph as an occluder, matched by a node if one fits it and never counted against the models.
+  const SetScene s = setScene(5000, 110, false, "bed");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no bed";
+  const Eigen::Vector2f bed_at = s.at;
+  DetectionParams without;
+  without.occluder_reach = 0;
+  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), without);
+  EXPECT_FALSE(detectedNear(before, "bed", bed_at, 0.6f)) << "the bed is found without occluders: the test shows nothing";
+  EXPECT_TRUE(detectedNear(before, "dining_table", bed_at, 0.6f)) << "the round table no longer takes the mattress";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_TRUE(detectedNear(r, "bed", bed_at, 0.6f)) << "the bed is not detected";
+  EXPECT_FALSE(detectedNear(r, "dining_table", bed_at, 0.6f)) << "the mattress is still a dining table";
+  // The mattress's graph holds the footboard as an occluder, a V plane.
+  int g = -1;
+  for (std::size_t k = 0; k < r.graphs.size(); ++k) {
+    const Component& h = r.components[std::size_t(r.graphs[k].main)];
+    if ((h.center.head<2>() - bed_at).norm() < 0.6f &&
+        (g < 0 || h.area > r.components[std::size_t(r.graphs[std::size_t(g)].main)].area))
+      g = int(k);
+  }
+  ASSERT_GE(g, 0) << "no H on the mattress";
+  const SceneGraph& sg = r.graphs[std::size_t(g)];
+  ASSERT_FALSE(sg.occluders.empty()) << "no occluder in the mattress's graph";
+  EXPECT_EQ(r.components[std::size_t(sg.occluders[0])].type, ComponentType::Vertical);
+}
+
 TEST(ModelLibrary, BrokenFilesAreListedAndTheRestLoads) {
   test::TempDir dir;
   const std::string good = std::string(FG_SOURCE_DIR) + "/models/chair.fgm.json";

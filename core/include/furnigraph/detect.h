@@ -36,6 +36,8 @@ struct DetectionParams {
   float wall_height = 1.6f;          ///< [m] V components reaching this high and ...
   float wall_length = 1.5f;          ///< [m] ... at least this long are walls: in no scene graph
   float min_area_share = 0.10f;      ///< the matched components' area must be this share of the subgraph's area
+  float occluder_reach = 0.5f;       ///< [m] a component hiding the H's edge within this floor distance joins its graph as optional (0: none)
+  float occluder_share = 0.05f;      ///< ... if it hides at least this share of the H's outline
   float leg_foot = 0.06f;            ///< [m] a leg whose foot is higher rules no subgraph out (a leg stands on the floor; 0: every leg does)
   float no_match_share = 0.02f;      ///< a component of a type the subgraph lacks rules it out if it holds this share of the graph's area
   float min_match = 0.0f;            ///< a scene component and a model node less similar than this are no match
@@ -58,6 +60,7 @@ struct SceneGraph {
   int main = -1;                ///< index into the scene's components
   std::vector<int> components;  ///< adjacent components (indices into DetectionResult::components), ascending; walls excluded
   std::vector<int> resting;     ///< adjacent components lying on the main H (a book, a box): in no comparison, ascending
+  std::vector<int> occluders;   ///< not adjacent, but hiding the main H's edge from near it: matched if they fit a node, never against it
   int secondary_to = -1;        ///< >= 0: the larger H of the same piece (they share a component); no detection starts here
   float free_outline = -1;      ///< share of the main H's outline in the sensor's image that is its own edge; -1: unknown
 };
@@ -141,8 +144,8 @@ std::string sceneReportJson(const std::string& file, const std::string& level_su
 /// Share of the outline of H component `c` in an organized scene's image that is the surface's
 /// own edge (the whole-fit rule): the pixel beside it holds a return neither nearer the sensor
 /// (`scene.origin`) by more than `margin` (an occluder) nor in another H component within `margin`
-/// of its height (the surface goes on beyond it). `owner`: per scene point, the H component
-/// holding it or -1. Pixels beside it without a return do not count; the image border counts as
+/// of its height (the surface goes on beyond it). `owner`: per scene point, the component
+/// holding it or -1 (only the H ones matter here). Pixels beside it without a return do not count; the image border counts as
 /// hidden (the frame cuts the surface). -1 when the scene is not organized or nothing counts.
 float freeOutline(const Cloud& scene, const std::vector<Component>& components, const std::vector<int>& owner, int c,
                   float margin = 0.03f);
