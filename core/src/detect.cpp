@@ -392,19 +392,13 @@ float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const
 }
 
 namespace {
-// Lying on (a decision of ours, docs/DETECTION.md): a component standing on the graph's H (an H
-// above it, a V or leg whose foot is at its height or above), with most of its points over the
-// H's surface away from its edges, is a thing lying on the piece (a book on a table), not one of
-// its parts. The models hold no such node, and as a component of a type the subgraph lacks it
-// would rule the piece out (Table 6.2's "no match"). "Over the surface": inside the floor
-// outline (convex hull) of the H's points, at least rest-margin from its edge; the outline
-// spans the surface the thing hides. A chair's backrest and a couch's back and arms stand at the
-// seat's edge; a headboard and a chest's sides reach below the main plane.
 /// Occluders of H component `c` (a decision of ours, docs/DETECTION.md): the components that hide
-/// at least occluder_share of its outline in the sensor's image (the neighbour pixel is theirs and
-/// nearer by 3 cm, as in freeOutline) and come within occluder_reach of its points' floor outline,
-/// but are not adjacent to it. A couch seen from the end of an arm: the back hides the seat's rear
-/// strip and stands 20 cm from what is seen of it; a bed's footboard hides the mattress's foot.
+/// at least occluder_share of its outline in the sensor's image (the pixel beside the outline is
+/// nearer by 3 cm, as in freeOutline, and it or the first component pixel within 8 px beyond it is
+/// theirs) and come within occluder_reach of its points' floor outline,
+/// but are not adjacent to it. A bed's footboard rises above the mattress and hides its foot end,
+/// 30 cm from what is seen of it; a couch seen from the end of an arm has that arm in front of
+/// its seat.
 std::vector<int> occludersOf(const Cloud& scene, const std::vector<Component>& comps, const std::vector<int>& owner, int c,
                              const std::vector<int>& skip, const DetectionParams& p) {
   std::vector<int> out;
@@ -476,6 +470,14 @@ std::vector<int> occludersOf(const Cloud& scene, const std::vector<Component>& c
   return out;
 }
 
+// Lying on (a decision of ours, docs/DETECTION.md): a component standing on the graph's H (an H
+// above it, a V or leg whose foot is at its height or above), with most of its points over the
+// H's surface away from its edges, is a thing lying on the piece (a book on a table), not one of
+// its parts. The models hold no such node, and as a component of a type the subgraph lacks it
+// would rule the piece out (Table 6.2's "no match"). "Over the surface": inside the floor
+// outline (convex hull) of the H's points, at least rest-margin from its edge; the outline
+// spans the surface the thing hides. A chair's backrest and a couch's back and arms stand at the
+// seat's edge; a headboard and a chest's sides reach below the main plane.
 bool liesOn(const Cloud& scene, const Component& k, const Component& base, const DetectionParams& p) {
   if (p.rest_inside <= 0 || base.type != ComponentType::Horizontal || k.indices.empty() || k.area >= base.area) return false;
   constexpr float kFootSlack = 0.03f;  // [m] noise at the foot of a V, and the H's own spread

@@ -145,8 +145,9 @@ std::string sceneReportJson(const std::string& file, const std::string& level_su
 /// own edge (the whole-fit rule): the pixel beside it holds a return neither nearer the sensor
 /// (`scene.origin`) by more than `margin` (an occluder) nor in another H component within `margin`
 /// of its height (the surface goes on beyond it). `owner`: per scene point, the component
-/// holding it or -1 (only the H ones matter here). Pixels beside it without a return do not count; the image border counts as
-/// hidden (the frame cuts the surface). -1 when the scene is not organized or nothing counts.
+/// holding it or -1 (only the H ones matter here). Pixels beside it without a return do not
+/// count; the image border counts as hidden (the frame cuts the surface). -1 when the scene is
+/// not organized or nothing counts.
 float freeOutline(const Cloud& scene, const std::vector<Component>& components, const std::vector<int>& owner, int c,
                   float margin = 0.03f);
 
