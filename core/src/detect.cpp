@@ -355,39 +355,50 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
   return mc;
 }
 
-float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const std::vector<int>& owner, int c,
-                  float margin) {
+namespace {
+/// Calls f(i, u, v, d) for each pixel i = (u, v) on the outline of component `c` in an organized
+/// scene's image (a point of `c` with a 4-neighbour outside it) and each direction d (du[d],
+/// dv[d]) in which its neighbour lies outside `c`.
+constexpr int kDu[4] = {-1, 1, 0, 0}, kDv[4] = {0, 0, -1, 1};
+template <class F>
+void forEachOutlineStep(const Cloud& scene, const std::vector<int>& owner, const Component& k, int c, F&& f) {
   const std::size_t w = scene.width, h = scene.height;
-  const Component& k = comps[std::size_t(c)];
-  if (!scene.organized() || scene.size() != w * h || owner.size() != scene.size() || k.indices.empty()) return -1.0f;
-  std::size_t free = 0, hidden = 0;
   for (int i : k.indices) {
     const std::size_t u = std::size_t(i) % w, v = std::size_t(i) / w;
     // Inside the component (the most of its pixels): nothing to look at.
     if (u > 0 && v > 0 && u + 1 < w && v + 1 < h && owner[std::size_t(i) - 1] == c && owner[std::size_t(i) + 1] == c &&
         owner[std::size_t(i) - w] == c && owner[std::size_t(i) + w] == c)
       continue;
-    const float range = (scene.points[std::size_t(i)] - scene.origin).norm();
-    const int du[4] = {-1, 1, 0, 0}, dv[4] = {0, 0, -1, 1};
-    for (int d = 0; d < 4; ++d) {
-      const long u1 = long(u) + du[d], v1 = long(v) + dv[d];
-      if (u1 < 0 || v1 < 0 || u1 >= long(w) || v1 >= long(h)) {
-        ++hidden;  // the frame cuts the surface
-        continue;
-      }
-      const std::size_t n = std::size_t(v1) * w + std::size_t(u1);
-      const int o = owner[n];
-      if (o == c) continue;
-      const Eigen::Vector3f& q = scene.points[n];
-      if (!q.allFinite()) continue;
-      // Nearer: an occluder. Another H component at the plane's height: the surface goes on
-      // beyond this one (cut by the extraction's region test, or by something in front of it).
-      const bool cut = (q - scene.origin).norm() < range - margin ||
-                       (o >= 0 && comps[std::size_t(o)].type == ComponentType::Horizontal &&
-                        std::abs(comps[std::size_t(o)].height - k.height) <= margin);
-      (cut ? hidden : free) += 1;
-    }
+    for (int d = 0; d < 4; ++d) f(std::size_t(i), long(u), long(v), d);
   }
+}
+}  // namespace
+
+float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const std::vector<int>& owner, int c,
+                  float margin) {
+  const std::size_t w = scene.width, h = scene.height;
+  const Component& k = comps[std::size_t(c)];
+  if (!scene.organized() || scene.size() != w * h || owner.size() != scene.size() || k.indices.empty()) return -1.0f;
+  std::size_t free = 0, hidden = 0;
+  forEachOutlineStep(scene, owner, k, c, [&](std::size_t i, long u, long v, int d) {
+    const long u1 = u + kDu[d], v1 = v + kDv[d];
+    if (u1 < 0 || v1 < 0 || u1 >= long(w) || v1 >= long(h)) {
+      ++hidden;  // the frame cuts the surface
+      return;
+    }
+    const std::size_t n = std::size_t(v1) * w + std::size_t(u1);
+    const int o = owner[n];
+    if (o == c) return;
+    const Eigen::Vector3f& q = scene.points[n];
+    if (!q.allFinite()) return;
+    // Nearer: an occluder. Another H component at the plane's height: the surface goes on
+    // beyond this one (cut by the extraction's region test, or by something in front of it).
+    const float range = (scene.points[i] - scene.origin).norm();
+    const bool cut = (q - scene.origin).norm() < range - margin ||
+                     (o >= 0 && comps[std::size_t(o)].type == ComponentType::Horizontal &&
+                      std::abs(comps[std::size_t(o)].height - k.height) <= margin);
+    (cut ? hidden : free) += 1;
+  });
   return free + hidden ? float(double(free) / double(free + hidden)) : -1.0f;
 }
 
@@ -410,39 +421,31 @@ std::vector<int> occludersOf(const Cloud& scene, const std::vector<Component>& c
   constexpr int kOccluderScan = 8;  // [px] how far out the occluder's component is looked for
   std::unordered_map<int, std::size_t> hides;
   std::size_t total = 0;
-  for (int i : k.indices) {
-    const std::size_t u = std::size_t(i) % w, v = std::size_t(i) / w;
-    if (u > 0 && v > 0 && u + 1 < w && v + 1 < h && owner[std::size_t(i) - 1] == c && owner[std::size_t(i) + 1] == c &&
-        owner[std::size_t(i) - w] == c && owner[std::size_t(i) + w] == c)
-      continue;
-    const float range = (scene.points[std::size_t(i)] - scene.origin).norm();
-    const int du[4] = {-1, 1, 0, 0}, dv[4] = {0, 0, -1, 1};
-    for (int d = 0; d < 4; ++d) {
-      const long u1 = long(u) + du[d], v1 = long(v) + dv[d];
-      if (u1 < 0 || v1 < 0 || u1 >= long(w) || v1 >= long(h)) {
-        ++total;
-        continue;
-      }
-      const std::size_t n = std::size_t(v1) * w + std::size_t(u1);
-      const int o = owner[n];
-      if (o == c || !scene.points[n].allFinite()) continue;
+  forEachOutlineStep(scene, owner, k, c, [&](std::size_t i, long u, long v, int d) {
+    const long u1 = u + kDu[d], v1 = v + kDv[d];
+    if (u1 < 0 || v1 < 0 || u1 >= long(w) || v1 >= long(h)) {
       ++total;
-      if ((scene.points[n] - scene.origin).norm() >= range - kMargin) continue;
-      // Nearer: the occluder is the first component further out along this direction (the
-      // occluder's own edge pixels may belong to no component).
-      for (int step = 1; step <= kOccluderScan; ++step) {
-        const long u2 = long(u) + step * du[d], v2 = long(v) + step * dv[d];
-        if (u2 < 0 || v2 < 0 || u2 >= long(w) || v2 >= long(h)) break;
-        const std::size_t m = std::size_t(v2) * w + std::size_t(u2);
-        if (!scene.points[m].allFinite()) continue;
-        if (owner[m] == c || (scene.points[m] - scene.origin).norm() >= range - kMargin) break;
-        if (owner[m] >= 0) {
-          ++hides[owner[m]];
-          break;
-        }
+      return;
+    }
+    const std::size_t n = std::size_t(v1) * w + std::size_t(u1);
+    if (owner[n] == c || !scene.points[n].allFinite()) return;
+    ++total;
+    const float range = (scene.points[i] - scene.origin).norm();
+    if ((scene.points[n] - scene.origin).norm() >= range - kMargin) return;
+    // Nearer: the occluder is the first component further out along this direction (the
+    // occluder's own edge pixels may belong to no component).
+    for (int step = 1; step <= kOccluderScan; ++step) {
+      const long u2 = u + step * kDu[d], v2 = v + step * kDv[d];
+      if (u2 < 0 || v2 < 0 || u2 >= long(w) || v2 >= long(h)) break;
+      const std::size_t m = std::size_t(v2) * w + std::size_t(u2);
+      if (!scene.points[m].allFinite()) continue;
+      if (owner[m] == c || (scene.points[m] - scene.origin).norm() >= range - kMargin) break;
+      if (owner[m] >= 0) {
+        ++hides[owner[m]];
+        break;
       }
     }
-  }
+  });
   std::vector<cv::Point2f> hull;  // the H points' floor outline, made for the first candidate
   for (const auto& [o, count] : hides) {
     if (double(count) < double(p.occluder_share) * double(total)) continue;
