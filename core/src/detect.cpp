@@ -530,10 +530,11 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
   // per-thread buffer, all -1 between calls (only the components' points are set, and reset after).
   thread_local std::vector<int> owner_buffer;
   std::vector<int>& owner = owner_buffer;
-  const bool outlines = p.whole_fit > 0 && scene.organized();
-  if (outlines && owner.size() != scene.size()) owner.assign(scene.size(), -1);
+  const bool outlines = p.whole_fit > 0 && scene.organized(), occluders = p.occluder_reach > 0 && scene.organized();
+  const bool image = outlines || occluders;  // the owner map is needed
+  if (image && owner.size() != scene.size()) owner.assign(scene.size(), -1);
   // (Every component's points: freeOutline looks at the H ones, the occluders at all of them.)
-  if (outlines)
+  if (image)
     for (std::size_t c = 0; c < comps.size(); ++c)
       for (int i : comps[c].indices) owner[std::size_t(i)] = int(c);
   for (std::size_t c = 0; c < comps.size(); ++c) {
@@ -548,7 +549,7 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     }
     std::sort(g.components.begin(), g.components.end());
     std::sort(g.resting.begin(), g.resting.end());
-    if (p.occluder_reach > 0 && outlines) {
+    if (occluders) {
       std::vector<int> skip = g.components;
       skip.insert(skip.end(), g.resting.begin(), g.resting.end());
       for (std::size_t o = 0; o < comps.size(); ++o)
@@ -557,7 +558,7 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     }
     r.graphs.push_back(g);
   }
-  if (outlines)
+  if (image)
     for (const Component& k : comps)
       for (int i : k.indices) owner[std::size_t(i)] = -1;
   r.timings.graphs_ms = msSince(t0);
