@@ -715,6 +715,11 @@ TEST(Detect, AFootboardThatHidesTheMattressIsPartOfTheBed) {
   const SceneGraph& sg = r.graphs[std::size_t(g)];
   ASSERT_FALSE(sg.occluders.empty()) << "no occluder in the mattress's graph";
   EXPECT_EQ(r.components[std::size_t(sg.occluders[0])].type, ComponentType::Vertical);
+  // The occluders need the image, not the whole-fit rule that also looks at the outline.
+  DetectionParams no_whole_fit;
+  no_whole_fit.whole_fit = 0;
+  EXPECT_TRUE(detectedNear(detectFurniture(s.cloud, shippedModels(), no_whole_fit), "bed", bed_at, 0.6f))
+      << "without the whole-fit rule the occluders are gone";
 }
 
 TEST(ModelLibrary, BrokenFilesAreListedAndTheRestLoads) {
