@@ -357,8 +357,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
 
 namespace {
 /// Calls f(i, u, v, d) for each pixel i = (u, v) on the outline of component `c` in an organized
-/// scene's image (a point of `c` with a 4-neighbour outside it) and each direction d (du[d],
-/// dv[d]) in which its neighbour lies outside `c`.
+/// scene's image (a point of `c` whose 4-neighbours are not all in `c`, or on the frame) and each
+/// of the four directions d (kDu[d], kDv[d]); f looks at the neighbour that way.
 constexpr int kDu[4] = {-1, 1, 0, 0}, kDv[4] = {0, 0, -1, 1};
 template <class F>
 void forEachOutlineStep(const Cloud& scene, const std::vector<int>& owner, const Component& k, int c, F&& f) {
