@@ -1038,7 +1038,12 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         return all;
       };
       Eigen::Vector3f first(0, 0, 0);
-      if (!single && fitBest(cells, first, tol) >= std::size_t(0.85 * double(cells.size()))) single = true;
+      // 90 % (85 % until session 15): the front and the end of a chest of drawers seen at its
+      // corner, the end seen face-on and the front at a grazing angle, fill so few cells beyond
+      // the end's band that 85 % of the L's cells lay in it, and the corner was one V plane
+      // (A scene 30; docs/EXTRACTION.md).
+      constexpr double kOneLineShare = 0.90;
+      if (!single && fitBest(cells, first, tol) >= std::size_t(kOneLineShare * double(cells.size()))) single = true;
       if (single) {
         for (int c : cells) group_of_cell[std::size_t(c)] = groups;
         ++groups;

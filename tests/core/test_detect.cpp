@@ -722,6 +722,26 @@ TEST(Detect, AFootboardThatHidesTheMattressIsPartOfTheBed) {
       << "without the whole-fit rule the occluders are gone";
 }
 
+TEST(Detect, AChestsCornerIsTwoPlanesNotOne) {
+  // Scene 30 of `simulate scenes --count 40 --seed 1000` (set A): a chest of drawers seen at its
+  // corner, its end face-on and its front at a grazing angle. The front fills few cells of the
+  // floor image beyond the end's band, and with "one line explains 85 % of the cells" the corner
+  // was one V plane, L-shaped (0.53 x 0.36 m), like no node of a chest (0.28-0.55 similar); the
+  // chest scored 0.49 and was missed. With 90 % it is the end and the front.
+  const SetScene s = setScene(1000, 30, false, "chest_of_drawers");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no chest of drawers";
+  const Eigen::Vector2f chest_at = s.at;
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  int planes = 0;
+  for (const Component& k : r.components) {
+    if (k.type != ComponentType::Vertical || (k.center.head<2>() - chest_at).norm() > 0.7f) continue;
+    ++planes;
+    EXPECT_LT(std::min(k.box.size.x(), k.box.size.y()), 0.15f) << "an L-shaped V plane at the chest";
+  }
+  EXPECT_GE(planes, 2) << "the chest's end and front";
+  EXPECT_TRUE(detectedNear(r, "chest_of_drawers", chest_at, 0.6f)) << "the chest is not detected";
+}
+
 TEST(ModelLibrary, BrokenFilesAreListedAndTheRestLoads) {
   test::TempDir dir;
   const std::string good = std::string(FG_SOURCE_DIR) + "/models/chair.fgm.json";
