@@ -58,6 +58,7 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
   for (const SceneGraph& g : r.graphs) {
     std::string line;
     for (int c : g.components) line += " " + tag(c);
+    if (line.empty()) line = " -";  // nothing adjacent (what follows is not adjacent either)
     if (!g.resting.empty()) {
       line += "  (lying on it:";
       for (int c : g.resting) line += " " + tag(c);
@@ -69,7 +70,7 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
       line += ")";
     }
     if (g.secondary_to >= 0) line += "  (secondary to " + tag(g.secondary_to) + ")";
-    std::printf("  %-6s%s\n", tag(g.main).c_str(), line.empty() ? " -" : line.c_str());
+    std::printf("  %-6s%s\n", tag(g.main).c_str(), line.c_str());
   }
   std::printf("  Main-node similarity (Table 6.1; * = candidate):\n  %-6s", "");
   for (const auto& m : lib.models) std::printf(" %14.14s", m.name.c_str());

@@ -108,6 +108,7 @@ double msSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 Features featuresOf(const Component& c) { return {c.height, c.height_std, c.area}; }
 
 float topOf(const OrientedBox& b) { return b.center.z() + 0.5f * b.size.z(); }
+float bottomOf(const OrientedBox& b) { return b.center.z() - 0.5f * b.size.z(); }
 
 /// The floor extents of a box, longer first.
 std::pair<float, float> floorExtents(const OrientedBox& b) {
@@ -289,7 +290,7 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
         for (std::size_t r = 0; r < required; ++r)
           if (const int c = rows[r]; double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area &&
               !(t == ComponentType::Leg && p.leg_foot > 0 &&
-                comps[std::size_t(c)].box.center.z() - 0.5f * comps[std::size_t(c)].box.size.z() > p.leg_foot)) {
+                bottomOf(comps[std::size_t(c)].box) > p.leg_foot)) {
             ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")";
             break;
           }
@@ -403,6 +404,19 @@ float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const
 }
 
 namespace {
+/// The floor outline (convex hull in xy) of a component's points, from at most ~4096 of them;
+/// empty when they are fewer than 3.
+std::vector<cv::Point2f> floorHull(const Cloud& scene, const Component& k) {
+  std::vector<cv::Point2f> xy, hull;
+  const std::size_t step = std::max<std::size_t>(1, k.indices.size() / 4096);
+  for (std::size_t n = 0; n < k.indices.size(); n += step) {
+    const Eigen::Vector3f& q = scene.points[std::size_t(k.indices[n])];
+    xy.emplace_back(q.x(), q.y());
+  }
+  if (xy.size() >= 3) cv::convexHull(xy, hull);
+  return hull;
+}
+
 /// Occluders of H component `c` (a decision of ours, docs/DETECTION.md): the components that hide
 /// at least occluder_share of its outline in the sensor's image (the pixel beside the outline is
 /// nearer by 3 cm, as in freeOutline, and it or the first component pixel within 8 px beyond it is
@@ -450,16 +464,7 @@ std::vector<int> occludersOf(const Cloud& scene, const std::vector<Component>& c
   for (const auto& [o, count] : hides) {
     if (double(count) < double(p.occluder_share) * double(total)) continue;
     if (std::find(skip.begin(), skip.end(), o) != skip.end()) continue;
-    if (hull.empty()) {
-      std::vector<cv::Point2f> xy;
-      const std::size_t step = std::max<std::size_t>(1, k.indices.size() / 4096);
-      for (std::size_t n = 0; n < k.indices.size(); n += step) {
-        const Eigen::Vector3f& q = scene.points[std::size_t(k.indices[n])];
-        xy.emplace_back(q.x(), q.y());
-      }
-      if (xy.size() < 3) return out;
-      cv::convexHull(xy, hull);
-    }
+    if (hull.empty() && (hull = floorHull(scene, k)).empty()) return out;
     const Component& q = comps[std::size_t(o)];
     float nearest = std::numeric_limits<float>::max();
     const std::size_t qs = std::max<std::size_t>(1, q.indices.size() / 512);
@@ -485,17 +490,10 @@ bool liesOn(const Cloud& scene, const Component& k, const Component& base, const
   if (p.rest_inside <= 0 || base.type != ComponentType::Horizontal || k.indices.empty() || k.area >= base.area) return false;
   constexpr float kFootSlack = 0.03f;  // [m] noise at the foot of a V, and the H's own spread
   if (k.type == ComponentType::Horizontal ? k.height < base.height + p.merge_height
-                                          : k.box.center.z() - 0.5f * k.box.size.z() < base.height - kFootSlack)
+                                          : bottomOf(k.box) < base.height - kFootSlack)
     return false;
-  std::vector<cv::Point2f> xy;
-  const std::size_t step = std::max<std::size_t>(1, base.indices.size() / 4096);
-  for (std::size_t n = 0; n < base.indices.size(); n += step) {
-    const Eigen::Vector3f& q = scene.points[std::size_t(base.indices[n])];
-    xy.emplace_back(q.x(), q.y());
-  }
-  if (xy.size() < 3) return false;
-  std::vector<cv::Point2f> hull;
-  cv::convexHull(xy, hull);
+  const std::vector<cv::Point2f> hull = floorHull(scene, base);
+  if (hull.empty()) return false;
   std::size_t over = 0;
   for (int i : k.indices) {
     const Eigen::Vector3f& q = scene.points[std::size_t(i)];
