@@ -256,6 +256,9 @@ std::vector<ParamSpec> ExtractionParams::describe() {
       .real("leg-max-extent", &ExtractionParams::leg_max_extent, "m", 0.005, 1, "both horizontal extents below: a leg")
       .real("leg-max-bottom", &ExtractionParams::leg_max_bottom, "m", 0, 3,
             "a leg's lowest point is below this (it stands on the floor); thin uprights ending higher are dropped")
+      .real("post-foot", &ExtractionParams::post_foot, "m", 0, 1,
+            "... unless their lowest point is this close to an H plane's height, over the plane's box: a post "
+            "standing on it (an open backrest's; 0: off)")
       .real("area-cell", &ExtractionParams::area_cell, "m", 0.002, 0.2, "grid cell of the area feature");
   return t.specs();
 }
@@ -1370,7 +1373,20 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     if (c.type == ComponentType::Leg) {
       float lowest = std::numeric_limits<float>::max();
       for (const Eigen::Vector3f& q : pts) lowest = std::min(lowest, q.z());
-      if (lowest > p.leg_max_bottom) c.indices.clear();
+      bool post = false;  // a post standing on a plane (an open backrest's): H components come first
+      if (lowest > p.leg_max_bottom && p.post_foot > 0) {
+        const Eigen::Vector3f& mid = c.box.center;
+        for (std::size_t j = 0; j < k && !post; ++j) {
+          const Component& h = r.components[j];
+          if (h.type != ComponentType::Horizontal || h.indices.size() < 3) continue;
+          if (std::abs(lowest - h.height) > p.post_foot) continue;
+          const Eigen::Vector2f d = mid.head<2>() - h.box.center.head<2>();
+          const float cy = std::cos(h.box.yaw), sy = std::sin(h.box.yaw);
+          const float u = d.x() * cy + d.y() * sy, v = -d.x() * sy + d.y() * cy;
+          post = std::abs(u) <= 0.5f * h.box.size.x() + p.post_foot && std::abs(v) <= 0.5f * h.box.size.y() + p.post_foot;
+        }
+      }
+      if (lowest > p.leg_max_bottom && !post) c.indices.clear();
     }
   }
   r.components.erase(std::remove_if(r.components.begin(), r.components.end(),

@@ -364,6 +364,54 @@ TEST(Extraction, ATopReachingBeyondItsLegsStillGivesFourLegs) {
   EXPECT_NEAR(r.vertical_image.origin.y(), -0.32f - 2 * 0.02f, 1e-4f);
 }
 
+// A thin upright that does not reach the floor is no leg (a column of drawer handles, a lamp's
+// stem), unless it stands on an H plane, within post-foot of its height and over its box: an open
+// backrest's posts (the catalog chair2, whose model was a seat, four legs and a rail it is not
+// joined to, and so a stool's or a bedside table's graph; session 16).
+TEST(Extraction, APostStandingOnASeatIsALegAndAStemInTheAirIsNot) {
+  Cloud c;
+  for (float x = -1.5f; x < 1.5f; x += 0.02f)
+    for (float y = -1.5f; y < 1.5f; y += 0.02f) c.points.emplace_back(x, y, 0.0f);
+  for (float x = -0.2f; x < 0.2f; x += 0.01f)
+    for (float y = -0.2f; y < 0.2f; y += 0.01f) c.points.emplace_back(x, y, 0.45f);
+  auto upright = [&](float sx, float sy, float z0, float z1) {  // a hollow 4 x 4 cm square, a point every cm
+    for (float z = z0; z < z1; z += 0.01f)
+      for (int k = 0; k < 16; ++k) {
+        const float t = float(k % 4) * 0.01f - 0.02f;
+        const Eigen::Vector2f e = k < 4 ? Eigen::Vector2f(t, -0.02f) : k < 8 ? Eigen::Vector2f(0.02f, t)
+                                : k < 12 ? Eigen::Vector2f(-t, 0.02f) : Eigen::Vector2f(-0.02f, -t);
+        c.points.emplace_back(sx + e.x(), sy + e.y(), z);
+      }
+  };
+  for (float sx : {-0.16f, 0.16f})
+    for (float sy : {-0.16f, 0.16f}) upright(sx, sy, 0.02f, 0.43f);  // legs
+  for (float sx : {-0.1f, 0.1f}) upright(sx, 0.18f, 0.39f, 0.80f);      // posts from under the seat's edge
+  upright(1.0f, 1.0f, 0.39f, 0.80f);                                    // a stem over nothing
+  c.width = std::uint32_t(c.points.size());
+  auto uprights = [](const ExtractionResult& r) {
+    std::vector<const Component*> out;
+    for (const Component& comp : r.components)
+      if (comp.type == ComponentType::Leg) out.push_back(&comp);
+    return out;
+  };
+  const ExtractionResult r = extractComponents(c);
+  const auto legs = uprights(r);
+  ASSERT_EQ(legs.size(), 6u) << "four legs and two posts";
+  std::size_t posts = 0;
+  for (const Component* l : legs) {
+    EXPECT_LT(std::abs(l->box.center.x()), 0.3f) << "the stem over nothing is a leg";
+    if (l->box.center.z() - 0.5f * l->box.size.z() > 0.3f) {
+      ++posts;
+      EXPECT_NEAR(l->box.center.y(), 0.18f, 0.02f);
+      EXPECT_GT(l->box.center.z() + 0.5f * l->box.size.z(), 0.75f) << "a post rises above the seat";
+    }
+  }
+  EXPECT_EQ(posts, 2u);
+  ExtractionParams off;
+  off.post_foot = 0;
+  EXPECT_EQ(uprights(extractComponents(c, off)).size(), 4u) << "without post-foot the posts stay uprights ending high";
+}
+
 // A cell holding more points than a projection image's 16-bit count: the count saturates, and the
 // vertical stage still gives every point to its component (the group sizes it takes from the cells'
 // counts are then only a hint).

@@ -722,6 +722,35 @@ TEST(Detect, AFootboardThatHidesTheMattressIsPartOfTheBed) {
       << "without the whole-fit rule the occluders are gone";
 }
 
+TEST(Detect, ABedsideTableIsNoChairWithAnOpenBackrest) {
+  // The catalog chair2's backrest is open: two posts and a rail. The posts stand on the seat's
+  // back edge and end 0.4 m above the floor, and uprights that do not reach the floor were no
+  // components; the rail is no part adjacent to the seat. So the model was a seat and four legs
+  // (and a rail no scene graph holds), and a bedside table's top and legs were that chair (scene
+  // 69 of `simulate scenes --count 120 --seed 5000`, set E, 0.522; 13 false chairs on the six sets).
+  // A post standing on a plane is now a leg (docs/EXTRACTION.md, post-foot): the model holds it,
+  // and what does not show it scores less.
+  const FurnitureGraph* chair2 = nullptr;
+  for (const auto& m : shippedModels().models)
+    if (m.name == "chair_chair2") chair2 = &m.graph;
+  ASSERT_NE(chair2, nullptr);
+  const Node* seat = chair2->node(chair2->mainNode());
+  int posts = 0;
+  for (const Node& n : chair2->nodes)
+    if (n.type == ComponentType::Leg && n.box.center.z() - 0.5f * n.box.size.z() > seat->features.height - 0.15f &&
+        n.box.center.z() + 0.5f * n.box.size.z() > seat->features.height + 0.2f)
+      ++posts;
+  EXPECT_EQ(posts, 2) << "the model has no backrest posts";
+  const SetScene s = setScene(5000, 69, false, "distractor:bedsideTable");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no bedside table";
+  EXPECT_FALSE(detectedNear(detectFurniture(s.cloud, shippedModels()), "chair", s.at, 0.5f))
+      << "the bedside table is a chair";
+  // The chair2 pieces are still found: scene 0 of set A.
+  const SetScene a = setScene(1000, 0, false, "chair");
+  ASSERT_TRUE(a.at.allFinite());
+  EXPECT_TRUE(detectedNear(detectFurniture(a.cloud, shippedModels()), "chair", a.at, 0.5f)) << "the chair2 is missed";
+}
+
 TEST(Detect, AChestsCornerIsTwoPlanesNotOne) {
   // Scene 30 of `simulate scenes --count 40 --seed 1000` (set A): a chest of drawers seen at its
   // corner, its end face-on and its front at a grazing angle. The front fills few cells of the
