@@ -256,6 +256,9 @@ std::vector<ParamSpec> ExtractionParams::describe() {
       .real("leg-max-extent", &ExtractionParams::leg_max_extent, "m", 0.005, 1, "both horizontal extents below: a leg")
       .real("leg-max-bottom", &ExtractionParams::leg_max_bottom, "m", 0, 3,
             "a leg's lowest point is below this (it stands on the floor); thin uprights ending higher are dropped")
+      .real("steep-plane", &ExtractionParams::steep_plane, "deg", 0, 90,
+            "an H region whose flattest direction (PCA) is this far from vertical is a vertical plane: a "
+            "headboard's upper strip in one height band (0: off)")
       .real("post-foot", &ExtractionParams::post_foot, "m", 0, 1,
             "... unless their lowest point is this close to an H plane's height, over the plane's box: a post "
             "standing on it (an open backrest's; 0: off)")
@@ -1364,6 +1367,13 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     if (c.indices.size() < 3) continue;
     FootprintSums footprint;
     featuresOf(cloud.points, pts, c, p.area_cell, footprint);
+    // A steep region is vertical structure that fits one height band (a headboard's upper strip
+    // above a mattress, a couch's arm's inner face): a vertical plane (docs/EXTRACTION.md).
+    if (c.type == ComponentType::Horizontal && p.steep_plane > 0 &&
+        std::abs(c.eigenvectors.col(0).z()) < std::cos(p.steep_plane * float(M_PI / 180.0))) {
+      c.type = ComponentType::Vertical;
+      featuresOf(cloud.points, pts, c, p.area_cell, footprint);
+    }
     // H regions must cover min_plane_area by the area feature itself (fine grid), not only by cells.
     if (c.type == ComponentType::Horizontal && c.area < p.min_plane_area) c.indices.clear();
     // Leg or vertical plane (§5.3.2): a leg has a small horizontal cross-section both ways.
@@ -1407,7 +1417,11 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     for (auto& v : img.regions)
       v = (v < 0 || std::size_t(v) >= old_to_new.size()) ? -1 : old_to_new[std::size_t(v)];
   };
-  for (auto& img : r.peak_images) remap(img);
+  for (auto& img : r.peak_images) {
+    remap(img);
+    for (auto& v : img.regions)  // a steep region, now a V, is no plane of its peak
+      if (v >= 0 && r.components[std::size_t(v)].type != ComponentType::Horizontal) v = -1;
+  }
   remap(r.vertical_image);
   r.unassigned_points = r.above_points - r.horizontal_points - r.vertical_points;
   r.timings.features_ms = msSince(t);

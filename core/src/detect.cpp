@@ -50,6 +50,9 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .real("rise-height", &DetectionParams::rise_height, "m", 0, 2,
             "a part whose top is this far above the main plane rises above it (a backrest, a headboard); a scene "
             "component matches a node only if both rise or neither does, within 5 cm (0: off)")
+      .boolean("rise-rules-out", &DetectionParams::rise_rules_out,
+               "a scene part that rises above the main plane (rise-height + 5 cm) rules out a subgraph none of whose "
+               "nodes rises, as a part of a type it lacks does")
       .real("whole-edge", &DetectionParams::whole_edge, "", 0, 1,
             "a scene H whose outline in the sensor's image is at least this share its own edge (nothing nearer the "
             "sensor beside it) is seen whole")
@@ -323,6 +326,21 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
           if (p.unmatched_rules_out && ss.rejection.empty())
             ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows[r]) + ")";
         }
+    }
+    // Rise rules out (a decision of ours, docs/DETECTION.md): a scene part rising above the plane
+    // (a backrest) where nothing of the subgraph rises is a part the subgraph lacks, as one of a
+    // type it has no node of is (Table 6.2).
+    if (p.rise_rules_out && p.rise_height > 0 && ss.rejection.empty()) {
+      bool rises = false;
+      for (int id : sg.nodes)
+        if (const Node* n = model.node(id); n && n->id != main->id && topOf(n->box) - model_h > p.rise_height) rises = true;
+      if (!rises)
+        for (int c : graph.components)
+          if (const Component& k = comps[std::size_t(c)]; topOf(k.box) - scene_h > p.rise_height + kRiseSlack &&
+                                                           double(k.area) >= double(p.no_match_share) * graph_area) {
+            ss.rejection = "no part of it rises above the main plane like component " + std::to_string(c);
+            break;
+          }
     }
     // Eq. 5.11: s_F = Σ_j w_Fj s_Gc,j (unmatched nodes contribute zero).
     double score = 0.0, seen = 0.0, model_area = 0.0;

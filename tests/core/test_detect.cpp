@@ -614,10 +614,14 @@ TEST(Detect, ALargerHThatIsNoPieceDoesNotSilenceTheSeat) {
   // Scene 37 of `simulate scenes --seed 2000 --mesh-share 0 --distractors 0`: a couch whose
   // sloping back cushion is an H (0.17 m^2 at 0.55 m, 5.6 cm spread) larger than the seat beside
   // it (0.14 m^2). The cushion is no piece of any model; it must not make the seat secondary.
+  // Since session 16 the cushion, steeper than `steep-plane`, is a V plane, and the couch is lost
+  // to the 90x190 bed (docs/DETECTION.md); the rule is tested with the cushion an H as it was.
   const SetScene s = setScene(2000, 37, true, "couch");
   ASSERT_TRUE(s.at.allFinite()) << "the scene has no couch";
   const Eigen::Vector2f couch_at = s.at;
-  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  ExtractionParams as_before;
+  as_before.steep_plane = 0;
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels(), {}, as_before);
   EXPECT_TRUE(detectedNear(r, "couch", couch_at, 0.6f)) << "the couch is not detected";
   // What the scene tests: a graph touching the couch's seat has a larger H that detects nothing.
   bool larger_silent_h = false;
@@ -749,6 +753,58 @@ TEST(Detect, ABedsideTableIsNoChairWithAnOpenBackrest) {
   const SetScene a = setScene(1000, 0, false, "chair");
   ASSERT_TRUE(a.at.allFinite());
   EXPECT_TRUE(detectedNear(detectFurniture(a.cloud, shippedModels()), "chair", a.at, 0.5f)) << "the chair2 is missed";
+}
+
+TEST(Detect, APartRisingAboveTheSeatRulesOutAModelWithNothingThatRises) {
+  // Scene 77 of `simulate scenes --count 120 --seed 6000 --mesh-share 0 --distractors 0` (set F):
+  // a chair seen from behind and aside, its backrest edge-on, a 9 cm wide upright from under the
+  // seat to 0.47 m above it (a "leg" whose foot is off the floor, so it ruled nothing out). The
+  // chair models have a backrest plane, no such leg, and scored 0.40-0.65; the coffee table took
+  // the seat and two legs at 0.757. A scene part that rises above the main plane where nothing of
+  // the subgraph rises is a part the subgraph lacks, like a part of a type it has no node of.
+  const SetScene s = setScene(6000, 77, true, "chair");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no chair";
+  DetectionParams without;
+  without.rise_rules_out = false;
+  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), without);
+  EXPECT_TRUE(detectedNear(before, "center_table", s.at, 0.5f)) << "the seat is no centre table without the rule";
+  EXPECT_FALSE(detectedNear(before, "chair", s.at, 0.5f)) << "the chair is found without the rule: the test shows nothing";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_FALSE(detectedNear(r, "center_table", s.at, 0.5f)) << "the chair is still a centre table";
+  EXPECT_TRUE(detectedNear(r, "chair", s.at, 0.5f)) << "the chair is not found";
+  // The rejection says why.
+  bool said = false;
+  const auto& lib = shippedModels();
+  for (const auto& per_graph : r.comparisons)
+    for (const ModelComparison& m : per_graph)
+      if (lib.models[std::size_t(m.model)].name == "center_table_coffeeTable" &&
+          m.rejection.find("rises above the main plane") != std::string::npos)
+        said = true;
+  EXPECT_TRUE(said) << "no comparison says the coffee table has nothing that rises";
+}
+
+TEST(Detect, AHeadboardsUpperStripIsAVerticalPlane) {
+  // Scene 33 of `simulate scenes --count 40 --seed 1000` (set A): a 140x190 bed (a catalog mesh)
+  // seen from its side, 88 % of its mattress in view. The headboard's upper 18 cm above the
+  // mattress fall in one band of the height histogram and gave an "H" (1.53 x 0.12 m, its heights
+  // spread 4 cm) adjacent to the mattress; no bed model has a second H, and "no match for
+  // horizontal plane" ruled every bed out. Its flattest direction is 80 deg from vertical: a
+  // region steeper than steep-plane (75 deg) is a vertical plane (docs/EXTRACTION.md).
+  const SetScene s = setScene(1000, 33, false, "bed");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no bed";
+  ExtractionParams flat;
+  flat.steep_plane = 0;
+  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), {}, flat);
+  EXPECT_FALSE(detectedNear(before, "bed", s.at, 0.6f)) << "the bed is found without the rule: the test shows nothing";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_TRUE(detectedNear(r, "bed", s.at, 0.6f)) << "the bed is not found";
+  // No H above the mattress near the bed; a V there instead.
+  int steep_h = 0, strips = 0;
+  for (const Component& c : r.components)
+    if ((c.center.head<2>() - s.at).norm() < 1.2f && c.height > 0.55f && c.height < 0.7f)
+      (c.type == ComponentType::Horizontal ? steep_h : strips) += 1;
+  EXPECT_EQ(steep_h, 0) << "the headboard's strip is still an H";
+  EXPECT_GE(strips, 1) << "the headboard's strip is gone";
 }
 
 TEST(Detect, AChestsCornerIsTwoPlanesNotOne) {

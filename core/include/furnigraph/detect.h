@@ -43,6 +43,7 @@ struct DetectionParams {
   float min_match = 0.0f;            ///< a scene component and a model node less similar than this are no match
   bool unmatched_rules_out = false;  ///< a scene component no node matches rules the subgraph out (Table 6.2's "no match")
   float main_fit = 1.3f;             ///< a scene H (or part) larger than this times the model's main node (its node) + 5 cm: ruled out (no match); 0: off
+  bool rise_rules_out = true;        ///< a scene part rising above the main plane rules out a subgraph none of whose nodes rises
   float rise_height = 0.10f;         ///< [m] a part whose top is this far above the main plane rises above it (a backrest); 0: off
   float whole_edge = 0.8f;           ///< a scene H whose image outline is at least this share its own edge is seen whole
   float whole_fit = 0.6f;            ///< a whole scene H with a floor extent under this times a main node's rules that model out; 0: off
