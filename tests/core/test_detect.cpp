@@ -807,6 +807,34 @@ TEST(Detect, AHeadboardsUpperStripIsAVerticalPlane) {
   EXPECT_GE(strips, 1) << "the headboard's strip is gone";
 }
 
+TEST(Detect, ACouchsArmTopAHandBeyondTheSeatJoinsItsGraph) {
+  // Scene 39 of `simulate scenes --count 40 --seed 3000` (set C): a couch seen from the front.
+  // Its arm's top (an H at 0.59 m) is 6-15 cm from the seat's points: the seat's rim and the arm's
+  // inner face fall outside both. Within 5 cm the seat's graph was the seat, the back and the
+  // front, the 90x190 bed took it (0.801: a mattress, a headboard, a side) and the couch models,
+  // whose weight is spread over arms and tops, scored 0.66 at best. Within `scene-adjacency`
+  // (0.15 m) the arm top joins the graph: no bed has a second H, and the couch is found.
+  const SetScene s = setScene(3000, 39, false, "couch");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no couch";
+  DetectionParams near;
+  near.adjacency_distance = 0.05f;
+  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), near);
+  EXPECT_TRUE(detectedNear(before, "bed", s.at, 0.6f)) << "the couch is no bed within 5 cm: the test shows nothing";
+  EXPECT_FALSE(detectedNear(before, "couch", s.at, 0.6f));
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_TRUE(detectedNear(r, "couch", s.at, 0.6f)) << "the couch is not found";
+  EXPECT_FALSE(detectedNear(r, "bed", s.at, 0.6f)) << "the couch is still a bed";
+  // The detection's graph holds a second H, the arm top.
+  for (const Detection& d : r.detections)
+    if (d.cls == "couch") {
+      const SceneGraph& g = r.graphs[std::size_t(d.graph)];
+      EXPECT_TRUE(std::any_of(g.components.begin(), g.components.end(), [&](int c) {
+        return r.components[std::size_t(c)].type == ComponentType::Horizontal &&
+               r.components[std::size_t(c)].height > r.components[std::size_t(g.main)].height + 0.1f;
+      })) << "no arm top in the couch's graph";
+    }
+}
+
 TEST(Detect, AChestsCornerIsTwoPlanesNotOne) {
   // Scene 30 of `simulate scenes --count 40 --seed 1000` (set A): a chest of drawers seen at its
   // corner, its end face-on and its front at a grazing angle. The front fills few cells of the

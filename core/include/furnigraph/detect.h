@@ -32,7 +32,7 @@ ModelLibrary loadModelLibrary(const std::string& dir);
 struct DetectionParams {
   float candidate_threshold = 0.7f;  ///< a scene H whose similarity to a main node reaches this is a candidate (Table 6.1)
   float detection_threshold = 0.5f;  ///< graph similarity a detection needs (eq. 5.11)
-  float adjacency_distance = 0.05f;  ///< [m] components this close join a scene graph (as in the models)
+  float adjacency_distance = 0.15f;  ///< [m] components this close join a scene graph, H fragments this close merge (the models' edges: 0.05 m)
   float wall_height = 1.6f;          ///< [m] V components reaching this high and ...
   float wall_length = 1.5f;          ///< [m] ... at least this long are walls: in no scene graph
   float min_area_share = 0.10f;      ///< the matched components' area must be this share of the subgraph's area
