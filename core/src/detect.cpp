@@ -40,6 +40,9 @@ std::vector<ParamSpec> DetectionParams::describe() {
             "a scene component of a type the subgraph has no node of rules the subgraph out (Table 6.2) if it holds "
             "at least this share of the scene graph's area; a smaller one (a 139-point sliver of a chest's edge taken "
             "for a leg) only counts against it, unmatched")
+      .real("no-match-share-h", &DetectionParams::no_match_share_h, "", 0, 1,
+            "the same for a horizontal plane, which is never a sliver of noise (min-plane-area, min-plane-width): "
+            "a couch's arm top rules the beds out")
       .real("min-match", &DetectionParams::min_match, "", 0, 1,
             "a scene component and a model node less similar than this are no match")
       .boolean("unmatched-rules-out", &DetectionParams::unmatched_rules_out,
@@ -289,9 +292,10 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       }
       // Not a sliver (no-match-share), and not a "leg" whose foot is off the floor (leg-foot: a
       // leg stands on the floor; a vertical sliver of a sofa's arm does not; docs/DETECTION.md).
+      const float share = t == ComponentType::Horizontal ? p.no_match_share_h : p.no_match_share;
       if (required > 0 && cols.empty() && ss.rejection.empty())
         for (std::size_t r = 0; r < required; ++r)
-          if (const int c = rows[r]; double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area &&
+          if (const int c = rows[r]; double(comps[std::size_t(c)].area) >= double(share) * graph_area &&
               !(t == ComponentType::Leg && p.leg_foot > 0 &&
                 bottomOf(comps[std::size_t(c)].box) > p.leg_foot)) {
             ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")";

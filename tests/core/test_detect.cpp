@@ -835,6 +835,23 @@ TEST(Detect, ACouchsArmTopAHandBeyondTheSeatJoinsItsGraph) {
     }
 }
 
+TEST(Detect, ACouchsSmallArmTopStillRulesTheBedsOut) {
+  // Scene 14 of `simulate scenes --count 40 --seed 1000` (set A): a couch whose arm top (an H of
+  // 0.012 m^2, 0.2 m above the seat) is 1.3 % of its graph's area, under no-match-share (2 %, for
+  // the slivers of noise that V and leg components can be), so the bed models, which have no
+  // second H, were not ruled out and the 90x190 bed took the seat (0.780). An H passed
+  // min-plane-area and min-plane-width, and is no such sliver: it rules out at 1 %.
+  const SetScene s = setScene(1000, 14, false, "couch");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no couch";
+  DetectionParams as_legs;
+  as_legs.no_match_share_h = as_legs.no_match_share;
+  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), as_legs);
+  EXPECT_TRUE(detectedNear(before, "bed", s.at, 0.6f)) << "the couch is no bed at 2 %: the test shows nothing";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_TRUE(detectedNear(r, "couch", s.at, 0.6f)) << "the couch is not found";
+  EXPECT_FALSE(detectedNear(r, "bed", s.at, 0.6f)) << "the couch is still a bed";
+}
+
 TEST(Detect, AChestsCornerIsTwoPlanesNotOne) {
   // Scene 30 of `simulate scenes --count 40 --seed 1000` (set A): a chest of drawers seen at its
   // corner, its end face-on and its front at a grazing angle. The front fills few cells of the

@@ -40,6 +40,7 @@ struct DetectionParams {
   float occluder_share = 0.05f;      ///< ... if it hides at least this share of the H's outline
   float leg_foot = 0.06f;            ///< [m] a leg whose foot is higher rules no subgraph out (a leg stands on the floor; 0: every leg does)
   float no_match_share = 0.02f;      ///< a component of a type the subgraph lacks rules it out if it holds this share of the graph's area
+  float no_match_share_h = 0.01f;    ///< the same for a scene H (an arm top 1.3 % of a couch's graph rules the beds out)
   float min_match = 0.0f;            ///< a scene component and a model node less similar than this are no match
   bool unmatched_rules_out = false;  ///< a scene component no node matches rules the subgraph out (Table 6.2's "no match")
   float main_fit = 1.3f;             ///< a scene H (or part) larger than this times the model's main node (its node) + 5 cm: ruled out (no match); 0: off
