@@ -788,7 +788,7 @@ TEST(Detect, AHeadboardsUpperStripIsAVerticalPlane) {
   // seen from its side, 88 % of its mattress in view. The headboard's upper 18 cm above the
   // mattress fall in one band of the height histogram and gave an "H" (1.53 x 0.12 m, its heights
   // spread 4 cm) adjacent to the mattress; no bed model has a second H, and "no match for
-  // horizontal plane" ruled every bed out. Its flattest direction is 80 deg from vertical: a
+  // horizontal plane" ruled every bed out. Its flattest direction is 81-85 deg from vertical: a
   // region steeper than steep-plane (75 deg) is a vertical plane (docs/EXTRACTION.md).
   const SetScene s = setScene(1000, 33, false, "bed");
   ASSERT_TRUE(s.at.allFinite()) << "the scene has no bed";
@@ -809,7 +809,7 @@ TEST(Detect, AHeadboardsUpperStripIsAVerticalPlane) {
 
 TEST(Detect, ACouchsArmTopAHandBeyondTheSeatJoinsItsGraph) {
   // Scene 39 of `simulate scenes --count 40 --seed 3000` (set C): a couch seen from the front.
-  // Its arm's top (an H at 0.59 m) is 6-15 cm from the seat's points: the seat's rim and the arm's
+  // Its arm's top (an H at 0.59 m) is 10-12 cm from the seat's points: the seat's rim and the arm's
   // inner face fall outside both. Within 5 cm the seat's graph was the seat, the back and the
   // front, the 90x190 bed took it (0.801: a mattress, a headboard, a side) and the couch models,
   // whose weight is spread over arms and tops, scored 0.66 at best. Within `scene-adjacency`

@@ -69,7 +69,7 @@ struct ExtractionParams {
   float leg_max_extent = 0.08f;      ///< [m] both horizontal extents below: a leg (§5.3.2)
   float leg_max_bottom = 0.10f;      ///< [m] a leg's lowest point is below this (it stands on the floor)
   float steep_plane = 75.0f;         ///< [deg] an H region whose flattest direction is this far from vertical is a V (0: off)
-  float post_foot = 0.08f;           ///< [m] ... or this close to an H it stands on, at its edge (a backrest's post; 0: off)
+  float post_foot = 0.08f;           ///< [m] ... or this close to the height of an H it stands over (its box grown by as much): an open backrest's post; 0: off
   float area_cell = 0.01f;           ///< [m] grid cell of the area feature
 
   static std::vector<ParamSpec> describe();
