@@ -25,7 +25,7 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .real("detection-threshold", &DetectionParams::detection_threshold, "", 0, 1,
             "graph similarity (eq. 5.11) a detection needs")
       .real("scene-adjacency", &DetectionParams::adjacency_distance, "m", 0.001, 1,
-            "scene components this close join a scene graph")
+            "scene components this close join a scene graph, and H fragments this close (within merge-height) merge")
       .real("wall-height", &DetectionParams::wall_height, "m", 0.1, 10,
             "V components reaching this high and at least wall-length long are walls (in no scene graph)")
       .real("wall-length", &DetectionParams::wall_length, "m", 0.1, 50, "see wall-height")
@@ -245,11 +245,11 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
   // scene component matches a node only if both rise or neither does; the scene's side has
   // kRiseSlack either way (noise, a part partly hidden).
   const float scene_h = h.height, model_h = main->features.height;
+  auto nodeRises = [&](const Node& n) { return topOf(n.box) - model_h > p.rise_height; };
   auto riseCompatible = [&](const Component& c, const Node& n) {
     if (p.rise_height <= 0) return true;
-    const bool node_rises = topOf(n.box) - model_h > p.rise_height;
     const float up = topOf(c.box) - scene_h;
-    return node_rises ? up > p.rise_height - kRiseSlack : up < p.rise_height + kRiseSlack;
+    return nodeRises(n) ? up > p.rise_height - kRiseSlack : up < p.rise_height + kRiseSlack;
   };
 
   double graph_area = double(h.area);  // the scene graph's area: its H and every adjacent component
@@ -335,9 +335,10 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     // (a backrest) where nothing of the subgraph rises is a part the subgraph lacks, as one of a
     // type it has no node of is (Table 6.2).
     if (p.rise_rules_out && p.rise_height > 0 && ss.rejection.empty()) {
-      bool rises = false;
-      for (int id : sg.nodes)
-        if (const Node* n = model.node(id); n && n->id != main->id && topOf(n->box) - model_h > p.rise_height) rises = true;
+      const bool rises = std::any_of(sg.nodes.begin(), sg.nodes.end(), [&](int id) {
+        const Node* n = model.node(id);
+        return n && n->id != main->id && nodeRises(*n);
+      });
       if (!rises)
         for (int c : graph.components)
           if (const Component& k = comps[std::size_t(c)]; topOf(k.box) - scene_h > p.rise_height + kRiseSlack &&

@@ -323,6 +323,18 @@ TEST(Extraction, NeverReturnsNanFeaturesAndKeepsIntermediates) {
   }
 }
 
+/// A hollow 4 x 4 cm square upright centred at (x, y) from z0 up to z1, a point every cm of its
+/// outline and every cm of height.
+void addUpright(Cloud& c, float x, float y, float z0, float z1) {
+  for (float z = z0; z < z1; z += 0.01f)
+    for (int k = 0; k < 16; ++k) {
+      const float t = float(k % 4) * 0.01f - 0.02f;
+      const Eigen::Vector2f e = k < 4 ? Eigen::Vector2f(t, -0.02f) : k < 8 ? Eigen::Vector2f(0.02f, t)
+                              : k < 12 ? Eigen::Vector2f(-t, 0.02f) : Eigen::Vector2f(-0.02f, -t);
+      c.points.emplace_back(x + e.x(), y + e.y(), z);
+    }
+}
+
 // A table top that reaches farther than its legs: the points the vertical stage works on span less
 // than all points above the floor, so it makes its own grid (docs/EXTRACTION.md, "Vertical
 // structure") instead of sharing the peaks' grid; the legs come out all the same.
@@ -333,14 +345,7 @@ TEST(Extraction, ATopReachingBeyondItsLegsStillGivesFourLegs) {
   for (float x = -0.6f; x < 0.6f; x += 0.01f)
     for (float y = -0.4f; y < 0.4f; y += 0.01f) c.points.emplace_back(x, y, 0.75f);
   for (float sx : {-0.5f, 0.5f})
-    for (float sy : {-0.3f, 0.3f})
-      for (float z = 0.02f; z < 0.73f; z += 0.01f)
-        for (int k = 0; k < 16; ++k) {  // a hollow 4 x 4 cm square leg, a point every cm of its outline
-          const float t = float(k % 4) * 0.01f - 0.02f;
-          const Eigen::Vector2f e = k < 4 ? Eigen::Vector2f(t, -0.02f) : k < 8 ? Eigen::Vector2f(0.02f, t)
-                                  : k < 12 ? Eigen::Vector2f(-t, 0.02f) : Eigen::Vector2f(-0.02f, -t);
-          c.points.emplace_back(sx + e.x(), sy + e.y(), z);
-        }
+    for (float sy : {-0.3f, 0.3f}) addUpright(c, sx, sy, 0.02f, 0.73f);
   c.width = std::uint32_t(c.points.size());
   const ExtractionResult r = extractComponents(c);
   std::size_t h = 0, legs = 0;
@@ -374,19 +379,10 @@ TEST(Extraction, APostStandingOnASeatIsALegAndAStemInTheAirIsNot) {
     for (float y = -1.5f; y < 1.5f; y += 0.02f) c.points.emplace_back(x, y, 0.0f);
   for (float x = -0.2f; x < 0.2f; x += 0.01f)
     for (float y = -0.2f; y < 0.2f; y += 0.01f) c.points.emplace_back(x, y, 0.45f);
-  auto upright = [&](float sx, float sy, float z0, float z1) {  // a hollow 4 x 4 cm square, a point every cm
-    for (float z = z0; z < z1; z += 0.01f)
-      for (int k = 0; k < 16; ++k) {
-        const float t = float(k % 4) * 0.01f - 0.02f;
-        const Eigen::Vector2f e = k < 4 ? Eigen::Vector2f(t, -0.02f) : k < 8 ? Eigen::Vector2f(0.02f, t)
-                                : k < 12 ? Eigen::Vector2f(-t, 0.02f) : Eigen::Vector2f(-0.02f, -t);
-        c.points.emplace_back(sx + e.x(), sy + e.y(), z);
-      }
-  };
   for (float sx : {-0.16f, 0.16f})
-    for (float sy : {-0.16f, 0.16f}) upright(sx, sy, 0.02f, 0.43f);  // legs
-  for (float sx : {-0.1f, 0.1f}) upright(sx, 0.18f, 0.39f, 0.80f);      // posts from under the seat's edge
-  upright(1.0f, 1.0f, 0.39f, 0.80f);                                    // a stem over nothing
+    for (float sy : {-0.16f, 0.16f}) addUpright(c, sx, sy, 0.02f, 0.43f);  // legs
+  for (float sx : {-0.1f, 0.1f}) addUpright(c, sx, 0.18f, 0.39f, 0.80f);      // posts from under the seat's edge
+  addUpright(c, 1.0f, 1.0f, 0.39f, 0.80f);                                    // a stem over nothing
   c.width = std::uint32_t(c.points.size());
   auto uprights = [](const ExtractionResult& r) {
     std::vector<const Component*> out;
