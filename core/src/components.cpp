@@ -234,6 +234,9 @@ std::vector<ParamSpec> ExtractionParams::describe() {
       .real("min-plane-width", &ExtractionParams::min_plane_width, "m", 0, 2, "thinner regions are wall slivers")
       .real("close-gap", &ExtractionParams::close_gap, "m", 0, 0.5,
             "gaps between sampled rows a plane may have (grazing views) before it falls apart")
+      .real("close-gap-max", &ExtractionParams::close_gap_max, "m", 0, 0.5,
+            "an organized view samples a far plane seen at a grazing angle in rows further apart than close-gap: "
+            "there the gap allowed is the rows' expected spacing, up to this (0: close-gap everywhere)")
       .real("max-plane-std", &ExtractionParams::max_plane_std, "m", 0.001, 1,
             "an H region's heights may spread this much (a wall's sliver spreads over the band)")
       .real("planar-fraction", &ExtractionParams::planar_fraction, "", 0, 1,
@@ -439,6 +442,34 @@ void computeFeatures(const Cloud& cloud, Component& c, float area_cell) {
   featuresOf(cloud.points, pts, c, area_cell, footprint);
 }
 
+namespace {
+/// A plane this little below the sensor (or above it) is seen edge-on: the widest closing.
+constexpr float kMinSensorRise = 0.05f;
+
+/// The angle between the rays of two neighbouring rows of an organized cloud [rad] (1/fy at the
+/// image's middle): the median over up to 400 pairs of finite points in the middle columns, rays
+/// from cloud.origin. 0 for an unorganized cloud (a merged model cloud has no rows).
+float rowAngleStep(const Cloud& cloud) {
+  if (!cloud.organized() || cloud.width < 3 || cloud.height < 3) return 0.0f;
+  std::vector<float> steps;
+  steps.reserve(400);
+  const std::uint32_t w = cloud.width, h = cloud.height;
+  for (std::uint32_t k = 0; k < 20 && steps.size() < 400; ++k) {
+    const std::uint32_t u = w / 2 - 10 + k;
+    for (std::uint32_t v = h / 4; v + 1 < 3 * h / 4 && steps.size() < 400; v += std::max<std::uint32_t>(1, h / 40)) {
+      const Eigen::Vector3f& a = cloud.points[std::size_t(v) * w + u];
+      const Eigen::Vector3f& b = cloud.points[std::size_t(v + 1) * w + u];
+      if (!a.allFinite() || !b.allFinite()) continue;
+      const Eigen::Vector3f ra = (a - cloud.origin).normalized(), rb = (b - cloud.origin).normalized();
+      steps.push_back(std::atan2(ra.cross(rb).norm(), ra.dot(rb)));
+    }
+  }
+  if (steps.size() < 10) return 0.0f;
+  std::nth_element(steps.begin(), steps.begin() + std::ptrdiff_t(steps.size() / 2), steps.end());
+  return steps[steps.size() / 2];
+}
+}  // namespace
+
 ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p, Progress* progress) {
   validateParams(ExtractionParams::describe(), &p);
   const auto t_start = Clock::now();
@@ -517,8 +548,12 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     by_bin[at] = above[k];
     bin_cz[at] = {packed, q.z()};
   };
+  // Tall cells (vertical structure) of the wall grid: also kept from the horizontal stage's wider
+  // closing (a far wall's noisy line is no plane's rows).
+  Grid wg;
+  std::vector<char> tall;
   if (p.wall_cell_std > 0 && !above.empty()) {
-    const Grid wg = gridOver(above_lo, above_hi, p.wall_cell);
+    wg = gridOver(above_lo, above_hi, p.wall_cell);
     struct Sums {
       float n = 0, z = 0, zz = 0;
     };
@@ -537,7 +572,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       sortIn(k, q, packed);
     }
     const float max_var = p.wall_cell_std * p.wall_cell_std;
-    std::vector<char> tall(sums.size(), 0);
+    tall.assign(sums.size(), 0);
     for (std::size_t c = 0; c < sums.size(); ++c)
       if (sums[c].n > 1) {
         const float m = sums[c].z / sums[c].n;
@@ -662,7 +697,20 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   const int open_r = std::max(1, int(std::floor(0.5f * p.min_plane_width / p.cell_size)));
   const cv::Mat disk = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * open_r + 1, 2 * open_r + 1));
   const int close_r = std::max(1, int(std::round(p.close_gap / p.cell_size / 2)));
-  const cv::Mat close_kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * close_r + 1, 2 * close_r + 1));
+  auto closeKernel = [](int radius) {
+    return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
+  };
+  const cv::Mat close_kernel = closeKernel(close_r);
+  // A single organized view samples a plane in the sensor's rows, and on a far plane seen at a
+  // grazing angle they lie further apart than close_gap (a chest's top 4 m away, 0.4 m below a
+  // sensor 1.2 m high: 5-6 cm), so the plane falls apart into rows that the opening then removes.
+  // There the closing bridges the rows' expected spacing (a decision of ours, docs/EXTRACTION.md):
+  // a ray that falls by the angle phi below the horizontal meets a plane dh below the sensor at the
+  // floor distance d = dh / tan(phi), and one row further (delta, the angle between rows) at
+  // s = delta (d^2 + dh^2) / dh further. A merged cloud (no grid) keeps close_gap.
+  const float row_step = p.close_gap_max > p.close_gap ? rowAngleStep(cloud) : 0.0f;
+  const int close_r_max =
+      row_step > 0 ? std::max(close_r, int(std::round(p.close_gap_max / p.cell_size / 2))) : close_r;
   // Per H region, gathered while its points are assigned: the sums of its heights (the spread test
   // below) and its footprint (the vertical stage's straddle split).
   struct PlaneSums {
@@ -729,7 +777,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     int max_label = 0;
     cv::Rect roi;
     if (mu1 >= 0) {
-      const int reach = 2 * close_r + 2 * open_r + 4;
+      const int reach = 2 * close_r_max + 2 * open_r + 4;
       roi = cv::Rect(std::max(0, mu0 - reach), std::max(0, mv0 - reach), 0, 0);
       roi.width = std::min(g.w - 1, mu1 + reach) - roi.x + 1;
       roi.height = std::min(g.h - 1, mv1 + reach) - roi.y + 1;
@@ -739,6 +787,61 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       // leaves empty rows of cells between them.
       cv::Mat closed;
       cv::morphologyEx(mask(roi).clone(), closed, cv::MORPH_CLOSE, close_kernel);
+      // The wider closing (close_r_max > close_r: an organized view) is needed where the rows lie
+      // further apart than close_r bridges, s > cell (2 close_r + 1): beyond the floor distance
+      // sqrt(cell (2 close_r + 1) dh / delta - dh^2). It runs on the box around the band's planar
+      // cells beyond that distance (grown by its reach), not on the band's whole image, and tall
+      // cells take no part in it.
+      if (close_r_max > close_r) {
+        const float dh = cloud.origin.z() - pk.z_max;
+        const float near2 =
+            dh > kMinSensorRise ? g.cell * float(2 * close_r + 1) * dh / row_step - dh * dh : -1.0f;
+        auto isTall = [&](const Eigen::Vector2f& xy) {
+          return !tall.empty() && tall[std::size_t(wg.cellOf(Eigen::Vector3f(xy.x(), xy.y(), 0.0f)))];
+        };
+        std::vector<cv::Point> on, far_on;
+        cv::findNonZero(mask(roi), on);
+        cv::Rect box;  // in roi coordinates
+        for (const cv::Point& q : on) {
+          const Eigen::Vector2f xy = g.centre(q.x + roi.x, q.y + roi.y);
+          if ((xy - cloud.origin.head<2>()).squaredNorm() <= near2 || isTall(xy)) continue;
+          far_on.push_back(q);
+          box = far_on.size() == 1 ? cv::Rect(q.x, q.y, 1, 1) : (box | cv::Rect(q.x, q.y, 1, 1));
+        }
+        if (!far_on.empty()) {
+          const int grow = close_r_max + 1;
+          cv::Rect sub(box.x - grow, box.y - grow, box.width + 2 * grow, box.height + 2 * grow);
+          sub &= cv::Rect(0, 0, roi.width, roi.height);
+          // Each cell's radius from the rows' spacing at its floor distance: a gap of s between
+          // rows leaves s / cell - 1 empty cells, which a closing of radius half that fills.
+          cv::Mat radius(sub.height, sub.width, CV_8U);
+          int r_hi = close_r;
+          for (int v = 0; v < sub.height; ++v)
+            for (int u = 0; u < sub.width; ++u) {
+              int rad = close_r_max;
+              if (dh > kMinSensorRise) {
+                const Eigen::Vector2f xy = g.centre(u + sub.x + roi.x, v + sub.y + roi.y);
+                const float s = row_step * ((xy - cloud.origin.head<2>()).squaredNorm() + dh * dh) / dh;
+                rad = std::clamp(int(std::ceil(0.5f * (s / g.cell - 1.0f))), close_r, close_r_max);
+              }
+              radius.at<std::uint8_t>(v, u) = std::uint8_t(rad);
+              r_hi = std::max(r_hi, rad);
+            }
+          cv::Mat sparse(sub.height, sub.width, CV_8U, cv::Scalar(0)), wider;
+          for (const cv::Point& q : far_on)
+            if (sub.contains(q)) sparse.at<std::uint8_t>(q.y - sub.y, q.x - sub.x) = 255;
+          for (const cv::Point& q : on)  // the near planar cells in the box too: the rows join them
+            if (sub.contains(q) && !isTall(g.centre(q.x + roi.x, q.y + roi.y)))
+              sparse.at<std::uint8_t>(q.y - sub.y, q.x - sub.x) = 255;
+          cv::Mat closed_sub = closed(cv::Rect(sub.x, sub.y, sub.width, sub.height));
+          for (int rad = close_r + 1; rad <= r_hi; ++rad) {
+            cv::morphologyEx(sparse, wider, cv::MORPH_CLOSE, closeKernel(rad));
+            for (int v = 0; v < sub.height; ++v)
+              for (int u = 0; u < sub.width; ++u)
+                if (radius.at<std::uint8_t>(v, u) == rad) closed_sub.at<std::uint8_t>(v, u) = wider.at<std::uint8_t>(v, u);
+          }
+        }
+      }
       cv::Mat core;
       cv::morphologyEx(closed, core, cv::MORPH_OPEN, disk);
       // Core regions, then each takes back the mask cells within the opening's radius: a dilation

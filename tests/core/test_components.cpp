@@ -239,6 +239,32 @@ TEST(Extraction, WallPointsAtTableHeightStayOutOfTheTablePlane) {
   EXPECT_GE(double(found) / double(truth), 0.90);
 }
 
+TEST(Extraction, AFarTopSeenInSparseRowsIsStillOnePlane) {
+  // A dining table 4 m away seen from 1.2 m: the top lies 0.45 m below the sensor, and the
+  // sensor's rows meet it 6-8 cm apart (delta (d^2 + dh^2) / dh with delta = 1 / 525). With the
+  // 4 cm closing alone it falls apart into rows, and the 8 cm opening leaves only its near strip
+  // (1.29 x 0.16 m here). The closing that bridges the rows' expected spacing (close-gap-max)
+  // makes the whole top one plane (1.44 x 0.83 m), at its height, of the table's points only.
+  const sim::FurnitureModel table = sim::makeFurniture(FurnitureClass::DiningTable);
+  Scene s = render({{table, V(0, 1.9f, 0), 0.0f}}, V(0.3f, -2.2f, 1.2f), V(0, 1.9f, 0.4f), true, 7.0f);
+  auto tops = [&] {
+    std::vector<const Component*> out;
+    for (const Component* c : s.of(kFirst, ComponentType::Horizontal))
+      if (std::abs(c->height - table.main_height) < 0.03f && s.purity(*c) > 0.95) out.push_back(c);
+    return out;
+  };
+  const float length = std::max(table.size.x(), table.size.y()), depth = std::min(table.size.x(), table.size.y());
+  const auto found = tops();
+  ASSERT_EQ(found.size(), 1u) << s.dump();
+  EXPECT_GT(std::max(found[0]->box.size.x(), found[0]->box.size.y()), 0.9f * length) << s.dump();
+  EXPECT_GT(std::min(found[0]->box.size.x(), found[0]->box.size.y()), 0.8f * depth) << s.dump();
+  ExtractionParams fixed;
+  fixed.close_gap_max = 0.0f;
+  s.result = extractComponents(s.cloud, fixed);
+  for (const Component* c : tops())
+    EXPECT_LT(std::min(c->box.size.x(), c->box.size.y()), 0.3f * depth) << "with the 4 cm closing only" << s.dump();
+}
+
 TEST(Extraction, WallsComeOutAsVerticalComponents) {
   const Scene s = render({{sim::makeFurniture(FurnitureClass::Chair)}}, V(0.5f, -1.5f, 1.3f), V(0, 1.0f, 0.8f), true, 5.0f);
   std::size_t wall_v = 0;

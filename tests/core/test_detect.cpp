@@ -678,15 +678,21 @@ TEST(Detect, ALegThatDoesNotReachTheFloorRulesNothingOut) {
   const Eigen::Vector2f couch_at = s.at;
   DetectionParams thesis;
   thesis.leg_foot = 0;  // every leg rules a subgraph without legs out
-  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), thesis);
+  // The scene's extraction as it was when the rule was made: the closing that bridges sparse rows
+  // (close-gap-max) changes this scene's vertical components, and the test's premise with them.
+  ExtractionParams rows;
+  rows.close_gap_max = 0;
+  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), thesis, rows);
   bool floating_leg = false;
   for (const Component& k : before.components)
     floating_leg |= k.type == ComponentType::Leg && (k.center.head<2>() - couch_at).norm() < 0.9f &&
                     k.box.center.z() - 0.5f * k.box.size.z() > 0.06f;
   ASSERT_TRUE(floating_leg) << "no leg above the floor at the couch";
   EXPECT_FALSE(detectedNear(before, "couch", couch_at, 0.6f)) << "the couch is found without the rule: the test shows nothing";
-  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels(), {}, rows);
   EXPECT_TRUE(detectedNear(r, "couch", couch_at, 0.6f)) << "the couch is not detected";
+  EXPECT_TRUE(detectedNear(detectFurniture(s.cloud, shippedModels()), "couch", couch_at, 0.6f))
+      << "the couch is not detected with the defaults";
 }
 
 TEST(Detect, AFootboardThatHidesTheMattressIsPartOfTheBed) {
@@ -845,9 +851,15 @@ TEST(Detect, ACouchsSmallArmTopStillRulesTheBedsOut) {
   ASSERT_TRUE(s.at.allFinite()) << "the scene has no couch";
   DetectionParams as_legs;
   as_legs.no_match_share_h = as_legs.no_match_share;
-  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), as_legs);
+  // The scene's extraction as it was when the rule was made: with the closing that bridges sparse
+  // rows (close-gap-max) no bed takes this couch even at 2 %, and the test would show nothing.
+  ExtractionParams rows;
+  rows.close_gap_max = 0;
+  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), as_legs, rows);
   EXPECT_TRUE(detectedNear(before, "bed", s.at, 0.6f)) << "the couch is no bed at 2 %: the test shows nothing";
-  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_TRUE(detectedNear(detectFurniture(s.cloud, shippedModels()), "couch", s.at, 0.6f))
+      << "the couch is not found with the defaults";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels(), {}, rows);
   EXPECT_TRUE(detectedNear(r, "couch", s.at, 0.6f)) << "the couch is not found";
   EXPECT_FALSE(detectedNear(r, "bed", s.at, 0.6f)) << "the couch is still a bed";
 }

@@ -57,6 +57,7 @@ struct ExtractionParams {
   float min_plane_width = 0.08f;     ///< [m] regions thinner than this are wall slivers, not planes
   float planar_fraction = 0.3f;      ///< share of a cell's points that must lie in the peak's band (walls: a few %)
   float close_gap = 0.04f;           ///< [m] gaps between sampled rows (grazing views) a plane may have
+  float close_gap_max = 0.12f;       ///< [m] an organized view's far grazing planes: up to this, their rows' expected spacing (0: close_gap only)
   float max_plane_std = 0.06f;       ///< [m] an H region's heights may spread this much (a bucket seat 5.6 cm; wall slivers 7.5+ cm)
   float vertical_cell = 0.02f;       ///< [m] cell of the 2D floor histogram for vertical structure (§4.3.2)
   int vertical_min_count = 4;        ///< points a cell needs to be lit (threshold)
