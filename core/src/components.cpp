@@ -709,6 +709,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // floor distance d = dh / tan(phi), and one row further (delta, the angle between rows) at
   // s = delta (d^2 + dh^2) / dh further. A merged cloud (no grid) keeps close_gap.
   const float row_step = p.close_gap_max > p.close_gap ? rowAngleStep(cloud) : 0.0f;
+  r.row_angle_step = row_step;
   const int close_r_max =
       row_step > 0 ? std::max(close_r, int(std::round(p.close_gap_max / p.cell_size / 2))) : close_r;
   // Per H region, gathered while its points are assigned: the sums of its heights (the spread test
@@ -790,8 +791,11 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       // The wider closing (close_r_max > close_r: an organized view) is needed where the rows lie
       // further apart than close_r bridges, s > cell (2 close_r + 1): beyond the floor distance
       // sqrt(cell (2 close_r + 1) dh / delta - dh^2). It runs on the box around the band's planar
-      // cells beyond that distance (grown by its reach), not on the band's whole image, and tall
-      // cells take no part in it.
+      // cells beyond that distance (grown by its reach), not on the band's whole image. There a
+      // cell's state is the wider closing's of the planar cells that are not tall: it replaces the
+      // plain closing's, so a far wall's tall cells drop out of the region image (a wall's noisy
+      // line is no plane's rows; adding the wider closing's cells to the plain closing's instead
+      // kept two false chests on far walls, docs/EXTRACTION.md).
       if (close_r_max > close_r) {
         const float dh = cloud.origin.z() - pk.z_max;
         const float near2 =

@@ -254,6 +254,8 @@ TEST(Extraction, AFarTopSeenInSparseRowsIsStillOnePlane) {
     return out;
   };
   const float length = std::max(table.size.x(), table.size.y()), depth = std::min(table.size.x(), table.size.y());
+  // The rows' angle, measured on the cloud: the simulator's 1/fy (fy = 525 px).
+  EXPECT_NEAR(s.result.row_angle_step, 1.0f / 525.0f, 0.02f / 525.0f);
   const auto found = tops();
   ASSERT_EQ(found.size(), 1u) << s.dump();
   EXPECT_GT(std::max(found[0]->box.size.x(), found[0]->box.size.y()), 0.9f * length) << s.dump();
@@ -263,6 +265,12 @@ TEST(Extraction, AFarTopSeenInSparseRowsIsStillOnePlane) {
   s.result = extractComponents(s.cloud, fixed);
   for (const Component* c : tops())
     EXPECT_LT(std::min(c->box.size.x(), c->box.size.y()), 0.3f * depth) << "with the 4 cm closing only" << s.dump();
+  EXPECT_EQ(s.result.row_angle_step, 0.0f) << "measured though the closing is off";
+  // The same points without their grid (a merged cloud has none): no rows to measure.
+  Cloud flat = s.cloud;
+  flat.width = std::uint32_t(flat.points.size());
+  flat.height = 1;
+  EXPECT_EQ(extractComponents(flat).row_angle_step, 0.0f);
 }
 
 TEST(Extraction, WallsComeOutAsVerticalComponents) {

@@ -841,6 +841,25 @@ TEST(Detect, ACouchsArmTopAHandBeyondTheSeatJoinsItsGraph) {
     }
 }
 
+TEST(Detect, AFarWallIsNoChest) {
+  // Scene 85 of `simulate scenes --count 120 --seed 5000` (set E): the wall behind a couch is 4.9 m
+  // from the sensor, and its points at a chest's height scatter over several cells in depth: thin
+  // H strips along it (0.4-2.1 x 0.17 m). When the closing that bridges far sparse rows
+  // (close-gap-max) also closed the wall grid's tall cells, the dresser model took two of the
+  // strips and a V beside them (0.594). Tall cells are left out of that closing, and nothing is
+  // detected at the wall.
+  const SetScene s = setScene(5000, 85, false, "dining_table");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no dining table";
+  const float wall_y = 2.635f;  // the room is 5.27 m deep
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  bool wall_h = false;
+  for (const Component& c : r.components) wall_h |= c.type == ComponentType::Horizontal && c.center.y() > wall_y - 0.1f;
+  EXPECT_TRUE(wall_h) << "no H strip along the wall: the test shows nothing";
+  for (const Detection& d : r.detections)
+    EXPECT_LT(d.box.center.y(), wall_y - 0.5f) << d.cls << " at the far wall (" << d.score << ")";
+  EXPECT_TRUE(detectedNear(r, "dining_table", s.at, 0.6f)) << "the dining table is not detected";
+}
+
 TEST(Detect, ACouchsSmallArmTopStillRulesTheBedsOut) {
   // Scene 14 of `simulate scenes --count 40 --seed 1000` (set A): a couch whose arm top (an H of
   // 0.012 m^2, 0.2 m above the seat) is 1.3 % of its graph's area, under no-match-share (2 %, for

@@ -118,6 +118,9 @@ struct ExtractionResult {
   // Diagnostics.
   std::size_t input_points = 0, finite_points = 0, floor_points = 0, above_points = 0;
   std::size_t horizontal_points = 0, vertical_points = 0, unassigned_points = 0;
+  /// [rad] the angle between the sensor's neighbouring rows, measured on an organized cloud (0: an
+  /// unorganized one, or close_gap_max off): the H stage's closing bridges the rows it predicts.
+  float row_angle_step = 0.0f;
   ExtractionTimings timings;
 };
 
