@@ -844,7 +844,7 @@ TEST(Detect, ACouchsArmTopAHandBeyondTheSeatJoinsItsGraph) {
 TEST(Detect, AFarWallIsNoChest) {
   // Scene 85 of `simulate scenes --count 120 --seed 5000` (set E): the wall behind a couch is 4.9 m
   // from the sensor, and its points at a chest's height scatter over several cells in depth: thin
-  // H strips along it (0.4-2.1 x 0.17 m). When the closing that bridges far sparse rows
+  // H strips along it (1.7-2.1 x 0.17-0.19 m). When the closing that bridges far sparse rows
   // (close-gap-max) also closed the wall grid's tall cells, the dresser model took two of the
   // strips and a V beside them (0.594). Tall cells are left out of that closing, and nothing is
   // detected at the wall.
