@@ -443,7 +443,9 @@ void computeFeatures(const Cloud& cloud, Component& c, float area_cell) {
 }
 
 namespace {
-/// A plane this little below the sensor (or above it) is seen edge-on: the widest closing.
+/// A band less than this below the sensor (or above it) is seen edge-on or from below: it shows
+/// no top sampled in rows, and the wider closing leaves it alone (applied there, it gave the real
+/// office1 cloud 53 components, not 46).
 constexpr float kMinSensorRise = 0.05f;
 
 /// The angle between the rays of two neighbouring rows of an organized cloud [rad] (1/fy at the
@@ -796,10 +798,9 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       // plain closing's, so a far wall's tall cells drop out of the region image (a wall's noisy
       // line is no plane's rows; adding the wider closing's cells to the plain closing's instead
       // kept two false chests on far walls, docs/EXTRACTION.md).
-      if (close_r_max > close_r) {
-        const float dh = cloud.origin.z() - pk.z_max;
-        const float near2 =
-            dh > kMinSensorRise ? g.cell * float(2 * close_r + 1) * dh / row_step - dh * dh : -1.0f;
+      const float dh = cloud.origin.z() - pk.z_max;
+      if (close_r_max > close_r && dh > kMinSensorRise) {
+        const float near2 = g.cell * float(2 * close_r + 1) * dh / row_step - dh * dh;
         auto isTall = [&](const Eigen::Vector2f& xy) {
           return !tall.empty() && tall[std::size_t(wg.cellOf(Eigen::Vector3f(xy.x(), xy.y(), 0.0f)))];
         };
@@ -822,12 +823,9 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
           int r_hi = close_r;
           for (int v = 0; v < sub.height; ++v)
             for (int u = 0; u < sub.width; ++u) {
-              int rad = close_r_max;
-              if (dh > kMinSensorRise) {
-                const Eigen::Vector2f xy = g.centre(u + sub.x + roi.x, v + sub.y + roi.y);
-                const float s = row_step * ((xy - cloud.origin.head<2>()).squaredNorm() + dh * dh) / dh;
-                rad = std::clamp(int(std::ceil(0.5f * (s / g.cell - 1.0f))), close_r, close_r_max);
-              }
+              const Eigen::Vector2f xy = g.centre(u + sub.x + roi.x, v + sub.y + roi.y);
+              const float s = row_step * ((xy - cloud.origin.head<2>()).squaredNorm() + dh * dh) / dh;
+              const int rad = std::clamp(int(std::ceil(0.5f * (s / g.cell - 1.0f))), close_r, close_r_max);
               radius.at<std::uint8_t>(v, u) = std::uint8_t(rad);
               r_hi = std::max(r_hi, rad);
             }
