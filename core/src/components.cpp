@@ -452,12 +452,15 @@ constexpr float kMinSensorRise = 0.05f;
 /// image's middle): the median over up to 400 pairs of finite points in the middle columns, rays
 /// from cloud.origin. 0 for an unorganized cloud (a merged model cloud has no rows).
 float rowAngleStep(const Cloud& cloud) {
-  if (!cloud.organized() || cloud.width < 3 || cloud.height < 3) return 0.0f;
+  if (!cloud.organized() || cloud.width < 3 || cloud.height < 3 ||
+      cloud.points.size() != std::size_t(cloud.width) * cloud.height)
+    return 0.0f;
   std::vector<float> steps;
   steps.reserve(400);
   const std::uint32_t w = cloud.width, h = cloud.height;
-  for (std::uint32_t k = 0; k < 20 && steps.size() < 400; ++k) {
-    const std::uint32_t u = w / 2 - 10 + k;
+  // Up to 20 columns about the middle (all of a narrower image's).
+  const std::uint32_t u0 = w > 20 ? w / 2 - 10 : 0, u1 = std::min(w, u0 + 20);
+  for (std::uint32_t u = u0; u < u1 && steps.size() < 400; ++u) {
     for (std::uint32_t v = h / 4; v + 1 < 3 * h / 4 && steps.size() < 400; v += std::max<std::uint32_t>(1, h / 40)) {
       const Eigen::Vector3f& a = cloud.points[std::size_t(v) * w + u];
       const Eigen::Vector3f& b = cloud.points[std::size_t(v + 1) * w + u];

@@ -273,6 +273,26 @@ TEST(Extraction, AFarTopSeenInSparseRowsIsStillOnePlane) {
   EXPECT_EQ(extractComponents(flat).row_angle_step, 0.0f);
 }
 
+TEST(Extraction, TheRowAngleIsMeasuredOnAnyOrganizedCloud) {
+  // A grid of rays from a sensor 1.2 m up, rows and columns 0.01 rad apart, each ray 2 m long: the
+  // angle between neighbouring rows is 0.01 rad, on a 640-wide image and on images narrower than
+  // the 20 middle columns the measure reads (4 and 12 wide: its first column, w / 2 - 10, once
+  // wrapped around below 0 there and read far outside the cloud).
+  for (std::uint32_t w : {640u, 12u, 4u}) {
+    Cloud c;
+    c.width = w;
+    c.height = 16;
+    c.origin = Eigen::Vector3f(0, 0, 1.2f);
+    for (std::uint32_t v = 0; v < c.height; ++v)
+      for (std::uint32_t u = 0; u < c.width; ++u) {
+        const float down = 0.3f + 0.01f * float(v), side = 0.01f * (float(u) - 0.5f * float(w));
+        const Eigen::Vector3f ray(std::cos(down) * std::sin(side), std::cos(down) * std::cos(side), -std::sin(down));
+        c.points.push_back(c.origin + 2.0f * ray);
+      }
+    EXPECT_NEAR(extractComponents(c).row_angle_step, 0.01f, 1e-4f) << w << " columns";
+  }
+}
+
 TEST(Extraction, WallsComeOutAsVerticalComponents) {
   const Scene s = render({{sim::makeFurniture(FurnitureClass::Chair)}}, V(0.5f, -1.5f, 1.3f), V(0, 1.0f, 0.8f), true, 5.0f);
   std::size_t wall_v = 0;
