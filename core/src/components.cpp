@@ -807,16 +807,19 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         auto isTall = [&](const Eigen::Vector2f& xy) {
           return !tall.empty() && tall[std::size_t(wg.cellOf(Eigen::Vector3f(xy.x(), xy.y(), 0.0f)))];
         };
-        std::vector<cv::Point> on, far_on;
+        // The planar cells that are not tall, and the box around those beyond the near distance.
+        std::vector<cv::Point> on, flat;
         cv::findNonZero(mask(roi), on);
-        cv::Rect box;  // in roi coordinates
+        flat.reserve(on.size());
+        cv::Rect box;  // in roi coordinates; empty: no far cell
         for (const cv::Point& q : on) {
           const Eigen::Vector2f xy = g.centre(q.x + roi.x, q.y + roi.y);
-          if ((xy - cloud.origin.head<2>()).squaredNorm() <= near2 || isTall(xy)) continue;
-          far_on.push_back(q);
-          box = far_on.size() == 1 ? cv::Rect(q.x, q.y, 1, 1) : (box | cv::Rect(q.x, q.y, 1, 1));
+          if (isTall(xy)) continue;
+          flat.push_back(q);
+          if ((xy - cloud.origin.head<2>()).squaredNorm() > near2)
+            box = box.empty() ? cv::Rect(q.x, q.y, 1, 1) : (box | cv::Rect(q.x, q.y, 1, 1));
         }
-        if (!far_on.empty()) {
+        if (!box.empty()) {
           const int grow = close_r_max + 1;
           cv::Rect sub(box.x - grow, box.y - grow, box.width + 2 * grow, box.height + 2 * grow);
           sub &= cv::Rect(0, 0, roi.width, roi.height);
@@ -832,12 +835,10 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
               radius.at<std::uint8_t>(v, u) = std::uint8_t(rad);
               r_hi = std::max(r_hi, rad);
             }
+          // The near cells in the box too: the rows join them.
           cv::Mat sparse(sub.height, sub.width, CV_8U, cv::Scalar(0)), wider;
-          for (const cv::Point& q : far_on)
+          for (const cv::Point& q : flat)
             if (sub.contains(q)) sparse.at<std::uint8_t>(q.y - sub.y, q.x - sub.x) = 255;
-          for (const cv::Point& q : on)  // the near planar cells in the box too: the rows join them
-            if (sub.contains(q) && !isTall(g.centre(q.x + roi.x, q.y + roi.y)))
-              sparse.at<std::uint8_t>(q.y - sub.y, q.x - sub.x) = 255;
           cv::Mat closed_sub = closed(cv::Rect(sub.x, sub.y, sub.width, sub.height));
           for (int rad = close_r + 1; rad <= r_hi; ++rad) {
             cv::morphologyEx(sparse, wider, cv::MORPH_CLOSE, closeKernel(rad));
