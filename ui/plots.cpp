@@ -146,7 +146,9 @@ void ProjectionView::setExtraction(const ExtractionResult* r) {
     int k = 0;
     for (const HistogramPeak& p : r->peaks)
       if (p.kept && std::size_t(k) < r->peak_images.size())
-        choice_->addItem((p.round == 2 ? tr("peak %1 (round 2): z %2–%3 m (§4.3.1)") : tr("peak %1: z %2–%3 m (§4.3.1)"))
+        choice_->addItem((p.round == 3   ? tr("peak %1 (round 3, a floor tile's): z %2–%3 m (§4.3.1)")
+                          : p.round == 2 ? tr("peak %1 (round 2): z %2–%3 m (§4.3.1)")
+                                         : tr("peak %1: z %2–%3 m (§4.3.1)"))
                              .arg(k++)
                              .arg(p.z_lo, 0, 'f', 2)
                              .arg(p.z_hi, 0, 'f', 2));

@@ -9,6 +9,7 @@
 #include <array>
 #include <memory>
 #include <numeric>
+#include <tuple>
 #include <utility>
 
 #include <Eigen/Eigenvalues>
@@ -229,6 +230,11 @@ std::vector<ParamSpec> ExtractionParams::describe() {
       .integer("min-peak-points", &ExtractionParams::min_peak_points, "", 1, 10000000, "peaks with fewer points are dropped")
       .boolean("residual-peaks", &ExtractionParams::residual_peaks,
                "search the histogram again without the planes found (a small seat beside a large table top)")
+      .real("local-tile", &ExtractionParams::local_tile, "m", 0, 20,
+            "with residual-peaks: search the residual of each floor tile this wide (tiles overlap by half) for the "
+            "peaks of small planes that other furniture's points bury in the whole room's histogram (0: none)")
+      .real("local-min-area", &ExtractionParams::local_min_area, "m^2", 0, 100,
+            "a plane found in a tile's residual (local-tile) has at least this area")
       .real("cell-size", &ExtractionParams::cell_size, "m", 0.002, 0.2, "cell of the floor-projection images")
       .real("min-plane-area", &ExtractionParams::min_plane_area, "m^2", 0, 100, "smaller regions are noise or slivers")
       .real("min-plane-width", &ExtractionParams::min_plane_width, "m", 0, 2, "thinner regions are wall slivers")
@@ -423,12 +429,41 @@ void featuresOf(const std::vector<Eigen::Vector3f>& points, std::vector<Eigen::V
     }
   }
   // Oriented extent: the horizontal principal axis gives the box's yaw.
-  const auto [s0, s1] = robustRange(s);
-  const auto [t0, t1] = robustRange(t);
-  const Eigen::Vector2f mid = m2 + major * (0.5f * (s0 + s1)) + minor * (0.5f * (t0 + t1));
+  auto [s0, s1] = robustRange(s);
+  auto [t0, t1] = robustRange(t);
+  Eigen::Vector2f ax = major, ay = minor;
+  // An H seen in part (a bed's mattress cut along its diagonal by an occluder or the frame) has
+  // its principal axis along the part seen, not along the plane's edges, and its box along that
+  // axis can be longer than the whole plane (a decision of ours, docs/EXTRACTION.md "Features"):
+  // an H's box lies along the minimum-area rectangle around the sample's convex hull, one of
+  // whose sides lies on a hull edge, the plane's own edge where one is seen; the extents are the
+  // robust ones along it. (The smaller of the two robust boxes would not do: on a right triangle
+  // the box along its principal axis is as small as the one along its legs, and longer.)
+  if (horizontal && s.size() >= 8) {
+    // The hull of at most 1024 of the sample's points (its direction, not its extents).
+    const std::size_t hstep = s.size() / 1024 + 1;
+    std::vector<cv::Point2f> st, hull;
+    st.reserve(s.size() / hstep + 1);
+    for (std::size_t k = 0; k < s.size(); k += hstep) st.emplace_back(s[k], t[k]);
+    cv::convexHull(st, hull);
+    const float ang = cv::minAreaRect(hull).angle * float(M_PI / 180.0);
+    const float ca = std::cos(ang), sa = std::sin(ang);
+    std::vector<float> u(s.size()), v(s.size());
+    for (std::size_t k = 0; k < s.size(); ++k) u[k] = ca * s[k] + sa * t[k], v[k] = -sa * s[k] + ca * t[k];
+    std::tie(s0, s1) = robustRange(u);
+    std::tie(t0, t1) = robustRange(v);
+    ax = ca * major + sa * minor;
+    ay = -sa * major + ca * minor;
+    if (s1 - s0 < t1 - t0) {  // x along the longer side, as the principal axis is
+      const Eigen::Vector2f a = ax;
+      ax = ay, ay = -a;
+      std::tie(s0, s1, t0, t1) = std::make_tuple(t0, t1, -s1, -s0);
+    }
+  }
+  const Eigen::Vector2f mid = m2 + ax * (0.5f * (s0 + s1)) + ay * (0.5f * (t0 + t1));
   c.box.center = Eigen::Vector3f(mid.x(), mid.y(), 0.5f * (zlo + zhi));
   c.box.size = Eigen::Vector3f(s1 - s0, t1 - t0, zhi - zlo);
-  c.box.yaw = std::atan2(major.y(), major.x());
+  c.box.yaw = std::atan2(ax.y(), ax.x());
   c.normal = c.type == ComponentType::Horizontal ? Eigen::Vector3f::UnitZ() : Eigen::Vector3f(minor.x(), minor.y(), 0);
 }
 
@@ -605,7 +640,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
   // table 3 cm below a near one)? Its bins' points that are in no plane must mostly lie outside
   // round 1's planes, and be a peak's worth; a plane's shoulder (its rim, its spread) lies on it.
   bool round2 = false;
-  auto besidePlanes = [&](const HistogramPeak& pk) {
+  auto besidePlanes = [&](const HistogramPeak& pk, const cv::Rect* tile) {
     if (!round2) return false;
     if (plane_cells.empty()) {  // made when round 2 first needs it
       plane_cells = cv::Mat::zeros(hg.h, hg.w, CV_8U);
@@ -619,15 +654,17 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       for (int k = start[std::size_t(b)]; k < start[std::size_t(b) + 1]; ++k) {
         if (in_plane[std::size_t(by_bin[std::size_t(k)])]) continue;
         const int cell = bin_cz[std::size_t(k)].cell;
+        if (tile && !tile->contains(cv::Point(cell & 0xFFFF, cell >> 16))) continue;
         ++all;
         outside += plane_cells.at<unsigned char>(cell >> 16, cell & 0xFFFF) == 0;
       }
     return outside >= std::size_t(p.min_peak_points) && 2 * outside >= all;
   };
   // Peaks of `hist` (§4.1.1-4.1.2), appended to r.peaks; `polyline` gets the simplified curve.
-  // Round 2 (the residual histogram) is the call with `taken`, the bins of round 1's bands.
+  // Round 2 (the residual histogram) is the call with `taken`, the bins of round 1's bands; round
+  // 3 adds the floor tile (in cells of hg) whose residual `hist` is.
   auto findPeaks = [&](const std::vector<std::uint32_t>& hist, std::vector<Eigen::Vector2f>& polyline,
-                       const std::vector<char>* taken) {
+                       const std::vector<char>* taken, const cv::Rect* tile = nullptr) {
     const std::uint32_t top = hist.empty() ? 0 : *std::max_element(hist.begin(), hist.end());
     if (top == 0) return;
     std::vector<Eigen::Vector2f> norm(static_cast<std::size_t>(nbins));
@@ -662,13 +699,14 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         while (hi < pk.bin_hi && float(hist[std::size_t(hi + 1)]) >= half) ++hi;
         pk.bin_lo = lo, pk.bin_hi = hi;
       }
+      if (tile && (*taken)[std::size_t(pk.bin_max)]) continue;  // round 3: a band examined (by an earlier tile too)
       if (taken) {  // round 2: what round 1 examined is not examined again
         // Nor its shoulders: the bins beside a plane's band hold its edges and its spread
         // (a table top's rim), not another plane.
         bool near = false;
         for (int b = std::max(0, pk.bin_max - kShoulderBins); b <= std::min(nbins - 1, pk.bin_max + kShoulderBins); ++b)
           near = near || (*taken)[std::size_t(b)];
-        if (near && !besidePlanes(pk)) continue;
+        if (near && !besidePlanes(pk, tile)) continue;
         // On the residual, whatever structure is left (a headboard's or a leg's points, spread
         // over their height) makes plateaus whose corners are vertices; a peak must stand out of
         // the bins between its neighbouring vertices (their median).
@@ -681,7 +719,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         while (hi < pk.bin_hi && !(*taken)[std::size_t(hi + 1)]) ++hi;
         pk.bin_lo = lo, pk.bin_hi = hi;
       }
-      pk.round = taken ? 2 : 1;
+      pk.round = tile ? 3 : taken ? 2 : 1;
       for (int b = pk.bin_lo; b <= pk.bin_hi; ++b) pk.points += hist[std::size_t(b)];
       pk.z_lo = p.floor_threshold + float(pk.bin_lo) * p.bin_size;
       pk.z_hi = p.floor_threshold + float(pk.bin_hi + 1) * p.bin_size;
@@ -967,6 +1005,100 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     reserveCells(round1_peaks);
     for (std::size_t pi = round1_peaks; pi < r.peaks.size(); ++pi) planesAt(pi);
     dropWeak(from);
+    // Round 3 (a decision of ours, docs/EXTRACTION.md): the residual of the whole room still buries
+    // a small plane under other furniture's points at its height (a chair's seat, 350 points 4 m
+    // away, on a couch's back that adds 1,900 to every bin; a sofa's seat beside a bed's side).
+    // Each floor tile of local_tile (overlapping its neighbours by half) gets the residual of its
+    // own points, searched as round 2's; a band found is examined on the whole grid, as every
+    // band is, and taken: the tiles after it (and the overlapping ones) do not find it again.
+    // Only in a view of a room (an organized cloud): a model's merged cloud holds one piece, and
+    // there round 3 found a headboard's top rows and a sofa's back cushion as planes of their own,
+    // which one view of the piece in a room does not show (the beds' models then took couches).
+    if (p.local_tile > 0 && hg.w > 0 && cloud.organized()) {
+      const std::size_t from2 = r.peaks.size();
+      for (std::size_t pi = round1_peaks; pi < from2; ++pi)
+        if (r.peaks[pi].kept)
+          for (int b = r.peaks[pi].bin_lo; b <= r.peaks[pi].bin_hi; ++b) taken[std::size_t(b)] = 1;
+      const int stride = std::max(1, int(std::round(0.5f * p.local_tile / hg.cell)));
+      const int tw = (hg.w + stride - 1) / stride, th = (hg.h + stride - 1) / stride;
+      // Tile (i, j) spans the squares of stride cells [i, i + 2) x [j, j + 2): each square's
+      // residual is counted once and a tile's is the sum of its four. Only the points round 2's
+      // residual counts: in no plane, in no tall cell. Nor beside a tall cell: at the edge of a
+      // far wall's noisy line a cell gets the points of a few image rows, each at one height, and
+      // their peaks made strips along the wall. (The wall grid's test, on the horizontal grid's
+      // cells: a lookup per point.)
+      std::vector<char> near_tall;
+      if (!tall.empty()) {
+        std::vector<char> grown(tall.size(), 0);
+        for (int v = 0; v < wg.h; ++v)
+          for (int u = 0; u < wg.w; ++u) {
+            if (!tall[std::size_t(v) * std::size_t(wg.w) + std::size_t(u)]) continue;
+            for (int dv = std::max(0, v - 1); dv <= std::min(wg.h - 1, v + 1); ++dv)
+              for (int du = std::max(0, u - 1); du <= std::min(wg.w - 1, u + 1); ++du)
+                grown[std::size_t(dv) * std::size_t(wg.w) + std::size_t(du)] = 1;
+          }
+        near_tall.assign(std::size_t(hg.w) * std::size_t(hg.h), 0);
+        for (int v = 0; v < hg.h; ++v)
+          for (int u = 0; u < hg.w; ++u) {
+            const Eigen::Vector2f c = hg.centre(u, v);
+            near_tall[std::size_t(v) * std::size_t(hg.w) + std::size_t(u)] = grown[std::size_t(wg.cellOf(Eigen::Vector3f(c.x(), c.y(), 0)))];
+          }
+      }
+      std::vector<std::uint32_t> square(std::size_t(tw) * std::size_t(th) * std::size_t(nbins), 0);
+      for (int b = 0; b < nbins; ++b)
+        for (int k = start[std::size_t(b)]; k < start[std::size_t(b) + 1]; ++k) {
+          if (in_plane[std::size_t(by_bin[std::size_t(k)])]) continue;
+          const int cell = bin_cz[std::size_t(k)].cell, u = cell & 0xFFFF, v = cell >> 16;
+          if (!near_tall.empty() && near_tall[std::size_t(v) * std::size_t(hg.w) + std::size_t(u)]) continue;
+          ++square[(std::size_t(v / stride) * std::size_t(tw) + std::size_t(u / stride)) * std::size_t(nbins) + std::size_t(b)];
+        }
+      std::vector<std::uint32_t> hist(static_cast<std::size_t>(nbins));
+      std::vector<Eigen::Vector2f> unused;
+      for (int jv = 0; jv < th; ++jv)
+        for (int iu = 0; iu < tw; ++iu) {
+          std::fill(hist.begin(), hist.end(), 0u);
+          std::uint64_t total = 0;
+          for (int dj = 0; dj < 2 && jv + dj < th; ++dj)
+            for (int di = 0; di < 2 && iu + di < tw; ++di) {
+              const std::uint32_t* h0 = square.data() + (std::size_t(jv + dj) * std::size_t(tw) + std::size_t(iu + di)) * std::size_t(nbins);
+              for (int b = 0; b < nbins; ++b) hist[std::size_t(b)] += h0[b], total += h0[b];
+            }
+          if (total < std::uint64_t(p.min_peak_points)) continue;
+          const cv::Rect tile(iu * stride, jv * stride, 2 * stride, 2 * stride);
+          const std::size_t before = r.peaks.size();
+          unused.clear();
+          findPeaks(hist, unused, &taken, &tile);
+          // Only the kept ones stay (a tile's small bumps would fill the list); their bins are taken.
+          std::size_t out = before;
+          for (std::size_t q = before; q < r.peaks.size(); ++q)
+            if (r.peaks[q].kept) {
+              for (int b = r.peaks[q].bin_lo; b <= r.peaks[q].bin_hi; ++b) taken[std::size_t(b)] = 1;
+              r.peaks[out++] = r.peaks[q];
+            }
+          r.peaks.resize(out);
+        }
+      if (r.peaks.size() > from2) {
+        const std::size_t from3 = r.components.size();
+        reserveCells(from2);
+        for (std::size_t pi = from2; pi < r.peaks.size(); ++pi) planesAt(pi);
+        dropWeak(from3);
+        // A tile's small peak makes small planes as easily as the one it was looking for (a bed
+        // frame's rail 0.013 m^2 under the mattress): round 3's planes need local_min_area.
+        for (std::size_t ci = from3; ci < r.components.size(); ++ci) {
+          Component& c = r.components[ci];
+          if (c.indices.empty()) continue;
+          std::vector<int> cells;
+          cells.reserve(c.indices.size());
+          for (int i : c.indices) cells.push_back(hg.cellOf(cloud.points[std::size_t(i)]));
+          std::sort(cells.begin(), cells.end());
+          const float area = float(std::unique(cells.begin(), cells.end()) - cells.begin()) * hg.cell * hg.cell;
+          if (area < p.local_min_area) {
+            for (int i : c.indices) in_plane[std::size_t(i)] = 0;
+            c.indices.clear();
+          }
+        }
+      }
+    }
     // A round-2 plane at a round-1 plane's height (within kSameHeight) that touches its cells
     // holds that plane's own points which round 1's band left out (the noise, growing with the
     // range, spreads them into the next bin): it joins that plane. The dining table of

@@ -49,7 +49,10 @@ std::vector<ParamSpec> DetectionParams::describe() {
                "a scene component no node matches rules the subgraph out (not only one whose type it lacks)")
       .real("main-fit", &DetectionParams::main_fit, "", 0, 10,
             "occlusion only shrinks a plane: a scene H whose floor extents exceed this times the model main node's "
-            "(+ 5 cm) rules the model out, and a part that exceeds its node so (floor length, height) is no match (0: off)")
+            "(+ 5 cm) rules the model out (0: off)")
+      .real("part-fit", &DetectionParams::part_fit, "", 0, 10,
+            "the same for every other part: one that exceeds a node's floor length or height so (+ 5 cm) is no match "
+            "for it (0: off)")
       .real("rise-height", &DetectionParams::rise_height, "m", 0, 2,
             "a part whose top is this far above the main plane rises above it (a backrest, a headboard); a scene "
             "component matches a node only if both rise or neither does, within 5 cm (0: off)")
@@ -236,9 +239,9 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
   // Part fit: the same for every other part, along its longer floor extent and its height (a
   // couch's 1.6 m back is no 0.9 m chest back): a pair that does not fit is no match.
   auto partFits = [&](const Component& c, const Node& n) {
-    if (p.main_fit <= 0) return true;
-    return floorExtents(c.box).first <= p.main_fit * floorExtents(n.box).first + kFitSlack &&
-           c.box.size.z() <= p.main_fit * n.box.size.z() + kFitSlack;
+    if (p.part_fit <= 0) return true;
+    return floorExtents(c.box).first <= p.part_fit * floorExtents(n.box).first + kFitSlack &&
+           c.box.size.z() <= p.part_fit * n.box.size.z() + kFitSlack;
   };
   // Rise (a decision of ours): whether a part rises above the main plane (a backrest, a
   // headboard) or stays below it (legs, sides, a front) is part of the piece's structure. A

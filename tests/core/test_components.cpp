@@ -350,6 +350,46 @@ TEST(Features, AnHsHeightAndSpreadArePerAreaNotPerPoint) {
   EXPECT_NEAR(even.height_std, 0.0f, 1e-5f);
 }
 
+TEST(Features, APartlySeenRectanglesBoxLiesAlongItsEdges) {
+  // A 2.0 x 1.6 m mattress, yawed 30 deg, seen up to its diagonal (the rest hidden): the half
+  // seen is a right triangle, whose principal axis runs near its hypotenuse, and the box along it
+  // was 2.21 m long, longer than the whole mattress; a bed's model then ruled it out (scene 95 of
+  // `simulate scenes --count 120 --seed 5000`). The minimum-area rectangle around the points'
+  // outline has a side on the triangle's legs, the mattress's own edges. Along them the robust
+  // extents (1st-99th percentile) of a triangle are 0.9 of its legs: 1.8 x 1.44 m.
+  Cloud cloud;
+  Component c;
+  c.type = ComponentType::Horizontal;
+  const float yaw = float(M_PI / 6), cy = std::cos(yaw), sy = std::sin(yaw);
+  for (int i = 0; i <= 200; ++i)
+    for (int j = 0; j <= 160; ++j) {
+      const float u = 0.01f * float(i), v = 0.01f * float(j);
+      if (u / 2.0f + v / 1.6f > 1.0f) continue;  // beyond the diagonal
+      cloud.points.emplace_back(cy * u - sy * v, sy * u + cy * v, 0.5f);
+    }
+  for (std::size_t k = 0; k < cloud.points.size(); ++k) c.indices.push_back(int(k));
+  computeFeatures(cloud, c, 0.02f);
+  EXPECT_GE(c.box.size.x(), c.box.size.y()) << "x along the longer side";
+  EXPECT_LE(c.box.size.x(), 2.0f + 0.01f);
+  EXPECT_LE(c.box.size.y(), 1.6f + 0.01f);
+  EXPECT_NEAR(c.box.size.x(), 1.8f, 0.03f);
+  EXPECT_NEAR(c.box.size.y(), 1.44f, 0.03f);
+  // Its sides lie along the mattress's edges (yaw 30 deg or 120 deg, either way round).
+  const float off = std::fmod(std::abs(c.box.yaw - yaw), float(M_PI / 2));
+  EXPECT_LT(std::min(off, float(M_PI / 2) - off), 0.02f) << c.box.yaw;
+  // A whole rectangle keeps its principal axes.
+  Component whole = c;
+  whole.indices.clear();
+  Cloud full;
+  for (int i = 0; i <= 200; ++i)
+    for (int j = 0; j <= 160; ++j)
+      full.points.emplace_back(cy * 0.01f * float(i) - sy * 0.01f * float(j), sy * 0.01f * float(i) + cy * 0.01f * float(j), 0.5f);
+  for (std::size_t k = 0; k < full.points.size(); ++k) whole.indices.push_back(int(k));
+  computeFeatures(full, whole, 0.02f);
+  EXPECT_NEAR(whole.box.size.x(), 2.0f * 0.98f, 0.04f);
+  EXPECT_NEAR(whole.box.size.y(), 1.6f * 0.98f, 0.04f);
+}
+
 TEST(Extraction, NeverReturnsNanFeaturesAndKeepsIntermediates) {
   for (int k = 0; k < 4; ++k) {
     const sim::SimulatedScene sc = sim::simulateScene(sim::ScenesParams{}, sim::SensorParams{}, 70 + std::uint64_t(k),

@@ -184,6 +184,7 @@ TEST(DetectRules, AScenePlaneLargerThanTheMainNodeIsAnotherPiece) {
   EXPECT_LT(mc.best, 0);
   EXPECT_NE(mc.rejection.find("larger than the model's main node (0.90 x 0.45 m)"), std::string::npos) << mc.rejection;
   p.main_fit = 0;
+  p.part_fit = 0;  // the back, 1.9 m long, fits no chest part either
   const ModelComparison off = compareWithModel(scene, graphOfAll(scene), chest, p);
   EXPECT_GE(off.best, 0) << off.rejection;
   EXPECT_GT(off.score, p.detection_threshold);
@@ -192,10 +193,15 @@ TEST(DetectRules, AScenePlaneLargerThanTheMainNodeIsAnotherPiece) {
   partial[1] = partOf(ComponentType::Vertical, 0.45f, 0.78f, boxOf(0.90f, 0.03f, 0.03f, 0.90f, 0, -0.22f));
   partial[0] = partOf(ComponentType::Horizontal, 0.90f, 0.15f, boxOf(0.60f, 0.30f, 0.89f, 0.91f));
   p.main_fit = DetectionParams{}.main_fit;
+  p.part_fit = DetectionParams{}.part_fit;
   EXPECT_GE(compareWithModel(partial, graphOfAll(partial), chest, p).best, 0);
   // Within the factor and the slack: a 1.1 m top for a 0.9 m model (the simulator's chests vary so).
   partial[0] = partOf(ComponentType::Horizontal, 0.90f, 0.45f, boxOf(1.10f, 0.50f, 0.89f, 0.91f));
   EXPECT_GE(compareWithModel(partial, graphOfAll(partial), chest, p).best, 0);
+  // Beyond them (1.2 x 0.9 + 0.05 m): a 1.2 m top is another piece. (Main-fit was 1.3 until
+  // session 18; a desk's top seen in part then fitted the chest models.)
+  partial[0] = partOf(ComponentType::Horizontal, 0.90f, 0.45f, boxOf(1.20f, 0.50f, 0.89f, 0.91f));
+  EXPECT_LT(compareWithModel(partial, graphOfAll(partial), chest, p).best, 0);
 }
 
 TEST(DetectRules, APartLongerThanItsNodeIsAnotherPart) {
@@ -209,7 +215,7 @@ TEST(DetectRules, APartLongerThanItsNodeIsAnotherPart) {
   ASSERT_GE(mc.best, 0) << mc.rejection;
   EXPECT_EQ(mc.subgraphs[std::size_t(mc.best)].unmatched, std::vector<int>{1});
   EXPECT_LT(mc.score, p.detection_threshold);
-  p.main_fit = 0;
+  p.part_fit = 0;
   const ModelComparison off = compareWithModel(scene, graphOfAll(scene), chest, p);
   EXPECT_TRUE(off.subgraphs[std::size_t(off.best)].unmatched.empty());
   EXPECT_GT(off.score, p.detection_threshold) << "the rule is what keeps the couch's back from the chest";
@@ -217,6 +223,12 @@ TEST(DetectRules, APartLongerThanItsNodeIsAnotherPart) {
   scene[1] = partOf(ComponentType::Vertical, 0.45f, 0.50f, boxOf(0.60f, 0.03f, 0.03f, 0.88f, 0, -0.22f));
   p = DetectionParams{};
   EXPECT_TRUE(compareWithModel(scene, graphOfAll(scene), chest, p).subgraphs[0].unmatched.empty());
+  // A part 1.28 times its node still matches: part-fit (1.3) is wider than main-fit (1.2), since
+  // a V component can hold a bit of its neighbour (a couch's back and the end of its arm), and a
+  // couch's parts are not cut as its model's are.
+  scene[1] = partOf(ComponentType::Vertical, 0.45f, 0.50f, boxOf(1.15f, 0.03f, 0.03f, 0.88f, 0, -0.22f));
+  EXPECT_TRUE(compareWithModel(scene, graphOfAll(scene), chest, p).subgraphs[0].unmatched.empty());
+  EXPECT_GT(1.15f, p.main_fit * 0.90f + 0.05f) << "the part would not fit with main-fit's factor";
 }
 
 TEST(DetectRules, APartBelowTheMainPlaneIsNoBackrest) {
@@ -707,6 +719,9 @@ TEST(Detect, AFootboardThatHidesTheMattressIsPartOfTheBed) {
   const Eigen::Vector2f bed_at = s.at;
   DetectionParams without;
   without.occluder_reach = 0;
+  // Main-fit as it was when the rule was made: at 1.2 the round table's 1.22 m top no longer fits
+  // the mattress seen (1.57 m), and bed_bed takes it (0.639) even without the footboard.
+  without.main_fit = 1.3f;
   const DetectionResult before = detectFurniture(s.cloud, shippedModels(), without);
   EXPECT_FALSE(detectedNear(before, "bed", bed_at, 0.6f)) << "the bed is found without occluders: the test shows nothing";
   EXPECT_TRUE(detectedNear(before, "dining_table", bed_at, 0.6f)) << "the round table no longer takes the mattress";
@@ -858,6 +873,43 @@ TEST(Detect, AFarWallIsNoChest) {
   for (const Detection& d : r.detections)
     EXPECT_LT(d.box.center.y(), wall_y - 0.5f) << d.cls << " at the far wall (" << d.score << ")";
   EXPECT_TRUE(detectedNear(r, "dining_table", s.at, 0.6f)) << "the dining table is not detected";
+}
+
+TEST(Detect, AChairsSeatBuriedUnderACouchsBackIsFoundInItsTile) {
+  // Scene 8 of `simulate scenes --count 40 --seed 1000` (set A): a chair 3.6 m away whose seat
+  // returns 350 points, at the height where a couch's back, nearer, adds 1,900 points to every
+  // bin of the histogram. Neither the room's histogram nor its residual (round 2) shows the seat;
+  // the residual of the seat's own floor tile does (round 3, local-tile).
+  const SetScene s = setScene(1000, 8, false, "chair");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no chair";
+  ExtractionParams rooms;
+  rooms.local_tile = 0;
+  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), {}, rooms);
+  EXPECT_FALSE(detectedNear(before, "chair", s.at, 0.5f)) << "rounds 1 and 2 find the chair: the test shows nothing";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_TRUE(detectedNear(r, "chair", s.at, 0.5f)) << "the chair is not found";
+  const ExtractionResult x = extractComponents(s.cloud);
+  bool seat = false;
+  for (const Component& c : x.components)
+    seat |= c.type == ComponentType::Horizontal && (c.center.head<2>() - s.at).norm() < 0.4f && std::abs(c.height - 0.45f) < 0.03f;
+  EXPECT_TRUE(seat) << "no H at the seat";
+  EXPECT_TRUE(std::any_of(x.peaks.begin(), x.peaks.end(), [](const HistogramPeak& pk) { return pk.round == 3 && pk.kept; }));
+}
+
+TEST(Detect, APartlySeenMattressIsMeasuredAlongItsEdges) {
+  // Scene 95 of `simulate scenes --count 120 --seed 5000` (set E): a bed 1.63 x 2.11 m whose
+  // mattress is seen in part, cut askew by the frame's edge. Its box along the principal axis of
+  // the part seen was 2.23 x 1.81 m, larger than every bed model's mattress by more than
+  // main-fit allows, and the bed was missed. Along the mattress's own edges it fits.
+  const SetScene s = setScene(5000, 95, false, "bed");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no bed";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_TRUE(detectedNear(r, "bed", s.at, 0.6f)) << "the bed is not found";
+  for (const Component& c : r.components)
+    if (c.type == ComponentType::Horizontal && (c.center.head<2>() - s.at).norm() < 0.5f) {
+      EXPECT_LE(std::max(c.box.size.x(), c.box.size.y()), 2.11f + 0.05f) << "the mattress's box is longer than the bed";
+      EXPECT_LE(std::min(c.box.size.x(), c.box.size.y()), 1.63f + 0.05f) << "the mattress's box is wider than the bed";
+    }
 }
 
 TEST(Detect, ACouchsSmallArmTopStillRulesTheBedsOut) {

@@ -49,6 +49,8 @@ struct ExtractionParams {
   float rdp_epsilon = 0.05f;         ///< Douglas-Peucker tolerance, share of the highest count (§4.1.2)
   int min_peak_points = 150;         ///< peaks with fewer points are dropped
   bool residual_peaks = true;        ///< round 2: peaks of the histogram without the planes found (docs/EXTRACTION.md)
+  float local_tile = 0.8f;           ///< [m] round 3: peaks of the residual of each floor tile this wide (half-overlapping; 0: none)
+  float local_min_area = 0.02f;      ///< [m^2] a round-3 plane has at least this area
   float wall_cell = 0.05f;           ///< [m] floor grid cell that finds tall vertical structure
   float wall_cell_std = 0.20f;       ///< [m] a cell whose heights spread more is left out of the peak histogram (0: none)
   float max_band = 0.25f;            ///< [m] a wider peak band shrinks to the bins above half its height
@@ -82,7 +84,7 @@ struct HistogramPeak {
   float z_lo = 0.0f, z_hi = 0.0f, z_max = 0.0f;
   std::size_t points = 0;
   bool kept = false;  ///< has at least min_peak_points
-  int round = 1;      ///< 1: a peak of peak_histogram; 2: of residual_histogram (bands round 1 examined excluded)
+  int round = 1;      ///< 1: a peak of peak_histogram; 2: of residual_histogram (bands round 1 examined excluded); 3: of a floor tile's residual (bands rounds 1-2 examined excluded)
 };
 
 /// A floor-projection image (counts per cell) with its labelled regions and contours.

@@ -43,7 +43,8 @@ struct DetectionParams {
   float no_match_share_h = 0.01f;    ///< the same for a scene H (an arm top 1.3 % of a couch's graph rules the beds out)
   float min_match = 0.0f;            ///< a scene component and a model node less similar than this are no match
   bool unmatched_rules_out = false;  ///< a scene component no node matches rules the subgraph out (Table 6.2's "no match")
-  float main_fit = 1.3f;             ///< a scene H (or part) larger than this times the model's main node (its node) + 5 cm: ruled out (no match); 0: off
+  float main_fit = 1.2f;             ///< a scene H larger than this times the model's main node + 5 cm rules the model out; 0: off
+  float part_fit = 1.3f;             ///< a scene part larger than this times a node + 5 cm is no match for it; 0: off
   bool rise_rules_out = true;        ///< a scene part rising above the main plane rules out a subgraph none of whose nodes rises
   float rise_height = 0.10f;         ///< [m] a part whose top is this far above the main plane rises above it (a backrest); 0: off
   float whole_edge = 0.8f;           ///< a scene H whose image outline is at least this share its own edge is seen whole
