@@ -231,8 +231,9 @@ std::vector<ParamSpec> ExtractionParams::describe() {
       .boolean("residual-peaks", &ExtractionParams::residual_peaks,
                "search the histogram again without the planes found (a small seat beside a large table top)")
       .real("local-tile", &ExtractionParams::local_tile, "m", 0, 20,
-            "with residual-peaks: search the residual of each floor tile this wide (tiles overlap by half) for the "
-            "peaks of small planes that other furniture's points bury in the whole room's histogram (0: none)")
+            "with residual-peaks, in a view of a room (an organized cloud): search the residual of each floor tile "
+            "this wide (tiles overlap by half) for the peaks of small planes that other furniture's points bury in "
+            "the whole room's histogram (0: none)")
       .real("local-min-area", &ExtractionParams::local_min_area, "m^2", 0, 100,
             "a plane found in a tile's residual (local-tile) has at least this area")
       .real("cell-size", &ExtractionParams::cell_size, "m", 0.002, 0.2, "cell of the floor-projection images")
@@ -428,7 +429,7 @@ void featuresOf(const std::vector<Eigen::Vector3f>& points, std::vector<Eigen::V
       c.height_std = float(std::sqrt(std::max(0.0, zz_sum / w_sum - mz * mz)));
     }
   }
-  // Oriented extent: the horizontal principal axis gives the box's yaw.
+  // Oriented extent: the horizontal principal axis gives a V's and a leg's box its yaw (an H's: below).
   auto [s0, s1] = robustRange(s);
   auto [t0, t1] = robustRange(t);
   Eigen::Vector2f ax = major, ay = minor;

@@ -99,7 +99,7 @@ struct ProjectionImage {
 
 struct ExtractionTimings {
   double histogram_ms = 0, peaks_ms = 0, horizontal_ms = 0, vertical_ms = 0, features_ms = 0, total_ms = 0;
-  double residual_ms = 0;  ///< of horizontal_ms: round 2 (the residual histogram, its peaks and planes)
+  double residual_ms = 0;  ///< of horizontal_ms: rounds 2 and 3 (the residual histograms, the room's and each floor tile's, their peaks and planes)
 };
 
 struct ExtractionResult {
