@@ -763,18 +763,27 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     Eigen::AlignedBox2f footprint;
   };
   std::vector<PlaneSums> plane_sums;
-  auto planesAt = [&](std::size_t pi) {
+  // The band of peak pi on the whole grid, or (round 3) only its points within `window` (cells of hg).
+  auto planesAt = [&](std::size_t pi, const cv::Rect* window = nullptr) {
     const HistogramPeak& pk = r.peaks[pi];
     if (!pk.kept) return;
     reportProgress(progress, 0.1 + 0.4 * double(pi) / double(r.peaks.size()), "horizontal planes");
     const std::size_t b0 = std::size_t(start[std::size_t(pk.bin_lo)]), b1 = std::size_t(start[std::size_t(pk.bin_hi) + 1]);
-    std::vector<int> idx(by_bin.begin() + std::ptrdiff_t(b0), by_bin.begin() + std::ptrdiff_t(b1));
+    std::vector<std::uint32_t> sel;  // with a window: the band's sorted positions inside it
+    if (window)
+      for (std::size_t k = b0; k < b1; ++k)
+        if (window->contains(cv::Point(bin_cz[k].cell & 0xFFFF, bin_cz[k].cell >> 16))) sel.push_back(std::uint32_t(k));
+    const std::size_t n_band = window ? sel.size() : b1 - b0;
+    auto pos = [&](std::size_t j) { return window ? std::size_t(sel[j]) : b0 + j; };
+    std::vector<int> idx(n_band);
+    for (std::size_t j = 0; j < n_band; ++j) idx[j] = by_bin[pos(j)];
     // The peak's image: the global grid cropped to its points' cells (plus a margin for morphology).
     int u0 = hg.w, v0 = hg.h, u1 = -1, v1 = -1;
-    for (std::size_t k = b0; k < b1; ++k) {
-      const int u = bin_cz[k].cell & 0xFFFF, v = bin_cz[k].cell >> 16;
+    for (std::size_t j = 0; j < n_band; ++j) {
+      const int cell = bin_cz[pos(j)].cell, u = cell & 0xFFFF, v = cell >> 16;
       u0 = std::min(u0, u), v0 = std::min(v0, v), u1 = std::max(u1, u), v1 = std::max(v1, v);
     }
+    if (u1 < 0) u0 = v0 = u1 = v1 = 0;  // no point in the window
     const int margin = 2 * open_r + 2;
     u0 = std::max(0, u0 - margin), v0 = std::max(0, v0 - margin);
     u1 = std::min(hg.w - 1, u1 + margin), v1 = std::min(hg.h - 1, v1 + margin);
@@ -787,7 +796,8 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     fillImage(img, g);
     const std::size_t cell_base = r.peak_point_cells.size();
     std::vector<float> zs(img.counts.size(), 0.0f), zq(img.counts.size(), 0.0f);
-    for (std::size_t k = b0; k < b1; ++k) {
+    for (std::size_t j = 0; j < n_band; ++j) {
+      const std::size_t k = pos(j);
       const float z = bin_cz[k].z - pk.z_max;
       const int c = local(bin_cz[k].cell);
       r.peak_point_cells.push_back(c);
@@ -921,7 +931,7 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
       r.components[std::size_t(ci)].indices.push_back(idx[k]);
       in_plane[std::size_t(idx[k])] = 1;
       PlaneSums& ps = plane_sums[std::size_t(ci)];
-      const double z = double(bin_cz[b0 + k].z);
+      const double z = double(bin_cz[pos(k)].z);
       ps.z += z;
       ps.zz += z * z;
       ps.footprint.extend(cloud.points[std::size_t(idx[k])].head<2>());
@@ -1010,8 +1020,11 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     // a small plane under other furniture's points at its height (a chair's seat, 350 points 4 m
     // away, on a couch's back that adds 1,900 to every bin; a sofa's seat beside a bed's side).
     // Each floor tile of local_tile (overlapping its neighbours by half) gets the residual of its
-    // own points, searched as round 2's; a band found is examined on the whole grid, as every
-    // band is, and taken: the tiles after it (and the overlapping ones) do not find it again.
+    // own points, searched as round 2's; a band found is examined in the tile's window, the tile
+    // grown by local_tile each side (3 local_tile wide), and taken there: a later tile whose
+    // window meets it does not find it again. (On the whole grid, as the first form had it, each
+    // band cost about 1 ms a frame, the walls' points at its heights; the window holds a plane the
+    // tile sees in part, and gave the same F1.)
     // Only in a view of a room (an organized cloud): a model's merged cloud holds one piece, and
     // there round 3 found a headboard's top rows and a sofa's back cushion as planes of their own,
     // which one view of the piece in a room does not show (the beds' models then took couches).
@@ -1055,6 +1068,11 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
         }
       std::vector<std::uint32_t> hist(static_cast<std::size_t>(nbins));
       std::vector<Eigen::Vector2f> unused;
+      // A tile's window: the tile grown by kWindowSquares squares (half tiles) each side.
+      constexpr int kWindowSquares = 2;
+      const std::vector<char> taken12 = taken;
+      std::vector<cv::Rect> windows;  // of round 3's kept peaks, r.peaks[from2 + q]
+      const cv::Rect whole(0, 0, hg.w, hg.h);
       for (int jv = 0; jv < th; ++jv)
         for (int iu = 0; iu < tw; ++iu) {
           std::fill(hist.begin(), hist.end(), 0u);
@@ -1066,22 +1084,28 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
             }
           if (total < std::uint64_t(p.min_peak_points)) continue;
           const cv::Rect tile(iu * stride, jv * stride, 2 * stride, 2 * stride);
+          const int grow = kWindowSquares * stride;
+          const cv::Rect window = cv::Rect(tile.x - grow, tile.y - grow, tile.width + 2 * grow, tile.height + 2 * grow) & whole;
+          taken = taken12;
+          for (std::size_t q = 0; q < windows.size(); ++q)
+            if ((windows[q] & window).area() > 0)
+              for (int b = r.peaks[from2 + q].bin_lo; b <= r.peaks[from2 + q].bin_hi; ++b) taken[std::size_t(b)] = 1;
           const std::size_t before = r.peaks.size();
           unused.clear();
           findPeaks(hist, unused, &taken, &tile);
-          // Only the kept ones stay (a tile's small bumps would fill the list); their bins are taken.
+          // Only the kept ones stay (a tile's small bumps would fill the list).
           std::size_t out = before;
           for (std::size_t q = before; q < r.peaks.size(); ++q)
             if (r.peaks[q].kept) {
-              for (int b = r.peaks[q].bin_lo; b <= r.peaks[q].bin_hi; ++b) taken[std::size_t(b)] = 1;
               r.peaks[out++] = r.peaks[q];
+              windows.push_back(window);
             }
           r.peaks.resize(out);
         }
       if (r.peaks.size() > from2) {
         const std::size_t from3 = r.components.size();
         reserveCells(from2);
-        for (std::size_t pi = from2; pi < r.peaks.size(); ++pi) planesAt(pi);
+        for (std::size_t pi = from2; pi < r.peaks.size(); ++pi) planesAt(pi, &windows[pi - from2]);
         dropWeak(from3);
         // A tile's small peak makes small planes as easily as the one it was looking for (a bed
         // frame's rail 0.013 m^2 under the mattress): round 3's planes need local_min_area.

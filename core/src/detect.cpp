@@ -74,6 +74,10 @@ std::vector<ParamSpec> DetectionParams::describe() {
             "no comparison of that graph (0: off)")
       .real("rest-margin", &DetectionParams::rest_margin, "m", 0, 1,
             "see rest-inside: a part standing at the plane's edge (a backrest, an arm) is no thing lying on it")
+      .real("rest-layer", &DetectionParams::rest_layer, "m", 0, 0.5,
+            "an adjacent H smaller than a scene graph's H and at most this far above it lies on it wherever it is, "
+            "inside its outline or beyond its edge (a pillow at a bed's head, a folded blanket; an arm's top is "
+            "higher): it joins no comparison of that graph (0: off)")
       .real("suppress-overlap", &DetectionParams::suppress_overlap, "", 0, 1,
             "a detection whose floor box overlaps a better one's by this share (IoU) is a duplicate")
       .real("zero-guard", &DetectionParams::zero_guard, "", 1e-9, 1, "model features below this divide by it (eq. 5.3)");
@@ -511,10 +515,17 @@ std::vector<int> occludersOf(const Cloud& scene, const std::vector<Component>& c
 // would rule the piece out (Table 6.2's "no match"). "Over the surface": inside the floor
 // outline (convex hull) of the H's points, at least rest-margin from its edge; the outline
 // spans the surface the thing hides. A chair's backrest and a couch's back and arms stand at the
-// seat's edge; a headboard and a chest's sides reach below the main plane.
+// seat's edge; a headboard and a chest's sides reach below the main plane. An H just above the
+// graph's (rest-layer) lies on it wherever it is.
 bool liesOn(const Cloud& scene, const Component& k, const Component& base, const DetectionParams& p) {
-  if (p.rest_inside <= 0 || base.type != ComponentType::Horizontal || k.indices.empty() || k.area >= base.area) return false;
+  if (base.type != ComponentType::Horizontal || k.indices.empty() || k.area >= base.area) return false;
   constexpr float kFootSlack = 0.03f;  // [m] noise at the foot of a V, and the H's own spread
+  // A thin layer on the H (pillows at a bed's head, 3-5 cm above its mattress): it hides the plane
+  // under it, so it lies beside the H's points rather than over them, and no outline tells.
+  if (k.type == ComponentType::Horizontal && p.rest_layer > 0 && k.height >= base.height &&
+      k.height <= base.height + p.rest_layer)
+    return true;
+  if (p.rest_inside <= 0) return false;
   if (k.type == ComponentType::Horizontal ? k.height < base.height + p.merge_height
                                           : bottomOf(k.box) < base.height - kFootSlack)
     return false;

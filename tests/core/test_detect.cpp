@@ -590,6 +590,40 @@ TEST(Detect, ACouchsBackStandsAtItsSeatsEdgeAndLiesOnNothing) {
   EXPECT_TRUE(detectedNear(r, "couch", couch_at, 0.6f));
 }
 
+TEST(Detect, PillowsAtABedsHeadLieOnItsMattress) {
+  // Scene 61 of `simulate scenes --count 120 --seed 5000` (set E): a mesh bed whose pillows are an
+  // H 3-5 cm above the mattress, beyond the mattress's points (they hide the mattress under
+  // them), so no outline has them over it. The bed's models have one H; as an H the subgraph
+  // lacks, the pillows ruled every bed out.
+  const SetScene s = setScene(5000, 61, false, "bed");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no bed";
+  DetectionParams p;
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels(), p);
+  int mattress = -1;
+  for (std::size_t g = 0; g < r.graphs.size(); ++g) {
+    const Component& h = r.components[std::size_t(r.graphs[g].main)];
+    if ((h.center.head<2>() - s.at).norm() < 0.8f && h.height < 0.47f &&
+        (mattress < 0 || h.area > r.components[std::size_t(r.graphs[std::size_t(mattress)].main)].area))
+      mattress = int(g);
+  }
+  ASSERT_GE(mattress, 0) << "no H on the mattress";
+  const SceneGraph& g = r.graphs[std::size_t(mattress)];
+  const float base = r.components[std::size_t(g.main)].height;
+  bool pillow = false;
+  for (int c : g.resting) {
+    const Component& k = r.components[std::size_t(c)];
+    pillow = pillow || (k.type == ComponentType::Horizontal && k.height > base + p.merge_height &&
+                        k.height <= base + p.rest_layer);
+  }
+  EXPECT_TRUE(pillow) << "the pillows are not seen as lying on the mattress";
+  for (int c : g.components)
+    EXPECT_NE(r.components[std::size_t(c)].type, ComponentType::Horizontal) << "an H joins the mattress's graph: " << c;
+  EXPECT_TRUE(detectedNear(r, "bed", s.at, 0.8f));
+  // Without the rule the bed is lost: what the scene tests.
+  p.rest_layer = 0;
+  EXPECT_FALSE(detectedNear(detectFurniture(s.cloud, shippedModels(), p), "bed", s.at, 0.8f)) << "the scene no longer needs the rule";
+}
+
 TEST(Detect, EmptyRoomHasNoDetections) {
   const ModelLibrary lib = typicalModels();
   sim::Room room = sim::makeRoom(Eigen::Vector2f(-3, -3), Eigen::Vector2f(3, 3));

@@ -52,6 +52,7 @@ struct DetectionParams {
   float merge_height = 0.03f;        ///< [m] adjacent H components this close in height are one surface split by occlusion
   float rest_inside = 0.75f;         ///< a component on a graph's H with this share of its points over it (rest-margin in) lies on it; 0: off
   float rest_margin = 0.05f;         ///< [m] "over it": inside the outline (convex hull) of the H's points by this (a backrest stands at the edge)
+  float rest_layer = 0.08f;          ///< [m] an adjacent smaller H at most this far above a graph's H lies on it wherever it is (a pillow); 0: off
   float suppress_overlap = 0.3f;     ///< a detection whose floor box overlaps a better one's by this share (IoU) is a duplicate
   float zero_guard = 1e-3f;          ///< model features below this divide by it (eq. 5.3)
 
