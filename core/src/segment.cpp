@@ -85,8 +85,7 @@ SegmentResult segmentObject(const Cloud& world, const Eigen::Vector3f& focus, co
   {
     const float inv = 1.0f / p.cluster_tolerance;
     auto col = [&](const Eigen::Vector3f& q, int dx, int dy) {
-      return ((std::int64_t(std::floor(q.x() * inv)) + dx) & 0xFFFFFFF) |
-             (((std::int64_t(std::floor(q.y() * inv)) + dy) & 0xFFFFFFF) << 28);
+      return ((detail::floorToInt64(q.x() * inv) + dx) & 0xFFFFFFF) | (((detail::floorToInt64(q.y() * inv) + dy) & 0xFFFFFFF) << 28);
     };
     std::unordered_map<std::int64_t, char> wall_cols;
     for (const Component& c : ex.components)

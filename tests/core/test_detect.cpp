@@ -928,6 +928,17 @@ TEST(Detect, AChairsSeatBuriedUnderACouchsBackIsFoundInItsTile) {
     seat |= c.type == ComponentType::Horizontal && (c.center.head<2>() - s.at).norm() < 0.4f && std::abs(c.height - 0.45f) < 0.03f;
   EXPECT_TRUE(seat) << "no H at the seat";
   EXPECT_TRUE(std::any_of(x.peaks.begin(), x.peaks.end(), [](const HistogramPeak& pk) { return pk.round == 3 && pk.kept; }));
+  // A round-3 band is examined in its tile's window (3 local_tile wide), not across the room.
+  const float window = 3.0f * ExtractionParams{}.local_tile + ExtractionParams{}.cell_size;
+  std::size_t kept = 0;
+  for (const HistogramPeak& pk : x.peaks) {
+    if (!pk.kept) continue;
+    const std::vector<int>& pts = x.peak_point_indices.at(kept++);
+    if (pk.round != 3) continue;
+    Eigen::AlignedBox2f box;
+    for (int i : pts) box.extend(s.cloud.points[std::size_t(i)].head<2>());
+    EXPECT_LE(box.sizes().maxCoeff(), window) << "round 3's band at " << pk.z_max << " m spans the room";
+  }
 }
 
 TEST(Detect, APartlySeenMattressIsMeasuredAlongItsEdges) {

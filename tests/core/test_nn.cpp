@@ -1,5 +1,6 @@
 // Brute-force oracles for core's internal neighbour searches (core/src/nn.h): the kd-tree's
 // nearest point and the hash grid's radius neighbourhoods, on seeded random and surface-like sets.
+#include <cmath>
 #include <random>
 #include <set>
 
@@ -65,6 +66,21 @@ TEST_P(NnSets, RadiusGridNeighbourhoodsAreTheBruteForceOnes) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, NnSets, ::testing::Values(1, 2, 3, 4));
+
+TEST(Nn, VoxelFloorIsStdFloor) {
+  // detail::floorToInt64 (the voxel keys' floor without std::floor) against std::floor: the
+  // integers and their neighbours either side, halves, zeros, and seeded values over the range of
+  // coordinates / voxel sizes (millimetre clouds give millions of voxels).
+  std::vector<float> vs = {0.0f, -0.0f, 0.5f, -0.5f, 1.0f, -1.0f, 8388607.5f, -8388607.5f, 16777216.0f, -16777216.0f, 3.0e9f, -3.0e9f};
+  for (int k = -1000; k <= 1000; ++k) {
+    const float f = float(k);
+    vs.insert(vs.end(), {f, std::nextafter(f, -1e30f), std::nextafter(f, 1e30f), f + 0.5f});
+  }
+  std::mt19937 g(7);
+  std::uniform_real_distribution<float> u(-1.0e7f, 1.0e7f), small(-3.0f, 3.0f);
+  for (int k = 0; k < 100000; ++k) vs.push_back(k % 2 ? u(g) : small(g));
+  for (float v : vs) ASSERT_EQ(detail::floorToInt64(v), std::int64_t(std::floor(v))) << v;
+}
 
 TEST(Nn, EmptyTreeFindsNothing) {
   detail::KdTree3 tree;
