@@ -59,6 +59,10 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .boolean("rise-rules-out", &DetectionParams::rise_rules_out,
                "a scene part that rises above the main plane (rise-height + 5 cm) rules out a subgraph none of whose "
                "nodes rises, as a part of a type it lacks does")
+      .boolean("rise-required", &DetectionParams::rise_required,
+               "a subgraph with a node that rises above the main plane is ruled out where nothing of the scene graph "
+               "rises (rise-height - 5 cm) and its H is in view whole: seen whole (whole-edge) and clear of the "
+               "image's border (a stool is no chair)")
       .real("whole-edge", &DetectionParams::whole_edge, "", 0, 1,
             "a scene H whose outline in the sensor's image is at least this share its own edge (nothing nearer the "
             "sensor beside it) is seen whole")
@@ -354,6 +358,23 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
             break;
           }
     }
+    // Rise required (a decision of ours, docs/DETECTION.md): the other way round, a subgraph with a
+    // node that rises (a backrest, a chair's open posts) is ruled out where nothing of the scene
+    // graph rises, if the graph's H is in view whole: seen whole (whole-edge) and clear of the
+    // image's border, beyond which a part above it could be. A stool's seat is no chair's.
+    if (p.rise_required && p.rise_height > 0 && ss.rejection.empty() && graph.free_outline >= p.whole_edge &&
+        graph.border_px > 0) {
+      const Node* rising = nullptr;
+      for (int id : sg.nodes)
+        if (const Node* n = model.node(id); n && n->id != main->id && nodeRises(*n)) {
+          rising = n;
+          break;
+        }
+      auto up = [&](int c) { return topOf(comps[std::size_t(c)].box) - scene_h > p.rise_height - kRiseSlack; };
+      if (rising && std::none_of(graph.components.begin(), graph.components.end(), up) &&
+          std::none_of(graph.occluders.begin(), graph.occluders.end(), up))
+        ss.rejection = "nothing of it rises above the main plane as the model's " + rising->label + " does";
+    }
     // Eq. 5.11: s_F = Σ_j w_Fj s_Gc,j (unmatched nodes contribute zero).
     double score = 0.0, seen = 0.0, model_area = 0.0;
     for (const NodeMatch& m : ss.nodes) {
@@ -577,6 +598,14 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     SceneGraph g;
     g.main = int(c);
     if (outlines) g.free_outline = freeOutline(scene, comps, owner, int(c));
+    if (scene.organized() && !comps[c].indices.empty()) {  // the H's pixels' distance to the image's border
+      int u0 = int(scene.width), v0 = int(scene.height), u1 = -1, v1 = -1;
+      for (int i : comps[c].indices) {
+        const int u = i % int(scene.width), v = i / int(scene.width);
+        u0 = std::min(u0, u), v0 = std::min(v0, v), u1 = std::max(u1, u), v1 = std::max(v1, v);
+      }
+      g.border_px = std::min({u0, v0, int(scene.width) - 1 - u1, int(scene.height) - 1 - v1});
+    }
     for (const Edge& e : r.adjacency) {
       const int other = e.a == int(c) ? e.b : e.b == int(c) ? e.a : -1;
       if (other < 0 || r.wall[std::size_t(other)]) continue;

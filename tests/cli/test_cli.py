@@ -27,7 +27,7 @@ def load_json(path):
 
 # Where the JSON outputs may hold null: "no component assigned", "no subgraph matched". Anywhere else a
 # null is a NaN that nlohmann::json wrote as null (docs/RELIABILITY.md: no NaN in any output).
-NULL_OK = {"component", "best_subgraph", "secondary_to", "free_outline"}
+NULL_OK = {"component", "best_subgraph", "secondary_to", "free_outline", "border_px"}
 
 
 def nan_free(doc, path=""):

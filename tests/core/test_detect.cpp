@@ -257,6 +257,47 @@ TEST(DetectRules, APartBelowTheMainPlaneIsNoBackrest) {
   EXPECT_GT(ok.score, p.detection_threshold);
 }
 
+TEST(DetectRules, APieceInViewWithNothingRisingIsNoModelWhosePartRises) {
+  // A stool (a seat on four legs) against a chair whose backrest rises above its seat: the seat
+  // and the legs match, the backrest is a node no component matched, and the score passes. Seen
+  // whole and clear of the image's border, nothing above the seat is hidden: no chair.
+  std::vector<Component> chair_parts = {partOf(ComponentType::Horizontal, 0.45f, 0.16f, boxOf(0.45f, 0.40f, 0.43f, 0.47f)),
+                                        partOf(ComponentType::Vertical, 0.68f, 0.10f, boxOf(0.45f, 0.04f, 0.45f, 0.92f, 0, 0.2f))};
+  std::vector<Component> stool = {chair_parts[0]};
+  for (int k = 0; k < 4; ++k) {
+    const float x = k % 2 ? 0.2f : -0.2f, y = k / 2 ? 0.17f : -0.17f;
+    chair_parts.push_back(partOf(ComponentType::Leg, 0.22f, 0.03f, boxOf(0.03f, 0.03f, 0.0f, 0.44f, x, y)));
+    stool.push_back(chair_parts.back());
+  }
+  FurnitureGraph chair = modelOf(chair_parts);
+  chair.nodes[1].label = "backrest";
+  DetectionParams p;
+  SceneGraph g = graphOfAll(stool);
+  g.free_outline = 0.95f;
+  g.border_px = 60;
+  const ModelComparison mc = compareWithModel(stool, g, chair, p);
+  EXPECT_TRUE(mc.candidate);
+  EXPECT_LT(mc.best, 0);
+  EXPECT_EQ(mc.rejection, "nothing of it rises above the main plane as the model's backrest does");
+  // Where the backrest could be out of sight, the rule says nothing and the stool is a chair.
+  for (const auto& [outline, border] : {std::pair{0.95f, 0}, std::pair{0.5f, 60}, std::pair{-1.0f, -1}}) {
+    g.free_outline = outline, g.border_px = border;
+    const ModelComparison open = compareWithModel(stool, g, chair, p);
+    ASSERT_GE(open.best, 0) << outline << " " << border << ": " << open.rejection;
+    EXPECT_GE(open.score, p.detection_threshold);
+  }
+  g.free_outline = 0.95f, g.border_px = 60;
+  p.rise_required = false;
+  EXPECT_GE(compareWithModel(stool, g, chair, p).best, 0);
+  // The chair itself, in view whole, keeps its backrest and is the chair.
+  p = DetectionParams{};
+  SceneGraph cg = graphOfAll(chair_parts);
+  cg.free_outline = 0.95f, cg.border_px = 60;
+  const ModelComparison ok = compareWithModel(chair_parts, cg, chair, p);
+  ASSERT_GE(ok.best, 0) << ok.rejection;
+  EXPECT_GT(ok.score, mc.subgraphs.empty() ? 0.0f : mc.subgraphs[0].score);
+}
+
 TEST(DetectRules, ASmallComponentOfAMissingTypeCountsAgainstOnly) {
   const FurnitureGraph chest = chestModel();
   std::vector<Component> scene = {partOf(ComponentType::Horizontal, 0.90f, 0.38f, boxOf(0.90f, 0.45f, 0.89f, 0.91f)),

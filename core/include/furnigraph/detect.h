@@ -46,6 +46,7 @@ struct DetectionParams {
   float main_fit = 1.2f;             ///< a scene H larger than this times the model's main node + 5 cm rules the model out; 0: off
   float part_fit = 1.3f;             ///< a scene part larger than this times a node + 5 cm is no match for it; 0: off
   bool rise_rules_out = true;        ///< a scene part rising above the main plane rules out a subgraph none of whose nodes rises
+  bool rise_required = true;         ///< ... and a subgraph with a rising node is ruled out where nothing rises and the H is in view whole
   float rise_height = 0.10f;         ///< [m] a part whose top is this far above the main plane rises above it (a backrest); 0: off
   float whole_edge = 0.8f;           ///< a scene H whose image outline is at least this share its own edge is seen whole
   float whole_fit = 0.6f;            ///< a whole scene H with a floor extent under this times a main node's rules that model out; 0: off
@@ -67,6 +68,7 @@ struct SceneGraph {
   std::vector<int> occluders;   ///< not adjacent, but hiding the main H's edge from near it: matched if they fit a node, never against it
   int secondary_to = -1;        ///< >= 0: the larger H of the same piece (they share a component); no detection starts here
   float free_outline = -1;      ///< share of the main H's outline in the sensor's image that is its own edge; -1: unknown
+  int border_px = -1;           ///< organized scene: the main H's pixels' least distance to the image's border [px]; -1: unknown
 };
 
 /// One model node matched by a scene component in a subgraph comparison.
