@@ -1022,9 +1022,9 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p
     // Each floor tile of local_tile (overlapping its neighbours by half) gets the residual of its
     // own points, searched as round 2's; a band found is examined in the tile's window, the tile
     // grown by local_tile each side (3 local_tile wide), and taken there: a later tile whose
-    // window meets it does not find it again. (On the whole grid, as the first form had it, each
-    // band cost about 1 ms a frame, the walls' points at its heights; the window holds a plane the
-    // tile sees in part, and gave the same F1.)
+    // window meets it does not find it again. (On the whole grid, as the first form had it, a
+    // band cost as much as a round-1 band, the walls' points at its heights included; the window
+    // holds a plane the tile sees in part, and the six sets' F1 did not drop.)
     // Only in a view of a room (an organized cloud): a model's merged cloud holds one piece, and
     // there round 3 found a headboard's top rows and a sofa's back cushion as planes of their own,
     // which one view of the piece in a room does not show (the beds' models then took couches).

@@ -115,7 +115,7 @@ struct ExtractionResult {
   std::vector<HistogramPeak> peaks;             ///< round 1's, then round 2's
   std::vector<ProjectionImage> peak_images;     ///< one per kept peak, same order as the kept peaks
   ProjectionImage vertical_image;               ///< 2D histogram of the non-H points
-  std::vector<std::vector<int>> peak_point_indices;  ///< per kept peak: its points (input indices)
+  std::vector<std::vector<int>> peak_point_indices;  ///< per kept peak: its points (input indices; a round-3 peak's in its tile's window)
   std::vector<int> peak_point_cells;            ///< per point of all peaks (concatenated): its cell, the per-pixel index
   // Diagnostics.
   std::size_t input_points = 0, finite_points = 0, floor_points = 0, above_points = 0;
