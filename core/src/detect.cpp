@@ -342,36 +342,32 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
             ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows[r]) + ")";
         }
     }
+    // The subgraph's first node that rises above its main node (a backrest, a headboard), if any:
+    // both rise rules below ask for it.
+    const Node* rising = nullptr;
+    for (int id : sg.nodes)
+      if (const Node* n = model.node(id); n && n->id != main->id && nodeRises(*n)) {
+        rising = n;
+        break;
+      }
     // Rise rules out (a decision of ours, docs/DETECTION.md): a scene part rising above the plane
     // (a backrest) where nothing of the subgraph rises is a part the subgraph lacks, as one of a
     // type it has no node of is (Table 6.2).
-    if (p.rise_rules_out && p.rise_height > 0 && ss.rejection.empty()) {
-      const bool rises = std::any_of(sg.nodes.begin(), sg.nodes.end(), [&](int id) {
-        const Node* n = model.node(id);
-        return n && n->id != main->id && nodeRises(*n);
-      });
-      if (!rises)
-        for (int c : graph.components)
-          if (const Component& k = comps[std::size_t(c)]; topOf(k.box) - scene_h > p.rise_height + kRiseSlack &&
-                                                           double(k.area) >= double(p.no_match_share) * graph_area) {
-            ss.rejection = "no part of it rises above the main plane like component " + std::to_string(c);
-            break;
-          }
-    }
+    if (p.rise_rules_out && p.rise_height > 0 && ss.rejection.empty() && !rising)
+      for (int c : graph.components)
+        if (const Component& k = comps[std::size_t(c)]; topOf(k.box) - scene_h > p.rise_height + kRiseSlack &&
+                                                         double(k.area) >= double(p.no_match_share) * graph_area) {
+          ss.rejection = "no part of it rises above the main plane like component " + std::to_string(c);
+          break;
+        }
     // Rise required (a decision of ours, docs/DETECTION.md): the other way round, a subgraph with a
     // node that rises (a backrest, a chair's open posts) is ruled out where nothing of the scene
     // graph rises, if the graph's H is in view whole: seen whole (whole-edge) and clear of the
     // image's border, beyond which a part above it could be. A stool's seat is no chair's.
-    if (p.rise_required && p.rise_height > 0 && ss.rejection.empty() && graph.free_outline >= p.whole_edge &&
+    if (p.rise_required && p.rise_height > 0 && ss.rejection.empty() && rising && graph.free_outline >= p.whole_edge &&
         graph.border_px > 0) {
-      const Node* rising = nullptr;
-      for (int id : sg.nodes)
-        if (const Node* n = model.node(id); n && n->id != main->id && nodeRises(*n)) {
-          rising = n;
-          break;
-        }
       auto up = [&](int c) { return topOf(comps[std::size_t(c)].box) - scene_h > p.rise_height - kRiseSlack; };
-      if (rising && std::none_of(graph.components.begin(), graph.components.end(), up) &&
+      if (std::none_of(graph.components.begin(), graph.components.end(), up) &&
           std::none_of(graph.occluders.begin(), graph.occluders.end(), up))
         ss.rejection = "nothing of it rises above the main plane as the model's " + rising->label + " does";
     }
@@ -586,7 +582,9 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
   // per-thread buffer, all -1 between calls (only the components' points are set, and reset after).
   thread_local std::vector<int> owner_buffer;
   std::vector<int>& owner = owner_buffer;
-  const bool outlines = p.whole_fit > 0 && scene.organized(), occluders = p.occluder_reach > 0 && scene.organized();
+  // The outline (seen whole) serves the whole-fit rule and rise-required.
+  const bool outlines = (p.whole_fit > 0 || p.rise_required) && scene.organized(),
+             occluders = p.occluder_reach > 0 && scene.organized();
   const bool image = outlines || occluders;  // the owner map is needed
   if (image && owner.size() != scene.size()) owner.assign(scene.size(), -1);
   // (Every component's points: freeOutline looks at the H ones, the occluders at all of them.)
