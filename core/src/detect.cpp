@@ -64,8 +64,8 @@ std::vector<ParamSpec> DetectionParams::describe() {
                "rises (rise-height - 5 cm) and its H is in view whole: seen whole (whole-edge) and clear of the "
                "image's border (a stool is no chair)")
       .real("whole-edge", &DetectionParams::whole_edge, "", 0, 1,
-            "a scene H whose outline in the sensor's image is at least this share its own edge (nothing nearer the "
-            "sensor beside it) is seen whole")
+            "a scene H whose floor outline is at least this share (of its length) its own edge in the sensor's image "
+            "(nothing nearer the sensor beside it but the faces hanging from it) is seen whole")
       .real("whole-fit", &DetectionParams::whole_fit, "", 0, 1,
             "a scene H seen whole (whole-edge) whose longer or shorter floor extent is less than this times the "
             "model main node's is another piece: it rules the model out (0: off)")
@@ -420,37 +420,6 @@ void forEachOutlineStep(const Cloud& scene, const std::vector<int>& owner, const
     for (int d = 0; d < 4; ++d) f(std::size_t(i), long(u), long(v), d);
   }
 }
-}  // namespace
-
-float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const std::vector<int>& owner, int c,
-                  float margin) {
-  const std::size_t w = scene.width, h = scene.height;
-  const Component& k = comps[std::size_t(c)];
-  if (!scene.organized() || scene.size() != w * h || owner.size() != scene.size() || k.indices.empty()) return -1.0f;
-  std::size_t free = 0, hidden = 0;
-  forEachOutlineStep(scene, owner, k, c, [&](std::size_t i, long u, long v, int d) {
-    const long u1 = u + kDu[d], v1 = v + kDv[d];
-    if (u1 < 0 || v1 < 0 || u1 >= long(w) || v1 >= long(h)) {
-      ++hidden;  // the frame cuts the surface
-      return;
-    }
-    const std::size_t n = std::size_t(v1) * w + std::size_t(u1);
-    const int o = owner[n];
-    if (o == c) return;
-    const Eigen::Vector3f& q = scene.points[n];
-    if (!q.allFinite()) return;
-    // Nearer: an occluder. Another H component at the plane's height: the surface goes on
-    // beyond this one (cut by the extraction's region test, or by something in front of it).
-    const float range = (scene.points[i] - scene.origin).norm();
-    const bool cut = (q - scene.origin).norm() < range - margin ||
-                     (o >= 0 && comps[std::size_t(o)].type == ComponentType::Horizontal &&
-                      std::abs(comps[std::size_t(o)].height - k.height) <= margin);
-    (cut ? hidden : free) += 1;
-  });
-  return free + hidden ? float(double(free) / double(free + hidden)) : -1.0f;
-}
-
-namespace {
 /// The floor outline (convex hull in xy) of a component's points, from at most ~4096 of them;
 /// empty when they are fewer than 3.
 std::vector<cv::Point2f> floorHull(const Cloud& scene, const Component& k) {
@@ -463,7 +432,136 @@ std::vector<cv::Point2f> floorHull(const Cloud& scene, const Component& k) {
   if (xy.size() >= 3) cv::convexHull(xy, hull);
   return hull;
 }
+/// The nearest of a set of floor points to a query: a grid of kCell cells, searched ring by ring
+/// out from the query's cell until no nearer point can lie further out. Exact; the points of one
+/// outline (hundreds to a few thousand) make a flann tree's build cost more than its queries.
+class NearestOnFloor {
+ public:
+  explicit NearestOnFloor(const std::vector<cv::Point2f>& pts) : pts_(pts) {
+    cv::Point2f hi = pts.front();
+    lo_ = hi;
+    for (const cv::Point2f& q : pts)
+      lo_ = {std::min(lo_.x, q.x), std::min(lo_.y, q.y)}, hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
+    cell_ = std::max(kCell, std::sqrt((hi.x - lo_.x) * (hi.y - lo_.y) / float(kMaxCells)));
+    nx_ = int((hi.x - lo_.x) / cell_) + 1;
+    ny_ = int((hi.y - lo_.y) / cell_) + 1;
+    start_.assign(std::size_t(nx_) * std::size_t(ny_) + 1, 0);
+    for (const cv::Point2f& q : pts) ++start_[cellOf(q) + 1];
+    for (std::size_t k = 1; k < start_.size(); ++k) start_[k] += start_[k - 1];
+    order_.resize(pts.size());
+    std::vector<int> fill(start_.begin(), start_.end() - 1);
+    for (std::size_t i = 0; i < pts.size(); ++i) order_[std::size_t(fill[cellOf(pts[i])]++)] = int(i);
+  }
+  std::size_t operator()(float x, float y) const {
+    const int cx = std::clamp(int((x - lo_.x) / cell_), 0, nx_ - 1), cy = std::clamp(int((y - lo_.y) / cell_), 0, ny_ - 1);
+    float best = std::numeric_limits<float>::max();
+    std::size_t arg = 0;
+    for (int r = 0;; ++r) {
+      for (int gy = std::max(0, cy - r); gy <= std::min(ny_ - 1, cy + r); ++gy)
+        for (int gx = std::max(0, cx - r); gx <= std::min(nx_ - 1, cx + r); ++gx) {
+          if (std::max(std::abs(gx - cx), std::abs(gy - cy)) != r) continue;  // ring r only
+          const std::size_t k = std::size_t(gy) * std::size_t(nx_) + std::size_t(gx);
+          for (int j = start_[k]; j < start_[k + 1]; ++j) {
+            const std::size_t i = std::size_t(order_[std::size_t(j)]);
+            const float dx = pts_[i].x - x, dy = pts_[i].y - y, d2 = dx * dx + dy * dy;
+            if (d2 < best) best = d2, arg = i;
+          }
+        }
+      // Points beyond ring r are at least r cells away; the grid's whole extent searched: done.
+      if ((best < std::numeric_limits<float>::max() && best <= float(r * r) * cell_ * cell_) ||
+          (r >= cx && r >= cy && r >= nx_ - 1 - cx && r >= ny_ - 1 - cy))
+        return arg;
+    }
+  }
 
+ private:
+  static constexpr float kCell = 0.03f;     // [m]
+  static constexpr int kMaxCells = 1 << 14;
+  std::size_t cellOf(const cv::Point2f& q) const {
+    const int gx = std::min(nx_ - 1, int((q.x - lo_.x) / cell_)), gy = std::min(ny_ - 1, int((q.y - lo_.y) / cell_));
+    return std::size_t(gy) * std::size_t(nx_) + std::size_t(gx);
+  }
+  const std::vector<cv::Point2f>& pts_;
+  cv::Point2f lo_;
+  float cell_ = kCell;
+  int nx_ = 1, ny_ = 1;
+  std::vector<int> start_, order_;
+};
+}  // namespace
+
+float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const std::vector<int>& owner, int c,
+                  float margin) {
+  const std::size_t w = scene.width, h = scene.height;
+  const Component& k = comps[std::size_t(c)];
+  if (!scene.organized() || scene.size() != w * h || owner.size() != scene.size() || k.indices.empty()) return -1.0f;
+  // A face below the plane's edge: the pixel beside the outline is in a V or leg that reaches no
+  // higher than the plane (+ margin) and is at most this far below it there.
+  constexpr float kFaceDrop = 0.10f;  // [m]
+  // Each outline step's verdict at its pixel's floor position.
+  std::vector<cv::Point2f> at;
+  std::vector<char> hid;
+  std::size_t free = 0, hidden = 0;
+  at.reserve(1024);
+  hid.reserve(1024);
+  auto record = [&](std::size_t i, bool cut) {
+    const Eigen::Vector3f& q = scene.points[i];
+    at.emplace_back(q.x(), q.y());  // (a pixel with several steps: one per step)
+    hid.push_back(char(cut));
+    (cut ? hidden : free) += 1;
+  };
+  forEachOutlineStep(scene, owner, k, c, [&](std::size_t i, long u, long v, int d) {
+    const long u1 = u + kDu[d], v1 = v + kDv[d];
+    if (u1 < 0 || v1 < 0 || u1 >= long(w) || v1 >= long(h)) {
+      record(i, true);  // the frame cuts the surface
+      return;
+    }
+    const std::size_t n = std::size_t(v1) * w + std::size_t(u1);
+    const int o = owner[n];
+    if (o == c) return;
+    const Eigen::Vector3f& q = scene.points[n];
+    if (!q.allFinite()) return;
+    // Nearer: an occluder -- unless it is a face that hangs from the plane's edge (a chest's front
+    // below its top): seen at a grazing angle, each image row of a far top spans centimetres of
+    // depth, so the face's top pixel beside the top's nearest row is nearer than it, yet the
+    // surface ends there. Another H component at the plane's height: the surface goes on beyond
+    // this one (cut by the extraction's region test, or by something in front of it).
+    const float range = (scene.points[i] - scene.origin).norm();
+    bool cut = (q - scene.origin).norm() < range - margin;
+    if (cut && o >= 0 && comps[std::size_t(o)].type != ComponentType::Horizontal && q.z() >= k.height - kFaceDrop) {
+      const OrientedBox& b = comps[std::size_t(o)].box;
+      cut = b.center.z() + 0.5f * b.size.z() > k.height + margin;
+    }
+    if (!cut && o >= 0 && comps[std::size_t(o)].type == ComponentType::Horizontal &&
+        std::abs(comps[std::size_t(o)].height - k.height) <= margin)
+      cut = true;
+    record(i, cut);
+  });
+  if (free + hidden == 0) return -1.0f;
+  // The share of the outline's length, not of its pixels (a decision of ours, docs/DETECTION.md):
+  // a plane seen at a grazing angle has many pixels along its near and far edges and few along
+  // its sides, however long they are. The floor outline (convex hull of its outline pixels' points
+  // with a verdict: a plane's image and its floor outline are one projective map apart, so the
+  // hull's corners are outline pixels) is walked in steps of kSampleStep; each step takes the
+  // verdict of the outline pixel nearest it.
+  std::vector<cv::Point2f> outline;
+  cv::convexHull(at, outline);
+  if (outline.size() < 3) return float(double(free) / double(free + hidden));
+  constexpr double kSampleStep = 0.02;  // [m]
+  const NearestOnFloor nearest(at);
+  double len_free = 0, len_hidden = 0;
+  for (std::size_t e = 0; e < outline.size(); ++e) {
+    const cv::Point2f a = outline[e], b = outline[(e + 1) % outline.size()];
+    const double len = std::hypot(double(b.x - a.x), double(b.y - a.y));
+    const int steps = std::max(1, int(std::ceil(len / kSampleStep)));
+    for (int t = 0; t < steps; ++t) {
+      const float f = (float(t) + 0.5f) / float(steps);
+      (hid[nearest(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y))] ? len_hidden : len_free) += len / steps;
+    }
+  }
+  return len_free + len_hidden > 0 ? float(len_free / (len_free + len_hidden)) : -1.0f;
+}
+
+namespace {
 /// Occluders of H component `c` (a decision of ours, docs/DETECTION.md): the components that hide
 /// at least occluder_share of its outline in the sensor's image (the pixel beside the outline is
 /// nearer by 3 cm, as in freeOutline, and it or the first component pixel within 8 px beyond it is

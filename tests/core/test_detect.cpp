@@ -418,6 +418,45 @@ TEST(FreeOutline, AnOccluderTheFrameAndTheSurfacesOtherPartsHideTheOutline) {
   EXPECT_FLOAT_EQ(freeOutline(flat, comps, ownerOf(flat, comps), 0), -1.0f);
 }
 
+TEST(FreeOutline, ItIsTheShareOfTheOutlinesLengthNotOfItsPixels) {
+  // A top seen at a grazing angle: each image row 10 cm further on, each column 1 cm. A 10 x 10
+  // pixel patch is 9 cm wide and 90 cm deep; something nearer along its left side hides 10 of its
+  // 40 outline pixels but 90 of the 198 cm of its floor outline.
+  Cloud c = imageOf([](int u, int v) { return u == 9 && v >= 10 && v < 20 ? 1.0f : (u >= 10 && u < 20 && v >= 10 && v < 20 ? 0.45f : 0.0f); });
+  for (std::size_t i = 0; i < c.size(); ++i) c.points[i].y() = 0.1f * float(i / c.width);
+  c.origin = Eigen::Vector3f(0.15f, -1.0f, 2.0f);
+  const std::vector<Component> comps = {hPatch(c, 10, 20, 10, 20, 0.45f)};
+  EXPECT_NEAR(freeOutline(c, comps, ownerOf(c, comps), 0), 1.0 - 90.0 / 198.0, 0.02);
+}
+
+TEST(FreeOutline, AFaceHangingFromThePlanesEdgeIsItsEdgeAPartRisingAboveItHidesIt) {
+  // The sensor low in front of a top at 0.45 m (rows v = 10-19 at y = 10-19 cm), the row before it
+  // a face's top, 5 cm lower and nearer the sensor by 6 cm: seen from there, the face's top pixel
+  // is nearer than the top's first row, as at a grazing angle.
+  auto scene = [](float face_top) {
+    Cloud c = imageOf([](int u, int v) { return u >= 10 && u < 20 && v >= 10 && v < 20 ? 0.45f : 0.0f; });
+    c.origin = Eigen::Vector3f(0.15f, -1.0f, 1.0f);
+    Component top = hPatch(c, 10, 20, 10, 20, 0.45f), face;
+    face.type = ComponentType::Vertical;
+    for (int u = 10; u < 20; ++u) {
+      const int i = 9 * int(c.width) + u;
+      c.points[std::size_t(i)] = Eigen::Vector3f(0.01f * float(u), 0.0f, 0.40f);
+      face.indices.push_back(i);
+    }
+    face.box.center = Eigen::Vector3f(0.15f, 0.0f, 0.5f * face_top);
+    face.box.size = Eigen::Vector3f(0.1f, 0.02f, face_top);
+    return std::make_pair(c, std::vector<Component>{top, face});
+  };
+  {
+    const auto [c, comps] = scene(0.45f);  // the top's own front, up to its edge
+    EXPECT_NEAR(freeOutline(c, comps, ownerOf(c, comps), 0), 1.0f, 0.02f);
+  }
+  {
+    const auto [c, comps] = scene(0.9f);  // a backrest in front of a seat, rising above it
+    EXPECT_NEAR(freeOutline(c, comps, ownerOf(c, comps), 0), 0.75f, 0.02f);
+  }
+}
+
 TEST(FreeOutline, LevellingMovesTheSensorWithThePoints) {
   Cloud c = imageOf([](int, int) { return 0.0f; });
   Eigen::Isometry3f t = Eigen::Isometry3f::Identity();
@@ -629,6 +668,35 @@ TEST(Detect, ACouchsBackStandsAtItsSeatsEdgeAndLiesOnNothing) {
   ASSERT_GE(seat, 0) << "no H on the couch's seat";
   EXPECT_TRUE(r.graphs[std::size_t(seat)].resting.empty()) << "a part of the couch taken for a thing lying on its seat";
   EXPECT_TRUE(detectedNear(r, "couch", couch_at, 0.6f));
+}
+
+TEST(Detect, AKitchenCabinetsTopSeenWholeIsNoChestTop) {
+  // Scenes 31 of set A and 109 of set E (`simulate scenes --count 40 --seed 1000`, `--count 120
+  // --seed 5000`): a kitchen cabinet, 0.6 x 0.64 x 0.85 m, its top far and seen at a grazing angle
+  // (535 and 670 returns), was the catalog chest (a 0.94 x 0.48 m top) at 0.80 and 0.88. Counted
+  // in pixels, 48 % and 78 % of the top's outline was its own edge: the pixels of its front and
+  // side beside its nearest rows are nearer the sensor, and they counted as occluders. As the
+  // share of the outline's length, with a face hanging from the edge counted as the edge, all of
+  // it is: the top is seen whole, and at 0.59 m it is too short for the chest's 0.94 m.
+  for (const auto& [set, index] : {std::pair<std::uint64_t, std::uint64_t>{1000, 31}, {5000, 109}}) {
+    SCOPED_TRACE("set seed " + std::to_string(set) + ", scene " + std::to_string(index));
+    const SetScene s = setScene(set, index, false, "distractor:kitchenCabinet");
+    ASSERT_TRUE(s.at.allFinite()) << "the scene has no kitchen cabinet";
+    const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+    const int g = graphAt(r, Eigen::AlignedBox2f(s.at - Eigen::Vector2f::Constant(0.3f), s.at + Eigen::Vector2f::Constant(0.3f)));
+    ASSERT_GE(g, 0) << "no H on the cabinet";
+    EXPECT_GE(r.graphs[std::size_t(g)].free_outline, DetectionParams{}.whole_edge) << "the cabinet's top is not seen whole";
+    EXPECT_FALSE(detectedNear(r, "chest_of_drawers", s.at, 0.4f)) << "the kitchen cabinet is a chest";
+    // Without the whole-fit rule it is one: what the scene tests.
+    DetectionParams p;
+    p.whole_fit = 0;
+    EXPECT_TRUE(detectedNear(detectFurniture(s.cloud, shippedModels(), p), "chest_of_drawers", s.at, 0.4f))
+        << "the cabinet is no chest even without the rule: the test shows nothing";
+  }
+  // E 109's chest, 1 m long, its top seen in part, is still found.
+  const SetScene chest = setScene(5000, 109, false, "chest_of_drawers");
+  ASSERT_TRUE(chest.at.allFinite());
+  EXPECT_TRUE(detectedNear(detectFurniture(chest.cloud, shippedModels()), "chest_of_drawers", chest.at, 0.4f));
 }
 
 TEST(Detect, PillowsAtABedsHeadLieOnItsMattress) {
@@ -858,16 +926,23 @@ TEST(Detect, APartRisingAboveTheSeatRulesOutAModelWithNothingThatRises) {
   // chair models have a backrest plane, no such leg, and scored 0.40-0.65; the coffee table took
   // the seat and two legs at 0.757. A scene part that rises above the main plane where nothing of
   // the subgraph rises is a part the subgraph lacks, like a part of a type it has no node of.
+  // The seat is seen whole, so whole-fit rules the 1.2 m coffee table out too since session 20:
+  // it is off here, to show this rule alone.
   const SetScene s = setScene(6000, 77, true, "chair");
   ASSERT_TRUE(s.at.allFinite()) << "the scene has no chair";
-  DetectionParams without;
+  DetectionParams with;
+  with.whole_fit = 0;
+  DetectionParams without = with;
   without.rise_rules_out = false;
   const DetectionResult before = detectFurniture(s.cloud, shippedModels(), without);
   EXPECT_TRUE(detectedNear(before, "center_table", s.at, 0.5f)) << "the seat is no centre table without the rule";
   EXPECT_FALSE(detectedNear(before, "chair", s.at, 0.5f)) << "the chair is found without the rule: the test shows nothing";
-  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels(), with);
   EXPECT_FALSE(detectedNear(r, "center_table", s.at, 0.5f)) << "the chair is still a centre table";
   EXPECT_TRUE(detectedNear(r, "chair", s.at, 0.5f)) << "the chair is not found";
+  const DetectionResult by_default = detectFurniture(s.cloud, shippedModels());
+  EXPECT_FALSE(detectedNear(by_default, "center_table", s.at, 0.5f)) << "the chair is a centre table by default";
+  EXPECT_TRUE(detectedNear(by_default, "chair", s.at, 0.5f)) << "the chair is not found by default";
   // The rejection says why.
   bool said = false;
   const auto& lib = shippedModels();

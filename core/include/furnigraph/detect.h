@@ -48,8 +48,8 @@ struct DetectionParams {
   bool rise_rules_out = true;        ///< a scene part rising above the main plane rules out a subgraph none of whose nodes rises
   bool rise_required = true;         ///< ... and a subgraph with a rising node is ruled out where nothing rises and the H is in view whole
   float rise_height = 0.10f;         ///< [m] a part whose top is this far above the main plane rises above it (a backrest); 0: off
-  float whole_edge = 0.8f;           ///< a scene H whose image outline is at least this share its own edge is seen whole
-  float whole_fit = 0.6f;            ///< a whole scene H with a floor extent under this times a main node's rules that model out; 0: off
+  float whole_edge = 0.7f;           ///< a scene H whose floor outline is at least this share (by length) its own edge is seen whole
+  float whole_fit = 0.65f;           ///< a whole scene H with a floor extent under this times a main node's rules that model out; 0: off
   float merge_height = 0.03f;        ///< [m] adjacent H components this close in height are one surface split by occlusion
   float rest_inside = 0.75f;         ///< a component on a graph's H with this share of its points over it (rest-margin in) lies on it; 0: off
   float rest_margin = 0.05f;         ///< [m] "over it": inside the outline (convex hull) of the H's points by this (a backrest stands at the edge)
@@ -147,13 +147,15 @@ void matchScene(const Cloud& scene, const ModelLibrary& library, const Detection
 std::string sceneReportJson(const std::string& file, const std::string& level_summary, const DetectionResult& result,
                             const ModelLibrary& library);
 
-/// Share of the outline of H component `c` in an organized scene's image that is the surface's
-/// own edge (the whole-fit rule): the pixel beside it holds a return neither nearer the sensor
-/// (`scene.origin`) by more than `margin` (an occluder) nor in another H component within `margin`
-/// of its height (the surface goes on beyond it). `owner`: per scene point, the component
-/// holding it or -1 (only the H ones matter here). Pixels beside it without a return do not
-/// count; the image border counts as hidden (the frame cuts the surface). -1 when the scene is
-/// not organized or nothing counts.
+/// Share of the floor outline of H component `c` (the convex hull of its points, by length) that
+/// is the surface's own edge in an organized scene's image (the whole-fit and rise-required rules):
+/// the pixel beside the image outline holds a return neither nearer the sensor (`scene.origin`)
+/// by more than `margin` (an occluder; a V or leg that reaches no higher than the plane + `margin`,
+/// a face hanging from its edge, is no occluder) nor in another H component within `margin` of
+/// its height (the surface goes on beyond it). Each stretch of the floor outline takes the verdict
+/// of the outline pixel nearest it. `owner`: per scene point, the component holding it or -1.
+/// Pixels beside it without a return do not count; the image border counts as hidden (the frame
+/// cuts the surface). -1 when the scene is not organized or nothing counts.
 float freeOutline(const Cloud& scene, const std::vector<Component>& components, const std::vector<int>& owner, int c,
                   float margin = 0.03f);
 
