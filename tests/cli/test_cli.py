@@ -629,6 +629,25 @@ class Detect(unittest.TestCase):
         rc, _, err = run("evaluate", "--models", MODELS, os.path.join(self.tmp, "nowhere"))
         Cli.assertBadInput(self, rc, err, "nowhere")
 
+    def test_the_issues_goal_holds_on_forty_scenes_with_distractors(self):
+        # Issue 6: on >= 40 simulated scenes with occlusion, partial views and distractors, F1 >= 0.90
+        # overall and >= 0.80 for every class (docs/DETECTION.md "Measured": sets A and C).
+        for seed in ("1000", "3000"):
+            d = os.path.join(self.tmp, "goal_" + seed)
+            rc, _, err = run("-q", "simulate", "scenes", "--count", "40", "--seed", seed, "--out", d)
+            self.assertEqual(rc, 0, err)
+            out = os.path.join(self.tmp, "goal_" + seed + ".json")
+            rc, _, err = run("-q", "evaluate", "--models", MODELS, "--json", out, d)
+            self.assertEqual(rc, 0, err)
+            doc = load_json(out)
+            self.assertEqual(len(doc["scenes"]), 40)
+            self.assertTrue(any(o["kind"] == "distractor" for f in os.listdir(d) if f.endswith(".json")
+                                for o in load_json(os.path.join(d, f))["objects"]), "no distractors")
+            self.assertGreaterEqual(doc["overall"]["f1"], 0.90, (seed, doc["overall"]))
+            for cls, c in doc["classes"].items():
+                if c["tp"] + c["fn"] > 0:
+                    self.assertGreaterEqual(c["f1"], 0.80 - 1e-9, (seed, cls, c))
+
 
 if __name__ == "__main__":
     CLI, DATA = sys.argv[1], sys.argv[2]
