@@ -497,6 +497,7 @@ float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const
   // A face below the plane's edge: the pixel beside the outline is in a V or leg that reaches no
   // higher than the plane (+ margin) and is at most this far below it there.
   constexpr float kFaceDrop = 0.10f;  // [m]
+  constexpr int kGapScan = 3;         // [px]
   // Each outline step's verdict at its pixel's floor position.
   std::vector<cv::Point2f> at;
   std::vector<char> hid;
@@ -515,7 +516,14 @@ float freeOutline(const Cloud& scene, const std::vector<Component>& comps, const
       record(i, true);  // the frame cuts the surface
       return;
     }
-    const std::size_t n = std::size_t(v1) * w + std::size_t(u1);
+    // A pixel without a return beside the outline (a far top seen at a grazing angle loses most
+    // of its returns): the first pixel with one, up to kGapScan further on, decides.
+    std::size_t n = std::size_t(v1) * w + std::size_t(u1);
+    for (int step = 2; step <= kGapScan + 1 && !scene.points[n].allFinite(); ++step) {
+      const long u2 = u + step * kDu[d], v2 = v + step * kDv[d];
+      if (u2 < 0 || v2 < 0 || u2 >= long(w) || v2 >= long(h)) break;
+      n = std::size_t(v2) * w + std::size_t(u2);
+    }
     const int o = owner[n];
     if (o == c) return;
     const Eigen::Vector3f& q = scene.points[n];

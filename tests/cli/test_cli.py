@@ -596,6 +596,11 @@ class Detect(unittest.TestCase):
             scene = json.loads(text)["scenes"][0]
             if name == "five_people.pcd":
                 self.assertEqual(scene["detections"], [], "five people are no furniture")
+            if name == "office1.pcd":
+                # Its office chair, at the left of the image (docs/DETECTION.md, session 20).
+                chairs = [d for d in scene["detections"] if d["class"] == "chair"]
+                self.assertEqual(len(chairs), 1, scene["detections"])
+                self.assertLess(abs(chairs[0]["center"][0] + 0.93) + abs(chairs[0]["center"][1] - 2.38), 0.3, chairs)
 
     def test_evaluate_prints_precision_recall_and_confusion(self):
         out = os.path.join(self.tmp, "eval.json")

@@ -391,11 +391,22 @@ TEST(FreeOutline, AnOccluderTheFrameAndTheSurfacesOtherPartsHideTheOutline) {
     const std::vector<Component> comps = {hPatch(c, 10, 20, 10, 20, 0.45f)};
     EXPECT_FLOAT_EQ(freeOutline(c, comps, ownerOf(c, comps), 0), 0.75f);
   }
-  // No return beside its right side: those pixels do not count.
+  // No return beside its right side: the first return beyond decides (the floor: its edge)...
   {
     Cloud c = imageOf(seat);
     for (int v = 10; v < 20; ++v) c.points[std::size_t(v * 40 + 20)] = Eigen::Vector3f::Constant(NAN);
     const std::vector<Component> comps = {hPatch(c, 10, 20, 10, 20, 0.45f)};
+    EXPECT_FLOAT_EQ(freeOutline(c, comps, ownerOf(c, comps), 0), 1.0f);
+  }
+  // ... something nearer the sensor 3 px beyond (hidden), and nothing within 4 px (no verdict).
+  {
+    Cloud c = imageOf([&](int u, int v) { return u == 22 && v >= 10 && v < 20 ? 1.0f : seat(u, v); });
+    for (int v = 10; v < 20; ++v)
+      for (int u = 20; u < 22; ++u) c.points[std::size_t(v * 40 + u)] = Eigen::Vector3f::Constant(NAN);
+    const std::vector<Component> comps = {hPatch(c, 10, 20, 10, 20, 0.45f)};
+    EXPECT_FLOAT_EQ(freeOutline(c, comps, ownerOf(c, comps), 0), 0.75f);
+    for (int v = 10; v < 20; ++v)
+      for (int u = 22; u < 24; ++u) c.points[std::size_t(v * 40 + u)] = Eigen::Vector3f::Constant(NAN);
     EXPECT_FLOAT_EQ(freeOutline(c, comps, ownerOf(c, comps), 0), 1.0f);
   }
   // The same surface goes on in another H component at its height (the top's other half): hidden.

@@ -154,8 +154,9 @@ std::string sceneReportJson(const std::string& file, const std::string& level_su
 /// a face hanging from its edge, is no occluder) nor in another H component within `margin` of
 /// its height (the surface goes on beyond it). Each stretch of the floor outline takes the verdict
 /// of the outline pixel nearest it. `owner`: per scene point, the component holding it or -1.
-/// Pixels beside it without a return do not count; the image border counts as hidden (the frame
-/// cuts the surface). -1 when the scene is not organized or nothing counts.
+/// Beside a pixel without a return, the first pixel with one up to 3 px further decides (none:
+/// the step does not count); the image border counts as hidden (the frame cuts the surface). -1
+/// when the scene is not organized or nothing counts.
 float freeOutline(const Cloud& scene, const std::vector<Component>& components, const std::vector<int>& owner, int c,
                   float margin = 0.03f);
 
