@@ -453,7 +453,8 @@ class NearestOnFloor {
     for (std::size_t i = 0; i < pts.size(); ++i) order_[std::size_t(fill[cellOf(pts[i])]++)] = int(i);
   }
   std::size_t operator()(float x, float y) const {
-    const int cx = std::clamp(int((x - lo_.x) / cell_), 0, nx_ - 1), cy = std::clamp(int((y - lo_.y) / cell_), 0, ny_ - 1);
+    const int cx = std::clamp(int((x - lo_.x) / cell_), 0, nx_ - 1);
+    const int cy = std::clamp(int((y - lo_.y) / cell_), 0, ny_ - 1);
     float best = std::numeric_limits<float>::max();
     std::size_t arg = 0;
     for (int r = 0;; ++r) {

@@ -433,7 +433,10 @@ TEST(FreeOutline, ItIsTheShareOfTheOutlinesLengthNotOfItsPixels) {
   // A top seen at a grazing angle: each image row 10 cm further on, each column 1 cm. A 10 x 10
   // pixel patch is 9 cm wide and 90 cm deep; something nearer along its left side hides 10 of its
   // 40 outline pixels but 90 of the 198 cm of its floor outline.
-  Cloud c = imageOf([](int u, int v) { return u == 9 && v >= 10 && v < 20 ? 1.0f : (u >= 10 && u < 20 && v >= 10 && v < 20 ? 0.45f : 0.0f); });
+  Cloud c = imageOf([](int u, int v) {
+    if (v < 10 || v >= 20) return 0.0f;
+    return u == 9 ? 1.0f : (u >= 10 && u < 20 ? 0.45f : 0.0f);
+  });
   for (std::size_t i = 0; i < c.size(); ++i) c.points[i].y() = 0.1f * float(i / c.width);
   c.origin = Eigen::Vector3f(0.15f, -1.0f, 2.0f);
   const std::vector<Component> comps = {hPatch(c, 10, 20, 10, 20, 0.45f)};
@@ -688,7 +691,7 @@ TEST(Detect, AKitchenCabinetsTopSeenWholeIsNoChestTop) {
   // in pixels, 48 % and 78 % of the top's outline was its own edge: the pixels of its front and
   // side beside its nearest rows are nearer the sensor, and they counted as occluders. As the
   // share of the outline's length, with a face hanging from the edge counted as the edge, all of
-  // it is: the top is seen whole, and at 0.59 m it is too short for the chest's 0.94 m.
+  // it is (100 % in both): the top is seen whole, and at 0.59 m too short for the chest's 0.94 m.
   for (const auto& [set, index] : {std::pair<std::uint64_t, std::uint64_t>{1000, 31}, {5000, 109}}) {
     SCOPED_TRACE("set seed " + std::to_string(set) + ", scene " + std::to_string(index));
     const SetScene s = setScene(set, index, false, "distractor:kitchenCabinet");

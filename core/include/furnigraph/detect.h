@@ -147,16 +147,16 @@ void matchScene(const Cloud& scene, const ModelLibrary& library, const Detection
 std::string sceneReportJson(const std::string& file, const std::string& level_summary, const DetectionResult& result,
                             const ModelLibrary& library);
 
-/// Share of the floor outline of H component `c` (the convex hull of its points, by length) that
-/// is the surface's own edge in an organized scene's image (the whole-fit and rise-required rules):
-/// the pixel beside the image outline holds a return neither nearer the sensor (`scene.origin`)
-/// by more than `margin` (an occluder; a V or leg that reaches no higher than the plane + `margin`,
-/// a face hanging from its edge, is no occluder) nor in another H component within `margin` of
-/// its height (the surface goes on beyond it). Each stretch of the floor outline takes the verdict
-/// of the outline pixel nearest it. `owner`: per scene point, the component holding it or -1.
-/// Beside a pixel without a return, the first pixel with one up to 3 px further decides (none:
-/// the step does not count); the image border counts as hidden (the frame cuts the surface). -1
-/// when the scene is not organized or nothing counts.
+/// Share of the floor outline of H component `c` (the convex hull of its outline pixels' points),
+/// by length, that is the surface's own edge in an organized scene's image (the whole-fit and
+/// rise-required rules): the pixel beside the image outline holds a return neither nearer the
+/// sensor (`scene.origin`) by more than `margin` (an occluder; a V or leg that reaches no higher
+/// than the plane + `margin`, a face hanging from its edge, is no occluder) nor in another H
+/// component within `margin` of its height (the surface goes on beyond it). Each stretch of the
+/// floor outline takes the verdict of the outline pixel nearest it. `owner`: per scene point, the
+/// component holding it or -1. Beside a pixel without a return, the first pixel with one up to
+/// 3 px further decides (none: the step does not count); the image border counts as hidden (the
+/// frame cuts the surface). -1 when the scene is not organized or nothing counts.
 float freeOutline(const Cloud& scene, const std::vector<Component>& components, const std::vector<int>& owner, int c,
                   float margin = 0.03f);
 
