@@ -778,8 +778,9 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     d.box = boxOf(comps, d.components);
     found.push_back(std::move(d));
   }
-  // Duplicates: a detection sharing a component with a better one, or whose floor box overlaps
-  // a better one's by suppress_overlap (IoU), is the same piece seen through another H component.
+  // Duplicates: a detection sharing a component with a better one, whose floor box overlaps a
+  // better one's by suppress_overlap (IoU), or whose main plane is another fragment of a better
+  // one's (below), is the same piece seen through another H component.
   std::stable_sort(found.begin(), found.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
   r.detections.clear();
   r.suppressed.clear();
@@ -788,6 +789,19 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     for (const Detection& k : r.detections) {
       for (int c : d.components) dup = dup || std::find(k.components.begin(), k.components.end(), c) != k.components.end();
       dup = dup || floorIoU(d.box, k.box) >= p.suppress_overlap;
+      // Fragments of one surface (a decision of ours, docs/DETECTION.md): a centre table's top cut
+      // in two by something in front of it gives two H components with nothing between them, and
+      // each can match the table. Same class, main planes at one height (merge-height), and the
+      // two together no larger than the better one's model allows (main-fit): one piece.
+      if (!dup && d.cls == k.cls && p.main_fit > 0) {
+        const int hd = d.components.front(), hk = k.components.front();
+        if (std::abs(comps[std::size_t(hd)].height - comps[std::size_t(hk)].height) <= p.merge_height) {
+          const FurnitureGraph& model = lib.models[std::size_t(k.model)].graph;
+          const auto [ul, uw] = floorExtents(boxOf(comps, {hd, hk}));
+          const auto [ml, mw] = floorExtents(model.node(model.mainNode())->box);
+          dup = ul <= p.main_fit * ml + kFitSlack && uw <= p.main_fit * mw + kFitSlack;
+        }
+      }
     }
     (dup ? r.suppressed : r.detections).push_back(std::move(d));
   }

@@ -713,6 +713,24 @@ TEST(Detect, AKitchenCabinetsTopSeenWholeIsNoChestTop) {
   EXPECT_TRUE(detectedNear(detectFurniture(chest.cloud, shippedModels()), "chest_of_drawers", chest.at, 0.4f));
 }
 
+TEST(Detect, TwoFragmentsOfOneTopAreOnePiece) {
+  // Scene 17 of set A (`simulate scenes --count 40 --seed 1000`): a 1.07 x 0.53 m centre table
+  // whose top the extraction gives as two strips at 0.36 m, 0.54 x 0.13 and 0.54 x 0.18 m, 0.87 m
+  // apart and adjacent to nothing in common. Each matched the coffee table, and the second was
+  // a false detection. Same class, one height, and together no larger than the coffee table's
+  // top: one piece, the other suppressed.
+  const SetScene s = setScene(1000, 17, false, "center_table");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no centre table";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  int found = 0;
+  for (const Detection& d : r.detections) found += d.cls == "center_table" && (d.box.center.head<2>() - s.at).norm() < 0.7f;
+  EXPECT_EQ(found, 1) << "the centre table is found " << found << " times";
+  bool fragment = false;
+  for (const Detection& d : r.suppressed)
+    fragment = fragment || (d.cls == "center_table" && (d.box.center.head<2>() - s.at).norm() < 0.7f);
+  EXPECT_TRUE(fragment) << "no second fragment was suppressed: the scene shows nothing";
+}
+
 TEST(Detect, PillowsAtABedsHeadLieOnItsMattress) {
   // Scene 61 of `simulate scenes --count 120 --seed 5000` (set E): a mesh bed whose pillows are an
   // H 3-5 cm above the mattress, beyond the mattress's points (they hide the mattress under
