@@ -137,6 +137,13 @@ std::pair<float, float> floorExtents(const OrientedBox& b) {
 constexpr float kRiseSlack = 0.05f;
 /// Absolute slack of the main-fit test [m] (noise at a plane's edges).
 constexpr float kFitSlack = 0.05f;
+/// The main-fit test: a scene plane's floor box whose longer or shorter extent exceeds `fit`
+/// times the model main node's (+ kFitSlack) is larger than that node.
+bool largerThanMain(const OrientedBox& scene, const OrientedBox& main, float fit) {
+  const auto [sl, sw] = floorExtents(scene);
+  const auto [ml, mw] = floorExtents(main);
+  return sl > fit * ml + kFitSlack || sw > fit * mw + kFitSlack;
+}
 
 const char* typePhrase(ComponentType t) {
   switch (t) {
@@ -216,15 +223,13 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
   // couch's 1.9 m backrest top is no 0.9 m chest top, however alike their heights). It rules out
   // every subgraph not ruled out already (the candidate stays a candidate, as in Table 6.1).
   std::string misfit;
-  if (p.main_fit > 0) {
+  if (p.main_fit > 0 && largerThanMain(h.box, main->box, p.main_fit)) {
     const auto [sl, sw] = floorExtents(h.box);
     const auto [ml, mw] = floorExtents(main->box);
-    if (sl > p.main_fit * ml + kFitSlack || sw > p.main_fit * mw + kFitSlack) {
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "the scene plane (%.2f x %.2f m) is larger than the model's main node (%.2f x %.2f m)",
-                    double(sl), double(sw), double(ml), double(mw));
-      misfit = buf;
-    }
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "the scene plane (%.2f x %.2f m) is larger than the model's main node (%.2f x %.2f m)",
+                  double(sl), double(sw), double(ml), double(mw));
+    misfit = buf;
   }
   // Whole fit (a decision of ours, docs/DETECTION.md): the other way round, a plane seen whole
   // (its outline is its own edge, not an occluder's or the frame's) is as large as it will get: a
@@ -797,9 +802,7 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
         const int hd = d.components.front(), hk = k.components.front();
         if (std::abs(comps[std::size_t(hd)].height - comps[std::size_t(hk)].height) <= p.merge_height) {
           const FurnitureGraph& model = lib.models[std::size_t(k.model)].graph;
-          const auto [ul, uw] = floorExtents(boxOf(comps, {hd, hk}));
-          const auto [ml, mw] = floorExtents(model.node(model.mainNode())->box);
-          dup = ul <= p.main_fit * ml + kFitSlack && uw <= p.main_fit * mw + kFitSlack;
+          dup = !largerThanMain(boxOf(comps, {hd, hk}), model.node(model.mainNode())->box, p.main_fit);
         }
       }
     }

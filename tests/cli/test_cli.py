@@ -588,12 +588,12 @@ class Detect(unittest.TestCase):
         for name in ("office1.pcd", "region_growing_rgb_tutorial.pcd", "five_people.pcd", "tum/TUM_depth.png"):
             rc, text, err = run("detect", "--models", MODELS, "--json", "-", real(name))
             self.assertEqual(rc, 0, f"{name}: {err}")
-            self.assertEqual(nan_free(json.loads(text)), [], name)
+            detected = json.loads(text)
+            self.assertEqual(nan_free(detected), [], name)
+            scene = detected["scenes"][0]
             rc, text, err = run("extract", real(name), "--json", "-")
             self.assertEqual(rc, 0, f"{name}: {err}")
             self.assertEqual(nan_free(json.loads(text)), [], name)
-            rc, text, err = run("detect", "--models", MODELS, "--json", "-", real(name))
-            scene = json.loads(text)["scenes"][0]
             if name == "five_people.pcd":
                 self.assertEqual(scene["detections"], [], "five people are no furniture")
             if name == "office1.pcd":
