@@ -69,6 +69,11 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
       for (int c : g.occluders) line += " " + tag(c);
       line += ")";
     }
+    if (!g.occluder_parts.empty()) {
+      line += "  (beside an H hiding it:";
+      for (int c : g.occluder_parts) line += " " + tag(c);
+      line += ")";
+    }
     if (g.secondary_to >= 0) line += "  (secondary to " + tag(g.secondary_to) + ")";
     std::printf("  %-6s%s\n", tag(g.main).c_str(), line.c_str());
   }

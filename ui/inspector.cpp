@@ -144,8 +144,16 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
     at_scene[o] = p;
     shape(c.type, p, tr("%1%2 · hides H%3's edge").arg(letter(c)).arg(o).arg(sg.main), !matched.count(o));
   }
+  // The parts of an H occluder (an arm's side beside the arm's top): optional too.
+  for (std::size_t i = 0; i < sg.occluder_parts.size(); ++i) {
+    const int o = sg.occluder_parts[i];
+    const Component& c = s.result->components[std::size_t(o)];
+    const QPointF p(right, row * double(adjacent + sg.occluders.size() + i));
+    at_scene[o] = p;
+    shape(c.type, p, tr("%1%2 · beside an H hiding H%3").arg(letter(c)).arg(o).arg(sg.main), !matched.count(o));
+  }
   // Things lying on the H (a book, a box): shown below, grey, in no comparison.
-  const std::size_t shown = adjacent + sg.occluders.size();
+  const std::size_t shown = adjacent + sg.occluders.size() + sg.occluder_parts.size();
   for (std::size_t i = 0; i < sg.resting.size(); ++i) {
     const Component& c = s.result->components[std::size_t(sg.resting[i])];
     shape(c.type, QPointF(right, row * double(shown + i)),

@@ -34,6 +34,10 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .real("occluder-reach", &DetectionParams::occluder_reach, "m", 0, 5,
             "a component hiding the main H's edge, within this floor distance of it, joins its graph as optional (0: none)")
       .real("occluder-share", &DetectionParams::occluder_share, "", 0, 1, "... if it hides at least this share of the outline")
+      .boolean("occluder-parts", &DetectionParams::occluder_parts,
+               "an H smaller than the main H and rising above it (rise-height - 5 cm: a couch's arm top in front of its "
+               "seat) may be an occluder too, and the components adjacent to such an H occluder (the arm's side, the "
+               "backrest's top) join the graph as optional parts")
       .real("leg-foot", &DetectionParams::leg_foot, "m", 0, 2,
             "a leg whose foot is higher above the floor rules no subgraph out (0: every leg does)")
       .real("no-match-share", &DetectionParams::no_match_share, "", 0, 1,
@@ -268,6 +272,9 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     return nodeRises(n) ? up > p.rise_height - kRiseSlack : up < p.rise_height + kRiseSlack;
   };
 
+  // The optional members: occluders and the parts adjacent to an H occluder.
+  std::vector<int> optional = graph.occluders;
+  optional.insert(optional.end(), graph.occluder_parts.begin(), graph.occluder_parts.end());
   double graph_area = double(h.area);  // the scene graph's area: its H and every adjacent component
   for (int c : graph.components) graph_area += double(comps[std::size_t(c)].area);
   std::vector<Subgraph> subs = model.subgraphs;
@@ -299,8 +306,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       std::vector<int> rows, cols;
       for (int c : graph.components)
         if (comps[std::size_t(c)].type == t) rows.push_back(c);
-      const std::size_t required = rows.size();  // then the optional ones: occluders
-      for (int c : graph.occluders)
+      const std::size_t required = rows.size();  // then the optional ones: occluders and their parts
+      for (int c : optional)
         if (comps[std::size_t(c)].type == t) rows.push_back(c);
       for (int id : sg.nodes) {
         const Node* n = model.node(id);
@@ -373,7 +380,7 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
         graph.border_px > 0) {
       auto up = [&](int c) { return topOf(comps[std::size_t(c)].box) - scene_h > p.rise_height - kRiseSlack; };
       if (std::none_of(graph.components.begin(), graph.components.end(), up) &&
-          std::none_of(graph.occluders.begin(), graph.occluders.end(), up))
+          std::none_of(optional.begin(), optional.end(), up))
         ss.rejection = "nothing of it rises above the main plane as the model's " + rising->label + " does";
     }
     // Eq. 5.11: s_F = Σ_j w_Fj s_Gc,j (unmatched nodes contribute zero).
@@ -383,7 +390,7 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       model_area += double(model.node(m.node)->features.area);
       // What the scene shows of the piece: its graph's own components (an occluder may be another
       // thing in front of it, and it cannot make a sliver of a plane a fair share of a model).
-      if (m.component >= 0 && std::find(graph.occluders.begin(), graph.occluders.end(), m.component) == graph.occluders.end())
+      if (m.component >= 0 && std::find(optional.begin(), optional.end(), m.component) == optional.end())
         seen += double(comps[std::size_t(m.component)].area);
     }
     ss.score = float(score);
@@ -726,9 +733,30 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     if (occluders) {
       std::vector<int> skip = g.components;
       skip.insert(skip.end(), g.resting.begin(), g.resting.end());
+      // An H is no occluder (a table's top in front of a couch is another piece, and a surface
+      // at the H's height goes on beyond it) -- but for one smaller than the H that rises above it
+      // (occluder-parts, a decision of ours, docs/DETECTION.md): a couch seen from the end of an
+      // arm has the arm's top in front of its seat, 30 cm from what is seen of the seat.
+      const float rises = comps[c].height + p.rise_height - kRiseSlack;
       for (std::size_t o = 0; o < comps.size(); ++o)
-        if (r.wall[o] || comps[o].type == ComponentType::Horizontal) skip.push_back(int(o));
+        if (r.wall[o] || o == c ||
+            (comps[o].type == ComponentType::Horizontal &&
+             (!p.occluder_parts || comps[o].area >= comps[c].area || comps[o].height < rises)))
+          skip.push_back(int(o));
       g.occluders = occludersOf(scene, comps, owner, int(c), skip, p);
+      // The parts of an H occluder (the arm's side, the backrest's top beside it) are the piece's
+      // too: what the seat's graph would hold if the arm did not hide the seat's end.
+      for (int o : g.occluders) {
+        if (comps[std::size_t(o)].type != ComponentType::Horizontal) continue;
+        for (const Edge& e : r.adjacency) {
+          const int q = e.a == o ? e.b : e.b == o ? e.a : -1;
+          auto in = [q](const std::vector<int>& v) { return std::find(v.begin(), v.end(), q) != v.end(); };
+          if (q >= 0 && q != int(c) && !r.wall[std::size_t(q)] && !in(g.components) && !in(g.resting) &&
+              !in(g.occluders) && !in(g.occluder_parts))
+            g.occluder_parts.push_back(q);
+        }
+      }
+      std::sort(g.occluder_parts.begin(), g.occluder_parts.end());
     }
     r.graphs.push_back(g);
   }

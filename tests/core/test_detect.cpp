@@ -922,6 +922,42 @@ TEST(Detect, AFootboardThatHidesTheMattressIsPartOfTheBed) {
       << "without the whole-fit rule the occluders are gone";
 }
 
+TEST(Detect, AnArmTopThatHidesTheSeatBringsTheArmAndTheBackIntoTheSeatsGraph) {
+  // Scene 99 of `simulate scenes --count 120 --seed 5000` (set E): a couch seen from behind one
+  // end. Its back and its near arm hide the back half of the seat, so the seat's H is 0.6 m from
+  // the back's V and 0.3 m from the arm, adjacent to nothing: the couch models scored 0.2-0.4,
+  // and the coffee table model (a top whose legs weigh 7 %) took the seat at 0.672. The arm's top
+  // is an H smaller than the seat that rises above it and hides its edge: it joins the seat's
+  // graph as an occluder, and the parts adjacent to it (the back and the arm's side) as its parts.
+  const SetScene s = setScene(5000, 99, false, "couch");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no couch";
+  DetectionParams without;
+  without.occluder_parts = false;
+  const DetectionResult before = detectFurniture(s.cloud, shippedModels(), without);
+  EXPECT_FALSE(detectedNear(before, "couch", s.at, 0.6f)) << "the couch is found without the rule: the test shows nothing";
+  EXPECT_TRUE(detectedNear(before, "center_table", s.at, 0.6f)) << "the coffee table no longer takes the seat";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_TRUE(detectedNear(r, "couch", s.at, 0.6f)) << "the couch is not detected";
+  EXPECT_FALSE(detectedNear(r, "center_table", s.at, 0.6f)) << "the seat is still a coffee table";
+  // The seat's graph: nothing adjacent, an H occluder above it, and that H's parts.
+  int g = -1;
+  for (std::size_t k = 0; k < r.graphs.size(); ++k)
+    if (!r.graphs[k].occluder_parts.empty() && (r.components[std::size_t(r.graphs[k].main)].center.head<2>() - s.at).norm() < 0.6f)
+      g = int(k);
+  ASSERT_GE(g, 0) << "no graph near the couch has an occluder's parts";
+  const SceneGraph& sg = r.graphs[std::size_t(g)];
+  const Component& seat = r.components[std::size_t(sg.main)];
+  EXPECT_TRUE(sg.components.empty());
+  bool h_above = false;
+  for (int o : sg.occluders) {
+    const Component& k = r.components[std::size_t(o)];
+    h_above = h_above || (k.type == ComponentType::Horizontal && k.height > seat.height + 0.05f && k.area < seat.area);
+  }
+  EXPECT_TRUE(h_above) << "no smaller H above the seat among its occluders";
+  for (int q : sg.occluder_parts)
+    EXPECT_EQ(std::count(sg.occluders.begin(), sg.occluders.end(), q), 0) << "a part is also an occluder: " << q;
+}
+
 TEST(Detect, ABedsideTableIsNoChairWithAnOpenBackrest) {
   // The catalog chair2's backrest is open: two posts and a rail. The posts stand on the seat's
   // back edge and end 0.4 m above the floor, and uprights that do not reach the floor were no

@@ -38,6 +38,7 @@ struct DetectionParams {
   float min_area_share = 0.10f;      ///< the matched components' area must be this share of the subgraph's area
   float occluder_reach = 0.5f;       ///< [m] a component hiding the H's edge within this floor distance joins its graph as optional (0: none)
   float occluder_share = 0.05f;      ///< ... if it hides at least this share of the H's outline
+  bool occluder_parts = true;        ///< a smaller H rising above the H (an arm top before a seat) may occlude it too; its adjacent parts join
   float leg_foot = 0.06f;            ///< [m] a leg whose foot is higher rules no subgraph out (a leg stands on the floor; 0: every leg does)
   float no_match_share = 0.02f;      ///< a component of a type the subgraph lacks rules it out if it holds this share of the graph's area
   float no_match_share_h = 0.01f;    ///< the same for a scene H (an arm top 1.3 % of a couch's graph rules the beds out)
@@ -66,6 +67,7 @@ struct SceneGraph {
   std::vector<int> components;  ///< adjacent components (indices into DetectionResult::components), ascending; walls excluded
   std::vector<int> resting;     ///< adjacent components lying on the main H (a book, a box): in no comparison, ascending
   std::vector<int> occluders;   ///< not adjacent, but hiding the main H's edge from near it: matched if they fit a node, never against it
+  std::vector<int> occluder_parts;  ///< adjacent to an H occluder (an arm's side beside its top), not to the main H: optional like occluders
   int secondary_to = -1;        ///< >= 0: the larger H of the same piece (they share a component); no detection starts here
   float free_outline = -1;      ///< share (by length) of the main H's floor outline that is its own edge in the image; -1: unknown
   int border_px = -1;           ///< organized scene: the main H's pixels' least distance to the image's border [px]; -1: unknown
