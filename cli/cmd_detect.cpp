@@ -70,7 +70,7 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
       line += ")";
     }
     if (!g.occluder_parts.empty()) {
-      line += "  (beside an H hiding it:";
+      line += g.own_parts ? "  (beside an H hiding it, no piece itself:" : "  (beside an H hiding it:";
       for (int c : g.occluder_parts) line += " " + tag(c);
       line += ")";
     }

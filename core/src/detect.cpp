@@ -365,13 +365,21 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     // Rise rules out (a decision of ours, docs/DETECTION.md): a scene part rising above the plane
     // (a backrest) where nothing of the subgraph rises is a part the subgraph lacks, as one of a
     // type it has no node of is (Table 6.2).
-    if (p.rise_rules_out && p.rise_height > 0 && ss.rejection.empty() && !rising)
-      for (int c : graph.components)
-        if (const Component& k = comps[std::size_t(c)]; topOf(k.box) - scene_h > p.rise_height + kRiseSlack &&
-                                                         double(k.area) >= double(p.no_match_share) * graph_area) {
-          ss.rejection = "no part of it rises above the main plane like component " + std::to_string(c);
-          break;
-        }
+    // An H occluder's parts count too where that H is no piece of its own (own_parts: a couch's
+    // back beside the arm top that hides its seat; not a chest's front beside the chest's top).
+    if (p.rise_rules_out && p.rise_height > 0 && ss.rejection.empty() && !rising) {
+      auto risesOut = [&](int c) {
+        const Component& k = comps[std::size_t(c)];
+        return topOf(k.box) - scene_h > p.rise_height + kRiseSlack && double(k.area) >= double(p.no_match_share) * graph_area;
+      };
+      const std::vector<int> none;
+      for (const std::vector<int>* set : {&graph.components, graph.own_parts ? &graph.occluder_parts : &none}) {
+        const auto it = std::find_if(set->begin(), set->end(), risesOut);
+        if (it == set->end()) continue;
+        ss.rejection = "no part of it rises above the main plane like component " + std::to_string(*it);
+        break;
+      }
+    }
     // Rise required (a decision of ours, docs/DETECTION.md): the other way round, a subgraph with a
     // node that rises (a backrest, a chair's open posts) is ruled out where nothing of the scene
     // graph rises, if the graph's H is in view whole: seen whole (whole-edge) and clear of the
@@ -767,14 +775,33 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
   const auto t1 = Clock::now();
   r.comparisons.assign(r.graphs.size(), {});
   std::vector<int> best_model(r.graphs.size(), -1);
-  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
+  auto compareGraph = [&](std::size_t gi) {
     int& best = best_model[gi];
+    best = -1;
+    r.comparisons[gi].clear();
     for (std::size_t m = 0; m < lib.models.size(); ++m) {
       ModelComparison mc = compareWithModel(comps, r.graphs[gi], lib.models[m].graph, p);
       mc.model = int(m);
       r.comparisons[gi].push_back(mc);
       if (mc.best < 0 || mc.score < p.detection_threshold) continue;
       if (best < 0 || mc.score > r.comparisons[gi][std::size_t(best)].score) best = int(m);
+    }
+  };
+  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) compareGraph(gi);
+  // Whose are an H occluder's parts (a decision of ours, docs/DETECTION.md)? Where no H occluder
+  // of a graph is detected as a piece itself, its parts are the graph's piece's: a couch's arm
+  // top is no piece, and the back beside it rises above the seat as the couch's back does. A
+  // chest's top in front of a centre table is a chest, and its front is the chest's.
+  if (p.rise_rules_out) {
+    std::vector<int> graph_of(comps.size(), -1);
+    for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) graph_of[std::size_t(r.graphs[gi].main)] = int(gi);
+    for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
+      SceneGraph& g = r.graphs[gi];
+      if (g.occluder_parts.empty()) continue;
+      g.own_parts = std::none_of(g.occluders.begin(), g.occluders.end(), [&](int o) {
+        return graph_of[std::size_t(o)] >= 0 && best_model[std::size_t(graph_of[std::size_t(o)])] >= 0;
+      });
+      if (g.own_parts) compareGraph(gi);
     }
   }
   // The main node of a piece is its largest H (METHOD.md): an H whose graph shares a component

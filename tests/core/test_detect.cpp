@@ -958,6 +958,35 @@ TEST(Detect, AnArmTopThatHidesTheSeatBringsTheArmAndTheBackIntoTheSeatsGraph) {
     EXPECT_EQ(std::count(sg.occluders.begin(), sg.occluders.end(), q), 0) << "a part is also an occluder: " << q;
 }
 
+TEST(Detect, TheOccludersPartsRiseAboveTheSeatOnlyWhereTheOccluderIsNoPiece) {
+  // Scene 18 of `simulate scenes --count 40 --seed 3000` (set C): a couch seen from the end of an
+  // arm. The seat's graph holds nothing adjacent; the arm's top hides its end, and the arm's side
+  // (its top 0.32 m above the seat) joins as the arm top's part. The arm's top is no piece: its
+  // part rises above the seat as the couch's back does, and rules out the coffee table (a top and
+  // legs, nothing rising), which took the seat at 0.677.
+  {
+    const SetScene s = setScene(3000, 18, false, "couch");
+    ASSERT_TRUE(s.at.allFinite()) << "the scene has no couch";
+    const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+    EXPECT_TRUE(detectedNear(r, "couch", s.at, 0.6f)) << "the couch is not detected";
+    EXPECT_FALSE(detectedNear(r, "center_table", s.at, 0.6f)) << "the seat is still a coffee table";
+    bool own = false;
+    for (const SceneGraph& g : r.graphs) own = own || (g.own_parts && !g.occluder_parts.empty());
+    EXPECT_TRUE(own) << "no graph holds an occluder's parts as its own";
+  }
+  // Scene 104 of set E: a chest of drawers in front of a centre table. The chest's top is smaller
+  // than the table's and rises above it, so it is an H occluder of the table's top, and the
+  // chest's front its part; but the chest's top is a chest, and its front does not rule the table
+  // out.
+  {
+    const SetScene s = setScene(5000, 104, false, "center_table");
+    ASSERT_TRUE(s.at.allFinite()) << "the scene has no centre table";
+    const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+    EXPECT_TRUE(detectedNear(r, "center_table", s.at, 0.4f)) << "the centre table behind the chest is lost";
+    EXPECT_TRUE(detectedNear(r, "chest_of_drawers", s.at, 1.2f)) << "the chest in front of it is lost";
+  }
+}
+
 TEST(Detect, ABedsideTableIsNoChairWithAnOpenBackrest) {
   // The catalog chair2's backrest is open: two posts and a rail. The posts stand on the seat's
   // back edge and end 0.4 m above the floor, and uprights that do not reach the floor were no

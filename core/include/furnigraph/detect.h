@@ -68,6 +68,7 @@ struct SceneGraph {
   std::vector<int> resting;     ///< adjacent components lying on the main H (a book, a box): in no comparison, ascending
   std::vector<int> occluders;   ///< not adjacent, but hiding the main H's edge from near it: matched if they fit a node, never against it
   std::vector<int> occluder_parts;  ///< adjacent to an H occluder (an arm's side beside its top), not to the main H: optional like occluders
+  bool own_parts = false;       ///< no H occluder is detected as a piece of its own: the parts' rise rules out like the H's own parts
   int secondary_to = -1;        ///< >= 0: the larger H of the same piece (they share a component); no detection starts here
   float free_outline = -1;      ///< share (by length) of the main H's floor outline that is its own edge in the image; -1: unknown
   int border_px = -1;           ///< organized scene: the main H's pixels' least distance to the image's border [px]; -1: unknown
