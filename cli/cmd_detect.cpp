@@ -74,6 +74,11 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
       for (int c : g.occluder_parts) line += " " + tag(c);
       line += ")";
     }
+    if (!g.inner_faces.empty()) {
+      line += "  (seen from inside:";
+      for (int c : g.inner_faces) line += " " + tag(c);
+      line += ")";
+    }
     if (g.secondary_to >= 0) line += "  (secondary to " + tag(g.secondary_to) + ")";
     std::printf("  %-6s%s\n", tag(g.main).c_str(), line.c_str());
   }

@@ -67,6 +67,11 @@ std::vector<ParamSpec> DetectionParams::describe() {
                "a subgraph with a node that rises above the main plane is ruled out where nothing of the scene graph "
                "rises (rise-height - 5 cm) and its H is in view whole: seen whole (whole-edge) and clear of the "
                "image's border (a stool is no chair)")
+      .real("inner-face", &DetectionParams::inner_face, "m", 0, 5,
+            "a V adjacent to a scene H, below it (not rising), whose face the sensor sees looks at the H's centre "
+            "from at least this far (an inner face: a desk's side panel seen through its knee space) rules out a "
+            "subgraph with no V node below its main node facing its centre so; a box's sides are seen from outside "
+            "(0: off; an organized scene only)")
       .real("whole-edge", &DetectionParams::whole_edge, "", 0, 1,
             "a scene H whose floor outline is at least this share (of its length) its own edge in the sensor's image "
             "(nothing nearer the sensor beside it but the faces hanging from it) is seen whole")
@@ -379,6 +384,25 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
         ss.rejection = "no part of it rises above the main plane like component " + std::to_string(*it);
         break;
       }
+    }
+    // Inner faces (a decision of ours, docs/DETECTION.md): a face below the plane that looks at
+    // the plane's centre is seen from inside the piece, through an opening under it (a desk's
+    // side panel through its knee space). A box's sides are seen from outside: a subgraph with no
+    // node below its main node facing its centre so is ruled out, as by a part of a type it lacks.
+    if (p.inner_face > 0 && ss.rejection.empty() && !graph.inner_faces.empty()) {
+      bool faces_in = false;
+      for (int id : sg.nodes)
+        if (const Node* n = model.node(id); n && n->type == ComponentType::Vertical && !nodeRises(*n)) {
+          const Eigen::Vector2f nn = n->normal.head<2>();
+          faces_in = faces_in ||
+                     (nn.norm() > 1e-6f && nn.normalized().dot((main->center - n->center).head<2>()) >= p.inner_face);
+        }
+      for (int c : graph.inner_faces)
+        if (!faces_in && double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area) {
+          ss.rejection = "its face of component " + std::to_string(c) +
+                         " below the plane looks at the plane's centre, and no node of it does";
+          break;
+        }
     }
     // Rise required (a decision of ours, docs/DETECTION.md): the other way round, a subgraph with a
     // node that rises (a backrest, a chair's open posts) is ruled out where nothing of the scene
@@ -738,6 +762,18 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     }
     std::sort(g.components.begin(), g.components.end());
     std::sort(g.resting.begin(), g.resting.end());
+    // Inner faces: a V below the H (its top no higher than rise-height - 5 cm above it) whose face
+    // seen from the sensor looks at the H's centre from inner-face or further.
+    if (p.inner_face > 0 && scene.organized())
+      for (int o : g.components) {
+        const Component& k = comps[std::size_t(o)];
+        if (k.type != ComponentType::Vertical || topOf(k.box) - comps[c].height > p.rise_height - kRiseSlack) continue;
+        Eigen::Vector2f n = k.normal.head<2>();
+        if (n.norm() < 1e-6f) continue;
+        n.normalize();
+        if (n.dot((scene.origin - k.center).head<2>()) < 0) n = -n;  // the face the sensor sees
+        if (n.dot((comps[c].center - k.center).head<2>()) >= p.inner_face) g.inner_faces.push_back(o);
+      }
     if (occluders) {
       std::vector<int> skip = g.components;
       skip.insert(skip.end(), g.resting.begin(), g.resting.end());

@@ -97,6 +97,7 @@ std::string sceneReportJson(const std::string& file, const std::string& level, c
                            {"occluders", g.occluders},
                            {"occluder_parts", g.occluder_parts},
                            {"own_parts", g.own_parts},
+                           {"inner_faces", g.inner_faces},
                            {"secondary_to", g.secondary_to >= 0 ? json(g.secondary_to) : json()},
                            {"free_outline", g.free_outline >= 0 ? json(g.free_outline) : json()},
                            {"border_px", g.border_px >= 0 ? json(g.border_px) : json()},

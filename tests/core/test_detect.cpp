@@ -987,6 +987,28 @@ TEST(Detect, TheOccludersPartsRiseAboveTheSeatOnlyWhereTheOccluderIsNoPiece) {
   }
 }
 
+TEST(Detect, ADesksSidePanelSeenThroughItsKneeSpaceIsNoChestsSide) {
+  // Scene 7 of `simulate scenes --count 40 --seed 1000` (set A): a desk (a distractor, in no
+  // model) seen from the front: its top and its two side panels, 0.9 m apart. The top (0.97 x
+  // 0.63 m) fits the tallest chest's (1.06 x 0.49 m, main-fit 1.2 + 5 cm, by 8 mm), and the panels
+  // took the chest's back and side (0.692). But the sensor sees the left panel's inner face,
+  // through the knee space: it looks at the top's centre. A box's sides are seen from outside.
+  const SetScene s = setScene(1000, 7, false, "distractor:desk");
+  ASSERT_TRUE(s.at.allFinite()) << "the scene has no desk";
+  DetectionParams without;
+  without.inner_face = 0;
+  EXPECT_TRUE(detectedNear(detectFurniture(s.cloud, shippedModels(), without), "chest_of_drawers", s.at, 0.6f))
+      << "the desk is no chest without the rule: the test shows nothing";
+  const DetectionResult r = detectFurniture(s.cloud, shippedModels());
+  EXPECT_FALSE(detectedNear(r, "chest_of_drawers", s.at, 0.6f)) << "the desk is still a chest";
+  int inner = -1;
+  for (const SceneGraph& g : r.graphs)
+    if (!g.inner_faces.empty() && (r.components[std::size_t(g.main)].center.head<2>() - s.at).norm() < 0.6f)
+      inner = g.inner_faces.front();
+  ASSERT_GE(inner, 0) << "the desk's top has no inner face in its graph";
+  EXPECT_EQ(r.components[std::size_t(inner)].type, ComponentType::Vertical);
+}
+
 TEST(Detect, ABedsideTableIsNoChairWithAnOpenBackrest) {
   // The catalog chair2's backrest is open: two posts and a rail. The posts stand on the seat's
   // back edge and end 0.4 m above the floor, and uprights that do not reach the floor were no

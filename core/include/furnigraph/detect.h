@@ -48,6 +48,7 @@ struct DetectionParams {
   float part_fit = 1.3f;             ///< a scene part larger than this times a node + 5 cm is no match for it; 0: off
   bool rise_rules_out = true;        ///< a scene part rising above the main plane rules out a subgraph none of whose nodes rises
   bool rise_required = true;         ///< ... and a subgraph with a rising node is ruled out where nothing rises and the H is in view whole
+  float inner_face = 0.10f;          ///< [m] a V below the H whose seen face looks at its centre from this far rules out subgraphs with none; 0: off
   float rise_height = 0.10f;         ///< [m] a part whose top is this far above the main plane rises above it (a backrest); 0: off
   float whole_edge = 0.7f;           ///< a scene H whose floor outline is at least this share (by length) its own edge is seen whole
   float whole_fit = 0.65f;           ///< a whole scene H with a floor extent under this times a main node's rules that model out; 0: off
@@ -69,6 +70,7 @@ struct SceneGraph {
   std::vector<int> occluders;   ///< not adjacent, but hiding the main H's edge from near it: matched if they fit a node, never against it
   std::vector<int> occluder_parts;  ///< adjacent to an H occluder (an arm's side beside its top), not to the main H: optional like occluders
   bool own_parts = false;       ///< no H occluder is detected as a piece of its own: the parts' rise rules out like the H's own parts
+  std::vector<int> inner_faces;  ///< adjacent V's below the H whose seen face looks at its centre (a desk's side panel), ascending
   int secondary_to = -1;        ///< >= 0: the larger H of the same piece (they share a component); no detection starts here
   float free_outline = -1;      ///< share (by length) of the main H's floor outline that is its own edge in the image; -1: unknown
   int border_px = -1;           ///< organized scene: the main H's pixels' least distance to the image's border [px]; -1: unknown
