@@ -14,3 +14,8 @@ add_test(NAME cli_bad_corpus
          COMMAND ${FG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_bad_corpus.py $<TARGET_FILE:furnigraph-cli>
                  ${PROJECT_SOURCE_DIR}/tests/data ${PROJECT_SOURCE_DIR}/models)
 set_tests_properties(cli_bad_corpus PROPERTIES LABELS "cli;reliability" TIMEOUT ${fg_cli_timeout})
+# The shipped models are what scripts/make-models makes with the current code (timings aside).
+add_test(NAME models_reproducible
+         COMMAND ${FG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_models_reproducible.py $<TARGET_FILE:furnigraph-cli>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(models_reproducible PROPERTIES LABELS cli TIMEOUT ${fg_cli_timeout})
