@@ -72,6 +72,10 @@ std::vector<ParamSpec> DetectionParams::describe() {
             "from at least this far (an inner face: a desk's side panel seen through its knee space) rules out a "
             "subgraph with no V node below its main node facing its centre so; a box's sides are seen from outside "
             "(0: off; an organized scene only)")
+      .real("post-rise", &DetectionParams::post_rise, "m", 0, 2,
+            "a leg standing on the scene H (its foot within 8 cm of the H's height) and rising at least this far "
+            "above it is a post (a crib's bars, an open backrest's); two or more rule out a subgraph with no leg node "
+            "rising above its main node (0: off)")
       .real("whole-edge", &DetectionParams::whole_edge, "", 0, 1,
             "a scene H whose floor outline is at least this share (of its length) its own edge in the sensor's image "
             "(nothing nearer the sensor beside it but the faces hanging from it) is seen whole")
@@ -403,6 +407,25 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
                          " below the plane looks at the plane's centre, and no node of it does";
           break;
         }
+    }
+    // Posts (a decision of ours, docs/DETECTION.md): legs that stand on the plane and rise high
+    // above it (a crib's bars round its mattress, an open backrest's posts on a seat) are a part
+    // the piece has. Two or more rule out a subgraph none of whose legs rises, as a part of a type
+    // it lacks does; one alone may be the edge of a headboard or an arm taken for a leg.
+    if (p.post_rise > 0 && ss.rejection.empty()) {
+      constexpr float kPostFoot = 0.08f;  // [m] "stands on the plane" (the extraction's post-foot)
+      constexpr int kMinPosts = 2;
+      bool rising_leg = false;
+      for (int id : sg.nodes)
+        if (const Node* n = model.node(id); n && n->type == ComponentType::Leg && nodeRises(*n)) rising_leg = true;
+      int posts = 0;
+      for (int c : graph.components) {
+        const Component& k = comps[std::size_t(c)];
+        posts += k.type == ComponentType::Leg && std::abs(bottomOf(k.box) - scene_h) <= kPostFoot &&
+                 topOf(k.box) - scene_h >= p.post_rise;
+      }
+      if (!rising_leg && posts >= kMinPosts)
+        ss.rejection = std::to_string(posts) + " posts stand on the main plane and rise above it, and no leg of it does";
     }
     // Rise required (a decision of ours, docs/DETECTION.md): the other way round, a subgraph with a
     // node that rises (a backrest, a chair's open posts) is ruled out where nothing of the scene

@@ -1009,6 +1009,24 @@ TEST(Detect, ADesksSidePanelSeenThroughItsKneeSpaceIsNoChestsSide) {
   EXPECT_EQ(r.components[std::size_t(inner)].type, ComponentType::Vertical);
 }
 
+TEST(Detect, ACribsBarsArePostsThatNoCouchHas) {
+  // Scenes 35 and 78 of `simulate scenes --count 120 --seed 5000` (set E): a crib (a distractor,
+  // in no model). Its mattress, 0.27 m up, took the sofa's seat, and its side and end panels the
+  // sofa's back and arm (0.656 and 0.619). Its bars, thin uprights standing on the mattress and
+  // rising 0.5 m above it, are legs whose foot is off the floor, which rule nothing out as legs
+  // (leg-foot). Standing on the plane and rising high, they are posts: a part no couch has.
+  for (const std::uint64_t index : {35u, 78u}) {
+    const SetScene s = setScene(5000, index, false, "distractor:crib");
+    ASSERT_TRUE(s.at.allFinite()) << "scene " << index << " has no crib";
+    DetectionParams without;
+    without.post_rise = 0;
+    EXPECT_TRUE(detectedNear(detectFurniture(s.cloud, shippedModels(), without), "couch", s.at, 0.6f))
+        << "scene " << index << ": the crib is no couch without the rule: the test shows nothing";
+    EXPECT_FALSE(detectedNear(detectFurniture(s.cloud, shippedModels()), "couch", s.at, 0.6f))
+        << "scene " << index << ": the crib is still a couch";
+  }
+}
+
 TEST(Detect, ABedsideTableIsNoChairWithAnOpenBackrest) {
   // The catalog chair2's backrest is open: two posts and a rail. The posts stand on the seat's
   // back edge and end 0.4 m above the floor, and uprights that do not reach the floor were no

@@ -49,6 +49,7 @@ struct DetectionParams {
   bool rise_rules_out = true;        ///< a scene part rising above the main plane rules out a subgraph none of whose nodes rises
   bool rise_required = true;         ///< ... and a subgraph with a rising node is ruled out where nothing rises and the H is in view whole
   float inner_face = 0.10f;          ///< [m] a V below the H whose seen face looks at its centre from this far rules out subgraphs with none; 0: off
+  float post_rise = 0.30f;           ///< [m] 2+ legs standing on the H and rising this far above it (a crib's bars) rule out subgraphs with no rising leg; 0: off
   float rise_height = 0.10f;         ///< [m] a part whose top is this far above the main plane rises above it (a backrest); 0: off
   float whole_edge = 0.7f;           ///< a scene H whose floor outline is at least this share (by length) its own edge is seen whole
   float whole_fit = 0.65f;           ///< a whole scene H with a floor extent under this times a main node's rules that model out; 0: off
