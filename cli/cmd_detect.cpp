@@ -59,26 +59,16 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
     std::string line;
     for (int c : g.components) line += " " + tag(c);
     if (line.empty()) line = " -";  // nothing adjacent (what follows is not adjacent either)
-    if (!g.resting.empty()) {
-      line += "  (lying on it:";
-      for (int c : g.resting) line += " " + tag(c);
+    auto note = [&](const char* what, const std::vector<int>& cs) {  // "  (what: V4 L7)", if any
+      if (cs.empty()) return;
+      line += std::string("  (") + what + ":";
+      for (int c : cs) line += " " + tag(c);
       line += ")";
-    }
-    if (!g.occluders.empty()) {
-      line += "  (hiding its edge:";
-      for (int c : g.occluders) line += " " + tag(c);
-      line += ")";
-    }
-    if (!g.occluder_parts.empty()) {
-      line += g.own_parts ? "  (beside an H hiding it, no piece itself:" : "  (beside an H hiding it:";
-      for (int c : g.occluder_parts) line += " " + tag(c);
-      line += ")";
-    }
-    if (!g.inner_faces.empty()) {
-      line += "  (seen from inside:";
-      for (int c : g.inner_faces) line += " " + tag(c);
-      line += ")";
-    }
+    };
+    note("lying on it", g.resting);
+    note("hiding its edge", g.occluders);
+    note(g.own_parts ? "beside an H hiding it, no piece itself" : "beside an H hiding it", g.occluder_parts);
+    note("seen from inside", g.inner_faces);
     if (g.secondary_to >= 0) line += "  (secondary to " + tag(g.secondary_to) + ")";
     std::printf("  %-6s%s\n", tag(g.main).c_str(), line.c_str());
   }

@@ -381,13 +381,10 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
         const Component& k = comps[std::size_t(c)];
         return topOf(k.box) - scene_h > p.rise_height + kRiseSlack && double(k.area) >= double(p.no_match_share) * graph_area;
       };
-      const std::vector<int> none;
-      for (const std::vector<int>* set : {&graph.components, graph.own_parts ? &graph.occluder_parts : &none}) {
-        const auto it = std::find_if(set->begin(), set->end(), risesOut);
-        if (it == set->end()) continue;
+      std::vector<int> parts = graph.components;
+      if (graph.own_parts) parts.insert(parts.end(), graph.occluder_parts.begin(), graph.occluder_parts.end());
+      if (const auto it = std::find_if(parts.begin(), parts.end(), risesOut); it != parts.end())
         ss.rejection = "no part of it rises above the main plane like component " + std::to_string(*it);
-        break;
-      }
     }
     // Inner faces (a decision of ours, docs/DETECTION.md): a face below the plane that looks at
     // the plane's centre is seen from inside the piece, through an opening under it (a desk's
@@ -401,12 +398,12 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
           faces_in = faces_in ||
                      (nn.norm() > 1e-6f && nn.normalized().dot((main->center - n->center).head<2>()) >= p.inner_face);
         }
-      for (int c : graph.inner_faces)
-        if (!faces_in && double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area) {
-          ss.rejection = "its face of component " + std::to_string(c) +
-                         " below the plane looks at the plane's centre, and no node of it does";
-          break;
-        }
+      const auto it = std::find_if(graph.inner_faces.begin(), graph.inner_faces.end(), [&](int c) {
+        return double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area;
+      });
+      if (!faces_in && it != graph.inner_faces.end())
+        ss.rejection = "its face of component " + std::to_string(*it) +
+                       " below the plane looks at the plane's centre, and no node of it does";
     }
     // Posts (a decision of ours, docs/DETECTION.md): legs that stand on the plane and rise high
     // above it (a crib's bars round its mattress, an open backrest's posts on a seat) are a part
