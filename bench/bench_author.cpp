@@ -74,19 +74,23 @@ int runAuthorBenchmark(const Options& opt) {
   fg::sim::SensorParams noise_free;
   noise_free.noise = false;
   Run a, b, fixed;
-  std::printf("furnigraph-bench author: 8 views x 640x480 per class, pose error 2 cm / 1.5 deg, %d repeat(s)\n",
-              opt.repeat);
+  std::printf("furnigraph-bench author: 8 views x 640x480 per class, pose error 2 cm / 1.5 deg, %d set(s), %d repeat(s)\n",
+              opt.sets, opt.repeat);
   std::printf("  %-18s %8s %8s  %-28s %-28s %s\n", "class", "ours", "plain", "worst view: ours", "plain",
               "fixed point (noise-free, true start)");
   for (int c = 0; c < 6; ++c) {
     const auto cls = fg::sim::FurnitureClass(c);
-    const fg::sim::ViewSet set = fg::sim::simulateViews(cls, vp, fg::sim::SensorParams{}, 40 + std::uint64_t(c));
     Run ca, cb, cf;  // this class alone
-    for (int r = 0; r < opt.repeat; ++r) {
-      once(set, ours, ca);
-      once(set, plain, cb);
+    // Set s: seed 40 + 100 s + class (set 0 is the benchmark's historic one).
+    for (int si = 0; si < opt.sets; ++si) {
+      const std::uint64_t seed = 40 + 100 * std::uint64_t(si) + std::uint64_t(c);
+      const fg::sim::ViewSet set = fg::sim::simulateViews(cls, vp, fg::sim::SensorParams{}, seed);
+      for (int r = 0; r < opt.repeat; ++r) {
+        once(set, ours, ca);
+        once(set, plain, cb);
+      }
+      once(fg::sim::simulateViews(cls, exact, noise_free, seed), ours, cf);
     }
-    once(fg::sim::simulateViews(cls, exact, noise_free, 40 + std::uint64_t(c)), ours, cf);
     auto worst = [](const Run& r) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%5.1f mm %4.2f deg (%zu/%zu ok)", r.worstMm(), r.worstDeg(), r.withinGoal(),

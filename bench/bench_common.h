@@ -11,6 +11,7 @@ struct Options {
   int scenes = 20;
   int repeat = 5;
   bool ours_only = false;
+  int sets = 1;  ///< author: sets of simulated views per class (seeds 40 + 100 s + class)
 };
 
 inline double percentile(std::vector<double> v, double q) {

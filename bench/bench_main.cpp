@@ -1,9 +1,10 @@
 // furnigraph-bench: the project's code and the baselines side by side on the same frames.
 //   furnigraph-bench extract [--scenes N] [--repeat N] [--ours-only]   extraction vs PCL
-//   furnigraph-bench author [--repeat N]                               authoring pipeline, ours vs PCL ICP
+//   furnigraph-bench author [--repeat N] [--sets N]                    authoring pipeline, ours vs PCL ICP
 //   furnigraph-bench detect [--scenes N] [--repeat N]                  detection per frame, 6 / 50 / 200 models
 //   furnigraph-bench sim [Google Benchmark flags]                       simulator render time
 //   furnigraph-bench                                                    everything
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -21,7 +22,8 @@ int main(int argc, char** argv) {
       std::printf(
           "furnigraph-bench: our code and the baselines side by side (docs/PERFORMANCE.md)\n"
           "  furnigraph-bench extract [--scenes N] [--repeat N] [--ours-only]   extraction vs PCL\n"
-          "  furnigraph-bench author [--repeat N]                               authoring, ours vs PCL ICP\n"
+          "  furnigraph-bench author [--repeat N] [--sets N]                    authoring, ours vs PCL ICP\n"
+          "                                         (--sets: N sets of noisy views per class, other seeds)\n"
           "  furnigraph-bench detect [--scenes N] [--repeat N]                  detection per frame, 6/50/200 models\n"
           "  furnigraph-bench sim [Google Benchmark flags]                       simulator render time\n");
       return 0;
@@ -39,8 +41,10 @@ int main(int argc, char** argv) {
   if (what == "author") {
     fgbench::Options o;
     o.repeat = 1;
-    for (int i = 2; i < argc; ++i)
+    for (int i = 2; i < argc; ++i) {
       if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) o.repeat = std::atoi(argv[++i]);
+      else if (!std::strcmp(argv[i], "--sets") && i + 1 < argc) o.sets = std::max(1, std::atoi(argv[++i]));
+    }
     return fgbench::runAuthorBenchmark(o);
   }
   if (what == "detect") {

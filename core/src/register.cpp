@@ -50,6 +50,13 @@ std::vector<ParamSpec> RegistrationParams::describe() {
             "correspondence distance, first ICP stage")
       .real("max-normal-angle", &RegistrationParams::max_normal_angle_deg, "deg", 1, 180,
             "point-to-plane: matched points' normals (facing their sensors) differ by less")
+      .boolean("reverse-pairs", &RegistrationParams::reverse_pairs,
+               "point-to-plane: also match each target point to its nearest source point, along the source's normal")
+      .boolean("reverse-coarse", &RegistrationParams::reverse_coarse, "reverse pairs in the coarse ICP stage too (false: the fine stage only)")
+      .real("reverse-max-curvature", &RegistrationParams::reverse_max_curvature, "", 0, 1,
+            "reverse pairs only at source points whose neighbourhood is this flat (surface variation)")
+      .real("boundary-offset", &RegistrationParams::boundary_offset, "", 0, 1,
+            "a point whose neighbours' centroid lies this far along the surface (share of normal-radius) is on its view's boundary")
       .boolean("full-dof", &RegistrationParams::full_dof,
                "point-to-plane in 6 degrees of freedom (default: x, y, yaw; the levelled floor fixes the rest)")
       .real("fine-distance", &RegistrationParams::fine_distance, "m", 0.002, 1, "correspondence distance, second stage")
@@ -125,6 +132,14 @@ struct FiniteStep : Estimation<S, T, float> {
   }
 };
 
+/// The reverse pairs of one ICP iteration (see NearestCorrespondences): (source, target) indices
+/// whose residual is measured along the source point's normal. Shared by the correspondence
+/// estimation that finds them and the transformation estimation that uses them; PCL's pipeline
+/// (and its normal rejector) sees only the forward pairs.
+struct ReversePairs {
+  std::vector<std::pair<int, int>> pairs;
+};
+
 /// Point-to-plane in x, y and yaw for levelled views: each ICP iteration's step is the linear
 /// least-squares solution of the point-to-plane residuals linearised about the current pose
 /// (like PCL's TransformationEstimationPointToPlaneLLS, restricted to the three free degrees of
@@ -138,6 +153,7 @@ class PlanarPointToPlane : public pcl::registration::TransformationEstimation<pc
  public:
   using Base = pcl::registration::TransformationEstimation<pcl::PointNormal, pcl::PointNormal, float>;
   using typename Base::Matrix4;
+  explicit PlanarPointToPlane(std::shared_ptr<const ReversePairs> reverse = nullptr) : reverse_(std::move(reverse)) {}
   void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& src, const pcl::PointCloud<pcl::PointNormal>& tgt,
                                    Matrix4& m) const override {
     const std::size_t n = std::min(src.size(), tgt.size());
@@ -164,10 +180,20 @@ class PlanarPointToPlane : public pcl::registration::TransformationEstimation<pc
                                    const pcl::Correspondences& c, Matrix4& m) const override {
     solve([&](auto&& f) {
       for (const auto& k : c) f(src[std::size_t(k.index_query)], tgt[std::size_t(k.index_match)]);
+      if (!reverse_) return;
+      for (const auto& [i, j] : reverse_->pairs) {
+        // r = n_source . (p - q): the target point against the source's surface. (The source's
+        // normal turns with it; that term is second order in the residual and left out.)
+        pcl::PointNormal q = tgt[std::size_t(j)];
+        q.getNormalVector3fMap() = src[std::size_t(i)].getNormalVector3fMap();
+        f(src[std::size_t(i)], q);
+      }
     }, m);
   }
 
  private:
+  std::shared_ptr<const ReversePairs> reverse_;
+
   template <class Pairs>
   static void solve(Pairs&& pairs, Matrix4& m) {
     m.setIdentity();
@@ -212,8 +238,16 @@ class PlanarPointToPlane : public pcl::registration::TransformationEstimation<pc
 class NearestCorrespondences : public pcl::registration::CorrespondenceEstimation<pcl::PointNormal, pcl::PointNormal, float> {
  public:
   using Base = pcl::registration::CorrespondenceEstimation<pcl::PointNormal, pcl::PointNormal, float>;
+  /// What the reverse pairs need; `pairs` null: none.
+  struct Reverse {
+    std::shared_ptr<ReversePairs> pairs;
+    double max_distance = 0.0;   ///< only in stages whose correspondence distance is at most this
+    float min_cos = 0.5f;        ///< the normals' test, as the forward pairs' rejector
+    float max_curvature = 0.1f;  ///< at flat source points only
+  };
   NearestCorrespondences() = default;
-  NearestCorrespondences(const NearestCorrespondences& o) : Base(o) {}  // the copy builds its own tree
+  explicit NearestCorrespondences(Reverse r) : reverse_(std::move(r)) {}
+  NearestCorrespondences(const NearestCorrespondences& o) : Base(o), reverse_(o.reverse_) {}  // the copy builds its own trees
   void determineCorrespondences(pcl::Correspondences& out, double max_distance) override {
     out.clear();
     if (!input_ || !target_) return;
@@ -228,17 +262,61 @@ class NearestCorrespondences : public pcl::registration::CorrespondenceEstimatio
       const int j = tree_.nearest((*input_)[i].data, d2);
       if (j >= 0 && d2 <= lim) out.emplace_back(int(i), j, d2);  // squared distance, as PCL's
     }
+    if (reverse_.pairs) findReverse(max_distance);
   }
   typename Base::CorrespondenceEstimationBase::Ptr clone() const override {
     return std::make_shared<NearestCorrespondences>(*this);
   }
 
  private:
+  /// The reverse pairs: each target point near the source, matched to its nearest source point
+  /// (within the distance, normals within the angle, the source point flat and not on its view's
+  /// boundary). Forward pairs alone let a precise source slide inside a thick, noisy target: a
+  /// far view's face seen head-on is a slab of points 2-3 cm thick (the sensor's noise along the
+  /// ray), and every source point finds a target point at its own height in it, so nothing pulls
+  /// the source to the slab's middle. The slab's points, matched back to the source's surface, do
+  /// (docs/AUTHORING.md, "Reverse pairs"). Source boundary points are left out: target points
+  /// beyond the edge of what the source saw would match them and pull along the surface.
+  void findReverse(double max_distance) {
+    reverse_.pairs->pairs.clear();
+    if (max_distance > reverse_.max_distance + 1e-9 || input_->empty()) return;
+    const float lim = float(max_distance * max_distance);
+    src_tree_.build(input_->points[0].data, input_->size(), sizeof(pcl::PointNormal) / sizeof(float));
+    // Candidates: the target points within twice the distance of the source, found again every
+    // 8 iterations (the source moves by millimetres per iteration in the fine stage).
+    if (candidates_for_ != target_.get() || candidates_distance_ != max_distance || ++calls_ % 8 == 0) {
+      candidates_.clear();
+      for (std::size_t j = 0; j < target_->size(); ++j) {
+        float d2 = 0.0f;
+        if (src_tree_.nearest((*target_)[j].data, d2) >= 0 && d2 <= 4.0f * lim) candidates_.push_back(int(j));
+      }
+      candidates_for_ = target_.get(), candidates_distance_ = max_distance;
+    }
+    for (int j : candidates_) {
+      const pcl::PointNormal& q = (*target_)[std::size_t(j)];
+      float d2 = 0.0f;
+      const int i = src_tree_.nearest(q.data, d2);
+      if (i < 0 || d2 > lim) continue;
+      const pcl::PointNormal& a = (*input_)[std::size_t(i)];
+      // curvature < 0: on the view's boundary (prepare()); NaN normals fail both tests.
+      if (!(a.curvature >= 0.0f && a.curvature <= reverse_.max_curvature)) continue;
+      if (!(a.getNormalVector3fMap().dot(q.getNormalVector3fMap()) >= reverse_.min_cos)) continue;
+      reverse_.pairs->pairs.emplace_back(i, j);
+    }
+  }
+
   detail::KdTree3 tree_;
   const pcl::PointCloud<pcl::PointNormal>* built_for_ = nullptr;
+  Reverse reverse_;
+  detail::KdTree3 src_tree_;
+  std::vector<int> candidates_;
+  const void* candidates_for_ = nullptr;
+  double candidates_distance_ = -1.0;
+  int calls_ = 0;
 };
 
 /// A view's voxel copy: object points first (object_count of them), then the floor around it.
+/// Each point's curvature is its neighbourhood's surface variation, or -1 on the view's boundary.
 struct Prepared {
   PNCloud::Ptr cloud{new PNCloud};
   std::size_t object_count = 0;
@@ -282,6 +360,26 @@ XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf, con
   out->reserve(mean.size());
   for (std::uint32_t i : best) out->push_back(pcl::PointXYZ(pts[i].x(), pts[i].y(), pts[i].z()));
   return out;
+}
+
+/// Marks the points on the boundary of what the view saw (curvature := -1): those whose
+/// neighbours within `radius` have their centroid more than `offset` * radius away along the
+/// surface (a point inside a surface has them all around it; one at a half-disc's edge, 0.42 r).
+void markBoundary(PNCloud& c, float radius, float offset) {
+  if (c.empty()) return;
+  const detail::RadiusGrid grid(c.points[0].data, c.size(), sizeof(PN) / sizeof(float), radius);
+  std::vector<char> edge(c.size(), 0);
+  pcl::Indices nb;
+  grid.forEachNeighbourhood(nb, [&](std::size_t i, const pcl::Indices& near) {
+    Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+    for (int j : near) mean += c[std::size_t(j)].getVector3fMap();
+    Eigen::Vector3f d = mean / float(near.size()) - c[i].getVector3fMap();
+    const Eigen::Vector3f n = c[i].getNormalVector3fMap();
+    d -= n * n.dot(d);
+    edge[i] = d.norm() > offset * radius;
+  });
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (edge[i]) c[i].curvature = -1.0f;
 }
 
 Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
@@ -343,6 +441,7 @@ Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
     q.normal_x = n.normal_x, q.normal_y = n.normal_y, q.normal_z = n.normal_z, q.curvature = n.curvature;
     out.cloud->push_back(q);
   }
+  markBoundary(*out.cloud, p.normal_radius, p.boundary_offset);
   out.object_count = out.cloud->size();
   // The floor was fitted when the view was levelled: its normal is +z (sparse points, no estimate).
   // (The pointer is held: `for (x : *f())` would iterate a cloud its temporary pointer has freed.)
@@ -409,17 +508,22 @@ Aligned align(PNCloud::Ptr src, PNCloud::Ptr tgt, const RegistrationParams& p) {
   switch (p.method) {
     case IcpMethod::PointToPlane: {
       Counted<pcl::IterativeClosestPointWithNormals<PN, PN>> icp;
-      icp.setCorrespondenceEstimation(std::make_shared<NearestCorrespondences>());
+      const float min_cos = std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f);
+      NearestCorrespondences::Reverse reverse;
+      if (p.reverse_pairs && !p.full_dof)
+        reverse = {std::make_shared<ReversePairs>(), double(p.reverse_coarse ? std::max(p.coarse_distance, p.fine_distance) : p.fine_distance),
+                   min_cos, p.reverse_max_curvature};
+      icp.setCorrespondenceEstimation(std::make_shared<NearestCorrespondences>(reverse));
       // ICP's own kd-tree of the target is never used with that estimation: not built.
       icp.setSearchMethodTarget(std::make_shared<pcl::search::KdTree<PN>>(), true);
       // Normals face each view's sensor: the two faces of a thin leg or a table top's edges, seen
       // from opposite sides, must not be matched (it would shift the views by the leg's width).
       auto normals = std::make_shared<pcl::registration::CorrespondenceRejectorSurfaceNormal>();
-      normals->setThreshold(std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f));
+      normals->setThreshold(min_cos);
       icp.addCorrespondenceRejector(normals);
       if (!p.full_dof) {
         // Levelled views: only x, y and yaw are left to find.
-        icp.setTransformationEstimation(std::make_shared<PlanarPointToPlane>());
+        icp.setTransformationEstimation(std::make_shared<PlanarPointToPlane>(reverse.pairs));
       } else {
         icp.setTransformationEstimation(
             std::make_shared<FiniteStep<pcl::registration::TransformationEstimationPointToPlaneLLS, PN, PN>>());

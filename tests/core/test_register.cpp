@@ -170,6 +170,47 @@ TEST(Register, NoiseFreeViewsAtTheirTruePosesStayThere) {
   EXPECT_GE(within, 44u) << "of " << views << " views within 0.5 cm / 0.3 deg";
 }
 
+// The noisy fixed point (docs/AUTHORING.md "Reverse pairs"): the bed's noisy views, started at
+// their true poses. Its two side views see the headboard's inner face at 66 deg, precisely (3.8 mm
+// along y), while the front views see it head-on from 3 m, a slab 3-4 cm thick. With forward pairs
+// only, every side point finds a slab point at its own depth, nothing holds the side views along
+// the bed, and they slide 11 mm (5 of 8 views within the 0.5 cm / 0.3 deg). Reverse pairs
+// (the slab's points matched back to the side's surface) hold them: to 7 mm in the fine stage
+// (the default), to 4 mm in both stages (`reverse_coarse`; all 7 accepted views within the goal:
+// the view from behind the headboard, 184 points of the bed, is rejected).
+TEST(Register, ReversePairsHoldAPreciseViewInsideANoisySlab) {
+  sim::ViewsParams vp;  // no pose error
+  const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::Bed, vp, sim::SensorParams{}, 44);
+  struct Outcome {
+    double side = 0.0;  ///< [m] the worse of the two side views (2 and 6)
+    std::size_t within = 0, accepted = 0;
+  };
+  auto run = [&](bool reverse, bool coarse) {
+    AuthorParams ap;
+    ap.registration.reverse_pairs = reverse;
+    ap.registration.reverse_coarse = coarse;
+    const AuthorResult r = authorSet(set, ap);
+    std::vector<PoseError> rel, abs;
+    poseErrors(r, set, rel, abs);
+    Outcome o;
+    o.accepted = r.registration.accepted;
+    for (std::size_t k = 0, i = 0; k < r.views.size(); ++k) {
+      if (r.registration.views[k].verdict != ViewVerdict::Accepted) continue;
+      const PoseError& e = rel[i++];
+      if (k == 2 || k == 6) o.side = std::max(o.side, e.translation);
+      o.within += e.translation <= 0.005 && e.rotation_deg <= 0.3;
+    }
+    return o;
+  };
+  const Outcome off = run(false, false), fine = run(true, false), both = run(true, true);
+  EXPECT_GT(off.side, 0.010) << "forward pairs alone: the side views slide (what this test pins)";
+  EXPECT_LT(fine.side, off.side - 0.003) << "reverse pairs in the fine stage";
+  EXPECT_LT(both.side, 0.005) << "reverse pairs in both stages";
+  EXPECT_GE(both.accepted, 7u);
+  EXPECT_EQ(both.within, both.accepted) << "views within 0.5 cm / 0.3 deg (forward only: " << off.within << " of "
+                                        << off.accepted << ")";
+}
+
 // An unorganized view (a PLY, a merged scan) has no image: its copy keeps the point nearest each
 // voxel's centroid in space (voxelized). The chest's views, unorganized, end within 3.7 mm and
 // 0.29 deg of their true poses, noisy from 2 cm / 1.5 deg or noise-free from the truth; with the

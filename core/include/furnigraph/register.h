@@ -32,6 +32,10 @@ struct RegistrationParams {
   float coarse_distance = 0.08f;      ///< [m] correspondence distance of the first ICP stage
   float fine_distance = 0.025f;       ///< [m] correspondence distance of the second stage
   float max_normal_angle_deg = 60.0f; ///< [deg] point-to-plane: matched normals (facing their sensors) differ by less
+  bool reverse_pairs = true;          ///< point-to-plane: also match each target point to its nearest source point (residual along the source's normal)
+  bool reverse_coarse = false;        ///< reverse pairs in the coarse stage too (more accurate on the bed, 1.5 times slower; default: the fine stage only)
+  float reverse_max_curvature = 0.1f; ///< reverse pairs only at source points whose neighbourhood is this flat (surface variation, 0-1/3)
+  float boundary_offset = 0.25f;      ///< [share of normal-radius] a point whose neighbours' centroid lies further along the surface is on its view's boundary: no reverse pairs
   int max_iterations = 40;            ///< ICP iterations per stage
   float inlier_distance = 0.02f;      ///< [m] an object point this close to the model overlaps it (fitness, RMSE)
   float min_fitness = 0.25f;          ///< share of a view's object points that must overlap the others (final check)
