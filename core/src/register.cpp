@@ -272,7 +272,7 @@ class NearestCorrespondences : public pcl::registration::CorrespondenceEstimatio
   /// The reverse pairs: each target point near the source, matched to its nearest source point
   /// (within the distance, normals within the angle, the source point flat and not on its view's
   /// boundary). Forward pairs alone let a precise source slide inside a thick, noisy target: a
-  /// far view's face seen head-on is a slab of points 2-3 cm thick (the sensor's noise along the
+  /// far view's face seen head-on is a slab of points 3-4 cm thick (the sensor's noise along the
   /// ray), and every source point finds a target point at its own height in it, so nothing pulls
   /// the source to the slab's middle. The slab's points, matched back to the source's surface, do
   /// (docs/AUTHORING.md, "Reverse pairs"). Source boundary points are left out: target points
