@@ -316,7 +316,8 @@ class NearestCorrespondences : public pcl::registration::CorrespondenceEstimatio
 };
 
 /// A view's voxel copy: object points first (object_count of them), then the floor around it.
-/// Each point's curvature is its neighbourhood's surface variation, or -1 on the view's boundary.
+/// Each point's curvature is its neighbourhood's surface variation, or -1 on the view's boundary
+/// (marked only when reverse pairs are used).
 struct Prepared {
   PNCloud::Ptr cloud{new PNCloud};
   std::size_t object_count = 0;
@@ -360,6 +361,11 @@ XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf, con
   out->reserve(mean.size());
   for (std::uint32_t i : best) out->push_back(pcl::PointXYZ(pts[i].x(), pts[i].y(), pts[i].z()));
   return out;
+}
+
+/// Reverse pairs are a part of our x/y/yaw point-to-plane ICP only.
+bool usesReversePairs(const RegistrationParams& p) {
+  return p.reverse_pairs && p.method == IcpMethod::PointToPlane && !p.full_dof;
 }
 
 /// Marks the points on the boundary of what the view saw (curvature := -1): those whose
@@ -441,7 +447,7 @@ Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
     q.normal_x = n.normal_x, q.normal_y = n.normal_y, q.normal_z = n.normal_z, q.curvature = n.curvature;
     out.cloud->push_back(q);
   }
-  markBoundary(*out.cloud, p.normal_radius, p.boundary_offset);
+  if (usesReversePairs(p)) markBoundary(*out.cloud, p.normal_radius, p.boundary_offset);  // only they read it
   out.object_count = out.cloud->size();
   // The floor was fitted when the view was levelled: its normal is +z (sparse points, no estimate).
   // (The pointer is held: `for (x : *f())` would iterate a cloud its temporary pointer has freed.)
@@ -510,7 +516,7 @@ Aligned align(PNCloud::Ptr src, PNCloud::Ptr tgt, const RegistrationParams& p) {
       Counted<pcl::IterativeClosestPointWithNormals<PN, PN>> icp;
       const float min_cos = std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f);
       NearestCorrespondences::Reverse reverse;
-      if (p.reverse_pairs && !p.full_dof)
+      if (usesReversePairs(p))
         reverse = {std::make_shared<ReversePairs>(), double(p.reverse_coarse ? std::max(p.coarse_distance, p.fine_distance) : p.fine_distance),
                    min_cos, p.reverse_max_curvature};
       icp.setCorrespondenceEstimation(std::make_shared<NearestCorrespondences>(reverse));
