@@ -16,7 +16,9 @@ std::vector<ParamSpec> AuthorParams::describe() {
       .real("full-view-share", &AuthorParams::full_view_area_share, "", 0.1, 1,
             "a view sees a component fully when it holds this share of its area")
       .real("min-node-share", &AuthorParams::min_node_share, "", 0, 0.5,
-            "components with a smaller share of the merged components' points make no node (merge slivers)");
+            "components with a smaller share of the merged components' points make no node (merge slivers)")
+      .boolean("join-clusters", &AuthorParams::join_clusters,
+               "a view's clusters inside the box where the other views see the object join its object (a bed seen from behind its headboard)");
   return t.specs();
 }
 
@@ -160,6 +162,32 @@ AuthorResult run(std::vector<Cloud>& views, const std::vector<std::string>& name
       rv[k].object = v.segment.object;
     } catch (const InputError& e) {
       v.problem = e.problem();
+    }
+  }
+  // Where the views agree the object is: the median of their object boxes (xy). A view that chose
+  // a part of it (seen from behind a bed, the mattress's far end over the headboard is nearest the
+  // focus) takes the clusters inside that box back (segmentObject's `extent`).
+  if (!roi && p.join_clusters) {
+    std::vector<float> lo_x, lo_y, hi_x, hi_y;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!r.views[k].has_object) continue;
+      Eigen::AlignedBox2f b;
+      for (int i : r.views[k].segment.object) b.extend(views[k].points[std::size_t(i)].head<2>());
+      lo_x.push_back(b.min().x()), lo_y.push_back(b.min().y()), hi_x.push_back(b.max().x()), hi_y.push_back(b.max().y());
+    }
+    if (lo_x.size() >= 3) {
+      auto mid = [](std::vector<float> v) {
+        std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+        return v[v.size() / 2];
+      };
+      const float margin = 2.0f * p.segment.cluster_tolerance;  // the views' pose errors, a cluster's gap
+      const Eigen::AlignedBox2f extent(Eigen::Vector2f(mid(lo_x) - margin, mid(lo_y) - margin),
+                                       Eigen::Vector2f(mid(hi_x) + margin, mid(hi_y) + margin));
+      for (std::size_t k = 0; k < n; ++k) {
+        if (!r.views[k].has_object) continue;
+        r.views[k].segment = segmentObject(views[k], r.focus, p.segment, nullptr, names[k], &extent);
+        rv[k].object = r.views[k].segment.object;
+      }
     }
   }
   r.segment_ms = msSince(ts);

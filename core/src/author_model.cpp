@@ -114,6 +114,7 @@ std::string viewRegistrationJson(const ViewRegistration& r) {
               {"correction_rotation_deg", r.correction_rotation_deg},
               {"points", r.points},
               {"object_points", r.object_points},
+              {"edge_points", r.edge_points},
               {"time_ms", r.time_ms}}
       .dump();
 }

@@ -57,6 +57,12 @@ std::vector<ParamSpec> RegistrationParams::describe() {
             "reverse pairs only at source points whose neighbourhood is this flat (surface variation)")
       .real("boundary-offset", &RegistrationParams::boundary_offset, "", 0, 1,
             "a point whose neighbours' centroid lies this far along the surface (share of normal-radius) is on its view's boundary")
+      .boolean("edges", &RegistrationParams::edges,
+               "point-to-plane: an organized view's occluding edges join its ICP copy, their normal the edge's outward direction")
+      .real("edge-jump", &RegistrationParams::edge_jump, "m", 0.005, 2,
+            "a pixel is on an occluding edge when the pixels beyond it are this much farther from the sensor (or missing)")
+      .real("edge-max-ray-cos", &RegistrationParams::edge_max_ray_cos, "", 0, 1,
+            "edges only where the outward direction is this square to the sensor's ray at most (|cos|; along the ray an edge is poorly placed)")
       .boolean("full-dof", &RegistrationParams::full_dof,
                "point-to-plane in 6 degrees of freedom (default: x, y, yaw; the levelled floor fixes the rest)")
       .real("fine-distance", &RegistrationParams::fine_distance, "m", 0.002, 1, "correspondence distance, second stage")
@@ -315,12 +321,14 @@ class NearestCorrespondences : public pcl::registration::CorrespondenceEstimatio
   int calls_ = 0;
 };
 
-/// A view's voxel copy: object points first (object_count of them), then the floor around it.
+/// A view's voxel copy: object points first (object_count of them), then the floor around it,
+/// then the object's occluding edges (occludingEdges; not in the overlap a view is judged by).
 /// Each point's curvature is its neighbourhood's surface variation, or -1 on the view's boundary
-/// (marked only when reverse pairs are used).
+/// (marked only when reverse pairs are used) and at the edge points.
 struct Prepared {
   PNCloud::Ptr cloud{new PNCloud};
   std::size_t object_count = 0;
+  std::size_t edge_count = 0;
 };
 
 /// One real point per voxel: the one nearest the middle of the voxel's points, in the sensor's
@@ -386,6 +394,98 @@ void markBoundary(PNCloud& c, float radius, float offset) {
   });
   for (std::size_t i = 0; i < c.size(); ++i)
     if (edge[i]) c[i].curvature = -1.0f;
+}
+
+/// Occluding edges are a part of our x/y/yaw point-to-plane ICP only.
+bool usesEdges(const RegistrationParams& p) {
+  return p.edges && p.method == IcpMethod::PointToPlane && !p.full_dof;
+}
+
+/// The occluding edges of an organized view's object (the foreground side of its depth jumps:
+/// where the surface the view sees ends), as points whose normal is the edge's outward direction
+/// in that surface, made horizontal. A box's faces give point-to-plane nothing to tie the views
+/// that see opposite faces: the views in front of a bed see only the faces turned to -y, those
+/// behind it only the faces turned to +y, and how far apart the two groups sit along y was held
+/// only by the blurred normals at the edges, which pulled the views apart by up to 14 mm at the
+/// fixed point (docs/AUTHORING.md, "Occluding edges"). The headboard's end, seen from the side,
+/// ends where its back face is: an edge point there with normal +y is the back face's plane, and
+/// the views behind the bed match it. An edge is placed well across the sensor's ray (to a pixel)
+/// and poorly along it (the depth noise, a grazing pixel's long footprint): only edges whose
+/// outward direction is square enough to the ray are kept.
+///
+/// A pixel is an edge pixel in image direction d when the object continues 2 px against d (at a
+/// range within half the jump) and the 3 pixels along d are missing or farther by the jump. Its
+/// outward direction is from that inner pixel to it, made square to the edge's line (the edge
+/// pixels up to 3 px either side across d), then horizontal. One point per voxel of `leaf` and
+/// direction.
+std::vector<PN> occludingEdges(const Cloud& c, const std::vector<int>& object, const Eigen::Vector3f& sensor,
+                               const RegistrationParams& p, float leaf) {
+  std::vector<PN> out;
+  if (!c.organized() || c.width < 16 || c.height < 16) return out;
+  const int W = int(c.width), H = int(c.height);
+  const auto at = [&](int u, int w) { return std::size_t(w) * std::size_t(W) + std::size_t(u); };
+  std::vector<char> mask(c.points.size(), 0);
+  for (int i : object)
+    if (c.points[std::size_t(i)].allFinite() && c.points[std::size_t(i)].z() >= p.floor_height) mask[std::size_t(i)] = 1;
+  constexpr int kDir[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  constexpr int kMargin = 4;
+  const float jump = p.edge_jump;
+  std::vector<unsigned char> bits(c.points.size(), 0);  // bit e: an edge pixel in direction kDir[e]
+  for (int w = kMargin; w < H - kMargin; ++w)
+    for (int u = kMargin; u < W - kMargin; ++u) {
+      const std::size_t i = at(u, w);
+      if (!mask[i]) continue;
+      const float r = (c.points[i] - sensor).norm();
+      for (int e = 0; e < 4; ++e) {
+        const std::size_t inner = at(u - 2 * kDir[e][0], w - 2 * kDir[e][1]);
+        if (!mask[inner] || std::abs((c.points[inner] - sensor).norm() - r) > 0.5f * jump) continue;
+        bool edge = true;
+        for (int k = 1; k <= 3 && edge; ++k) {
+          const Eigen::Vector3f& q = c.points[at(u + k * kDir[e][0], w + k * kDir[e][1])];
+          edge = !q.allFinite() || (q - sensor).norm() >= r + jump;
+        }
+        if (edge) bits[i] |= static_cast<unsigned char>(1u << e);
+      }
+    }
+  std::unordered_map<std::int64_t, char> seen[4];
+  const float inv = 1.0f / leaf;
+  for (int w = kMargin; w < H - kMargin; ++w)
+    for (int u = kMargin; u < W - kMargin; ++u) {
+      const std::size_t i = at(u, w);
+      if (!bits[i]) continue;
+      const Eigen::Vector3f& P = c.points[i];
+      for (int e = 0; e < 4; ++e) {
+        const unsigned char bit = static_cast<unsigned char>(1u << e);
+        if (!(bits[i] & bit)) continue;
+        Eigen::Vector3f o = P - c.points[at(u - 2 * kDir[e][0], w - 2 * kDir[e][1])];
+        if (!(o.norm() > 1e-4f && o.norm() < 0.06f)) continue;  // 2 px; more is a jump inside the object
+        o.normalize();
+        // The edge's line: the farthest edge pixels (same direction) within 3 px across d.
+        Eigen::Vector3f lo = P, hi = P;
+        for (int k = 1; k <= 3; ++k) {
+          const int ua = u + k * kDir[e][1], wa = w + k * kDir[e][0], ub = u - k * kDir[e][1], wb = w - k * kDir[e][0];
+          if (ua >= 0 && ua < W && wa >= 0 && wa < H && (bits[at(ua, wa)] & bit)) hi = c.points[at(ua, wa)];
+          if (ub >= 0 && ub < W && wb >= 0 && wb < H && (bits[at(ub, wb)] & bit)) lo = c.points[at(ub, wb)];
+        }
+        if ((hi - lo).norm() > 1e-3f) {
+          const Eigen::Vector3f line = (hi - lo).normalized();
+          o -= line * line.dot(o);
+          if (o.norm() < 0.3f) continue;  // the inner pixel lies along the edge, not inside
+          o.normalize();
+        }
+        Eigen::Vector3f h(o.x(), o.y(), 0.0f);  // x, y and yaw see only its horizontal part
+        if (h.norm() < 0.8f) continue;          // a top edge, a bottom edge: nothing for x, y
+        h.normalize();
+        if (std::abs((P - sensor).normalized().dot(h)) > p.edge_max_ray_cos) continue;
+        if (!seen[e].try_emplace(detail::voxelKey(P, inv, 0, 0, 0), 1).second) continue;
+        PN q;
+        q.getVector3fMap() = P;
+        q.getNormalVector3fMap() = h;
+        q.curvature = -1.0f;  // not a surface point: never a reverse pair's source
+        out.push_back(q);
+      }
+    }
+  return out;
 }
 
 Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
@@ -457,6 +557,11 @@ Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
     q.x = f.x, q.y = f.y, q.z = f.z;
     q.normal_x = 0, q.normal_y = 0, q.normal_z = 1, q.curvature = 0;
     out.cloud->push_back(q);
+  }
+  if (usesEdges(p)) {
+    const std::vector<PN> edges = occludingEdges(c, v.object, s, p, p.voxel);
+    out.cloud->insert(out.cloud->end(), edges.begin(), edges.end());
+    out.edge_count = edges.size();
   }
   return out;
 }
@@ -729,6 +834,7 @@ RegistrationResult registerViews(const std::vector<RegistrationView>& views, con
     if (views[k].cloud) prep[k] = prepare(views[k], p);
     init.reg[k].points = prep[k].cloud->size();
     init.reg[k].object_points = prep[k].object_count;
+    init.reg[k].edge_points = prep[k].edge_count;
     if (prep[k].object_count == 0) init.reg[k].reason = "no object in this view";
     else if (prep[k].object_count < 30) {
       init.reg[k].reason = "too few object points (" + std::to_string(prep[k].object_count) + ")";

@@ -51,7 +51,7 @@ Eigen::Vector3f focusOfViews(const std::vector<Eigen::Isometry3f>& poses, float 
 }
 
 SegmentResult segmentObject(const Cloud& world, const Eigen::Vector3f& focus, const SegmentParams& p,
-                            const Eigen::AlignedBox3f* roi, const std::string& source) {
+                            const Eigen::AlignedBox3f* roi, const std::string& source, const Eigen::AlignedBox2f* extent) {
   validateParams(SegmentParams::describe(), &p);
   SegmentResult r;
   std::vector<char> removed(world.size(), 0);
@@ -144,6 +144,7 @@ SegmentResult segmentObject(const Cloud& world, const Eigen::Vector3f& focus, co
     // The object: the large cluster nearest the focus (in xy, by its nearest point).
     float best = 1e30f;
     const std::vector<int>* chosen = nullptr;
+    std::vector<const std::vector<int>*> inside;  // the large clusters mostly inside `extent`
     for (const auto& [root, pts] : clusters) {
       float top = -1e30f;
       for (int i : pts) top = std::max(top, world.points[std::size_t(i)].z());
@@ -156,9 +157,16 @@ SegmentResult segmentObject(const Cloud& world, const Eigen::Vector3f& focus, co
       float d = 1e30f;
       for (int i : pts) d = std::min(d, (world.points[std::size_t(i)].head<2>() - focus.head<2>()).squaredNorm());
       if (d < best) best = d, chosen = &pts;
+      if (extent) {
+        std::size_t in = 0;
+        for (int i : pts) in += extent->contains(world.points[std::size_t(i)].head<2>());
+        if (5 * in >= 4 * pts.size()) inside.push_back(&pts);
+      }
     }
     if (chosen) {
       r.object = *chosen;
+      for (const std::vector<int>* c : inside)
+        if (c != chosen) r.object.insert(r.object.end(), c->begin(), c->end()), ++r.joined;
       // The low points (leg feet) in the columns the object occupies come back.
       // Only the columns of the object's own lowest points (its legs), not the floor under a seat.
       std::unordered_map<std::int64_t, char> columns;
@@ -180,8 +188,9 @@ SegmentResult segmentObject(const Cloud& world, const Eigen::Vector3f& focus, co
   r.object_center = (c / double(r.object.size())).cast<float>();
   std::ostringstream os;
   os << r.object.size() << " object points kept; removed " << r.floor_points << " floor, " << r.wall_points << " wall, "
-     << r.other_points << " in " << (r.clusters > 0 ? r.clusters - 1 : 0) << " other objects, " << r.small_points
+     << r.other_points << " in " << (r.clusters > 0 ? r.clusters - 1 - r.joined : 0) << " other objects, " << r.small_points
      << " in small or flat clusters";
+  if (r.joined > 0) os << "; " << r.joined << (r.joined == 1 ? " cluster" : " clusters") << " inside the other views' object joined it";
   r.summary = os.str();
   return r;
 }

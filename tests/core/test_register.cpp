@@ -146,7 +146,8 @@ INSTANTIATE_TEST_SUITE_P(AllClasses, RegisterClass, ::testing::Range(0, 6),
 // that start at their true poses must stay near them. With the copies' first point per voxel in
 // scan order they did not (the chest's views moved 8 mm along their faces, the bed's 13 mm, 38 of
 // 48 views within the 0.5 cm / 0.3 deg); with the point nearest the voxel's middle in the
-// image, 45 of 48 are within, and every view within 6.5 mm; the tables' views within 5 mm.
+// image, 45 of 48 were within, every view within 6.5 mm; with the occluding edges (session 23),
+// all 48, the worst 3.1 mm (a chair's).
 TEST(Register, NoiseFreeViewsAtTheirTruePosesStayThere) {
   sim::ViewsParams vp;  // no pose error: every VIEWPOINT is the true pose
   sim::SensorParams exact;
@@ -159,15 +160,48 @@ TEST(Register, NoiseFreeViewsAtTheirTruePosesStayThere) {
     ASSERT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
     std::vector<PoseError> rel, abs;
     poseErrors(r, set, rel, abs);
-    const bool table = cls == sim::FurnitureClass::DiningTable || cls == sim::FurnitureClass::CenterTable;
     for (std::size_t k = 0; k < rel.size(); ++k) {
-      EXPECT_LE(rel[k].translation, table ? 0.005 : 0.0065) << sim::className(cls) << " view " << k;
-      EXPECT_LE(rel[k].rotation_deg, 0.3) << sim::className(cls) << " view " << k;
+      EXPECT_LE(rel[k].translation, 0.004) << sim::className(cls) << " view " << k;
+      EXPECT_LE(rel[k].rotation_deg, 0.2) << sim::className(cls) << " view " << k;
       within += rel[k].translation <= 0.005 && rel[k].rotation_deg <= 0.3;
       ++views;
     }
   }
-  EXPECT_GE(within, 44u) << "of " << views << " views within 0.5 cm / 0.3 deg";
+  EXPECT_EQ(within, views) << "views within 0.5 cm / 0.3 deg";
+}
+
+// Occluding edges (docs/AUTHORING.md "Occluding edges"): the bed's faces alone do not tie the
+// views in front of it (they see the faces turned to -y) to those behind it (+y). Noise-free
+// views started at their true poses: without the edges the blurred normals at the box's edges
+// pull them 6 mm apart (2 of 8 views outside 0.5 cm); with them every view stays within 2 mm.
+// The edges come from the organized image: an unorganized view has none.
+TEST(Register, EdgesTieTheViewsThatSeeOppositeFaces) {
+  sim::ViewsParams vp;  // no pose error
+  sim::SensorParams exact;
+  exact.noise = false;
+  const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::Bed, vp, exact, 44);
+  auto run = [&](bool edges, double& worst, std::size_t& within) {
+    AuthorParams ap;
+    ap.registration.edges = edges;
+    const AuthorResult r = authorSet(set, ap);
+    EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
+    for (const auto& v : r.registration.views) {
+      if (edges) EXPECT_GT(v.edge_points, 20u) << v.name;
+      else EXPECT_EQ(v.edge_points, 0u) << v.name;
+    }
+    std::vector<PoseError> rel, abs;
+    poseErrors(r, set, rel, abs);
+    worst = 0.0, within = 0;
+    for (const auto& e : rel) worst = std::max(worst, e.translation), within += e.translation <= 0.005 && e.rotation_deg <= 0.3;
+  };
+  double off = 0.0, on = 0.0;
+  std::size_t off_in = 0, on_in = 0;
+  run(false, off, off_in);
+  run(true, on, on_in);
+  EXPECT_GT(off, 0.0055) << "faces alone: the views in front and behind drift apart (what this test pins)";
+  EXPECT_LE(off_in, 6u);
+  EXPECT_LT(on, 0.002);
+  EXPECT_EQ(on_in, set.views.size());
 }
 
 // The noisy fixed point (docs/AUTHORING.md "Reverse pairs"): the bed's noisy views, started at
@@ -177,7 +211,8 @@ TEST(Register, NoiseFreeViewsAtTheirTruePosesStayThere) {
 // the bed, and they slide 11 mm (5 of 8 views within the 0.5 cm / 0.3 deg). Reverse pairs
 // (the slab's points matched back to the side's surface) hold them: to 7 mm in the fine stage
 // (the default), to 4 mm in both stages (`reverse_coarse`; all 7 accepted views within the goal:
-// the view from behind the headboard, 184 points of the bed, is rejected).
+// the view from behind the headboard, then 184 points of the bed, was rejected). The occluding
+// edges are off here: they tie the side views too (EdgesTieTheViewsThatSeeOppositeFaces).
 TEST(Register, ReversePairsHoldAPreciseViewInsideANoisySlab) {
   sim::ViewsParams vp;  // no pose error
   const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::Bed, vp, sim::SensorParams{}, 44);
@@ -189,6 +224,7 @@ TEST(Register, ReversePairsHoldAPreciseViewInsideANoisySlab) {
     AuthorParams ap;
     ap.registration.reverse_pairs = reverse;
     ap.registration.reverse_coarse = coarse;
+    ap.registration.edges = false;
     const AuthorResult r = authorSet(set, ap);
     std::vector<PoseError> rel, abs;
     poseErrors(r, set, rel, abs);
@@ -228,6 +264,7 @@ TEST(Register, UnorganizedViewsAreCorrectedToo) {
     }
     const AuthorResult r = authorSet(set);
     ASSERT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
+    for (const auto& v : r.registration.views) EXPECT_EQ(v.edge_points, 0u) << "no image, no occluding edges";
     std::vector<PoseError> rel, abs;
     poseErrors(r, set, rel, abs);
     for (std::size_t k = 0; k < rel.size(); ++k) {

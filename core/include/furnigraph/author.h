@@ -31,6 +31,7 @@ struct AuthorParams {
   float min_eps_share = 1.0f;         ///< a measured ε is at least this share of the default (authoring views are closer and less noisy than scenes; docs/DETECTION.md)
   float full_view_area_share = 0.85f; ///< a view sees a component fully when it has this share of its area
   float min_node_share = 0.01f;       ///< components with fewer of the merged components' points make no node
+  bool join_clusters = true;          ///< a view's clusters inside the box where the other views see the object join its object (segmentObject's extent)
   std::optional<Eigen::Vector2f> front;  ///< xy direction the front faces; default: towards the first view
 
   static std::vector<ParamSpec> describe();  ///< the pipeline's own fields (min-eps-share, ...)

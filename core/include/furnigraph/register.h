@@ -36,6 +36,9 @@ struct RegistrationParams {
   bool reverse_coarse = false;        ///< reverse pairs in the coarse stage too (more accurate on the bed, 1.5 times slower; default: the fine stage only)
   float reverse_max_curvature = 0.1f; ///< reverse pairs only at source points whose neighbourhood is this flat (surface variation, 0-1/3)
   float boundary_offset = 0.25f;      ///< [share of normal-radius] a point whose neighbours' centroid lies further along the surface is on its view's boundary: no reverse pairs
+  bool edges = true;                  ///< point-to-plane: an organized view's occluding edges join its copy, their normal the edge's outward direction
+  float edge_jump = 0.1f;             ///< [m] a pixel is on an occluding edge when the pixels beyond it are this much farther (or missing)
+  float edge_max_ray_cos = 0.7f;      ///< edges only where |cos| of the angle between their outward direction and the sensor's ray is at most this
   int max_iterations = 40;            ///< ICP iterations per stage
   float inlier_distance = 0.02f;      ///< [m] an object point this close to the model overlaps it (fitness, RMSE)
   float min_fitness = 0.25f;          ///< share of a view's object points that must overlap the others (final check)
@@ -43,7 +46,7 @@ struct RegistrationParams {
   float max_rmse = 0.012f;            ///< [m] inlier RMSE above this rejects the view
   float max_translation = 0.2f;       ///< [m] a larger correction means ICP diverged
   float max_rotation_deg = 15.0f;     ///< [deg] idem for the rotation
-  int global_rounds = 2;              ///< passes re-registering every view against all the others
+  int global_rounds = 1;              ///< passes re-registering every view against all the others
   bool remove_gauge = true;           ///< take out the mean x, y, yaw correction (the views' errors average out)
   float merge_voxel = 0.005f;         ///< [m] leaf of the merged cloud (0 = keep every point)
 
@@ -75,6 +78,7 @@ struct ViewRegistration {
   double correction_rotation_deg = 0.0;///< [deg]
   std::size_t points = 0;              ///< in its voxel copy (object + nearby floor)
   std::size_t object_points = 0;       ///< object points in the voxel copy
+  std::size_t edge_points = 0;         ///< occluding-edge points in the copy (organized views; RegistrationParams::edges)
   double time_ms = 0.0;
 };
 

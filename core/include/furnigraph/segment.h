@@ -32,15 +32,20 @@ struct SegmentResult {
   std::vector<int> object;          ///< indices of the object's points in the input cloud
   std::size_t floor_points = 0, wall_points = 0, other_points = 0, small_points = 0;
   std::size_t clusters = 0;         ///< clusters large enough to be an object
+  std::size_t joined = 0;           ///< clusters that joined the chosen one (inside `extent`)
   Eigen::Vector3f object_center = Eigen::Vector3f::Zero();
   std::string summary;              ///< what was removed and why, one sentence
 };
 
 /// The object of a levelled view (z up, floor at z = 0): floor and walls removed, the rest
 /// clustered, and the cluster nearest `focus` (distance in xy) kept; with `roi`, the points inside
-/// it instead. Throws InputError (naming `source`) when nothing is left.
+/// it instead. With `extent` (where the other views see the object, in xy), every other large
+/// cluster with most of its points inside it joins the chosen one: seen from behind a bed, the
+/// mattress's far end (over the headboard) is nearest the focus, the headboard a cluster apart.
+/// Throws InputError (naming `source`) when nothing is left.
 SegmentResult segmentObject(const Cloud& world, const Eigen::Vector3f& focus, const SegmentParams& params = {},
-                            const Eigen::AlignedBox3f* roi = nullptr, const std::string& source = {});
+                            const Eigen::AlignedBox3f* roi = nullptr, const std::string& source = {},
+                            const Eigen::AlignedBox2f* extent = nullptr);
 
 /// The point all the sensors look at: the least-squares intersection of their optical axes
 /// (z of their optical frames). With one pose, the axis' point nearest to `fallback_height`.
