@@ -185,6 +185,9 @@ TEST(Register, EdgesTieTheViewsThatSeeOppositeFaces) {
     ap.registration.edges = edges;
     const AuthorResult r = authorSet(set, ap);
     EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
+    // The view from behind the headboard took the headboard back (authorModel's median box).
+    EXPECT_GE(r.views[4].segment.joined, 1u) << r.views[4].segment.summary;
+    EXPECT_GT(r.registration.views[4].object_points, 1000u);
     for (const auto& v : r.registration.views) {
       if (edges) EXPECT_GT(v.edge_points, 20u) << v.name;
       else EXPECT_EQ(v.edge_points, 0u) << v.name;
