@@ -184,7 +184,8 @@ AuthorResult run(std::vector<Cloud>& views, const std::vector<std::string>& name
       const Eigen::AlignedBox2f extent(Eigen::Vector2f(mid(lo_x) - margin, mid(lo_y) - margin),
                                        Eigen::Vector2f(mid(hi_x) + margin, mid(hi_y) + margin));
       for (std::size_t k = 0; k < n; ++k) {
-        if (!r.views[k].has_object) continue;
+        // One large cluster (the chosen one): nothing can join it, and the first pass stands.
+        if (!r.views[k].has_object || r.views[k].segment.clusters < 2) continue;
         r.views[k].segment = segmentObject(views[k], r.focus, p.segment, nullptr, names[k], &extent);
         rv[k].object = r.views[k].segment.object;
       }
