@@ -12,6 +12,9 @@ struct Options {
   int repeat = 5;
   bool ours_only = false;
   int sets = 1;  ///< author: sets of simulated views per class (seeds 40 + 100 s + class)
+  bool misses = false;  ///< author: list every view that misses the accuracy goal
+  std::vector<std::string> classes;  ///< author: only these classes (empty: all six)
+  std::vector<std::string> params;  ///< author: NAME=VALUE overrides of our registration, segmentation, authoring
 };
 
 inline double percentile(std::vector<double> v, double q) {

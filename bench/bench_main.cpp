@@ -1,6 +1,7 @@
 // furnigraph-bench: the project's code and the baselines side by side on the same frames.
 //   furnigraph-bench extract [--scenes N] [--repeat N] [--ours-only]   extraction vs PCL
-//   furnigraph-bench author [--repeat N] [--sets N]                    authoring pipeline, ours vs PCL ICP
+//   furnigraph-bench author [--repeat N] [--sets N] [--ours-only] [--misses] [--param NAME=VALUE]... [--class NAME]...
+//                                                                       authoring pipeline, ours vs PCL ICP
 //   furnigraph-bench detect [--scenes N] [--repeat N]                  detection per frame, 6 / 50 / 200 models
 //   furnigraph-bench sim [Google Benchmark flags]                       simulator render time
 //   furnigraph-bench                                                    everything
@@ -22,8 +23,13 @@ int main(int argc, char** argv) {
       std::printf(
           "furnigraph-bench: our code and the baselines side by side (docs/PERFORMANCE.md)\n"
           "  furnigraph-bench extract [--scenes N] [--repeat N] [--ours-only]   extraction vs PCL\n"
-          "  furnigraph-bench author [--repeat N] [--sets N]                    authoring, ours vs PCL ICP\n"
-          "                                         (--sets: N sets of noisy views per class, other seeds)\n"
+          "  furnigraph-bench author [--repeat N] [--sets N] [--ours-only] [--misses] [--param NAME=VALUE]...\n"
+          "                           [--class NAME]...\n"
+          "                                                                     authoring, ours vs PCL ICP\n"
+          "                                         (--sets: N sets of noisy views per class, other seeds;\n"
+          "                                          --misses: list every view that misses the goal;\n"
+          "                                          --param: one of our registration, segment or author\n"
+          "                                          parameters, as the CLI names it, e.g. global-rounds=2)\n"
           "  furnigraph-bench detect [--scenes N] [--repeat N]                  detection per frame, 6/50/200 models\n"
           "  furnigraph-bench sim [Google Benchmark flags]                       simulator render time\n");
       return 0;
@@ -44,6 +50,10 @@ int main(int argc, char** argv) {
     for (int i = 2; i < argc; ++i) {
       if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) o.repeat = std::atoi(argv[++i]);
       else if (!std::strcmp(argv[i], "--sets") && i + 1 < argc) o.sets = std::max(1, std::atoi(argv[++i]));
+      else if (!std::strcmp(argv[i], "--ours-only")) o.ours_only = true;
+      else if (!std::strcmp(argv[i], "--misses")) o.misses = true;
+      else if (!std::strcmp(argv[i], "--param") && i + 1 < argc) o.params.push_back(argv[++i]);
+      else if (!std::strcmp(argv[i], "--class") && i + 1 < argc) o.classes.push_back(argv[++i]);
     }
     return fgbench::runAuthorBenchmark(o);
   }

@@ -3,8 +3,10 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <numeric>
 #include <vector>
@@ -48,9 +50,32 @@ class KdTree3 {
     rs.copy(&i, &d2, 1);
     return int(i);
   }
+  /// The nearest point to `q` within sqrt(max_d2) (d2 <= max_d2), or -1: the search skips the
+  /// branches beyond it from the start, so a point with no neighbour near costs little (most of a
+  /// view's points against a view that sees another side). The same point as nearest() when
+  /// that one is within reach.
+  int nearestWithin(const float* q, float max_d2, float& d2) const {
+    if (!index_) return -1;
+    Within rs(std::nextafter(max_d2, std::numeric_limits<float>::max()));
+    index_->findNeighbors(rs, q, params_);
+    if (rs.index < 0) return -1;
+    d2 = rs.best;
+    return rs.index;
+  }
 
  private:
   using Index = flann::KDTreeSingleIndex<flann::L2_Simple<float>>;
+  /// One nearest point, closer than `best` (strictly, as flann's KNNSimpleResultSet keeps it).
+  struct Within : flann::ResultSet<float> {
+    explicit Within(float limit) : best(limit) {}
+    bool full() const override { return true; }
+    void addPoint(float dist, std::size_t i) override {
+      if (dist < best) best = dist, index = int(i);
+    }
+    float worstDist() const override { return best; }
+    float best;
+    int index = -1;
+  };
   std::vector<float> data_;
   std::unique_ptr<Index> index_;
   flann::SearchParams params_{-1, 0.0f, false};

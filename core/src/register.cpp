@@ -80,6 +80,8 @@ std::vector<ParamSpec> RegistrationParams::describe() {
             "a larger rotation correction means ICP diverged")
       .integer("global-rounds", &RegistrationParams::global_rounds, "", 0, 10,
             "passes re-registering every view against all the others")
+      .integer("joint-iterations", &RegistrationParams::joint_iterations, "", 0, 200,
+               "point-to-plane, x/y/yaw: Gauss-Newton steps refining every view at once on every pair of views (0: none)")
       .boolean("remove-gauge", &RegistrationParams::remove_gauge,
                "take out the views' mean x, y, yaw correction (their pose errors average out)")
       .real("merge-voxel", &RegistrationParams::merge_voxel, "m", 0, 0.2, "leaf of the merged cloud (0 keeps every point)");
@@ -265,8 +267,8 @@ class NearestCorrespondences : public pcl::registration::CorrespondenceEstimatio
     out.reserve(input_->size());
     for (std::size_t i = 0; i < input_->size(); ++i) {
       float d2 = 0.0f;
-      const int j = tree_.nearest((*input_)[i].data, d2);
-      if (j >= 0 && d2 <= lim) out.emplace_back(int(i), j, d2);  // squared distance, as PCL's
+      const int j = tree_.nearestWithin((*input_)[i].data, lim, d2);
+      if (j >= 0) out.emplace_back(int(i), j, d2);  // squared distance, as PCL's
     }
     if (reverse_.pairs) findReverse(max_distance);
   }
@@ -294,15 +296,15 @@ class NearestCorrespondences : public pcl::registration::CorrespondenceEstimatio
       candidates_.clear();
       for (std::size_t j = 0; j < target_->size(); ++j) {
         float d2 = 0.0f;
-        if (src_tree_.nearest((*target_)[j].data, d2) >= 0 && d2 <= 4.0f * lim) candidates_.push_back(int(j));
+        if (src_tree_.nearestWithin((*target_)[j].data, 4.0f * lim, d2) >= 0) candidates_.push_back(int(j));
       }
       candidates_for_ = target_.get(), candidates_distance_ = max_distance;
     }
     for (int j : candidates_) {
       const pcl::PointNormal& q = (*target_)[std::size_t(j)];
       float d2 = 0.0f;
-      const int i = src_tree_.nearest(q.data, d2);
-      if (i < 0 || d2 > lim) continue;
+      const int i = src_tree_.nearestWithin(q.data, lim, d2);
+      if (i < 0) continue;
       const pcl::PointNormal& a = (*input_)[std::size_t(i)];
       // curvature < 0: on the view's boundary (prepare()); NaN normals fail both tests.
       if (!(a.curvature >= 0.0f && a.curvature <= reverse_.max_curvature)) continue;
@@ -670,8 +672,8 @@ std::pair<double, double> overlap(const PNCloud& src, PNCloud::Ptr tgt, float di
   const float lim = dist * dist;
   for (const PN& q : src) {
     float d2 = 0.0f;
-    const int j = tree.nearest(q.data, d2);
-    if (j >= 0 && d2 <= lim) {
+    const int j = tree.nearestWithin(q.data, lim, d2);
+    if (j >= 0) {
       ++in;
       const PN& t = (*tgt)[std::size_t(j)];
       const double e = double(t.getNormalVector3fMap().dot(q.getVector3fMap() - t.getVector3fMap()));
@@ -742,9 +744,143 @@ void registerOne(const std::vector<Prepared>& prep, State& s, std::size_t k, PNC
   }
 }
 
+/// The joint refinement (docs/AUTHORING.md, "Joint refinement"): Gauss-Newton on one energy, the
+/// sum over every ordered pair of accepted views (i, j) of the point-to-plane residuals of view i's
+/// points (object and occluding edges) against their nearest object points of view j, within the
+/// fine distance and with compatible normals: r = n_q . (p - q), both ends moving with their views'
+/// x, y, yaw. Registering one view at a time against the others (the passes above) is block
+/// coordinate descent on that energy: where a group of views can move together against another
+/// (the views in front of a bed against those behind it, which see no face in common and are
+/// held only by edges), each view is held by its own group and the passes stop short of the
+/// minimum: noise-free views started at their true poses drifted 5-7 mm apart in groups. The
+/// joint step moves the groups (docs/AUTHORING.md: 185 -> 192 of 192 such views within 5 mm /
+/// 0.3 deg, and 174 -> 180 of 184 noisy ones, with the 1 cm leaf). A view's points are
+/// matched to each other view separately, so every pair of views has its own term (the model of
+/// the passes above keeps one view's point per voxel, so each view sees a different sampling and
+/// the passes do not minimise one sum). Pairs in both directions also hold a noisy view's thick
+/// slab to its middle, what the reverse pairs do in a single registration. The anchor stays fixed
+/// (the gauge; removeGauge takes out the mean afterwards).
+RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State& s, int anchor,
+                                        const RegistrationParams& p) {
+  RegistrationResult::Joint out;
+  const auto t0 = Clock::now();
+  std::vector<std::size_t> ids;
+  for (std::size_t k = 0; k < prep.size(); ++k)
+    if (s.accepted[k] && prep[k].object_count > 0) ids.push_back(k);
+  const std::size_t m = ids.size();
+  if (m < 2 || p.joint_iterations <= 0) return out;
+  // Each view's object points in a tree in its own frame, built once: a query point goes into the
+  // target view's frame instead (its correction's inverse), so no tree is rebuilt as views move.
+  std::vector<detail::KdTree3> trees(m);
+  for (std::size_t a = 0; a < m; ++a)
+    trees[a].build(prep[ids[a]].cloud->points[0].data, prep[ids[a]].object_count, sizeof(PN) / sizeof(float));
+  // The rotations are about the object's middle: a well-conditioned system.
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  std::size_t nc = 0;
+  for (std::size_t a = 0; a < m; ++a)
+    for (std::size_t i = 0; i < prep[ids[a]].object_count; ++i)
+      c += (s.correction[ids[a]] * (*prep[ids[a]].cloud)[i].getVector3fMap()).head<2>().cast<double>(), ++nc;
+  c /= double(std::max<std::size_t>(nc, 1));
+  // Unknowns: x, y, yaw of every view but the anchor.
+  std::vector<int> col(m, -1);
+  int unknowns = 0;
+  for (std::size_t a = 0; a < m; ++a)
+    if (int(ids[a]) != anchor) col[a] = unknowns, unknowns += 3;
+  if (unknowns == 0) return out;
+  const float lim = p.fine_distance * p.fine_distance;
+  const float min_cos = std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f);
+  Eigen::MatrixXd H(unknowns, unknowns);
+  Eigen::VectorXd g(unknowns);
+  // Pairs of views that share (almost) nothing, fewer pairs than 5 % of the source's object points
+  // (a chest's front and back views: a few points of its top), are found in the first step and
+  // left out after it: a third of the time on a chest, the same poses.
+  std::vector<char> linked(m * m, 1);
+  for (int it = 0; it < p.joint_iterations; ++it) {
+    H.setZero();
+    g.setZero();
+    double sum = 0.0;
+    std::size_t pairs = 0;
+    for (std::size_t a = 0; a < m; ++a) {
+      const Prepared& va = prep[ids[a]];
+      const Eigen::Isometry3f& Ta = s.correction[ids[a]];
+      const std::size_t edges_from = va.cloud->size() - va.edge_count;
+      for (std::size_t b = 0; b < m; ++b) {
+        if (b == a || !linked[a * m + b]) continue;
+        const Prepared& vb = prep[ids[b]];
+        const Eigen::Isometry3f& Tb = s.correction[ids[b]];
+        const std::size_t pairs_before = pairs;
+        const Eigen::Isometry3f ab = Tb.inverse() * Ta;  // view a's frame -> view b's
+        Eigen::Matrix3d Haa = Eigen::Matrix3d::Zero(), Hbb = Eigen::Matrix3d::Zero(), Hab = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d ga = Eigen::Vector3d::Zero(), gb = Eigen::Vector3d::Zero();
+        auto match = [&](std::size_t i) {
+          const PN& x = (*va.cloud)[i];
+          const Eigen::Vector3f y = ab * x.getVector3fMap();
+          float d2 = 0.0f;
+          const int j = trees[b].nearestWithin(y.data(), lim, d2);
+          if (j < 0) return;
+          const PN& q = (*vb.cloud)[std::size_t(j)];
+          if (!(q.curvature >= 0.0f)) return;  // on view b's boundary (prepare(), markBoundary)
+          if (!((ab.linear() * x.getNormalVector3fMap()).dot(q.getNormalVector3fMap()) >= min_cos)) return;
+          // In the world frame: p and q, n the target's normal.
+          const Eigen::Vector3d pw = (Ta * x.getVector3fMap()).cast<double>();
+          const Eigen::Vector3d qw = (Tb * q.getVector3fMap()).cast<double>();
+          const Eigen::Vector3d n = (Tb.linear() * q.getNormalVector3fMap()).cast<double>();
+          const double r = n.dot(pw - qw);
+          const Eigen::Vector3d Ja(n.x(), n.y(), n.y() * (pw.x() - c.x()) - n.x() * (pw.y() - c.y()));
+          const Eigen::Vector3d Jb(-n.x(), -n.y(), -(n.y() * (qw.x() - c.x()) - n.x() * (qw.y() - c.y())));
+          Haa.noalias() += Ja * Ja.transpose();
+          Hbb.noalias() += Jb * Jb.transpose();
+          Hab.noalias() += Ja * Jb.transpose();
+          ga.noalias() -= Ja * r;
+          gb.noalias() -= Jb * r;
+          sum += r * r;
+          ++pairs;
+        };
+        for (std::size_t i = 0; i < va.object_count; ++i) match(i);
+        for (std::size_t i = edges_from; i < va.cloud->size(); ++i) match(i);
+        if (it == 0 && double(pairs - pairs_before) < 0.05 * double(va.object_count)) linked[a * m + b] = 0;
+        const int ca = col[a], cb = col[b];
+        if (ca >= 0) H.block<3, 3>(ca, ca) += Haa, g.segment<3>(ca) += ga;
+        if (cb >= 0) H.block<3, 3>(cb, cb) += Hbb, g.segment<3>(cb) += gb;
+        if (ca >= 0 && cb >= 0) H.block<3, 3>(ca, cb) += Hab, H.block<3, 3>(cb, ca) += Hab.transpose();
+      }
+    }
+    const double rmse = pairs ? std::sqrt(sum / double(pairs)) : 0.0;
+    if (it == 0) out.rmse_before = rmse;
+    out.rmse_after = rmse;
+    out.pairs = pairs;
+    if (pairs < 3) break;
+    // A view with no pairs (or only horizontal ones) has no x, y, yaw: a tiny ridge keeps it put.
+    H.diagonal().array() += 1e-9 * std::max(H.trace() / double(unknowns), 1e-12);
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(H);
+    if (ldlt.info() != Eigen::Success) break;
+    const Eigen::VectorXd x = ldlt.solve(g);
+    if (!x.allFinite()) break;
+    ++out.iterations;
+    double largest_t = 0.0, largest_r = 0.0;
+    for (std::size_t a = 0; a < m; ++a) {
+      if (col[a] < 0) continue;
+      const Eigen::Vector3d d = x.segment<3>(col[a]);
+      largest_t = std::max(largest_t, d.head<2>().norm()), largest_r = std::max(largest_r, std::abs(d.z()));
+      // p' = R (p - c) + c + t
+      const Eigen::Vector3f cf(float(c.x()), float(c.y()), 0.0f);
+      const Eigen::Isometry3f step = Eigen::Translation3f(cf + Eigen::Vector3f(float(d.x()), float(d.y()), 0.0f)) *
+                                     Eigen::AngleAxisf(float(d.z()), Eigen::Vector3f::UnitZ()) * Eigen::Translation3f(-cf);
+      s.correction[ids[a]] = step * s.correction[ids[a]];
+    }
+    if (largest_t < 5e-5 && largest_r < 0.01 * M_PI / 180.0) {
+      out.converged = true;
+      break;
+    }
+  }
+  out.time_ms = msSince(t0);
+  return out;
+}
+
 /// One whole attempt with view `anchor` fixed.
 State attempt(const std::vector<Prepared>& prep, const std::vector<RegistrationView>& views, const State& initial,
-              int anchor, const RegistrationParams& p, Progress* progress, double& icp_ms) {
+              int anchor, const RegistrationParams& p, Progress* progress, double& icp_ms,
+              RegistrationResult::Joint& joint) {
   State s = initial;
   const std::size_t n = prep.size();
   s.accepted[std::size_t(anchor)] = 1;
@@ -783,6 +919,15 @@ State attempt(const std::vector<Prepared>& prep, const std::vector<RegistrationV
       registerOne(prep, s, k, modelOf(prep, s, int(k), false, p.voxel), modelOf(prep, s, int(k), true, p.voxel), p.min_fitness, p,
                   icp_ms);
     }
+  }
+  if (p.method == IcpMethod::PointToPlane && !p.full_dof && p.joint_iterations > 0) {
+    reportProgress(progress, 0.95, "joint refinement");
+    joint = refineJointly(prep, s, anchor, p);
+    // Each view's overlap with the others where the joint refinement left it, for the report.
+    for (std::size_t k = 0; k < n; ++k)
+      if (s.accepted[k] && int(k) != anchor)
+        std::tie(s.reg[k].fitness, s.reg[k].rmse) =
+            overlap(*transformed(prep[k], s.correction[k], true), modelOf(prep, s, int(k), true, p.voxel), p.inlier_distance);
   }
   // The anchor's own overlap with the others, for the report.
   ViewRegistration& a = s.reg[std::size_t(anchor)];
@@ -853,9 +998,10 @@ RegistrationResult registerViews(const std::vector<RegistrationView>& views, con
   for (int anchor : candidates) {
     if (out.attempts >= 3) break;
     ++out.attempts;
-    State s = attempt(prep, views, init, anchor, p, progress, out.icp_ms);
+    RegistrationResult::Joint joint;
+    State s = attempt(prep, views, init, anchor, p, progress, out.icp_ms, joint);
     const bool better = best_anchor < 0 || s.count() > best.count();
-    if (better) best = std::move(s), best_anchor = anchor;
+    if (better) best = std::move(s), best_anchor = anchor, out.joint = joint;
     if (2 * best.count() > candidates.size()) break;
   }
   if (p.remove_gauge) removeGauge(best);
@@ -917,7 +1063,11 @@ RegistrationResult registerViews(const std::vector<RegistrationView>& views, con
   out.anchor = best_anchor;
   out.time_ms = msSince(t0);
   out.summary = std::to_string(out.accepted) + " of " + std::to_string(n) + " views registered (" +
-                icpMethodName(p.method) + " ICP), " + std::to_string(m.size()) + " merged points";
+                icpMethodName(p.method) + " ICP" +
+                (out.joint.iterations > 0 ? ", joint refinement " + std::to_string(out.joint.iterations) + " steps, RMS " +
+                                                fmt(out.joint.rmse_after * 1000, 2) + " mm"
+                                          : std::string()) +
+                "), " + std::to_string(m.size()) + " merged points";
   if (out.accepted < 1) throw InputError(views[0].name, "no view could be registered");
   reportProgress(progress, 1.0, "registered");
   return out;

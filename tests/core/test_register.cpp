@@ -108,10 +108,10 @@ void expectClassGraph(const FurnitureGraph& g, const sim::ViewSet& set, sim::Fur
 
 class RegisterClass : public ::testing::TestWithParam<int> {};
 
-// The goal is 0.5 cm / 0.3 deg per view; measured now (docs/AUTHORING.md, session 11): 35
-// of the 48 views within it, every view within 1.5 cm and 0.5 deg (the bed's slide along its long
-// axis). This test holds what is reached, with a margin (small changes of the segmentation move
-// single views by a centimetre), so that it fails when registration gets worse.
+// The goal: every view within 0.5 cm / 0.3 deg of its true pose. Measured on these 48
+// views (the benchmark's set 0; docs/AUTHORING.md, "Joint refinement"): all within it since
+// session 24, the worst 3.8 mm (the couch's) and 0.26 deg. Over four sets of views 180 of 184 are
+// (furnigraph-bench author --sets 4 --misses lists the others).
 TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
   const auto cls = sim::FurnitureClass(GetParam());
   sim::ViewsParams vp;
@@ -124,13 +124,13 @@ TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
   poseErrors(r, set, rel, abs);
   std::vector<double> t, a;
   for (std::size_t k = 0; k < rel.size(); ++k) {
-    EXPECT_LE(rel[k].translation, 0.025) << sim::className(cls) << " view " << k;
-    EXPECT_LE(rel[k].rotation_deg, 1.0) << sim::className(cls) << " view " << k;
+    EXPECT_LE(rel[k].translation, 0.005) << sim::className(cls) << " view " << k;
+    EXPECT_LE(rel[k].rotation_deg, 0.3) << sim::className(cls) << " view " << k;
     t.push_back(rel[k].translation);
     a.push_back(rel[k].rotation_deg);
   }
-  EXPECT_LE(median(t), 0.012) << sim::className(cls);
-  EXPECT_LE(median(a), 0.5) << sim::className(cls);
+  EXPECT_LE(median(t), 0.003) << sim::className(cls);
+  EXPECT_LE(median(a), 0.2) << sim::className(cls);
   // The merged cloud is the furniture's: the id image says so.
   std::size_t mine = 0;
   for (std::uint32_t id : r.registration.merged.label) mine += id == set.furniture_id;
@@ -183,6 +183,9 @@ TEST(Register, EdgesTieTheViewsThatSeeOppositeFaces) {
   auto run = [&](bool edges, double& worst, std::size_t& within) {
     AuthorParams ap;
     ap.registration.edges = edges;
+    // As measured in session 23: the 1.5 cm copies, no joint step (both also hold the groups).
+    ap.registration.voxel = 0.015f;
+    ap.registration.joint_iterations = 0;
     const AuthorResult r = authorSet(set, ap);
     EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
     // The view from behind the headboard took the headboard back (authorModel's median box).
@@ -207,6 +210,42 @@ TEST(Register, EdgesTieTheViewsThatSeeOppositeFaces) {
   EXPECT_EQ(on_in, set.views.size());
 }
 
+// The joint refinement (docs/AUTHORING.md "Joint refinement"): a bed's noisy views with a robot's
+// pose errors (2 cm / 1.5 deg; the benchmark's set 2). One view at a time against the others, the
+// views in front of the bed and those behind it (no face seen by both) end 13 mm apart along it:
+// each view is held by its own group. Every view's x, y, yaw at once, on every pair of views,
+// brings all eight within the 0.5 cm / 0.3 deg.
+TEST(Register, TheJointRefinementBringsTheViewsInFrontAndBehindTogether) {
+  sim::ViewsParams vp;
+  vp.pose_error_translation = 0.02f;
+  vp.pose_error_rotation_deg = 1.5f;
+  const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::Bed, vp, sim::SensorParams{}, 244);
+  auto run = [&](int iterations, double& worst, std::size_t& within) {
+    AuthorParams ap;
+    ap.registration.joint_iterations = iterations;
+    const AuthorResult r = authorSet(set, ap);
+    EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
+    std::vector<PoseError> rel, abs;
+    poseErrors(r, set, rel, abs);
+    worst = 0.0, within = 0;
+    for (const auto& e : rel) worst = std::max(worst, e.translation), within += e.translation <= 0.005 && e.rotation_deg <= 0.3;
+    return r.registration.joint;
+  };
+  double off = 0.0, on = 0.0;
+  std::size_t off_in = 0, on_in = 0;
+  const RegistrationResult::Joint none = run(0, off, off_in);
+  EXPECT_EQ(none.iterations, 0);
+  EXPECT_GT(off, 0.01) << "one view at a time: the groups stay apart (what this test pins)";
+  EXPECT_LE(off_in, 4u);
+  const RegistrationResult::Joint joint = run(15, on, on_in);
+  EXPECT_GT(joint.iterations, 1);
+  EXPECT_GT(joint.pairs, 10000u);
+  EXPECT_LT(joint.rmse_after, joint.rmse_before);
+  EXPECT_LT(joint.rmse_after, 0.008);  // the sensor's noise at 2-3 m
+  EXPECT_LT(on, 0.005);
+  EXPECT_EQ(on_in, set.views.size());
+}
+
 // The noisy fixed point (docs/AUTHORING.md "Reverse pairs"): the bed's noisy views, started at
 // their true poses. Its two side views see the headboard's inner face at 66 deg, precisely (3.8 mm
 // along y), while the front views see it head-on from 3 m, a slab 3-4 cm thick. With forward pairs
@@ -228,6 +267,9 @@ TEST(Register, ReversePairsHoldAPreciseViewInsideANoisySlab) {
     ap.registration.reverse_pairs = reverse;
     ap.registration.reverse_coarse = coarse;
     ap.registration.edges = false;
+    // As measured in session 22: the 1.5 cm copies, no joint step (its pairs run both ways too).
+    ap.registration.voxel = 0.015f;
+    ap.registration.joint_iterations = 0;
     const AuthorResult r = authorSet(set, ap);
     std::vector<PoseError> rel, abs;
     poseErrors(r, set, rel, abs);

@@ -6,7 +6,7 @@
 set -euo pipefail
 fuzzer=$1 seconds=$2 corpus=$3
 work=$(mktemp -d "${TMPDIR:-/tmp}/fg_fuzz_XXXXXX")
-trap 'rm -rf "$work/new"' EXIT
+trap 'rm -rf "$work/new"; rmdir "$work" 2>/dev/null || true' EXIT
 mkdir -p "$work/new"
 "$fuzzer" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
   -artifact_prefix="$work/" "$work/new" "$corpus"

@@ -23,7 +23,7 @@ enum class IcpMethod {
 struct RegistrationParams {
   IcpMethod method = IcpMethod::PointToPlane;  ///< ICP variant
   bool full_dof = false;              ///< point-to-plane in 6 DOF; default x, y, yaw only (levelled views)
-  float voxel = 0.015f;               ///< [m] leaf of the voxel copies ICP runs on
+  float voxel = 0.01f;                ///< [m] leaf of the voxel copies ICP runs on
   int max_points = 8000;              ///< a view's object copy is made coarser until it has at most this many points
   float floor_voxel = 0.05f;          ///< [m] leaf of the floor points (they only hold z, roll, pitch)
   float normal_radius = 0.045f;       ///< [m] neighbourhood of the normals (point-to-plane)
@@ -47,6 +47,7 @@ struct RegistrationParams {
   float max_translation = 0.2f;       ///< [m] a larger correction means ICP diverged
   float max_rotation_deg = 15.0f;     ///< [deg] idem for the rotation
   int global_rounds = 1;              ///< passes re-registering every view against all the others
+  int joint_iterations = 15;          ///< point-to-plane, x/y/yaw: Gauss-Newton steps of the joint refinement (every view at once, on every pair of views; 0 = none)
   bool remove_gauge = true;           ///< take out the mean x, y, yaw correction (the views' errors average out)
   float merge_voxel = 0.005f;         ///< [m] leaf of the merged cloud (0 = keep every point)
 
@@ -90,6 +91,15 @@ struct RegistrationResult {
   int anchor = -1;
   int attempts = 0;                     ///< anchors tried (a wrong first view is retried with another)
   double time_ms = 0.0, prepare_ms = 0.0, icp_ms = 0.0, merge_ms = 0.0;
+  /// The joint refinement (RegistrationParams::joint_iterations; docs/AUTHORING.md).
+  struct Joint {
+    int iterations = 0;            ///< Gauss-Newton steps taken
+    bool converged = false;        ///< the last step moved every view by less than 0.01 mm / 0.001 deg
+    std::size_t pairs = 0;         ///< point pairs between views in the last step
+    double rmse_before = 0.0;      ///< [m] RMS point-to-plane residual of those pairs before the first step
+    double rmse_after = 0.0;       ///< [m] and after the last
+    double time_ms = 0.0;
+  } joint;
   std::string summary;
 };
 

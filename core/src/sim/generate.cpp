@@ -395,7 +395,9 @@ std::vector<PoseErrorAt> poseErrorsAt(const std::vector<Eigen::Isometry3f>& esti
   std::vector<PoseErrorAt> out;
   for (const auto& e : w) {
     const Eigen::Isometry3f er = g.inverse() * e;
-    out.push_back({double((er * point - point).norm()), rotationAngleDeg(er)});
+    const Eigen::Vector3d d = (er * point - point).cast<double>();
+    out.push_back({d.norm(), rotationAngleDeg(er), d,
+                   std::atan2(double(er.linear()(1, 0)), double(er.linear()(0, 0))) * 180.0 / M_PI});
   }
   return out;
 }

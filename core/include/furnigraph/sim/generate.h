@@ -97,6 +97,8 @@ SimulatedScene simulateScene(const ScenesParams& params, const SensorParams& sen
 struct PoseErrorAt {
   double translation = 0.0;   ///< [m]
   double rotation_deg = 0.0;  ///< [deg]
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< the point's displacement (its norm is `translation`) [m]
+  double yaw_deg = 0.0;       ///< the rotation's part about z, signed [deg]
 };
 std::vector<PoseErrorAt> poseErrorsAt(const std::vector<Eigen::Isometry3f>& estimated,
                                       const std::vector<Eigen::Isometry3f>& truth, const Eigen::Vector3f& point,
