@@ -76,6 +76,7 @@ nlohmann::json reportJson(const AuthorResult& r) {
               {"pairs", g.joint.pairs},
               {"rmse_before", g.joint.rmse_before},
               {"rmse_after", g.joint.rmse_after},
+              {"reverted", g.joint.reverted},
               {"time_ms", g.joint.time_ms}}}}},
           {"time_ms",
            {{"level", r.level_ms},

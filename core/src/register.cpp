@@ -795,6 +795,7 @@ RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State
   // (a chest's front and back views: a few points of its top), are found in the first step and
   // left out after it: a third of the time on a chest, the same poses.
   std::vector<char> linked(m * m, 1);
+  const std::vector<Eigen::Isometry3f> before = s.correction;
   for (int it = 0; it < p.joint_iterations; ++it) {
     H.setZero();
     g.setZero();
@@ -873,6 +874,15 @@ RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State
       break;
     }
   }
+  // The step starts where the passes left the views, within the fine distance of each other: a
+  // view that moved further (or turned more than 2 deg) did not converge to a nearby minimum.
+  // Every view goes back, and the report says so.
+  const Eigen::Vector3f middle(float(c.x()), float(c.y()), 0.0f);
+  for (std::size_t a = 0; a < m; ++a) {
+    const Eigen::Isometry3f moved = s.correction[ids[a]] * before[ids[a]].inverse();
+    if ((moved * middle - middle).norm() > p.fine_distance || rotationAngleDeg(moved) > 2.0) out.reverted = true;
+  }
+  if (out.reverted) s.correction = before, out.converged = false;
   out.time_ms = msSince(t0);
   return out;
 }
@@ -1065,7 +1075,8 @@ RegistrationResult registerViews(const std::vector<RegistrationView>& views, con
   out.summary = std::to_string(out.accepted) + " of " + std::to_string(n) + " views registered (" +
                 icpMethodName(p.method) + " ICP" +
                 (out.joint.iterations > 0 ? ", joint refinement " + std::to_string(out.joint.iterations) + " steps, RMS " +
-                                                fmt(out.joint.rmse_after * 1000, 2) + " mm"
+                                                fmt(out.joint.rmse_after * 1000, 2) + " mm" +
+                                                (out.joint.reverted ? ", reverted: a view moved too far" : "")
                                           : std::string()) +
                 "), " + std::to_string(m.size()) + " merged points";
   if (out.accepted < 1) throw InputError(views[0].name, "no view could be registered");

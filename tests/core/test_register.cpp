@@ -239,6 +239,7 @@ TEST(Register, TheJointRefinementBringsTheViewsInFrontAndBehindTogether) {
   EXPECT_LE(off_in, 4u);
   const RegistrationResult::Joint joint = run(15, on, on_in);
   EXPECT_GT(joint.iterations, 1);
+  EXPECT_FALSE(joint.reverted);
   EXPECT_GT(joint.pairs, 10000u);
   EXPECT_LT(joint.rmse_after, joint.rmse_before);
   EXPECT_LT(joint.rmse_after, 0.008);  // the sensor's noise at 2-3 m

@@ -96,8 +96,9 @@ struct RegistrationResult {
     int iterations = 0;            ///< Gauss-Newton steps taken
     bool converged = false;        ///< the last step moved every view by less than 0.01 mm / 0.001 deg
     std::size_t pairs = 0;         ///< point pairs between views in the last step
-    double rmse_before = 0.0;      ///< [m] RMS point-to-plane residual of those pairs before the first step
-    double rmse_after = 0.0;       ///< [m] and after the last
+    double rmse_before = 0.0;      ///< [m] RMS point-to-plane residual of the pairs before the first step
+    double rmse_after = 0.0;       ///< [m] and at the last step
+    bool reverted = false;         ///< a view moved further than the fine distance or 2 deg: the views were put back
     double time_ms = 0.0;
   } joint;
   std::string summary;
