@@ -48,6 +48,46 @@ TEST_P(NnSets, KdTreeNearestIsTheBruteForceNearest) {
   }
 }
 
+// nearestWithin (registration's searches, which all have a distance limit): the brute-force
+// nearest point when it is within the limit (d2 <= limit), none otherwise, and the same point
+// as nearest() whenever there is one.
+TEST_P(NnSets, KdTreeNearestWithinIsTheBruteForceNearestInReach) {
+  const auto pts = cloudOf(std::uint32_t(GetParam()), 3000, GetParam() % 2 == 1);
+  detail::KdTree3 tree;
+  tree.build(pts[0].data(), pts.size(), 3);
+  std::mt19937 g(199 + std::uint32_t(GetParam()));
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  int found = 0, none = 0;
+  for (int q = 0; q < 1000; ++q) {
+    const Eigen::Vector3f x(u(g), u(g), u(g));
+    const float limit = float(q % 4 + 1) * 0.01f;  // 10-20 cm reach, squared: some queries find nothing
+    float best = 1e30f;
+    for (const auto& p : pts) best = std::min(best, (p - x).squaredNorm());
+    float d2 = -1.0f;
+    const int j = tree.nearestWithin(x.data(), limit, d2);
+    if (best > limit) {
+      EXPECT_EQ(j, -1) << "query " << q << ": nearest at " << std::sqrt(best) << " m is out of reach";
+      ++none;
+      continue;
+    }
+    ++found;
+    ASSERT_GE(j, 0) << "query " << q;
+    EXPECT_FLOAT_EQ(d2, best);
+    float d2_all = -1.0f;
+    EXPECT_EQ(j, tree.nearest(x.data(), d2_all)) << "query " << q;
+  }
+  EXPECT_GT(found, 50);
+  EXPECT_GT(none, 50);
+  // A point exactly at the limit counts (d2 == limit), as the callers' `d2 <= limit` did.
+  detail::KdTree3 one;
+  one.build(pts[7].data(), 1, 3);
+  float exact = 0.0f, d2 = 0.0f;
+  ASSERT_EQ(one.nearest(pts[8].data(), exact), 0);  // the distance as the tree computes it
+  EXPECT_EQ(one.nearestWithin(pts[8].data(), exact, d2), 0);
+  EXPECT_EQ(d2, exact);
+  EXPECT_EQ(one.nearestWithin(pts[8].data(), std::nextafter(exact, 0.0f), d2), -1);
+}
+
 TEST_P(NnSets, RadiusGridNeighbourhoodsAreTheBruteForceOnes) {
   const auto pts = cloudOf(std::uint32_t(GetParam()), 2000, GetParam() % 2 == 1);
   const float r = 0.12f;
@@ -88,6 +128,7 @@ TEST(Nn, EmptyTreeFindsNothing) {
   float d2 = 0.0f;
   const float q[3] = {0, 0, 0};
   EXPECT_EQ(tree.nearest(q, d2), -1);
+  EXPECT_EQ(tree.nearestWithin(q, 1.0f, d2), -1);
 }
 
 }  // namespace
