@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include "bench_common.h"
@@ -102,9 +103,17 @@ int runAuthorBenchmark(const Options& opt) {
       for (const fg::ParamSpec& s : specs)
         if (s.name == name && eq != std::string::npos) {
           const std::string v = kv.substr(eq + 1);
-          double x = v == "true" ? 1.0 : v == "false" ? 0.0 : std::atof(v.c_str());
+          char* end = nullptr;
+          double x = std::strtod(v.c_str(), &end);
+          bool ok = !v.empty() && end && *end == '\0';
+          if (v == "true" || v == "false") x = v == "true" ? 1.0 : 0.0, ok = true;
           for (std::size_t c = 0; c < s.choices.size(); ++c)
-            if (s.choices[c] == v) x = double(c);
+            if (s.choices[c] == v) x = double(c), ok = true;
+          if (!ok || x < s.min_value || x > s.max_value) {
+            std::fprintf(stderr, "furnigraph-bench author: --param %s: not a value of %s (%g to %g)\n", kv.c_str(),
+                         name.c_str(), s.min_value, s.max_value);
+            return 2;
+          }
           s.set(target, x);
           found = true;
         }

@@ -781,6 +781,7 @@ RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State
     for (std::size_t i = 0; i < prep[ids[a]].object_count; ++i)
       c += (s.correction[ids[a]] * (*prep[ids[a]].cloud)[i].getVector3fMap()).head<2>().cast<double>(), ++nc;
   c /= double(std::max<std::size_t>(nc, 1));
+  const Eigen::Vector3f middle(float(c.x()), float(c.y()), 0.0f);
   // Unknowns: x, y, yaw of every view but the anchor.
   std::vector<int> col(m, -1);
   int unknowns = 0;
@@ -864,9 +865,9 @@ RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State
       const Eigen::Vector3d d = x.segment<3>(col[a]);
       largest_t = std::max(largest_t, d.head<2>().norm()), largest_r = std::max(largest_r, std::abs(d.z()));
       // p' = R (p - c) + c + t
-      const Eigen::Vector3f cf(float(c.x()), float(c.y()), 0.0f);
-      const Eigen::Isometry3f step = Eigen::Translation3f(cf + Eigen::Vector3f(float(d.x()), float(d.y()), 0.0f)) *
-                                     Eigen::AngleAxisf(float(d.z()), Eigen::Vector3f::UnitZ()) * Eigen::Translation3f(-cf);
+      const Eigen::Isometry3f step = Eigen::Translation3f(middle + Eigen::Vector3f(float(d.x()), float(d.y()), 0.0f)) *
+                                     Eigen::AngleAxisf(float(d.z()), Eigen::Vector3f::UnitZ()) *
+                                     Eigen::Translation3f(-middle);
       s.correction[ids[a]] = step * s.correction[ids[a]];
     }
     if (largest_t < 5e-5 && largest_r < 0.01 * M_PI / 180.0) {
@@ -877,7 +878,6 @@ RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State
   // The step starts where the passes left the views, within the fine distance of each other: a
   // view that moved further (or turned more than 2 deg) did not converge to a nearby minimum.
   // Every view goes back, and the report says so.
-  const Eigen::Vector3f middle(float(c.x()), float(c.y()), 0.0f);
   for (std::size_t a = 0; a < m; ++a) {
     const Eigen::Isometry3f moved = s.correction[ids[a]] * before[ids[a]].inverse();
     if ((moved * middle - middle).norm() > p.fine_distance || rotationAngleDeg(moved) > 2.0) out.reverted = true;
