@@ -42,6 +42,8 @@ std::vector<ParamSpec> RegistrationParams::describe() {
       .real("icp-floor-voxel", &RegistrationParams::floor_voxel, "m", 0.002, 1, "leaf of the floor points in ICP")
       .integer("icp-max-points", &RegistrationParams::max_points, "", 0, 10000000,
                "a view's object copy is made coarser until it has at most this many points (0: no limit)")
+      .boolean("skewed-grid", &RegistrationParams::skewed_grid,
+               "the ICP copies' voxel grid turned so no vertical or horizontal face lies along its planes (false: along the axes)")
       .real("normal-radius", &RegistrationParams::normal_radius, "m", 0.005, 0.5, "neighbourhood of the normals")
       .real("floor-margin", &RegistrationParams::floor_margin, "m", 0, 5,
             "floor points this close (xy) to the object join it in ICP")
@@ -344,7 +346,19 @@ struct Prepared {
 /// the middle point (docs/AUTHORING.md, "Where the remaining error comes from"). In the image, the
 /// choice does not depend on the depth noise: the point nearest the 3D centroid is the one whose
 /// noise carried it towards the voxel's middle, and the bed's views slid further with it.
-XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf, const std::vector<Eigen::Vector2f>* pix = nullptr) {
+///
+/// `turn` (skewedGrid()) turns the grid: the voxel of p is that of turn * p. A grid along the
+/// world's axes aliases with furniture, whose faces are vertical and horizontal and, in a room's
+/// frame, often along the axes too: a face 1.5 deg off a grid plane (the pose error) crosses a
+/// layer of voxels every leaf / tan(1.5 deg), 0.4-0.7 m, about the width of a face. Every voxel
+/// keeps one point, so where the face's noisy slab (4-8 mm) straddles two layers both keep one,
+/// and a layer holding only the slab's tail keeps a point from that tail: the sampled face bends
+/// with a period of the face's width, and its fitted plane turns. A chest's front, fitted on the
+/// raw points within 0.03 deg of its true plane, came out 0.29-0.36 deg turned in its 1.4 cm
+/// copies (the 8000-point cap), and views seeing it from either side registered 0.6 deg apart
+/// (docs/AUTHORING.md, "The voxel grid's aliasing").
+XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf, const std::vector<Eigen::Vector2f>* pix,
+                        const Eigen::Matrix3f* turn) {
   // The middle is the mean of the voxel's points: in the image (u, v, 0) or in space.
   auto where = [&](std::size_t i) { return pix ? Eigen::Vector3f((*pix)[i].x(), (*pix)[i].y(), 0.0f) : pts[i]; };
   std::unordered_map<std::int64_t, std::uint32_t> slot_of;
@@ -353,7 +367,8 @@ XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf, con
   std::vector<std::uint32_t> count, slot(pts.size());
   const float inv = 1.0f / leaf;
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    const auto [it, fresh] = slot_of.try_emplace(detail::voxelKey(pts[i], inv, 0, 0, 0), std::uint32_t(mean.size()));
+    const auto [it, fresh] =
+        slot_of.try_emplace(detail::voxelKey(turn ? Eigen::Vector3f(*turn * pts[i]) : pts[i], inv, 0, 0, 0), std::uint32_t(mean.size()));
     if (fresh) mean.emplace_back(Eigen::Vector3f::Zero()), count.push_back(0);
     mean[it->second] += where(i);
     ++count[it->second];
@@ -371,6 +386,16 @@ XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf, con
   out->reserve(mean.size());
   for (std::uint32_t i : best) out->push_back(pcl::PointXYZ(pts[i].x(), pts[i].y(), pts[i].z()));
   return out;
+}
+
+/// The turn of skewedGrid: the grid's body diagonal (1, 1, 1) made vertical. Each of its axes is
+/// then 54.7 deg off the vertical and their horizontal parts 120 deg apart, so no vertical plane
+/// (whatever its yaw) is within 35 deg of a grid plane, nor a horizontal one within 54 deg: every
+/// face crosses the layers at most 1.7 leaves apart and the sampling's error averages out on it.
+const Eigen::Matrix3f& skewedGrid() {
+  static const Eigen::Matrix3f turn =
+      Eigen::Quaternionf::FromTwoVectors(Eigen::Vector3f(1, 1, 1).normalized(), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  return turn;
 }
 
 /// Reverse pairs are a part of our x/y/yaw point-to-plane ICP only.
@@ -510,10 +535,11 @@ Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
   for (const auto& q : c.points)
     if (q.allFinite() && std::abs(q.z()) < p.floor_height && box.contains(q.head<2>())) floor.push_back(q);
   const std::vector<Eigen::Vector2f>* pix = object_pix.size() == object.size() ? &object_pix : nullptr;
-  XYZCloud::Ptr xyz = voxelized(object, p.voxel, pix);
+  const Eigen::Matrix3f* turn = p.skewed_grid ? &skewedGrid() : nullptr;
+  XYZCloud::Ptr xyz = voxelized(object, p.voxel, pix, turn);
   for (float leaf = p.voxel; p.max_points > 0 && xyz->size() > std::size_t(p.max_points);) {
     leaf *= std::sqrt(float(xyz->size()) / float(p.max_points)) * 1.05f;  // surfaces: points ~ 1 / leaf^2
-    xyz = voxelized(object, leaf, pix);
+    xyz = voxelized(object, leaf, pix, turn);
   }
   // Normals as PCL's NormalEstimation computes them (the plane of the neighbours within
   // normal_radius, turned to face the sensor), the neighbours from a hash grid (nn.h): a third of
@@ -553,7 +579,7 @@ Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
   out.object_count = out.cloud->size();
   // The floor was fitted when the view was levelled: its normal is +z (sparse points, no estimate).
   // (The pointer is held: `for (x : *f())` would iterate a cloud its temporary pointer has freed.)
-  const XYZCloud::Ptr floor_points = voxelized(floor, p.floor_voxel);
+  const XYZCloud::Ptr floor_points = voxelized(floor, p.floor_voxel, nullptr, turn);
   for (const auto& f : *floor_points) {
     PN q;
     q.x = f.x, q.y = f.y, q.z = f.z;

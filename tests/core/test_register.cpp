@@ -223,6 +223,9 @@ TEST(Register, TheJointRefinementBringsTheViewsInFrontAndBehindTogether) {
   auto run = [&](int iterations, double& worst, std::size_t& within) {
     AuthorParams ap;
     ap.registration.joint_iterations = iterations;
+    // As measured in session 24, on the grid along the axes: on the skewed grid (session 25) these
+    // views end within the goal one at a time already (3.9 mm), the groups do not part.
+    ap.registration.skewed_grid = false;
     const AuthorResult r = authorSet(set, ap);
     EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
     std::vector<PoseError> rel, abs;
@@ -268,9 +271,12 @@ TEST(Register, ReversePairsHoldAPreciseViewInsideANoisySlab) {
     ap.registration.reverse_pairs = reverse;
     ap.registration.reverse_coarse = coarse;
     ap.registration.edges = false;
-    // As measured in session 22: the 1.5 cm copies, no joint step (its pairs run both ways too).
+    // As measured in session 22: the 1.5 cm copies on the grid along the axes, no joint step (its
+    // pairs run both ways too). On the skewed grid (session 25) the side views slide 2.2 mm with
+    // forward pairs alone: the slab's sampling, not only its thickness, let them slide.
     ap.registration.voxel = 0.015f;
     ap.registration.joint_iterations = 0;
+    ap.registration.skewed_grid = false;
     const AuthorResult r = authorSet(set, ap);
     std::vector<PoseError> rel, abs;
     poseErrors(r, set, rel, abs);
@@ -291,6 +297,35 @@ TEST(Register, ReversePairsHoldAPreciseViewInsideANoisySlab) {
   EXPECT_GE(both.accepted, 7u);
   EXPECT_EQ(both.within, both.accepted) << "views within 0.5 cm / 0.3 deg (forward only: " << off.within << " of "
                                         << off.accepted << ")";
+}
+
+// The voxel grid's aliasing (docs/AUTHORING.md, "The voxel grid's aliasing"): a chest's noisy views
+// from 2 cm / 1.5 deg (the benchmark's set 1). Its faces lie along the room's axes, within the
+// pose error of the grid's planes, so on a grid along the axes each face's copy is sampled with an
+// error that bends over the face's width: its front, whose raw points fit a plane within 0.03 deg
+// of the truth, turned 0.3 deg in the copies, and the front and side views registered 0.4 deg
+// off. On the skewed grid every view is within 1.5 mm and 0.1 deg.
+TEST(Register, TheSkewedGridDoesNotTurnTheFaces) {
+  sim::ViewsParams vp;
+  vp.pose_error_translation = 0.02f;
+  vp.pose_error_rotation_deg = 1.5f;
+  const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::ChestOfDrawers, vp, sim::SensorParams{}, 145);
+  auto run = [&](bool skewed, double& worst_t, double& worst_r) {
+    AuthorParams ap;
+    ap.registration.skewed_grid = skewed;
+    const AuthorResult r = authorSet(set, ap);
+    EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
+    std::vector<PoseError> rel, abs;
+    poseErrors(r, set, rel, abs);
+    worst_t = 0.0, worst_r = 0.0;
+    for (const auto& e : rel) worst_t = std::max(worst_t, e.translation), worst_r = std::max(worst_r, e.rotation_deg);
+  };
+  double axes_t = 0.0, axes_r = 0.0, skew_t = 0.0, skew_r = 0.0;
+  run(false, axes_t, axes_r);
+  run(true, skew_t, skew_r);
+  EXPECT_GT(axes_r, 0.35) << "the grid along the axes turns the faces (what this test pins)";
+  EXPECT_LT(skew_r, 0.1);
+  EXPECT_LT(skew_t, 0.0025);
 }
 
 // An unorganized view (a PLY, a merged scan) has no image: its copy keeps the point nearest each

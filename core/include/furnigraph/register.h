@@ -24,6 +24,7 @@ struct RegistrationParams {
   IcpMethod method = IcpMethod::PointToPlane;  ///< ICP variant
   bool full_dof = false;              ///< point-to-plane in 6 DOF; default x, y, yaw only (levelled views)
   float voxel = 0.01f;                ///< [m] leaf of the voxel copies ICP runs on
+  bool skewed_grid = true;            ///< the voxel copies' grid turned, its body diagonal vertical: no vertical or horizontal face lies along its planes (an axis-aligned grid aliases with them)
   int max_points = 8000;              ///< a view's object copy is made coarser until it has at most this many points
   float floor_voxel = 0.05f;          ///< [m] leaf of the floor points (they only hold z, roll, pitch)
   float normal_radius = 0.045f;       ///< [m] neighbourhood of the normals (point-to-plane)
