@@ -84,6 +84,8 @@ std::vector<ParamSpec> RegistrationParams::describe() {
             "passes re-registering every view against all the others")
       .integer("joint-iterations", &RegistrationParams::joint_iterations, "", 0, 200,
                "point-to-plane, x/y/yaw: Gauss-Newton steps refining every view at once on every pair of views (0: none)")
+      .boolean("joint-skip-creases", &RegistrationParams::joint_skip_creases,
+               "joint refinement: points whose normal is neither near vertical nor near horizontal (a thin top's rim) match nothing")
       .boolean("remove-gauge", &RegistrationParams::remove_gauge,
                "take out the views' mean x, y, yaw correction (their pose errors average out)")
       .real("merge-voxel", &RegistrationParams::merge_voxel, "m", 0, 0.2, "leaf of the merged cloud (0 keeps every point)");
@@ -770,6 +772,15 @@ void registerOne(const std::vector<Prepared>& prep, State& s, std::size_t k, PNC
   }
 }
 
+/// A point whose normal is neither within 26 deg of vertical (|n_z| > 0.9, a horizontal surface, as
+/// prepare() takes them) nor within 17.5 deg of horizontal (|n_z| < 0.3, a vertical one): in
+/// furniture, where a thin top's upper face meets its rim (2.6-3.4 cm, under the 4.5 cm normal
+/// radius), or a rounded cushion.
+bool onCrease(const PN& x) {
+  const float nz = std::abs(x.normal_z);
+  return nz > 0.3f && nz < 0.9f;
+}
+
 /// The joint refinement (docs/AUTHORING.md, "Joint refinement"): Gauss-Newton on one energy, the
 /// sum over every ordered pair of accepted views (i, j) of the point-to-plane residuals of view i's
 /// points (object and occluding edges) against their nearest object points of view j, within the
@@ -786,6 +797,15 @@ void registerOne(const std::vector<Prepared>& prep, State& s, std::size_t k, PNC
 /// the passes do not minimise one sum). Pairs in both directions also hold a noisy view's thick
 /// slab to its middle, what the reverse pairs do in a single registration. The anchor stays fixed
 /// (the gauge; removeGauge takes out the mean afterwards).
+///
+/// Points on a crease (onCrease) are not matched as sources (`joint_skip_creases`; they stay
+/// targets). A crease is sampled differently by each view: the one in front of a thin top sees
+/// its rim and upper face, the one behind it the upper face running out at the far edge; the
+/// crease's points sit where that view's noisy slab rounds the corner, and their residuals pulled
+/// a centre table's front views 6-7 mm from its back views: from their true poses too, so it was
+/// the energy's minimum, not a local one. As targets they still hold the flat points of the other
+/// views (the far edge of the upper face against the rim behind it); left out both ways, a dining
+/// table's views slid 6 mm towards its middle (docs/AUTHORING.md, "Creases").
 RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State& s, int anchor,
                                         const RegistrationParams& p) {
   RegistrationResult::Joint out;
@@ -815,6 +835,7 @@ RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State
     if (int(ids[a]) != anchor) col[a] = unknowns, unknowns += 3;
   if (unknowns == 0) return out;
   const float lim = p.fine_distance * p.fine_distance;
+  const bool skip_creases = p.joint_skip_creases;
   const float min_cos = std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f);
   Eigen::MatrixXd H(unknowns, unknowns);
   Eigen::VectorXd g(unknowns);
@@ -842,6 +863,7 @@ RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State
         Eigen::Vector3d ga = Eigen::Vector3d::Zero(), gb = Eigen::Vector3d::Zero();
         auto match = [&](std::size_t i) {
           const PN& x = (*va.cloud)[i];
+          if (skip_creases && onCrease(x)) return;  // (views turn about z: |n_z| is every frame's)
           const Eigen::Vector3f y = ab * x.getVector3fMap();
           float d2 = 0.0f;
           const int j = trees[b].nearestWithin(y.data(), lim, d2);

@@ -328,6 +328,37 @@ TEST(Register, TheSkewedGridDoesNotTurnTheFaces) {
   EXPECT_LT(skew_t, 0.0025);
 }
 
+// Creases in the joint refinement (docs/AUTHORING.md, "Creases"): a centre table's noisy views from
+// 2 cm / 1.5 deg (the benchmark's set 3). Its top is 2.6 cm thick, under the normal radius, so its
+// rim is all crease, sampled differently from in front and from behind. Matched, the crease
+// points hold the front views 6-7 mm from the back ones (the energy's minimum: from the true
+// poses too); left out as sources, every view ends within 2.5 mm.
+TEST(Register, CreasePointsDoNotPullTheJointRefinement) {
+  sim::ViewsParams vp;
+  vp.pose_error_translation = 0.02f;
+  vp.pose_error_rotation_deg = 1.5f;
+  const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::CenterTable, vp, sim::SensorParams{}, 143);
+  auto run = [&](bool skip, std::size_t& within) {
+    AuthorParams ap;
+    ap.registration.joint_skip_creases = skip;
+    const AuthorResult r = authorSet(set, ap);
+    EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
+    EXPECT_FALSE(r.registration.joint.reverted);
+    std::vector<PoseError> rel, abs;
+    poseErrors(r, set, rel, abs);
+    double worst = 0.0;
+    within = 0;
+    for (const auto& e : rel) worst = std::max(worst, e.translation), within += e.translation <= 0.005 && e.rotation_deg <= 0.3;
+    return worst;
+  };
+  std::size_t matched_in = 0, skipped_in = 0;
+  const double matched = run(false, matched_in), skipped = run(true, skipped_in);
+  EXPECT_GT(matched, 0.006) << "crease points matched: the front and back views part (what this test pins)";
+  EXPECT_LE(matched_in, 4u);
+  EXPECT_LT(skipped, 0.003);
+  EXPECT_EQ(skipped_in, set.views.size());
+}
+
 // An unorganized view (a PLY, a merged scan) has no image: its copy keeps the point nearest each
 // voxel's centroid in space (voxelized). The chest's views, unorganized, end within 3.7 mm and
 // 0.29 deg of their true poses, noisy from 2 cm / 1.5 deg or noise-free from the truth; with the

@@ -49,6 +49,7 @@ struct RegistrationParams {
   float max_rotation_deg = 15.0f;     ///< [deg] idem for the rotation
   int global_rounds = 1;              ///< passes re-registering every view against all the others
   int joint_iterations = 15;          ///< point-to-plane, x/y/yaw: Gauss-Newton steps of the joint refinement (every view at once, on every pair of views; 0 = none)
+  bool joint_skip_creases = true;     ///< joint refinement: points on a crease (normal neither within 17.5 deg of horizontal nor 26 deg of vertical) are not matched as sources
   bool remove_gauge = true;           ///< take out the mean x, y, yaw correction (the views' errors average out)
   float merge_voxel = 0.005f;         ///< [m] leaf of the merged cloud (0 = keep every point)
 
