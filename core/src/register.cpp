@@ -71,6 +71,8 @@ std::vector<ParamSpec> RegistrationParams::describe() {
       .integer("icp-iterations", &RegistrationParams::max_iterations, "", 1, 1000, "ICP iterations per stage")
       .real("inlier-distance", &RegistrationParams::inlier_distance, "m", 0.001, 0.5,
             "an object point this close to another view overlaps it")
+      .boolean("overlap-normals", &RegistrationParams::overlap_normals,
+               "a view's overlap (fitness, RMSE) counts only points whose nearest point of the others has a normal within max-normal-angle")
       .real("min-fitness", &RegistrationParams::min_fitness, "", 0, 1,
             "share of a view's object points that must overlap the other views")
       .real("min-fitness-sequential", &RegistrationParams::min_fitness_sequential, "", 0, 1,
@@ -689,9 +691,18 @@ Aligned align(PNCloud::Ptr src, PNCloud::Ptr tgt, const RegistrationParams& p) {
   return {};
 }
 
+/// The normals' agreement overlap() asks for: ICP's (max-normal-angle), or none.
+float overlapMinCos(const RegistrationParams& p) {
+  return p.overlap_normals ? std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f) : -2.0f;
+}
+
 /// Share of `src`'s points within `dist` of `tgt`, and the RMSE of those inliers' distances to
 /// the target's tangent planes (point-to-point distances would measure the sampling, not the fit).
-std::pair<double, double> overlap(const PNCloud& src, PNCloud::Ptr tgt, float dist) {
+/// With `min_cos` above -1 a point overlaps only where its nearest target point's normal agrees
+/// (both face their sensors, as ICP's rejector wants): the back of a chair's 2 cm backrest, seen
+/// from behind, is within 2 cm of its front seen from ahead, and counting it put the noise-free
+/// views behind a chair at an RMSE of 13-15 mm, over max-rmse: rejected at their true poses.
+std::pair<double, double> overlap(const PNCloud& src, PNCloud::Ptr tgt, float dist, float min_cos) {
   if (src.empty() || tgt->empty()) return {0.0, 0.0};
   detail::KdTree3 tree;
   tree.build(tgt->points[0].data, tgt->size(), sizeof(PN) / sizeof(float));
@@ -702,8 +713,9 @@ std::pair<double, double> overlap(const PNCloud& src, PNCloud::Ptr tgt, float di
     float d2 = 0.0f;
     const int j = tree.nearestWithin(q.data, lim, d2);
     if (j >= 0) {
-      ++in;
       const PN& t = (*tgt)[std::size_t(j)];
+      if (!(t.getNormalVector3fMap().dot(q.getNormalVector3fMap()) >= min_cos)) continue;
+      ++in;
       const double e = double(t.getNormalVector3fMap().dot(q.getVector3fMap() - t.getVector3fMap()));
       sum += e * e;
     }
@@ -743,7 +755,7 @@ void registerOne(const std::vector<Prepared>& prep, State& s, std::size_t k, PNC
   r.converged = a.converged;
   const Eigen::Isometry3f corr = a.delta * s.correction[k];
   const double dt = corr.translation().norm(), dr = rotationAngleDeg(corr);
-  const auto [fit, rmse] = overlap(*transformed(prep[k], corr, true), target_object, p.inlier_distance);
+  const auto [fit, rmse] = overlap(*transformed(prep[k], corr, true), target_object, p.inlier_distance, overlapMinCos(p));
   r.fitness = fit;
   r.rmse = rmse;
   r.time_ms += msSince(t0);
@@ -985,12 +997,12 @@ State attempt(const std::vector<Prepared>& prep, const std::vector<RegistrationV
     for (std::size_t k = 0; k < n; ++k)
       if (s.accepted[k] && int(k) != anchor)
         std::tie(s.reg[k].fitness, s.reg[k].rmse) =
-            overlap(*transformed(prep[k], s.correction[k], true), modelOf(prep, s, int(k), true, p.voxel), p.inlier_distance);
+            overlap(*transformed(prep[k], s.correction[k], true), modelOf(prep, s, int(k), true, p.voxel), p.inlier_distance, overlapMinCos(p));
   }
   // The anchor's own overlap with the others, for the report.
   ViewRegistration& a = s.reg[std::size_t(anchor)];
   std::tie(a.fitness, a.rmse) = overlap(*transformed(prep[std::size_t(anchor)], s.correction[std::size_t(anchor)], true),
-                                        modelOf(prep, s, anchor, true, p.voxel), p.inlier_distance);
+                                        modelOf(prep, s, anchor, true, p.voxel), p.inlier_distance, overlapMinCos(p));
   return s;
 }
 

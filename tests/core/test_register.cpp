@@ -110,8 +110,8 @@ class RegisterClass : public ::testing::TestWithParam<int> {};
 
 // The goal: every view within 0.5 cm / 0.3 deg of its true pose. Measured on these 48
 // views (the benchmark's set 0; docs/AUTHORING.md, "Joint refinement"): all within it since
-// session 24, the worst 3.8 mm (the couch's) and 0.26 deg. Over four sets of views 180 of 184 are
-// (furnigraph-bench author --sets 4 --misses lists the others).
+// session 24. Since session 25 (the skewed grid, creases) every view of 4 sets (192) and of 8
+// sets (384) is within it too (furnigraph-bench author --sets 8 --misses).
 TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
   const auto cls = sim::FurnitureClass(GetParam());
   sim::ViewsParams vp;
@@ -329,7 +329,7 @@ TEST(Register, TheSkewedGridDoesNotTurnTheFaces) {
 }
 
 // Creases in the joint refinement (docs/AUTHORING.md, "Creases"): a centre table's noisy views from
-// 2 cm / 1.5 deg (the benchmark's set 3). Its top is 2.6 cm thick, under the normal radius, so its
+// 2 cm / 1.5 deg (the benchmark's set 1). Its top is 2.6 cm thick, under the normal radius, so its
 // rim is all crease, sampled differently from in front and from behind. Matched, the crease
 // points hold the front views 6-7 mm from the back ones (the energy's minimum: from the true
 // poses too); left out as sources, every view ends within 2.5 mm.
@@ -357,6 +357,41 @@ TEST(Register, CreasePointsDoNotPullTheJointRefinement) {
   EXPECT_LE(matched_in, 4u);
   EXPECT_LT(skipped, 0.003);
   EXPECT_EQ(skipped_in, set.views.size());
+}
+
+// A view's overlap counts only points whose nearest point of the others agrees in normal
+// (overlap_normals): a chair with a 2 cm backrest (the benchmark's set 10), noise-free at its
+// true poses. The back of the backrest, seen from behind, lies within the inlier distance of its
+// front, seen from ahead; counted, the three views behind the chair had an inlier RMSE of
+// 13-15 mm, over max-rmse, and were rejected where they stood.
+TEST(Register, TheOverlapDoesNotCountTheOtherSideOfAThinPart) {
+  sim::ViewsParams vp;  // no pose error
+  sim::SensorParams exact;
+  exact.noise = false;
+  const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::Chair, vp, exact, 1041);
+  auto run = [&](bool normals, std::size_t& within) {
+    AuthorParams ap;
+    ap.registration.overlap_normals = normals;
+    const AuthorResult r = authorSet(set, ap);
+    std::vector<PoseError> rel, abs;
+    poseErrors(r, set, rel, abs);
+    within = 0;
+    for (const auto& e : rel) within += e.translation <= 0.005 && e.rotation_deg <= 0.3;
+    return r.registration;
+  };
+  std::size_t any_in = 0, agreeing_in = 0;
+  const RegistrationResult any = run(false, any_in);
+  EXPECT_LE(any.accepted, 6u) << any.summary << " (what this test pins)";
+  bool rmse_reason = false;
+  for (const auto& v : any.views) rmse_reason = rmse_reason || v.reason.rfind("inlier RMSE", 0) == 0;
+  EXPECT_TRUE(rmse_reason);
+  const RegistrationResult agreeing = run(true, agreeing_in);
+  EXPECT_EQ(agreeing.accepted, set.views.size()) << agreeing.summary;
+  EXPECT_EQ(agreeing_in, set.views.size());
+  for (const auto& v : agreeing.views) {
+    EXPECT_LT(v.rmse, 0.003) << v.name;
+    EXPECT_GT(v.fitness, 0.7) << v.name;
+  }
 }
 
 // An unorganized view (a PLY, a merged scan) has no image: its copy keeps the point nearest each
