@@ -87,7 +87,7 @@ std::vector<ParamSpec> RegistrationParams::describe() {
       .integer("joint-iterations", &RegistrationParams::joint_iterations, "", 0, 200,
                "point-to-plane, x/y/yaw: Gauss-Newton steps refining every view at once on every pair of views (0: none)")
       .boolean("joint-skip-creases", &RegistrationParams::joint_skip_creases,
-               "joint refinement: points whose normal is neither near vertical nor near horizontal (a thin top's rim) match nothing")
+               "joint refinement: points whose normal is neither near vertical nor near horizontal (a thin top's rim) are not matched to the other views (they stay targets)")
       .boolean("remove-gauge", &RegistrationParams::remove_gauge,
                "take out the views' mean x, y, yaw correction (their pose errors average out)")
       .real("merge-voxel", &RegistrationParams::merge_voxel, "m", 0, 0.2, "leaf of the merged cloud (0 keeps every point)");

@@ -26,6 +26,32 @@ void poseErrors(const AuthorResult& r, const sim::ViewSet& set, std::vector<Pose
   absolute = sim::poseErrorsAt(est, truth, r.focus, false);
 }
 
+/// The accepted views' worst relative error and how many are within the 0.5 cm / 0.3 deg.
+struct Worst {
+  double translation = 0.0;  ///< [m]
+  double rotation_deg = 0.0;
+  std::size_t within = 0;
+};
+
+Worst worstOf(const AuthorResult& r, const sim::ViewSet& set) {
+  std::vector<PoseError> rel, abs;
+  poseErrors(r, set, rel, abs);
+  Worst w;
+  for (const auto& e : rel) {
+    w.translation = std::max(w.translation, e.translation), w.rotation_deg = std::max(w.rotation_deg, e.rotation_deg);
+    w.within += e.translation <= 0.005 && e.rotation_deg <= 0.3;
+  }
+  return w;
+}
+
+/// Noisy views with a robot's pose errors, 2 cm / 1.5 deg (the and the benchmark's).
+sim::ViewSet noisyViews(sim::FurnitureClass cls, std::uint64_t seed) {
+  sim::ViewsParams vp;
+  vp.pose_error_translation = 0.02f;
+  vp.pose_error_rotation_deg = 1.5f;
+  return sim::simulateViews(cls, vp, sim::SensorParams{}, seed);
+}
+
 std::vector<Cloud> cloudsOf(const sim::ViewSet& set) {
   std::vector<Cloud> v;
   for (const auto& s : set.views) v.push_back(s.cloud);
@@ -46,6 +72,16 @@ double median(std::vector<double> v) {
 AuthorResult authorSet(const sim::ViewSet& set, AuthorParams ap = {}) {
   std::vector<Cloud> clouds = cloudsOf(set);
   return authorModel(clouds, namesOf(clouds.size()), ap);
+}
+
+/// Authors `set` with the registration's parameters changed by `change`; every view must register.
+template <class Change>
+AuthorResult authorAccepted(const sim::ViewSet& set, Change change) {
+  AuthorParams ap;
+  change(ap.registration);
+  AuthorResult r = authorSet(set, ap);
+  EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
+  return r;
 }
 
 /// The graph a class's model must have (§5.2, Figs. 5.2, 5.4, 5.5; docs/AUTHORING.md): the main
@@ -216,10 +252,7 @@ TEST(Register, EdgesTieTheViewsThatSeeOppositeFaces) {
 // each view is held by its own group. Every view's x, y, yaw at once, on every pair of views,
 // brings all eight within the 0.5 cm / 0.3 deg.
 TEST(Register, TheJointRefinementBringsTheViewsInFrontAndBehindTogether) {
-  sim::ViewsParams vp;
-  vp.pose_error_translation = 0.02f;
-  vp.pose_error_rotation_deg = 1.5f;
-  const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::Bed, vp, sim::SensorParams{}, 244);
+  const sim::ViewSet set = noisyViews(sim::FurnitureClass::Bed, 244);
   auto run = [&](int iterations, double& worst, std::size_t& within) {
     AuthorParams ap;
     ap.registration.joint_iterations = iterations;
@@ -228,10 +261,8 @@ TEST(Register, TheJointRefinementBringsTheViewsInFrontAndBehindTogether) {
     ap.registration.skewed_grid = false;
     const AuthorResult r = authorSet(set, ap);
     EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
-    std::vector<PoseError> rel, abs;
-    poseErrors(r, set, rel, abs);
-    worst = 0.0, within = 0;
-    for (const auto& e : rel) worst = std::max(worst, e.translation), within += e.translation <= 0.005 && e.rotation_deg <= 0.3;
+    const Worst w = worstOf(r, set);
+    worst = w.translation, within = w.within;
     return r.registration.joint;
   };
   double off = 0.0, on = 0.0;
@@ -306,26 +337,15 @@ TEST(Register, ReversePairsHoldAPreciseViewInsideANoisySlab) {
 // of the truth, turned 0.3 deg in the copies, and the front and side views registered 0.4 deg
 // off. On the skewed grid every view is within 1.5 mm and 0.1 deg.
 TEST(Register, TheSkewedGridDoesNotTurnTheFaces) {
-  sim::ViewsParams vp;
-  vp.pose_error_translation = 0.02f;
-  vp.pose_error_rotation_deg = 1.5f;
-  const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::ChestOfDrawers, vp, sim::SensorParams{}, 145);
-  auto run = [&](bool skewed, double& worst_t, double& worst_r) {
-    AuthorParams ap;
-    ap.registration.skewed_grid = skewed;
-    const AuthorResult r = authorSet(set, ap);
-    EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
-    std::vector<PoseError> rel, abs;
-    poseErrors(r, set, rel, abs);
-    worst_t = 0.0, worst_r = 0.0;
-    for (const auto& e : rel) worst_t = std::max(worst_t, e.translation), worst_r = std::max(worst_r, e.rotation_deg);
+  const sim::ViewSet set = noisyViews(sim::FurnitureClass::ChestOfDrawers, 145);
+  auto run = [&](bool skewed) {
+    return worstOf(authorAccepted(set, [&](RegistrationParams& p) { p.skewed_grid = skewed; }), set);
   };
-  double axes_t = 0.0, axes_r = 0.0, skew_t = 0.0, skew_r = 0.0;
-  run(false, axes_t, axes_r);
-  run(true, skew_t, skew_r);
-  EXPECT_GT(axes_r, 0.35) << "the grid along the axes turns the faces (what this test pins)";
-  EXPECT_LT(skew_r, 0.1);
-  EXPECT_LT(skew_t, 0.0025);
+  const Worst axes = run(false), skewed = run(true);
+  EXPECT_GT(axes.rotation_deg, 0.35) << "the grid along the axes turns the faces (what this test pins)";
+  EXPECT_LT(skewed.rotation_deg, 0.1);
+  EXPECT_LT(skewed.translation, 0.0025);
+  EXPECT_EQ(skewed.within, set.views.size());
 }
 
 // Creases in the joint refinement (docs/AUTHORING.md, "Creases"): a centre table's noisy views from
@@ -334,29 +354,17 @@ TEST(Register, TheSkewedGridDoesNotTurnTheFaces) {
 // points hold the front views 6-7 mm from the back ones (the energy's minimum: from the true
 // poses too); left out as sources, every view ends within 2.5 mm.
 TEST(Register, CreasePointsDoNotPullTheJointRefinement) {
-  sim::ViewsParams vp;
-  vp.pose_error_translation = 0.02f;
-  vp.pose_error_rotation_deg = 1.5f;
-  const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::CenterTable, vp, sim::SensorParams{}, 143);
-  auto run = [&](bool skip, std::size_t& within) {
-    AuthorParams ap;
-    ap.registration.joint_skip_creases = skip;
-    const AuthorResult r = authorSet(set, ap);
-    EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
+  const sim::ViewSet set = noisyViews(sim::FurnitureClass::CenterTable, 143);
+  auto run = [&](bool skip) {
+    const AuthorResult r = authorAccepted(set, [&](RegistrationParams& p) { p.joint_skip_creases = skip; });
     EXPECT_FALSE(r.registration.joint.reverted);
-    std::vector<PoseError> rel, abs;
-    poseErrors(r, set, rel, abs);
-    double worst = 0.0;
-    within = 0;
-    for (const auto& e : rel) worst = std::max(worst, e.translation), within += e.translation <= 0.005 && e.rotation_deg <= 0.3;
-    return worst;
+    return worstOf(r, set);
   };
-  std::size_t matched_in = 0, skipped_in = 0;
-  const double matched = run(false, matched_in), skipped = run(true, skipped_in);
-  EXPECT_GT(matched, 0.006) << "crease points matched: the front and back views part (what this test pins)";
-  EXPECT_LE(matched_in, 4u);
-  EXPECT_LT(skipped, 0.003);
-  EXPECT_EQ(skipped_in, set.views.size());
+  const Worst matched = run(false), skipped = run(true);
+  EXPECT_GT(matched.translation, 0.006) << "crease points matched: the front and back views part (what this test pins)";
+  EXPECT_LE(matched.within, 4u);
+  EXPECT_LT(skipped.translation, 0.003);
+  EXPECT_EQ(skipped.within, set.views.size());
 }
 
 // A view's overlap counts only points whose nearest point of the others agrees in normal
@@ -369,23 +377,20 @@ TEST(Register, TheOverlapDoesNotCountTheOtherSideOfAThinPart) {
   sim::SensorParams exact;
   exact.noise = false;
   const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::Chair, vp, exact, 1041);
-  auto run = [&](bool normals, std::size_t& within) {
+  std::size_t agreeing_in = 0;
+  auto run = [&](bool normals) {
     AuthorParams ap;
     ap.registration.overlap_normals = normals;
     const AuthorResult r = authorSet(set, ap);
-    std::vector<PoseError> rel, abs;
-    poseErrors(r, set, rel, abs);
-    within = 0;
-    for (const auto& e : rel) within += e.translation <= 0.005 && e.rotation_deg <= 0.3;
+    if (normals) agreeing_in = worstOf(r, set).within;
     return r.registration;
   };
-  std::size_t any_in = 0, agreeing_in = 0;
-  const RegistrationResult any = run(false, any_in);
+  const RegistrationResult any = run(false);
   EXPECT_LE(any.accepted, 6u) << any.summary << " (what this test pins)";
   bool rmse_reason = false;
   for (const auto& v : any.views) rmse_reason = rmse_reason || v.reason.rfind("inlier RMSE", 0) == 0;
   EXPECT_TRUE(rmse_reason);
-  const RegistrationResult agreeing = run(true, agreeing_in);
+  const RegistrationResult agreeing = run(true);
   EXPECT_EQ(agreeing.accepted, set.views.size()) << agreeing.summary;
   EXPECT_EQ(agreeing_in, set.views.size());
   for (const auto& v : agreeing.views) {
