@@ -847,7 +847,6 @@ RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State
     if (int(ids[a]) != anchor) col[a] = unknowns, unknowns += 3;
   if (unknowns == 0) return out;
   const float lim = p.fine_distance * p.fine_distance;
-  const bool skip_creases = p.joint_skip_creases;
   const float min_cos = std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f);
   Eigen::MatrixXd H(unknowns, unknowns);
   Eigen::VectorXd g(unknowns);
@@ -875,7 +874,7 @@ RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State
         Eigen::Vector3d ga = Eigen::Vector3d::Zero(), gb = Eigen::Vector3d::Zero();
         auto match = [&](std::size_t i) {
           const PN& x = (*va.cloud)[i];
-          if (skip_creases && onCrease(x)) return;  // (views turn about z: |n_z| is every frame's)
+          if (p.joint_skip_creases && onCrease(x)) return;  // (views turn about z: |n_z| is every frame's)
           const Eigen::Vector3f y = ab * x.getVector3fMap();
           float d2 = 0.0f;
           const int j = trees[b].nearestWithin(y.data(), lim, d2);
