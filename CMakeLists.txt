@@ -60,6 +60,7 @@ if(FURNIGRAPH_BUILD_TESTS)
 endif()
 
 install(DIRECTORY resources/meshes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furnigraph/meshes)
+install(DIRECTORY resources/corpus/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furnigraph/corpus)
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furnigraph/models)
 # Regenerates the shipped models (docs/DETECTION.md): cmake --build build --target models
 add_custom_target(models COMMAND ${CMAKE_COMMAND} -E env FURNIGRAPH_CLI=$<TARGET_FILE:furnigraph-cli>

@@ -3,6 +3,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 #include "common.h"
 #include "furnigraph/detect.h"
@@ -150,135 +151,234 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5))];
 }
 
-void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
-  checkOutput(a.json, a.force);
+std::vector<std::string> sceneTruths(const std::string& dir) {
   std::error_code ec;
-  if (!fs::is_directory(a.scenes_dir, ec)) throw InputError(a.scenes_dir, "is not a folder of simulated scenes");
+  if (!fs::is_directory(dir, ec)) throw InputError(dir, "is not a folder of simulated scenes");
   std::vector<std::string> truths;
-  for (const auto& e : fs::directory_iterator(a.scenes_dir, ec)) {
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string n = e.path().filename().string();
     if (n.size() > 5 && n.compare(n.size() - 5, 5, ".json") == 0 && n.rfind("scene_", 0) == 0) truths.push_back(e.path().string());
   }
-  if (ec) throw InputError(a.scenes_dir, "cannot read the folder: " + ec.message());
+  if (ec) throw InputError(dir, "cannot read the folder: " + ec.message());
   std::sort(truths.begin(), truths.end());
-  if (truths.empty()) throw InputError(a.scenes_dir, "holds no scene ground truth (scene_*.json; see simulate scenes)");
-  const ModelLibrary lib = loadLibrary(a, g);
-  std::vector<std::string> classes;
-  for (const auto& m : lib.models)
-    if (std::find(classes.begin(), classes.end(), m.cls) == classes.end()) classes.push_back(m.cls);
+  if (truths.empty()) throw InputError(dir, "holds no scene ground truth (scene_*.json; see simulate scenes)");
+  return truths;
+}
+
+// Recall by how much of its top each expected piece showed (top_share): where the misses are.
+constexpr double kShareEdges[] = {0.0, 0.1, 0.25, 0.5, 1.0};
+constexpr std::size_t kShareBins = std::size(kShareEdges) - 1;
+
+/// What evaluate adds up over the scenes of one split.
+struct SplitTally {
   EvaluationTally tally;
-  for (const auto& c : classes) tally.per_class[c];
-  std::vector<double> times;
-  nlohmann::json per_scene = nlohmann::json::array();
-  std::size_t not_expected = 0;
-  // Recall by how much of its top each expected piece showed (top_share): where the misses are.
-  constexpr double kShareEdges[] = {0.0, 0.1, 0.25, 0.5, 1.0};
-  constexpr std::size_t kShareBins = std::size(kShareEdges) - 1;
+  std::size_t scenes = 0;
   std::array<std::size_t, kShareBins> share_expected{}, share_found{};
-  for (const std::string& tp : truths) {
-    SceneTruth truth = readSceneTruth(tp);
-    const std::string file = (fs::path(tp).parent_path() / truth.file).string();
-    Cloud cloud = a.input.load(file);
-    levelCloud(cloud, a.level, file, nullptr);
-    const DetectionResult r = detectFurniture(cloud, lib, a.detection, a.extraction, nullptr);
-    markExpected(truth, cloud, a.evaluation);
-    const SceneJudgement j = judgeDetections(r.detections, truth, classes, a.evaluation);
-    tally.add(j, r.detections, truth);
-    for (std::size_t k = 0; k < truth.objects.size(); ++k) {
-      const TruthObject& o = truth.objects[k];
-      if (!o.expected || std::find(classes.begin(), classes.end(), o.cls) == classes.end()) continue;
-      std::size_t b = 0;
-      while (b + 1 < kShareBins && double(o.main_share) >= kShareEdges[b + 1]) ++b;
-      ++share_expected[b];
-      share_found[b] += std::find(j.missed.begin(), j.missed.end(), int(k)) == j.missed.end();
+  std::vector<PoseError> pose;  ///< of the true positives
+};
+
+/// One scene: levelled (a world-frame cloud by its own up axis), detected, judged, added to `t`.
+nlohmann::json evaluateScene(const DetectArgs& a, const ModelLibrary& lib, const std::vector<std::string>& classes,
+                             const std::string& truth_path, SplitTally& t, std::vector<double>& times,
+                             std::size_t& not_expected, const GlobalOptions& g) {
+  SceneTruth truth = readSceneTruth(truth_path);
+  const std::string file = (fs::path(truth_path).parent_path() / truth.file).string();
+  Cloud cloud = a.input.load(file);
+  LevelParams level = a.level;
+  if (truth.up == "+z" && level.up == UpPrior::Sensor) level.up = UpPrior::PosZ;
+  levelCloud(cloud, level, file, nullptr);
+  const DetectionResult r = detectFurniture(cloud, lib, a.detection, a.extraction, nullptr);
+  markExpected(truth, cloud, a.evaluation);
+  const SceneJudgement j = judgeDetections(r.detections, truth, classes, a.evaluation);
+  t.tally.add(j, r.detections, truth);
+  ++t.scenes;
+  times.push_back(r.timings.total_ms);
+  auto missed = [&](std::size_t k) { return std::find(j.missed.begin(), j.missed.end(), int(k)) != j.missed.end(); };
+  for (std::size_t k = 0; k < truth.objects.size(); ++k) {
+    const TruthObject& o = truth.objects[k];
+    if (!o.expected || std::find(classes.begin(), classes.end(), o.cls) == classes.end()) continue;
+    std::size_t b = 0;
+    while (b + 1 < kShareBins && double(o.main_share) >= kShareEdges[b + 1]) ++b;
+    ++t.share_expected[b];
+    t.share_found[b] += !missed(k);
+  }
+  nlohmann::json dets = nlohmann::json::array();
+  for (std::size_t k = 0; k < r.detections.size(); ++k) {
+    const JudgedDetection& jd = j.detections[k];
+    const Detection& d = r.detections[k];
+    nlohmann::json e = {{"class", d.cls}, {"model", d.model_name}, {"score", d.score}, {"center", toJson(d.box.center)},
+                        {"verdict", verdictName(jd.verdict)},
+                        {"truth", jd.truth >= 0 ? nlohmann::json(truth.objects[std::size_t(jd.truth)].instance) : nlohmann::json(nullptr)},
+                        {"truth_class", jd.truth_class}};
+    if (jd.verdict == Verdict::TruePositive) {
+      const PoseError pe = poseError(d.box, truth.objects[std::size_t(jd.truth)].box);
+      t.pose.push_back(pe);
+      e["pose_error"] = {{"center", pe.center}, {"side_long", pe.side_long}, {"side_short", pe.side_short},
+                         {"height", pe.height}, {"axis_deg", pe.axis_deg}};
     }
-    times.push_back(r.timings.total_ms);
-    nlohmann::json dets = nlohmann::json::array();
-    for (std::size_t k = 0; k < r.detections.size(); ++k) {
-      const auto& jd = j.detections[k];
-      dets.push_back({{"class", r.detections[k].cls}, {"model", r.detections[k].model_name}, {"score", r.detections[k].score},
-                      {"center", toJson(r.detections[k].box.center)}, {"verdict", verdictName(jd.verdict)},
-                      {"truth", jd.truth >= 0 ? nlohmann::json(truth.objects[std::size_t(jd.truth)].instance) : nlohmann::json(nullptr)},
-                      {"truth_class", jd.truth_class}});
-    }
-    nlohmann::json missed = nlohmann::json::array();
-    for (int m : j.missed) missed.push_back(truth.objects[std::size_t(m)].cls + " (" + truth.objects[std::size_t(m)].instance + ")");
-    nlohmann::json pieces = nlohmann::json::array();
-    for (std::size_t k = 0; k < truth.objects.size(); ++k) {
-      const TruthObject& o = truth.objects[k];
-      if (o.kind != "furniture") continue;
-      not_expected += !o.expected;
-      const bool is_missed = std::find(j.missed.begin(), j.missed.end(), int(k)) != j.missed.end();
-      // "id" names the piece when two share an instance name (two parametric couches).
-      pieces.push_back({{"id", o.id}, {"instance", o.instance}, {"class", o.cls}, {"expected", o.expected},
-                        {"missed", is_missed}, {"returns", o.pixels}, {"top_returns", o.main_pixels}, {"top_share", o.main_share}});
-    }
-    per_scene.push_back({{"file", file}, {"time_ms", r.timings.total_ms}, {"detections", dets}, {"missed", missed},
-                         {"furniture", pieces}});
-    if (!g.quiet && a.json != "-") {
-      std::size_t tps = 0, fps = 0;
-      for (const auto& jd : j.detections) tps += jd.verdict == Verdict::TruePositive, fps += jd.verdict == Verdict::FalsePositive;
-      std::printf("  %-16s %2zu detections: %zu true, %zu false, %zu missed  %5.0f ms\n", fs::path(file).filename().c_str(),
-                  r.detections.size(), tps, fps, j.missed.size(), r.timings.total_ms);
-      for (std::size_t k = 0; k < r.detections.size(); ++k)
-        if (j.detections[k].verdict == Verdict::FalsePositive)
-          std::printf("      false: %s %.3f on %s\n", r.detections[k].cls.c_str(), double(r.detections[k].score),
-                      j.detections[k].truth >= 0 ? truth.objects[std::size_t(j.detections[k].truth)].instance.c_str() : "nothing");
-      for (int m : j.missed) {
-        const TruthObject& o = truth.objects[std::size_t(m)];
-        std::printf("      missed: %s (%zu returns, %zu on its top: %.0f %% of it)\n", o.instance.c_str(), o.pixels,
-                    o.main_pixels, 100.0 * double(o.main_share));
-      }
+    dets.push_back(e);
+  }
+  nlohmann::json miss = nlohmann::json::array(), pieces = nlohmann::json::array();
+  for (int m : j.missed) miss.push_back(truth.objects[std::size_t(m)].cls + " (" + truth.objects[std::size_t(m)].instance + ")");
+  for (std::size_t k = 0; k < truth.objects.size(); ++k) {
+    const TruthObject& o = truth.objects[k];
+    if (o.kind != "furniture") continue;
+    not_expected += !o.expected;
+    // "id" names the piece when two share an instance name (two parametric couches).
+    pieces.push_back({{"id", o.id}, {"instance", o.instance}, {"class", o.cls}, {"split", o.split}, {"expected", o.expected},
+                      {"missed", missed(k)}, {"returns", o.pixels}, {"top_returns", o.main_pixels}, {"top_share", o.main_share}});
+  }
+  if (!g.quiet && a.json != "-") {
+    std::size_t tps = 0, fps = 0;
+    for (const auto& jd : j.detections) tps += jd.verdict == Verdict::TruePositive, fps += jd.verdict == Verdict::FalsePositive;
+    std::printf("  %-16s %-10s %2zu detections: %zu true, %zu false, %zu missed  %5.0f ms\n", fs::path(file).filename().c_str(),
+                truth.split().c_str(), r.detections.size(), tps, fps, j.missed.size(), r.timings.total_ms);
+    for (std::size_t k = 0; k < r.detections.size(); ++k)
+      if (j.detections[k].verdict == Verdict::FalsePositive)
+        std::printf("      false: %s %.3f on %s\n", r.detections[k].cls.c_str(), double(r.detections[k].score),
+                    j.detections[k].truth >= 0 ? truth.objects[std::size_t(j.detections[k].truth)].instance.c_str() : "nothing");
+    for (int m : j.missed) {
+      const TruthObject& o = truth.objects[std::size_t(m)];
+      std::printf("      missed: %s (%zu returns, %zu on its top: %.0f %% of it)\n", o.instance.c_str(), o.pixels,
+                  o.main_pixels, 100.0 * double(o.main_share));
     }
   }
-  nlohmann::json doc;
-  doc["scenes_dir"] = a.scenes_dir;
-  doc["scenes"] = per_scene;
+  return {{"file", file}, {"split", truth.split()}, {"time_ms", r.timings.total_ms}, {"detections", dets},
+          {"missed", miss}, {"furniture", pieces}};
+}
+
+nlohmann::json countsJson(const ClassCounts& k) {
+  return {{"tp", k.tp}, {"fp", k.fp}, {"fn", k.fn}, {"precision", k.precision()}, {"recall", k.recall()}, {"f1", k.f1()}};
+}
+
+/// Medians of the true positives' pose errors.
+nlohmann::json poseJson(const std::vector<PoseError>& pose) {
+  auto med = [&](float PoseError::*f) {
+    std::vector<double> v;
+    for (const PoseError& e : pose) v.push_back(double(e.*f));
+    return v.empty() ? nlohmann::json(nullptr) : nlohmann::json(percentile(v, 0.5));
+  };
+  return {{"true_positives", pose.size()}, {"center_m", med(&PoseError::center)}, {"side_long_m", med(&PoseError::side_long)},
+          {"side_short_m", med(&PoseError::side_short)}, {"height_m", med(&PoseError::height)},
+          {"axis_deg", med(&PoseError::axis_deg)}, {"front", "not given: detections carry no front direction yet"}};
+}
+
+nlohmann::json splitJson(const SplitTally& t) {
   nlohmann::json cls = nlohmann::json::object();
-  for (const auto& [c, k] : tally.per_class)
-    cls[c] = {{"tp", k.tp}, {"fp", k.fp}, {"fn", k.fn}, {"precision", k.precision()}, {"recall", k.recall()}, {"f1", k.f1()}};
-  doc["classes"] = cls;
-  doc["overall"] = {{"tp", tally.overall.tp},
-                    {"fp", tally.overall.fp},
-                    {"fn", tally.overall.fn},
-                    {"precision", tally.overall.precision()},
-                    {"recall", tally.overall.recall()},
-                    {"f1", tally.overall.f1()}};
-  doc["confusion"] = tally.confusion;
-  doc["time_ms"] = {{"median", percentile(times, 0.5)}, {"p95", percentile(times, 0.95)}};
-  doc["not_expected"] = not_expected;
+  for (const auto& [c, k] : t.tally.per_class) cls[c] = countsJson(k);
   nlohmann::json by_share = nlohmann::json::array();
   for (std::size_t b = 0; b < kShareBins; ++b)
-    by_share.push_back({{"from", kShareEdges[b]}, {"to", kShareEdges[b + 1]}, {"expected", share_expected[b]},
-                        {"found", share_found[b]},
-                        {"recall", share_expected[b] ? double(share_found[b]) / double(share_expected[b]) : 0.0}});
-  doc["recall_by_top_share"] = by_share;
-  if (!a.json.empty()) writeJson(doc, a.json, a.force);
-  if (g.quiet || a.json == "-") return;
-  std::printf("\n%zu scenes, %zu pieces too little visible to count\n", truths.size(), not_expected);
-  std::printf("  %-18s %4s %4s %4s  %9s %7s %6s\n", "class", "TP", "FP", "FN", "precision", "recall", "F1");
-  for (const auto& [c, k] : tally.per_class)
-    std::printf("  %-18s %4zu %4zu %4zu  %9.3f %7.3f %6.3f\n", c.c_str(), k.tp, k.fp, k.fn, k.precision(), k.recall(), k.f1());
-  const ClassCounts& o = tally.overall;
-  std::printf("  %-18s %4zu %4zu %4zu  %9.3f %7.3f %6.3f\n", "overall", o.tp, o.fp, o.fn, o.precision(), o.recall(), o.f1());
-  std::printf("\nRecall by how much of its top an expected piece showed:");
-  for (std::size_t b = 0; b < kShareBins; ++b)
-    std::printf("%s %.0f-%.0f %%: %zu of %zu", b ? "," : "", 100 * kShareEdges[b], 100 * kShareEdges[b + 1], share_found[b],
-                share_expected[b]);
+    by_share.push_back({{"from", kShareEdges[b]}, {"to", kShareEdges[b + 1]}, {"expected", t.share_expected[b]},
+                        {"found", t.share_found[b]},
+                        {"recall", t.share_expected[b] ? double(t.share_found[b]) / double(t.share_expected[b]) : 0.0}});
+  return {{"scenes", t.scenes}, {"classes", cls}, {"overall", countsJson(t.tally.overall)}, {"confusion", t.tally.confusion},
+          {"recall_by_top_share", by_share}, {"pose_error_median", poseJson(t.pose)}};
+}
+
+/// Per class: precision, recall, F1 of each split that has scenes, and tune F1 - validation F1.
+void printSplitTable(const std::map<std::string, SplitTally>& splits, const std::vector<std::string>& classes) {
+  std::printf("\n  %-18s", "class");
+  for (const auto& [name, t] : splits) std::printf(" | %-10.10s %4s %4s %4s %6s %6s %6s", name.c_str(), "TP", "FP", "FN", "P", "R", "F1");
+  const bool both = splits.size() == 2;
+  if (both) std::printf(" | gap F1");
   std::printf("\n");
+  auto row = [&](const std::string& label, auto get) {
+    std::printf("  %-18s", label.c_str());
+    std::vector<double> f1;
+    for (const auto& [name, t] : splits) {
+      const ClassCounts k = get(t);
+      f1.push_back(k.f1());
+      std::printf(" | %-10s %4zu %4zu %4zu %6.3f %6.3f %6.3f", "", k.tp, k.fp, k.fn, k.precision(), k.recall(), k.f1());
+    }
+    if (both) std::printf(" | %+6.3f%s", f1[0] - f1[1], std::abs(f1[0] - f1[1]) > 0.03 ? " overfits" : "");
+    std::printf("\n");
+  };
+  for (const std::string& c : classes)
+    row(c, [&](const SplitTally& t) {
+      const auto it = t.tally.per_class.find(c);
+      return it == t.tally.per_class.end() ? ClassCounts{} : it->second;
+    });
+  row("overall", [](const SplitTally& t) { return t.tally.overall; });
+  std::printf("  (P = precision, R = recall; gap = tune F1 - validation F1, over 0.03: the change overfits)\n");
+}
+
+void printSplitDetails(const std::string& name, const SplitTally& t, const std::vector<std::string>& classes) {
+  std::printf("\n%s: %zu scenes. Recall by how much of its top an expected piece showed:", name.c_str(), t.scenes);
+  for (std::size_t b = 0; b < kShareBins; ++b)
+    std::printf("%s %.0f-%.0f %%: %zu of %zu", b ? "," : "", 100 * kShareEdges[b], 100 * kShareEdges[b + 1], t.share_found[b],
+                t.share_expected[b]);
+  const nlohmann::json pose = poseJson(t.pose);
+  if (!t.pose.empty())
+    std::printf("\n  true positives' pose error (median): centre %.3f m, sides %.3f / %.3f m, height %.3f m, long axis %.1f deg; "
+                "front: not given by the detector",
+                pose["center_m"].get<double>(), pose["side_long_m"].get<double>(), pose["side_short_m"].get<double>(),
+                pose["height_m"].get<double>(), pose["axis_deg"].get<double>());
   std::vector<std::string> cols = classes;
   cols.push_back("missed");
-  std::printf("\nConfusion (rows: what a detection hit, or the class missed; columns: detected class)\n  %-18s", "");
+  std::printf("\n  Confusion (rows: what a detection hit, or the class missed; columns: detected class)\n    %-18s", "");
   for (const auto& c : cols) std::printf(" %8.8s", c.c_str());
   std::printf("\n");
-  for (const auto& [row, m] : tally.confusion) {
-    std::printf("  %-18.18s", row.c_str());
+  for (const auto& [row, m] : t.tally.confusion) {
+    std::printf("    %-18.18s", row.c_str());
     for (const auto& c : cols) {
       const auto it = m.find(c);
       std::printf(" %8zu", it == m.end() ? std::size_t(0) : it->second);
     }
     std::printf("\n");
   }
+}
+
+void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
+  checkOutput(a.json, a.force);
+  const std::vector<std::string> truths = sceneTruths(a.scenes_dir);
+  const ModelLibrary lib = loadLibrary(a, g);
+  std::vector<std::string> classes;
+  for (const auto& m : lib.models)
+    if (std::find(classes.begin(), classes.end(), m.cls) == classes.end()) classes.push_back(m.cls);
+  std::map<std::string, SplitTally> splits;  // "tune" sorts before "validation"
+  std::vector<double> times;
+  nlohmann::json per_scene = nlohmann::json::array();
+  std::size_t not_expected = 0;
+  for (const std::string& tp : truths) {
+    const std::string split = readSceneTruth(tp).split();
+    SplitTally& t = splits[split];
+    if (t.scenes == 0)
+      for (const auto& c : classes) t.tally.per_class[c];
+    per_scene.push_back(evaluateScene(a, lib, classes, tp, t, times, not_expected, g));
+  }
+  // The whole set, as evaluate has always reported it.
+  SplitTally all;
+  for (const auto& c : classes) all.tally.per_class[c];
+  for (const auto& [name, t] : splits) {
+    all.scenes += t.scenes;
+    for (const auto& [c, k] : t.tally.per_class) {
+      ClassCounts& x = all.tally.per_class[c];
+      x.tp += k.tp, x.fp += k.fp, x.fn += k.fn;
+    }
+    all.tally.overall.tp += t.tally.overall.tp, all.tally.overall.fp += t.tally.overall.fp, all.tally.overall.fn += t.tally.overall.fn;
+    for (const auto& [row, m] : t.tally.confusion)
+      for (const auto& [col, n] : m) all.tally.confusion[row][col] += n;
+    for (std::size_t b = 0; b < kShareBins; ++b) all.share_expected[b] += t.share_expected[b], all.share_found[b] += t.share_found[b];
+    all.pose.insert(all.pose.end(), t.pose.begin(), t.pose.end());
+  }
+  nlohmann::json doc = splitJson(all);
+  doc["scenes_dir"] = a.scenes_dir;
+  doc["scenes"] = per_scene;
+  doc["splits"] = nlohmann::json::object();
+  for (const auto& [name, t] : splits) doc["splits"][name] = splitJson(t);
+  if (splits.size() == 2) {
+    nlohmann::json gap = nlohmann::json::object();
+    for (const auto& c : classes) gap[c] = splits["tune"].tally.per_class[c].f1() - splits["validation"].tally.per_class[c].f1();
+    gap["overall"] = splits["tune"].tally.overall.f1() - splits["validation"].tally.overall.f1();
+    doc["f1_gap"] = gap;
+  }
+  doc["time_ms"] = {{"median", percentile(times, 0.5)}, {"p95", percentile(times, 0.95)}};
+  doc["not_expected"] = not_expected;
+  if (!a.json.empty()) writeJson(doc, a.json, a.force);
+  if (g.quiet || a.json == "-") return;
+  std::printf("\n%zu scenes, %zu pieces too little visible to count\n", truths.size(), not_expected);
+  printSplitTable(splits, classes);
+  for (const auto& [name, t] : splits) printSplitDetails(name, t, classes);
   std::printf("\ntime per scene: median %.0f ms, p95 %.0f ms\n", percentile(times, 0.5), percentile(times, 0.95));
 }
 

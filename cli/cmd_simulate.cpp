@@ -2,11 +2,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 #include <unistd.h>
 
 #include "common.h"
 #include "furnigraph/error.h"
+#include "furnigraph/sim/corpus.h"
 #include "furnigraph/sim/generate.h"
 
 namespace fs = std::filesystem;
@@ -17,6 +19,9 @@ namespace {
 struct SimArgs {
   std::string out;
   std::string meshes;
+  std::string corpus;    ///< folder of the corpus table (resources/corpus)
+  std::string catalogs = sim::kDefaultCatalogDir;
+  std::string profile = "kinect1";
   std::string encoding = "binary_compressed";
   std::uint64_t seed = 1;
   bool force = false;
@@ -25,11 +30,14 @@ struct SimArgs {
 
 struct ViewsArgs : SimArgs {
   std::string furniture;
+  std::string piece;  ///< a corpus entry ("Scopia#33") instead of a class
   sim::ViewsParams views;
 };
 
 struct ScenesArgs : SimArgs {
   int count = 10;
+  std::string split;                ///< non-empty: the pieces are the corpus entries of this split
+  std::vector<std::string> pieces;  ///< with split: only these entries (and the split's distractors)
   sim::ScenesParams scenes;
 };
 
@@ -56,9 +64,40 @@ void writeText(const std::string& path, const std::string& text, bool overwrite,
   files.add(path, overwrite, [&](std::ostream& os) { os << text; });
 }
 
+/// The sensor: the profile's values, then noise and colour as given.
+sim::SensorParams sensorOf(const SimArgs& a) {
+  if (a.profile == "kinect1") return a.sensor;
+  sim::SensorParams s = sim::sensorProfile(a.profile);
+  s.noise = a.sensor.noise;
+  s.color = a.sensor.color;
+  return s;
+}
+
+std::vector<sim::CorpusPiece> corpusTable(const SimArgs& a) {
+  return sim::readCorpusTable((fs::path(dataDir(a.corpus, "corpus")) / "pieces.tsv").string());
+}
+
+const sim::CorpusPiece& findPiece(const std::vector<sim::CorpusPiece>& table, const std::string& id) {
+  for (const auto& p : table)
+    if (p.id() == id) return p;
+  const auto hash = id.find('#');
+  if (hash != std::string::npos) {
+    try {
+      if (sim::isReserved(id.substr(0, hash), std::stoi(id.substr(hash + 1))))
+        throw InputError(id, "is reserved for an independent evaluation and is never read");
+    } catch (const std::logic_error&) {
+    }
+  }
+  throw InputError(id, "is not in the corpus table (CATALOG#INDEX, e.g. Scopia#33; see resources/corpus/pieces.tsv)");
+}
+
 void runViews(const ViewsArgs& a, const GlobalOptions& g) {
-  sim::FurnitureClass cls;
-  if (!sim::parseClassName(a.furniture, cls)) {
+  sim::FurnitureClass cls = sim::FurnitureClass::Chair;
+  if (!a.piece.empty()) {
+    // checked below, after the output's names
+  } else if (a.furniture.empty()) {
+    throw InputError("--furniture", "give a class (--furniture) or a corpus entry (--piece)");
+  } else if (!sim::parseClassName(a.furniture, cls)) {
     std::string all;
     for (const auto& n : sim::classNames()) all += (all.empty() ? "" : ", ") + n;
     throw InputError("--furniture", "unknown class '" + a.furniture + "' (one of " + all + ")");
@@ -73,7 +112,11 @@ void runViews(const ViewsArgs& a, const GlobalOptions& g) {
   checkOutput(a, names);
   auto progress = makeProgress(g);
   reportProgress(progress.get(), 0.0, "rendering views");
-  const sim::ViewSet set = sim::simulateViews(cls, a.views, a.sensor, a.seed, dataDir(a.meshes, "meshes"));
+  const sim::ViewSet set =
+      a.piece.empty()
+          ? sim::simulateViews(cls, a.views, sensorOf(a), a.seed, dataDir(a.meshes, "meshes"))
+          : sim::simulateViewsOf(sim::loadCorpusFurniture(a.catalogs, findPiece(corpusTable(a), a.piece)), a.views,
+                                 sensorOf(a), a.seed);
   OutputFolder folder(a.out);  // every file or none, and no folder left when none
   OutputSet files;
   SaveOptions so = saveOptions(a);
@@ -89,7 +132,7 @@ void runViews(const ViewsArgs& a, const GlobalOptions& g) {
   progress.reset();
   if (g.quiet) return;
   const auto& obj = set.room.objects.back();
-  std::printf("%s: %zu views of %s (%.2f x %.2f x %.2f m) -> %s\n", a.furniture.c_str(), set.views.size(),
+  std::printf("%s: %zu views of %s (%.2f x %.2f x %.2f m) -> %s\n", obj.model.cls.c_str(), set.views.size(),
               obj.model.instance.c_str(), double(obj.model.size.x()), double(obj.model.size.y()),
               double(obj.model.size.z()), a.out.c_str());
   for (std::size_t k = 0; k < set.views.size(); ++k) {
@@ -111,6 +154,25 @@ void runScenes(const ScenesArgs& a, const GlobalOptions& g) {
   }
   checkOutput(a, names);
   const std::string mesh_dir = dataDir(a.meshes, "meshes");
+  std::unique_ptr<sim::PieceSource> source;
+  if (!a.split.empty()) {
+    source = std::make_unique<sim::PieceSource>();
+    source->catalog_dir = a.catalogs;
+    const std::vector<sim::CorpusPiece> table = corpusTable(a);
+    for (const auto& id : a.pieces) {
+      const sim::CorpusPiece& p = findPiece(table, id);
+      if (p.split != a.split) throw InputError(id, "is a " + p.split + " piece, not " + a.split);
+      if (p.cls == "distractor") throw InputError(id, "is a distractor; --pieces lists furniture of the six classes");
+    }
+    for (const auto& p : table) {
+      if (p.split != a.split) continue;
+      if (p.cls == "distractor") source->distractors.push_back(p);
+      else if (a.pieces.empty() || std::find(a.pieces.begin(), a.pieces.end(), p.id()) != a.pieces.end())
+        source->furniture.push_back(p);
+    }
+  } else if (!a.pieces.empty()) {
+    throw InputError("--pieces", "needs --split (the corpus split they belong to)");
+  }
   auto progress = makeProgress(g);
   OutputFolder folder(a.out);  // every file or none, and no folder left when none
   OutputSet files;
@@ -119,7 +181,7 @@ void runScenes(const ScenesArgs& a, const GlobalOptions& g) {
   for (int k = 0; k < a.count; ++k) {
     reportProgress(progress.get(), double(k) / double(a.count), "rendering scenes");
     const std::uint64_t seed = a.seed * 100003u + std::uint64_t(k);
-    const sim::SimulatedScene s = sim::simulateScene(a.scenes, a.sensor, seed, mesh_dir);
+    const sim::SimulatedScene s = sim::simulateScene(a.scenes, sensorOf(a), seed, mesh_dir, source.get());
     const std::string pcd = names[2 * std::size_t(k)], js = names[2 * std::size_t(k) + 1];
     savePcd(s.view.cloud, (fs::path(a.out) / pcd).string(), so);
     writeText((fs::path(a.out) / js).string(), sim::sceneGroundTruthJson(s, pcd, seed), a.force, files);
@@ -141,6 +203,12 @@ void addCommon(CLI::App* sub, SimArgs& a) {
   sub->add_option("--out,-o", a.out, "output folder (created)")->required();
   sub->add_option("--seed", a.seed, "random seed: the same seed gives the same files")->capture_default_str();
   sub->add_option("--meshes", a.meshes, "folder of the catalog meshes (default: the installed or bundled ones)");
+  sub->add_option("--corpus", a.corpus, "folder of the corpus table pieces.tsv (default: the installed or bundled one)");
+  sub->add_option("--catalogs", a.catalogs, "folder of the Sweet Home 3D catalogs (*.sh3f) the corpus reads")
+      ->capture_default_str();
+  sub->add_option("--profile", a.profile, "sensor profile: kinect1, or tof (like Kinect v2); its values replace the sensor options but noise and color")
+      ->check(CLI::IsMember(sim::sensorProfileNames()))
+      ->capture_default_str();
   sub->add_option("--encoding", a.encoding, "PCD encoding")
       ->check(CLI::IsMember({"binary", "binary_compressed", "ascii"}))
       ->capture_default_str();
@@ -155,8 +223,9 @@ void addSimulateCommand(CLI::App& app, const GlobalOptions& g) {
   sim->require_subcommand(1);
   auto va = std::make_shared<ViewsArgs>();
   CLI::App* views = sim->add_subcommand("views", "Partial views on a circle around one piece of furniture");
-  views->add_option("--furniture,-f", va->furniture, "class: dining_table, chair, couch, center_table, bed, chest_of_drawers")
-      ->required();
+  views->add_option("--furniture,-f", va->furniture, "class: dining_table, chair, couch, center_table, bed, chest_of_drawers");
+  views->add_option("--piece", va->piece, "a corpus entry CATALOG#INDEX (resources/corpus/pieces.tsv) instead of a class")
+      ->excludes("--furniture");
   addCommon(views, *va);
   addParamOptions(views, sim::ViewsParams::describe(), &va->views, "Views");
   views->add_option("--mesh", va->views.mesh, "with --parametric false: this catalog mesh (e.g. sofa2), not the class's first");
@@ -167,6 +236,9 @@ void addSimulateCommand(CLI::App& app, const GlobalOptions& g) {
   scenes->add_option("--count,-n", sa->count, "number of scenes")->check(CLI::Range(1, 100000))->capture_default_str();
   addCommon(scenes, *sa);
   addParamOptions(scenes, sim::ScenesParams::describe(), &sa->scenes, "Scenes");
+  scenes->add_option("--split", sa->split, "draw the pieces from the corpus entries of this split (tune or validation)")
+      ->check(CLI::IsMember({"tune", "validation"}));
+  scenes->add_option("--pieces", sa->pieces, "with --split: only these corpus entries (CATALOG#INDEX,...)")->delimiter(',');
   scenes->callback([sa, &g] { runScenes(*sa, g); });
 }
 

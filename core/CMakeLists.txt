@@ -23,6 +23,8 @@ find_package(liblzf REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET minizip)
 
 configure_file(include/furnigraph/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/furnigraph/version.h @ONLY)
 
@@ -51,6 +53,7 @@ add_library(furnigraph_core SHARED
   src/sim/furniture.cpp
   src/sim/sensor.cpp
   src/sim/generate.cpp
+  src/sim/corpus.cpp
 )
 add_library(FurniGraph::core ALIAS furnigraph_core)
 # GCC 12 reports false -Warray-bounds / -Wuse-after-free inside Eigen (umeyama, LM) as PCL's ICP
@@ -69,7 +72,7 @@ target_include_directories(furnigraph_core PUBLIC
 target_link_libraries(furnigraph_core
   PUBLIC Eigen3::Eigen
   PRIVATE pcl_common pcl_filters pcl_features pcl_sample_consensus pcl_segmentation pcl_search pcl_kdtree pcl_registration
-          ${OpenCV_LIBS} liblzf::liblzf embree assimp::assimp nlohmann_json::nlohmann_json)
+          ${OpenCV_LIBS} liblzf::liblzf embree assimp::assimp PkgConfig::MINIZIP nlohmann_json::nlohmann_json)
 # Never ${PCL_LIBRARIES}: PCL's config appends every VTK target to it.
 target_include_directories(furnigraph_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 target_link_options(furnigraph_core PRIVATE -Wl,--as-needed)

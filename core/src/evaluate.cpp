@@ -57,6 +57,9 @@ SceneTruth readSceneTruth(const std::string& path) {
       if (!(t.fx > 0 && t.fy > 0 && std::isfinite(t.cx) && std::isfinite(t.cy)))
         throw InputError(path, "sensor.intrinsics: the focal lengths must be positive");
     }
+    if (j.contains("cloud")) t.organized = j.at("cloud").value("organized", true);
+    t.up = j.value("up", std::string());
+    if (!t.up.empty() && t.up != "+z") throw InputError(path, "up: only \"+z\" is known");
     const auto& objs = j.at("objects");
     for (std::size_t k = 0; k < objs.size(); ++k) {
       const auto& o = objs[k];
@@ -66,6 +69,8 @@ SceneTruth readSceneTruth(const std::string& path) {
       x.id = o.at("id").get<std::uint32_t>();
       x.cls = o.at("class").get<std::string>();
       x.instance = o.value("instance", std::string());
+      x.split = o.value("split", std::string("tune"));
+      if (x.split.empty()) x.split = "tune";
       const auto c = o.at("center"), s = o.at("size");
       x.box.center = Eigen::Vector3f(c.at(0).get<float>(), c.at(1).get<float>(), c.at(2).get<float>());
       x.box.size = Eigen::Vector3f(s.at(0).get<float>(), s.at(1).get<float>(), s.at(2).get<float>());
@@ -93,6 +98,26 @@ SceneTruth readSceneTruth(const std::string& path) {
     throw InputError(path, std::string("bad ground truth: ") + e.what());
   }
   return t;
+}
+
+std::string SceneTruth::split() const {
+  for (const TruthObject& o : objects)
+    if ((o.kind == "furniture" || o.kind == "distractor") && o.split == "validation") return "validation";
+  return "tune";
+}
+
+PoseError poseError(const OrientedBox& d, const OrientedBox& t) {
+  PoseError e;
+  e.center = (d.center.head<2>() - t.center.head<2>()).norm();
+  const bool dx = d.size.x() >= d.size.y(), tx = t.size.x() >= t.size.y();
+  e.side_long = std::abs(d.size.head<2>().maxCoeff() - t.size.head<2>().maxCoeff());
+  e.side_short = std::abs(d.size.head<2>().minCoeff() - t.size.head<2>().minCoeff());
+  e.height = std::abs(d.size.z() - t.size.z());
+  const float dyaw = d.yaw + (dx ? 0.0f : float(M_PI / 2)), tyaw = t.yaw + (tx ? 0.0f : float(M_PI / 2));
+  const bool square = t.size.head<2>().minCoeff() > 0.95f * t.size.head<2>().maxCoeff();
+  const float diff = std::abs(std::remainder(dyaw - tyaw, float(M_PI)));
+  e.axis_deg = square ? 0.0f : diff * 180.0f / float(M_PI);
+  return e;
 }
 
 void markExpected(SceneTruth& truth, const Cloud& scene, const EvaluationParams& p) {
@@ -130,8 +155,9 @@ void markExpected(SceneTruth& truth, const Cloud& scene, const EvaluationParams&
       const float full = std::max(top.sizes().x(), 0.0f) * std::max(top.sizes().y(), 0.0f);
       if (area && full > 0.0f) o.main_share = std::min(1.0f, o.main_area / full);
     }
+    // A fused cloud's returns were decimated: its pieces are judged by what the views saw.
     o.expected = o.kind == "furniture" && o.pixels >= p.min_pixels &&
-                 (!o.has_main_part || !scene.hasLabel() ||
+                 (!o.has_main_part || !scene.hasLabel() || !truth.organized ||
                   (o.main_pixels >= p.min_main_pixels && o.main_share >= p.min_main_share));
   }
 }

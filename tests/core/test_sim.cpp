@@ -2,6 +2,7 @@
 #include <cmath>
 #include <fstream>
 #include <numeric>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -337,6 +338,141 @@ TEST(Generators, ScenesPlaceNonOverlappingFurnitureWithGroundTruth) {
         }
     }
   }
+}
+
+TEST(Sensor, TheTimeOfFlightProfileHasItsNoiseNoStepsAndFlyingPixels) {
+  // A wall 2.5 m ahead and a box 1.5 m ahead before it: the wall's depths scatter by the profile's
+  // sigma(2.5 m) with no disparity steps, and pixels beside the box's edges take depths between.
+  WorldObject wall, box;
+  wall.id = 2;
+  wall.mesh = makeBox(V(-5, 2.5f, -5), V(5, 2.6f, 5));
+  box.id = kFirstFurnitureId;
+  box.mesh = makeBox(V(-0.3f, 1.5f, -0.3f), V(0.3f, 1.8f, 0.3f));
+  Renderer r({wall, box});
+  const Eigen::Isometry3f pose = lookAt(V(0, 0, 0), V(0, 1, 0));
+  SensorParams tof = sensorProfile("tof");
+  const RenderResult out = r.render(pose, pose, tof, 7);
+  ASSERT_EQ(out.cloud.width, 512u);
+  ASSERT_EQ(out.cloud.height, 424u);
+  std::vector<double> wall_z;
+  std::set<float> distinct;
+  std::size_t between = 0;
+  for (std::size_t i = 0; i < out.cloud.size(); ++i) {
+    const V& q = out.cloud.points[i];
+    if (!q.allFinite()) continue;
+    if (out.cloud.label[i] == 2 && std::abs(q.x()) > 0.6f * q.z() / 1.5f + 0.1f && std::abs(q.y()) < 0.5f) {
+      wall_z.push_back(double(q.z()));
+      distinct.insert(q.z());
+    }
+    between += q.z() > 1.6f && q.z() < 2.4f;
+  }
+  ASSERT_GT(wall_z.size(), 5000u);
+  const double mean = std::accumulate(wall_z.begin(), wall_z.end(), 0.0) / double(wall_z.size());
+  double var = 0;
+  for (double z : wall_z) var += (z - mean) * (z - mean);
+  const double sigma = std::sqrt(var / double(wall_z.size()));
+  EXPECT_NEAR(mean, 2.5, 0.002);
+  EXPECT_NEAR(sigma, double(axialSigma(tof, 2.5f)), 0.25 * double(axialSigma(tof, 2.5f)));
+  EXPECT_GT(distinct.size(), wall_z.size() / 2);  // no quantisation to disparity steps
+  EXPECT_GT(between, 100u);                       // flying pixels at the box's outline
+  tof.flying_pixels = 0.0f;
+  const RenderResult clean = r.render(pose, pose, tof, 7);
+  std::size_t clean_between = 0;
+  for (const V& q : clean.cloud.points) clean_between += q.allFinite() && q.z() > 1.6f && q.z() < 2.4f;
+  EXPECT_EQ(clean_between, 0u);
+  EXPECT_THROW(sensorProfile("kinect9"), InputError);
+}
+
+TEST(Generators, DecimationKeepsTheDensityAskedFor) {
+  // A 2 x 3 m floor sampled every 5 mm, decimated to 400 points per m^2: about 2400 points, and
+  // about as many when the floor is noisy (5 mm sigma).
+  Cloud dense;
+  for (int i = 0; i < 400; ++i)
+    for (int j = 0; j < 600; ++j) dense.points.emplace_back(0.0025f + 0.005f * float(i), 0.0025f + 0.005f * float(j), 0.0f);
+  dense.label.assign(dense.points.size(), 1);
+  dense.width = std::uint32_t(dense.points.size());
+  const Cloud d = decimate(dense, 400.0f, 3);
+  EXPECT_NEAR(double(d.size()) / 6.0, 400.0, 40.0);
+  EXPECT_EQ(d.label.size(), d.size());
+  EXPECT_EQ(d.height, 1u);
+  std::mt19937 g(5);
+  std::normal_distribution<float> n(0.0f, 0.005f);
+  for (auto& q : dense.points) q.z() = n(g);
+  EXPECT_NEAR(double(decimate(dense, 400.0f, 3).size()) / 6.0, 400.0, 60.0);
+
+  ScenesParams sp;
+  sp.fused_probability = 1.0f;
+  sp.density_min = sp.density_max = 300.0f;
+  bool world = false, sensor = false;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    const SimulatedScene s = simulateScene(sp, SensorParams{}, seed, meshDir());
+    EXPECT_TRUE(s.fused);
+    EXPECT_FALSE(s.view.cloud.organized());
+    EXPECT_GE(s.fused_poses.size(), 2u);
+    (s.world_frame ? world : sensor) = true;
+    // The floor, where the views saw it, at about 300 points per m^2: count its points in the
+    // 1 m^2 cell of the most points.
+    Cloud c = s.view.cloud;
+    if (!s.world_frame) applyViewpoint(c);
+    std::map<std::pair<int, int>, int> cells;
+    for (std::size_t i = 0; i < c.size(); ++i)
+      if (c.label[i] == kFloorId) ++cells[{int(std::floor(c.points[i].x())), int(std::floor(c.points[i].y()))}];
+    int most = 0;
+    for (const auto& [k, n] : cells) most = std::max(most, n);
+    EXPECT_GT(most, 250) << seed;
+    EXPECT_LT(most, 360) << seed;
+    const std::string gt = sceneGroundTruthJson(s, "scene.pcd", seed);
+    EXPECT_NE(gt.find("\"organized\": false"), std::string::npos);
+    EXPECT_EQ(gt.find("\"up\": \"+z\"") != std::string::npos, s.world_frame);
+  }
+  EXPECT_TRUE(world && sensor);
+}
+
+/// The distance from a footprint corner of `o` to the nearest wall.
+float wallGap(const SimulatedScene& s, const PlacedObject& o) {
+  const Eigen::AlignedBox3f b = o.model.mesh.bounds();
+  float gap = 1e9f;
+  for (float x : {b.min().x(), b.max().x()})
+    for (float y : {b.min().y(), b.max().y()}) {
+      const V w = o.pose * V(x, y, 0);
+      gap = std::min({gap, w.x() - s.room.min.x(), s.room.max.x() - w.x(), w.y() - s.room.min.y(), s.room.max.y() - w.y()});
+    }
+  return gap;
+}
+
+TEST(Generators, ABedStandsAgainstAWallWithItsNightStandsTouchingIt) {
+  ScenesParams sp;
+  sp.arrangement_probability = 1.0f;
+  sp.min_objects = sp.max_objects = 3;
+  sp.distractor_probability = 0.0f;
+  int beds = 0;
+  for (std::uint64_t seed = 1; seed <= 30 && beds < 3; ++seed) {
+    const SimulatedScene s = simulateScene(sp, SensorParams{}, seed, meshDir());
+    for (std::size_t k = 0; k < s.room.objects.size(); ++k) {
+      const PlacedObject& bed = s.room.objects[k];
+      if (bed.model.cls != "bed") continue;
+      ++beds;
+      // Its head against a wall: the footprint's back corners within 3 cm of it, inside the room.
+      EXPECT_GE(wallGap(s, bed), 0.0f);
+      EXPECT_LE(wallGap(s, bed), 0.031f) << seed;
+      // The head (local +y) faces the wall: the front (sin yaw, -cos yaw) points into the room.
+      const float yaw = std::atan2(bed.pose.linear()(1, 0), bed.pose.linear()(0, 0));
+      const Eigen::Vector2f front(std::sin(yaw), -std::cos(yaw));
+      const Eigen::Vector2f inward = -bed.pose.translation().head<2>().normalized();
+      EXPECT_GT(front.dot(inward), 0.0f) << seed;
+      // A night stand right after it, within 5 cm of its side.
+      ASSERT_LT(k + 1, s.room.objects.size());
+      const PlacedObject& stand = s.room.objects[k + 1];
+      EXPECT_EQ(stand.kind, "distractor");
+      const V local = bed.pose.inverse() * stand.pose.translation();
+      const Eigen::AlignedBox3f bb = bed.model.mesh.bounds(), sb = stand.model.mesh.bounds();
+      EXPECT_LE(std::abs(local.x()) - 0.5f * bb.sizes().x() - 0.5f * sb.sizes().x(), 0.051f) << seed;
+      // And the ground truth says where its front faces.
+      const std::string gt = sceneGroundTruthJson(s, "scene.pcd", seed);
+      EXPECT_NE(gt.find("\"front\""), std::string::npos);
+    }
+  }
+  EXPECT_GE(beds, 3);
 }
 
 }  // namespace

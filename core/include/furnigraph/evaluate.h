@@ -19,7 +19,8 @@ struct TruthObject {
   std::string kind;      ///< "furniture", "distractor", "clutter" (floor and walls are not kept)
   std::string cls;       ///< class name; "distractor:<name>" for distractors, "clutter"
   std::string instance;
-  OrientedBox box;       ///< world frame
+  std::string split = "tune";  ///< the corpus split of its design (resources/corpus): "tune" or "validation"
+  OrientedBox box;       ///< world frame; yaw: the piece's front faces (sin yaw, -cos yaw)
   float main_height = 0.0f;  ///< [m] of its main surface (0: unknown, a catalog mesh)
   Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();  ///< local -> world
   bool has_main_part = false;       ///< parametric pieces: the part that gives the main H component
@@ -35,7 +36,11 @@ struct SceneTruth {
   std::string file;  ///< the scene's PCD, as the JSON names it
   /// The sensor's pinhole intrinsics (`sensor.intrinsics`; the simulator's defaults when absent).
   double fx = 525.0, fy = 525.0, cx = 319.5, cy = 239.5;
+  bool organized = true;     ///< `cloud.organized` (false: a fused, decimated cloud)
+  std::string up;            ///< "+z" when the points are in the world frame without a VIEWPOINT; "" otherwise
   std::vector<TruthObject> objects;
+  /// "validation" when any piece of furniture or distractor in it is a validation design, else "tune".
+  std::string split() const;
 };
 
 struct EvaluationParams {
@@ -73,6 +78,18 @@ struct SceneJudgement {
 /// positive, of an object not expected it is ignored, anything else is a false positive.
 SceneJudgement judgeDetections(const std::vector<Detection>& detections, const SceneTruth& truth,
                                const std::vector<std::string>& library_classes, const EvaluationParams& params);
+
+/// How far a true positive's box is from its piece's: the centre on the floor, the sides
+/// (horizontal sides matched longest to longest, as detections do not yet say which side is the
+/// width), and the direction of the longer horizontal side (modulo 180 degrees).
+struct PoseError {
+  float center = 0.0f;      ///< [m] on the floor
+  float side_long = 0.0f;   ///< [m] |detected - true|, longer horizontal side
+  float side_short = 0.0f;  ///< [m] shorter horizontal side
+  float height = 0.0f;      ///< [m]
+  float axis_deg = 0.0f;    ///< [deg] 0-90; pieces with two sides within 5 % of each other: 0 (no axis)
+};
+PoseError poseError(const OrientedBox& detected, const OrientedBox& truth);
 
 /// Counts over scenes.
 struct ClassCounts {

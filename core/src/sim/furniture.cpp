@@ -256,22 +256,27 @@ std::vector<CatalogEntry> readCatalog(const std::string& mesh_dir) {
   return out;
 }
 
+FurnitureModel meshFurniture(TriangleMesh mesh, const std::string& cls, const std::string& instance) {
+  FurnitureModel m;
+  m.mesh = std::move(mesh);
+  m.cls = cls;
+  m.instance = instance;
+  m.size = m.mesh.bounds().sizes();
+  m.parts.push_back({"whole", "", m.mesh.bounds()});
+  // Its main surface, as a parametric piece's (the evaluation counts its returns).
+  if (const Eigen::AlignedBox3f top = topSurface(m.mesh); !top.isEmpty()) {
+    m.parts.push_back({"top", "horizontal", top});
+    m.main_height = top.max().z();
+  }
+  return m;
+}
+
 FurnitureModel loadCatalogFurniture(const std::string& mesh_dir, const std::string& name) {
   for (const CatalogEntry& e : readCatalog(mesh_dir)) {
     if (e.name != name) continue;
-    FurnitureModel m;
     // Catalog sizes: width (x), depth, height in cm.
-    m.mesh = loadMesh(mesh_dir + "/" + name + ".obj", e.size_cm / 100.0f, true);
-    m.cls = e.cls.empty() ? "distractor:" + name : e.cls;
-    m.instance = name + "_mesh";
-    m.size = m.mesh.bounds().sizes();
-    m.parts.push_back({"whole", "", m.mesh.bounds()});
-    // Its main surface, as a parametric piece's (the evaluation counts its returns).
-    if (const Eigen::AlignedBox3f top = topSurface(m.mesh); !top.isEmpty()) {
-      m.parts.push_back({"top", "horizontal", top});
-      m.main_height = top.max().z();
-    }
-    return m;
+    return meshFurniture(loadMesh(mesh_dir + "/" + name + ".obj", e.size_cm / 100.0f, true),
+                         e.cls.empty() ? "distractor:" + name : e.cls, name + "_mesh");
   }
   throw InputError(mesh_dir, "no catalog mesh named '" + name + "'");
 }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <unordered_map>
 
 #include <nlohmann/json.hpp>
 
@@ -63,6 +64,8 @@ nlohmann::json objectJson(const PlacedObject& o, const std::map<std::uint32_t, s
                       {"center", {o.pose.translation().x(), o.pose.translation().y(), 0.5f * (lb.min().z() + lb.max().z())}},
                       {"yaw", yaw},
                       {"size", {o.model.size.x(), o.model.size.y(), o.model.size.z()}},
+                      {"front", {std::sin(yaw), -std::cos(yaw)}},
+                      {"split", o.kind == "furniture" || o.kind == "distractor" ? o.model.split : std::string()},
                       {"main_height", o.model.main_height}};
   nlohmann::json parts = nlohmann::json::array();
   for (const Part& p : o.model.parts)
@@ -135,7 +138,27 @@ std::vector<ParamSpec> ScenesParams::describe() {
       .real("room-min", &ScenesParams::room_min, "m", 3, 20, "room side, at least")
       .real("room-max", &ScenesParams::room_max, "m", 3, 20, "room side, at most")
       .real("mesh-share", &ScenesParams::mesh_probability, "", 0, 1, "chance a piece is a catalog mesh")
-      .real("empty", &ScenesParams::empty_probability, "", 0, 1, "chance of an empty room");
+      .real("empty", &ScenesParams::empty_probability, "", 0, 1, "chance of an empty room")
+      .real("eye-height-min", &ScenesParams::eye_height_min, "m", 0.3, 2.5, "sensor height, at least")
+      .real("eye-height-max", &ScenesParams::eye_height_max, "m", 0.3, 2.5, "sensor height, at most")
+      .real("tilt-min", &ScenesParams::tilt_min, "deg", 0, 60, "sensor tilt down from the horizon, at least")
+      .real("tilt-max", &ScenesParams::tilt_max, "deg", 0, 60, "sensor tilt down from the horizon, at most")
+      .real("distance-min", &ScenesParams::distance_min, "m", 0.5, 10, "a piece's distance from the sensor, at least")
+      .real("distance-max", &ScenesParams::distance_max, "m", 0.5, 10, "a piece's distance from the sensor, at most")
+      .real("tof", &ScenesParams::tof_probability, "", 0, 1,
+            "chance a scene is taken by the time-of-flight profile (like Kinect v2) instead of the given sensor")
+      .real("arrangements", &ScenesParams::arrangement_probability, "", 0, 1,
+            "chance a piece comes touching others: a bed against a wall with night stands, chairs pushed under a "
+            "table, a couch with a centre table before it, neighbours side by side")
+      .real("on-top", &ScenesParams::on_top_probability, "", 0, 1,
+            "chance a piece carries things on its main surface (pillows and a blanket, books, boxes)")
+      .real("fused", &ScenesParams::fused_probability, "", 0, 1,
+            "chance a scene is one unorganized cloud fused from several views and decimated (a room scan)")
+      .integer("fused-views", &ScenesParams::fused_views, "", 2, 16, "views a fused scene is made of")
+      .real("density-min", &ScenesParams::density_min, "1/m^2", 10, 1e6, "a fused scene's points per square metre, at least")
+      .real("density-max", &ScenesParams::density_max, "1/m^2", 10, 1e6, "a fused scene's points per square metre, at most")
+      .real("viewpoint", &ScenesParams::viewpoint_probability, "", 0, 1,
+            "chance a fused scene keeps a VIEWPOINT (else its points are in the world frame, z up)");
   return t.specs();
 }
 
@@ -186,17 +209,13 @@ Room makeRoom(const Eigen::Vector2f& lo, const Eigen::Vector2f& hi, float wall_h
 
 ViewSet simulateViews(FurnitureClass cls, const ViewsParams& p, const SensorParams& sensor, std::uint64_t seed,
                       const std::string& mesh_dir) {
-  std::mt19937_64 rng(seed);
   std::mt19937 model_rng(std::uint32_t(seed * 2654435761u + 17u));
-  ViewSet set;
-  PlacedObject f;
-  f.id = kFirstFurnitureId;
-  f.kind = "furniture";
+  FurnitureModel model;
   if (p.parametric) {
     if (p.size >= 0.0f)
-      f.model = makeFurniture(cls, nullptr, p.size);
+      model = makeFurniture(cls, nullptr, p.size);
     else
-      f.model = makeFurniture(cls, p.typical ? nullptr : &model_rng);
+      model = makeFurniture(cls, p.typical ? nullptr : &model_rng);
   } else {
     std::string name;
     for (const CatalogEntry& e : readCatalog(mesh_dir))
@@ -204,8 +223,493 @@ ViewSet simulateViews(FurnitureClass cls, const ViewsParams& p, const SensorPara
     if (name.empty())
       throw InputError(mesh_dir, p.mesh.empty() ? std::string("no catalog mesh of class ") + className(cls)
                                                 : "no catalog mesh '" + p.mesh + "' of class " + className(cls));
-    f.model = loadCatalogFurniture(mesh_dir, name);
+    model = loadCatalogFurniture(mesh_dir, name);
   }
+  return simulateViewsOf(model, p, sensor, seed);
+}
+
+const FurnitureModel& PieceSource::model(const CorpusPiece& piece) {
+  auto it = cache.find(piece.id());
+  if (it == cache.end()) it = cache.emplace(piece.id(), loadCorpusFurniture(catalog_dir, piece)).first;
+  return it->second;
+}
+
+Cloud decimate(const Cloud& cloud, float density, std::uint64_t seed) {
+  std::vector<std::size_t> order;
+  order.reserve(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    if (cloud.points[i].allFinite()) order.push_back(i);
+  std::mt19937_64 rng(seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  // Poisson-disk thinning: a point stays when no kept point is within r. Kept points then lie
+  // evenly on each surface however noisy its points are (a voxel grid would keep two layers of a
+  // noisy floor); a maximal random disk packing holds about 0.70 / r^2 points per m^2.
+  const float r = std::sqrt(0.70f / density), inv = 1.0f / r;
+  auto cell = [&](const Eigen::Vector3f& q, int dx, int dy, int dz) {
+    return (std::int64_t(std::floor(q.x() * inv) + dx) & 0x1FFFFF) |
+           ((std::int64_t(std::floor(q.y() * inv) + dy) & 0x1FFFFF) << 21) |
+           ((std::int64_t(std::floor(q.z() * inv) + dz) & 0x1FFFFF) << 42);
+  };
+  std::unordered_map<std::int64_t, std::vector<std::uint32_t>> grid;
+  Cloud out;
+  out.fields = cloud.fields;
+  out.viewpoint = cloud.viewpoint;
+  out.origin = cloud.origin;
+  for (std::size_t i : order) {
+    const Eigen::Vector3f& q = cloud.points[i];
+    bool near = false;
+    for (int dx = -1; dx <= 1 && !near; ++dx)
+      for (int dy = -1; dy <= 1 && !near; ++dy)
+        for (int dz = -1; dz <= 1 && !near; ++dz) {
+          const auto it = grid.find(cell(q, dx, dy, dz));
+          if (it == grid.end()) continue;
+          for (std::uint32_t k : it->second)
+            if ((out.points[k] - q).squaredNorm() < r * r) {
+              near = true;
+              break;
+            }
+        }
+    if (near) continue;
+    grid[cell(q, 0, 0, 0)].push_back(std::uint32_t(out.points.size()));
+    out.points.push_back(q);
+    if (cloud.hasColor()) out.rgb.push_back(cloud.rgb[i]);
+    if (cloud.hasLabel()) out.label.push_back(cloud.label[i]);
+  }
+  out.width = std::uint32_t(out.points.size());
+  out.height = 1;
+  return out;
+}
+
+namespace {
+
+/// Builds one scene: the room, the sensor's pose, the pieces (alone or in touching arrangements),
+/// the things lying on them and the clutter. `rng` draws exactly what scenes drew before the
+/// arrangements, things on top, sensor profiles and fused clouds existed; those draw from
+/// `extra`, so a scene with their probabilities at 0 is the same scene as before.
+struct SceneBuilder {
+  const ScenesParams& p;
+  PieceSource* source;
+  std::string mesh_dir;
+  SimulatedScene& s;
+  std::mt19937_64 rng, extra;
+  std::mt19937 model_rng;
+  std::uniform_real_distribution<float> u01{0.0f, 1.0f};
+  std::vector<std::array<Eigen::Vector2f, 4>> taken;
+  std::vector<CatalogEntry> catalog;
+  V eye = V::Zero();
+  float cam_yaw = 0.0f;
+  std::uint32_t next_id = kFirstFurnitureId, next_clutter = kFirstClutterId;
+
+  float uniform(float lo, float hi) { return lo + (hi - lo) * u01(rng); }
+  float uniformExtra(float lo, float hi) { return lo + (hi - lo) * u01(extra); }
+  std::size_t pick(std::size_t n, std::mt19937_64& r) { return std::size_t(u01(r) * float(n) * 0.999f); }
+
+  /// Inside the room by more than `tol` (0: touching a wall is allowed).
+  bool inside(const std::array<Eigen::Vector2f, 4>& fp, float tol) const {
+    for (const auto& q : fp)
+      if (!(q.x() > s.room.min.x() + tol && q.x() < s.room.max.x() - tol && q.y() > s.room.min.y() + tol &&
+            q.y() < s.room.max.y() - tol))
+        return false;
+    return true;
+  }
+  bool clear(const std::array<Eigen::Vector2f, 4>& fp) const {
+    for (const auto& t : taken)
+      if (overlaps(fp, t)) return false;
+    return true;
+  }
+
+  /// A group of objects whose poses are relative to the group's frame, put at `where`: inside
+  /// the room (walls may be touched) and clear of everything placed so far (within the group
+  /// anything goes: a chair pushed under its table).
+  bool tryPlace(const std::vector<PlacedObject>& group, const Eigen::Isometry3f& where, float margin, bool wall_ok) {
+    std::vector<std::array<Eigen::Vector2f, 4>> fps;
+    for (const PlacedObject& o : group) {
+      PlacedObject w = o;
+      w.pose = where * o.pose;
+      if (!inside(footprint(w, wall_ok ? 0.0f : margin), wall_ok ? 0.0f : 0.05f)) return false;
+      if (!clear(footprint(w, margin))) return false;
+      fps.push_back(footprint(w, margin));
+    }
+    for (std::size_t k = 0; k < group.size(); ++k) {
+      PlacedObject w = group[k];
+      w.pose = where * group[k].pose;
+      taken.push_back(fps[k]);
+      s.room.objects.push_back(std::move(w));
+    }
+    return true;
+  }
+
+  /// Somewhere the sensor sees: ahead within +-25 degrees of its heading, at a drawn distance.
+  bool placeFree(const std::vector<PlacedObject>& group, std::mt19937_64& r) {
+    for (int attempt = 0; attempt < 60; ++attempt) {
+      const float dist = p.distance_min + (p.distance_max - p.distance_min) * u01(r);
+      const float bearing = cam_yaw + (-25.0f + 50.0f * u01(r)) * kDeg;
+      Eigen::Isometry3f where = Eigen::Isometry3f::Identity();
+      where.linear() = Eigen::AngleAxisf(-float(M_PI) + 2.0f * float(M_PI) * u01(r), V::UnitZ()).toRotationMatrix();
+      where.translation() = V(eye.x() + dist * std::sin(bearing), eye.y() + dist * std::cos(bearing), 0);
+      if (tryPlace(group, where, 0.15f, false)) return true;
+    }
+    return false;
+  }
+
+  /// The group's back (+y of its frame) against one of the three walls the sensor faces, within
+  /// 3 cm of it, somewhere along it the sensor can see.
+  bool placeAgainstWall(const std::vector<PlacedObject>& group) {
+    Eigen::AlignedBox2f box;
+    for (const PlacedObject& o : group)
+      for (const auto& q : footprint(o, 0.0f)) box.extend(q);
+    for (int attempt = 0; attempt < 60; ++attempt) {
+      const int wall = int(pick(3, extra));  // 0: far (+y), 1: left (-x), 2: right (+x)
+      const float yaw = wall == 0 ? 0.0f : wall == 1 ? float(M_PI / 2) : -float(M_PI / 2);
+      const float gap = uniformExtra(0.0f, 0.03f);
+      Eigen::Isometry3f where = Eigen::Isometry3f::Identity();
+      where.linear() = Eigen::AngleAxisf(yaw, V::UnitZ()).toRotationMatrix();
+      const float back = box.max().y() + gap + 0.001f;
+      if (wall == 0)
+        where.translation() = V(uniformExtra(s.room.min.x() + 0.3f, s.room.max.x() - 0.3f), s.room.max.y() - back, 0);
+      else if (wall == 1)
+        where.translation() = V(s.room.min.x() + back, uniformExtra(s.room.min.y() + 1.0f, s.room.max.y() - 0.3f), 0);
+      else
+        where.translation() = V(s.room.max.x() - back, uniformExtra(s.room.min.y() + 1.0f, s.room.max.y() - 0.3f), 0);
+      where.translation().head<2>() -= where.linear().topLeftCorner<2, 2>() * Eigen::Vector2f(box.center().x(), 0.0f);
+      const Eigen::Vector2f c = (where * V(box.center().x(), box.center().y(), 0)).head<2>();
+      const Eigen::Vector2f d = c - eye.head<2>();
+      const float off = std::abs(std::remainder(std::atan2(d.x(), d.y()) - cam_yaw, 2.0f * float(M_PI)));
+      if (d.norm() > p.distance_max + 1.0f || off > 30.0f * kDeg) continue;
+      if (tryPlace(group, where, 0.1f, true)) return true;
+    }
+    return false;
+  }
+
+  PlacedObject piece(FurnitureModel model, const std::string& kind) {
+    PlacedObject o;
+    o.id = next_id++;
+    o.kind = kind;
+    o.model = std::move(model);
+    return o;
+  }
+
+  /// A piece of furniture of the library's classes, as scenes drew them before corpus sources.
+  FurnitureModel drawFurniture() {
+    if (source && !source->furniture.empty()) {
+      std::vector<std::string> classes;
+      for (const CorpusPiece& c : source->furniture)
+        if (std::find(classes.begin(), classes.end(), c.cls) == classes.end()) classes.push_back(c.cls);
+      const std::string cls = classes[pick(classes.size(), rng)];
+      std::vector<const CorpusPiece*> of;
+      for (const CorpusPiece& c : source->furniture)
+        if (c.cls == cls) of.push_back(&c);
+      return source->model(*of[pick(of.size(), rng)]);
+    }
+    const auto cls = FurnitureClass(int(u01(rng) * kFurnitureClassCount * 0.999f));
+    return drawOfClass(cls, rng);
+  }
+
+  FurnitureModel drawOfClass(FurnitureClass cls, std::mt19937_64& r) {
+    if (source && !source->furniture.empty()) {
+      std::vector<const CorpusPiece*> of;
+      for (const CorpusPiece& c : source->furniture)
+        if (c.cls == className(cls)) of.push_back(&c);
+      if (!of.empty()) return source->model(*of[pick(of.size(), r)]);
+      return makeFurniture(cls, &model_rng);
+    }
+    std::vector<const CatalogEntry*> meshes;
+    for (const auto& e : catalog)
+      if (e.cls == className(cls)) meshes.push_back(&e);
+    if (!meshes.empty() && u01(r) < p.mesh_probability)
+      return loadCatalogFurniture(mesh_dir, meshes[pick(meshes.size(), r)]->name);
+    return makeFurniture(cls, &model_rng);
+  }
+
+  /// A distractor: from the source, or from the bundled meshes outside the six classes.
+  /// `small`: one that fits beside a bed (a night stand): at most 0.7 m wide and deep, 0.8 m high.
+  bool drawDistractor(std::mt19937_64& r, bool small, FurnitureModel& out) {
+    auto fits = [&](const Eigen::Vector3f& size_m) {
+      return !small || (size_m.x() <= 0.7f && size_m.y() <= 0.7f && size_m.z() <= 0.8f);
+    };
+    if (source) {
+      std::vector<const CorpusPiece*> of;
+      for (const CorpusPiece& c : source->distractors)
+        if (fits(c.size_cm / 100.0f)) of.push_back(&c);
+      if (of.empty()) return false;
+      out = source->model(*of[pick(of.size(), r)]);
+      return true;
+    }
+    std::vector<const CatalogEntry*> others;
+    for (const auto& e : catalog)
+      if (e.cls.empty() && fits(e.size_cm / 100.0f)) others.push_back(&e);
+    if (others.empty()) return false;
+    out = loadCatalogFurniture(mesh_dir, others[pick(others.size(), r)]->name);
+    return true;
+  }
+
+  static Eigen::Isometry3f at(float x, float y, float yaw) {
+    Eigen::Isometry3f t = Eigen::Isometry3f::Identity();
+    t.linear() = Eigen::AngleAxisf(yaw, V::UnitZ()).toRotationMatrix();
+    t.translation() = V(x, y, 0);
+    return t;
+  }
+
+  /// The pieces that come with `anchor` in a touching arrangement, in the anchor's frame (front
+  /// towards -y): night stands beside a bed's head, a centre table before a couch, chairs pushed
+  /// under a dining table, or a neighbour side by side. Returns whether the group goes against
+  /// a wall.
+  bool arrange(std::vector<PlacedObject>& group) {
+    const FurnitureModel& a = group.front().model;
+    const Eigen::AlignedBox3f ab = a.mesh.bounds();
+    const std::string& cls = a.cls;
+    if (cls == "bed") {
+      const int stands = 1 + int(pick(2, extra));
+      for (int k = 0; k < stands; ++k) {
+        FurnitureModel ns;
+        if (!drawDistractor(extra, true, ns)) break;
+        const Eigen::AlignedBox3f nb = ns.mesh.bounds();
+        const float side = k == 0 ? 1.0f : -1.0f, gap = uniformExtra(0.0f, 0.05f);
+        const float x = side > 0 ? ab.max().x() + gap - nb.min().x() : ab.min().x() - gap - nb.max().x();
+        PlacedObject o = piece(std::move(ns), "distractor");
+        o.pose = at(x, ab.max().y() - nb.max().y(), 0.0f);
+        group.push_back(std::move(o));
+      }
+      return true;
+    }
+    if (cls == "couch") {
+      FurnitureModel t = drawOfClass(FurnitureClass::CenterTable, extra);
+      const Eigen::AlignedBox3f tb = t.mesh.bounds();
+      PlacedObject o = piece(std::move(t), "furniture");
+      o.pose = at(uniformExtra(-0.2f, 0.2f), ab.min().y() - uniformExtra(0.25f, 0.45f) - tb.max().y(), 0.0f);
+      group.push_back(std::move(o));
+      return u01(extra) < 0.7f;
+    }
+    if (cls == "chair") {
+      // The chair comes with its table: the table is the group's frame, the chair faces it from
+      // its front (and a second one from behind), its seat 10-25 cm under the top's edge.
+      PlacedObject chair = std::move(group.front());
+      group.clear();
+      FurnitureModel t = drawOfClass(FurnitureClass::DiningTable, extra);
+      const Eigen::AlignedBox3f tb = t.mesh.bounds();
+      group.push_back(piece(std::move(t), "furniture"));
+      const Eigen::AlignedBox3f cb = chair.model.mesh.bounds();
+      const float push = uniformExtra(0.10f, 0.25f), x = uniformExtra(-0.25f, 0.25f) * tb.sizes().x();
+      chair.pose = at(x, tb.min().y() + push - cb.max().y(), float(M_PI));
+      group.push_back(std::move(chair));
+      if (u01(extra) < 0.5f) {
+        PlacedObject second = piece(drawOfClass(FurnitureClass::Chair, extra), "furniture");
+        const Eigen::AlignedBox3f sb = second.model.mesh.bounds();
+        second.pose = at(-x, tb.max().y() - push - sb.min().y(), 0.0f);
+        group.push_back(std::move(second));
+      }
+      return false;
+    }
+    FurnitureModel nb_model;
+    if (!drawDistractor(extra, false, nb_model)) return true;
+    const Eigen::AlignedBox3f nb = nb_model.mesh.bounds();
+    PlacedObject o = piece(std::move(nb_model), "distractor");
+    o.pose = at(ab.max().x() + uniformExtra(0.0f, 0.02f) - nb.min().x(), ab.max().y() - nb.max().y(), 0.0f);
+    group.push_back(std::move(o));
+    return true;
+  }
+
+  /// Things lying on the main surface of the piece `o` (its first horizontal part): pillows and
+  /// a blanket on a bed or a couch, books and boxes elsewhere.
+  void addOnTop(const PlacedObject& o) {
+    const Part* top = nullptr;
+    for (const Part& part : o.model.parts)
+      if (part.component == "horizontal") {
+        top = &part;
+        break;
+      }
+    if (!top || o.model.main_height < 0.25f) return;
+    const Eigen::AlignedBox3f tb = top->box;
+    const float z = tb.max().z();
+    const bool soft = o.model.cls == "bed" || o.model.cls == "couch";
+    const int count = 1 + int(pick(3, extra));
+    for (int k = 0; k < count && next_clutter < kFirstFurnitureId; ++k) {
+      PlacedObject c;
+      c.id = next_clutter++;
+      c.kind = "clutter";
+      c.model.cls = "clutter";
+      V half;
+      if (soft && k == 0 && o.model.cls == "bed" && u01(extra) < 0.5f) {
+        // A blanket over the foot end of the mattress, a little wider than it.
+        const float len = uniformExtra(0.4f, 0.7f) * tb.sizes().y();
+        c.model.instance = "blanket";
+        c.model.mesh = makeCushion(V(tb.min().x() - 0.02f, tb.min().y() - 0.02f, z - 0.01f),
+                                   V(tb.max().x() + 0.02f, tb.min().y() + len, z + uniformExtra(0.02f, 0.04f)), -0.01f);
+        c.model.size = c.model.mesh.bounds().sizes();
+        c.pose = o.pose;
+        s.room.objects.push_back(std::move(c));
+        continue;
+      }
+      if (soft) {
+        c.model.instance = "pillow";
+        half = V(uniformExtra(0.2f, 0.3f), uniformExtra(0.15f, 0.2f), uniformExtra(0.08f, 0.15f));
+      } else if (u01(extra) < 0.5f) {
+        c.model.instance = "book";
+        half = V(uniformExtra(0.07f, 0.15f), uniformExtra(0.05f, 0.12f), uniformExtra(0.02f, 0.06f));
+      } else {
+        c.model.instance = "box";
+        half = V(uniformExtra(0.05f, 0.18f), uniformExtra(0.05f, 0.18f), uniformExtra(0.05f, 0.25f));
+      }
+      if (2 * half.x() > tb.sizes().x() || 2 * half.y() > tb.sizes().y()) continue;
+      c.model.mesh = soft ? makeCushion(V(-half.x(), -half.y(), 0), V(half.x(), half.y(), half.z()), -0.02f)
+                          : makeBox(V(-half.x(), -half.y(), 0), V(half.x(), half.y(), half.z()));
+      c.model.size = c.model.mesh.bounds().sizes();
+      // Pillows lie at the back (a bed's head, a couch's backrest), the rest anywhere on the top.
+      const float y = soft ? tb.max().y() - half.y() - uniformExtra(0.0f, 0.1f)
+                           : uniformExtra(tb.min().y() + half.y(), tb.max().y() - half.y());
+      const float x = uniformExtra(tb.min().x() + half.x(), tb.max().x() - half.x());
+      c.pose = o.pose * at(x, y, soft ? 0.0f : uniformExtra(-0.5f, 0.5f)) * Eigen::Translation3f(0, 0, z);
+      s.room.objects.push_back(std::move(c));
+    }
+  }
+
+  void addPieces() {
+    const bool empty = u01(rng) < p.empty_probability;
+    const int count = empty ? 0 : p.min_objects + int(u01(rng) * float(p.max_objects - p.min_objects + 1) * 0.999f);
+    for (int k = 0; k < count; ++k) {
+      std::vector<PlacedObject> group{piece(drawFurniture(), "furniture")};
+      const bool arranged = p.arrangement_probability > 0 && u01(extra) < p.arrangement_probability;
+      const bool wall = arranged && arrange(group);
+      const std::size_t before = s.room.objects.size();
+      if (arranged && (wall ? placeAgainstWall(group) : placeFree(group, extra))) {
+        // placed
+      } else if (!arranged || group.size() == 1) {
+        placeFree({group.front()}, rng);
+      }
+      if (p.on_top_probability > 0)
+        for (std::size_t i = before; i < s.room.objects.size(); ++i)
+          if (s.room.objects[i].kind == "furniture" && u01(extra) < p.on_top_probability) addOnTop(s.room.objects[i]);
+    }
+    if (!empty && u01(rng) < p.distractor_probability) {
+      FurnitureModel d;
+      if (drawDistractor(rng, false, d)) placeFree({piece(std::move(d), "distractor")}, rng);
+    }
+  }
+
+  void addClutter() {
+    const int clutter = int(u01(rng) * float(p.max_clutter + 1) * 0.999f);
+    for (int k = 0; k < clutter; ++k) {
+      PlacedObject o;
+      o.id = next_clutter++;
+      o.kind = "clutter";
+      o.model.cls = "clutter";
+      o.model.instance = "box";
+      const V half(uniform(0.08f, 0.25f), uniform(0.08f, 0.25f), 0);
+      o.model.mesh = makeBox(V(-half.x(), -half.y(), 0), V(half.x(), half.y(), uniform(0.1f, 0.45f)));
+      o.model.size = o.model.mesh.bounds().sizes();
+      placeFree({o}, rng);
+    }
+  }
+};
+
+/// A sensor pose near the room's wall at -y looking in: `eye`, heading `yaw`, `tilt` down.
+Eigen::Isometry3f sensorPose(const V& eye, float yaw, float tilt) {
+  const V fwd(std::sin(yaw) * std::cos(tilt), std::cos(yaw) * std::cos(tilt), -std::sin(tilt));
+  return lookAt(eye, eye + fwd);
+}
+
+/// The fused scene: the first view and `views - 1` more from the other walls, looking at the
+/// room's centre, merged in the world frame and decimated to `density` points per m^2.
+void fuse(SimulatedScene& s, const Renderer& renderer, const ScenesParams& p,
+          const std::vector<std::array<Eigen::Vector2f, 4>>& taken, std::mt19937_64& extra, std::uint64_t seed) {
+  std::uniform_real_distribution<float> u(0, 1);
+  const Eigen::Vector2f lo = s.room.min, hi = s.room.max;
+  s.fused_poses = {s.view.true_pose};
+  const V centre(0.5f * (lo.x() + hi.x()), 0.5f * (lo.y() + hi.y()), 0.3f);
+  for (int k = 1; k < p.fused_views; ++k) {
+    // Around the room near its walls, at a place no piece stands on (turned on until one is free).
+    for (int turn = 0; turn < 12; ++turn) {
+      const float a = 2.0f * float(M_PI) * (float(k) + 0.08f * float(turn)) / float(p.fused_views);
+      const V eye(centre.x() + 0.4f * (hi.x() - lo.x()) * std::sin(a), centre.y() - 0.4f * (hi.y() - lo.y()) * std::cos(a),
+                  1.0f + 0.6f * u(extra));
+      const std::array<Eigen::Vector2f, 4> me = {Eigen::Vector2f(eye.x() - 0.2f, eye.y() - 0.2f),
+                                                 Eigen::Vector2f(eye.x() + 0.2f, eye.y() - 0.2f),
+                                                 Eigen::Vector2f(eye.x() + 0.2f, eye.y() + 0.2f),
+                                                 Eigen::Vector2f(eye.x() - 0.2f, eye.y() + 0.2f)};
+      bool free = true;
+      for (const auto& t : taken) free = free && !overlaps(me, t);
+      if (!free) continue;
+      s.fused_poses.push_back(lookAt(eye, centre));
+      break;
+    }
+  }
+  Cloud merged;
+  merged.fields = s.view.cloud.fields;
+  std::map<std::uint32_t, std::size_t> most;  // per object: its returns in the view that saw it most
+  for (std::size_t k = 0; k < s.fused_poses.size(); ++k) {
+    RenderResult r = k == 0 ? RenderResult{s.view.cloud, s.view.pixels, 0.0}
+                            : renderer.render(s.fused_poses[k], s.fused_poses[k], s.sensor, seed * 7919u + 1u + k);
+    for (const auto& [id, n] : r.pixels) most[id] = std::max(most[id], n);
+    for (std::size_t i = 0; i < r.cloud.size(); ++i) {
+      if (!r.cloud.points[i].allFinite()) continue;
+      merged.points.push_back(s.fused_poses[k] * r.cloud.points[i]);
+      if (r.cloud.hasColor()) merged.rgb.push_back(r.cloud.rgb[i]);
+      merged.label.push_back(r.cloud.label[i]);
+    }
+  }
+  s.fused = true;
+  s.density = p.density_min + (p.density_max - p.density_min) * u(extra);
+  Cloud c = decimate(merged, s.density, seed ^ 0xF05EDull);
+  s.world_frame = u(extra) >= p.viewpoint_probability;
+  if (!s.world_frame) {  // in the first view's optical frame, with its pose as VIEWPOINT
+    const Eigen::Isometry3f inv = s.view.true_pose.inverse();
+    for (auto& q : c.points) q = inv * q;
+    c.viewpoint = Pose::fromMatrix(s.view.true_pose);
+  }
+  s.view.cloud = std::move(c);
+  s.view.pixels = std::move(most);
+}
+
+}  // namespace
+
+SimulatedScene simulateScene(const ScenesParams& p, const SensorParams& sensor, std::uint64_t seed,
+                             const std::string& mesh_dir, PieceSource* source) {
+  SimulatedScene s;
+  SceneBuilder b{p, source, mesh_dir, s, std::mt19937_64(seed), std::mt19937_64(seed ^ 0xA11A9E5EEDull),
+                 std::mt19937(std::uint32_t(seed * 2654435761u + 5u))};
+  const float sx = b.uniform(p.room_min, p.room_max), sy = b.uniform(p.room_min, p.room_max);
+  s.sensor = sensor;
+  if (p.tof_probability > 0 && b.u01(b.extra) < p.tof_probability) {
+    s.sensor = sensorProfile("tof");
+    s.sensor.noise = sensor.noise;
+    s.sensor.color = sensor.color;
+  }
+  s.room = makeRoom(Eigen::Vector2f(-sx / 2, -sy / 2), Eigen::Vector2f(sx / 2, sy / 2));
+  if (mesh_dir.empty() || source) b.catalog.clear();
+  else b.catalog = readCatalog(mesh_dir);
+
+  // The sensor stands near one wall and looks into the room.
+  b.cam_yaw = b.uniform(-0.4f, 0.4f);
+  b.eye = V(b.uniform(-0.3f, 0.3f) * sx, -sy / 2 + 0.4f, b.uniform(p.eye_height_min, p.eye_height_max));
+  const float tilt = b.uniform(p.tilt_min, p.tilt_max) * kDeg;
+  const Eigen::Isometry3f cam = sensorPose(b.eye, b.cam_yaw, tilt);
+  {  // Keep the sensor's own footprint free.
+    PlacedObject me;
+    me.model.mesh = makeBox(V(-0.3f, -0.3f, 0), V(0.3f, 0.3f, 1));
+    me.pose.translation() = V(b.eye.x(), b.eye.y(), 0);
+    b.taken.push_back(footprint(me, 0.2f));
+  }
+  b.addPieces();
+  b.addClutter();
+
+  Renderer renderer(s.room.worldObjects());
+  RenderResult r = renderer.render(cam, cam, s.sensor, seed * 7919u + 1u);
+  s.view.true_pose = cam;
+  s.view.given_pose = cam;
+  s.view.cloud = std::move(r.cloud);
+  s.view.pixels = std::move(r.pixels);
+  if (p.fused_probability > 0 && b.u01(b.extra) < p.fused_probability) fuse(s, renderer, p, b.taken, b.extra, seed);
+  return s;
+}
+
+ViewSet simulateViewsOf(const FurnitureModel& model, const ViewsParams& p, const SensorParams& sensor,
+                        std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  ViewSet set;
+  PlacedObject f;
+  f.id = kFirstFurnitureId;
+  f.kind = "furniture";
+  f.model = model;
   const Eigen::AlignedBox3f b = f.model.mesh.bounds();
   // The sensor keeps at least 0.9 m from the furniture's footprint, the walls 0.6 m behind it.
   const float radius = std::max(p.radius, 0.5f * b.sizes().head<2>().norm() + 0.9f);
@@ -228,108 +732,6 @@ ViewSet simulateViews(FurnitureClass cls, const ViewsParams& p, const SensorPara
     set.views.push_back(std::move(view));
   }
   return set;
-}
-
-SimulatedScene simulateScene(const ScenesParams& p, const SensorParams& sensor, std::uint64_t seed,
-                             const std::string& mesh_dir) {
-  std::mt19937_64 rng(seed);
-  std::mt19937 model_rng(std::uint32_t(seed * 2654435761u + 5u));
-  std::uniform_real_distribution<float> u(0, 1);
-  auto uniform = [&](float lo, float hi) { return lo + (hi - lo) * u(rng); };
-  const float sx = uniform(p.room_min, p.room_max), sy = uniform(p.room_min, p.room_max);
-  SimulatedScene s;
-  s.sensor = sensor;
-  s.room = makeRoom(Eigen::Vector2f(-sx / 2, -sy / 2), Eigen::Vector2f(sx / 2, sy / 2));
-  const std::vector<CatalogEntry> catalog = mesh_dir.empty() ? std::vector<CatalogEntry>{} : readCatalog(mesh_dir);
-
-  // The sensor stands near one wall and looks into the room, 1.0-1.4 m up, 15-35 degrees down.
-  const float cam_yaw = uniform(-0.4f, 0.4f);
-  const V eye(uniform(-0.3f, 0.3f) * sx, -sy / 2 + 0.4f, uniform(1.0f, 1.4f));
-  const float pitch = uniform(15.0f, 35.0f) * kDeg;
-  const V fwd(std::sin(cam_yaw) * std::cos(pitch), std::cos(cam_yaw) * std::cos(pitch), -std::sin(pitch));
-  const Eigen::Isometry3f cam = lookAt(eye, eye + fwd);
-
-  std::vector<std::array<Eigen::Vector2f, 4>> taken;
-  // Keep the sensor's own footprint free.
-  {
-    PlacedObject me;
-    me.model.mesh = makeBox(V(-0.3f, -0.3f, 0), V(0.3f, 0.3f, 1));
-    me.pose.translation() = V(eye.x(), eye.y(), 0);
-    taken.push_back(footprint(me, 0.2f));
-  }
-  auto place = [&](PlacedObject o) -> bool {
-    // Somewhere the sensor sees: 1.2-4 m ahead, within +-25 degrees of its heading.
-    for (int attempt = 0; attempt < 60; ++attempt) {
-      const float dist = uniform(1.3f, 4.0f), bearing = cam_yaw + uniform(-25.0f, 25.0f) * kDeg;
-      const V c(eye.x() + dist * std::sin(bearing), eye.y() + dist * std::cos(bearing), 0);
-      o.pose = Eigen::Isometry3f::Identity();
-      o.pose.linear() = Eigen::AngleAxisf(uniform(-float(M_PI), float(M_PI)), V::UnitZ()).toRotationMatrix();
-      o.pose.translation() = c;
-      const auto fp = footprint(o, 0.15f);
-      bool inside = true;
-      for (const auto& q : fp)
-        inside = inside && q.x() > s.room.min.x() + 0.05f && q.x() < s.room.max.x() - 0.05f &&
-                 q.y() > s.room.min.y() + 0.05f && q.y() < s.room.max.y() - 0.05f;
-      if (!inside) continue;
-      bool clear = true;
-      for (const auto& t : taken) clear = clear && !overlaps(fp, t);
-      if (!clear) continue;
-      taken.push_back(fp);
-      s.room.objects.push_back(std::move(o));
-      return true;
-    }
-    return false;
-  };
-
-  std::uint32_t next_id = kFirstFurnitureId;
-  const bool empty = u(rng) < p.empty_probability;
-  const int count = empty ? 0 : p.min_objects + int(u(rng) * float(p.max_objects - p.min_objects + 1) * 0.999f);
-  for (int k = 0; k < count; ++k) {
-    PlacedObject o;
-    o.id = next_id++;
-    o.kind = "furniture";
-    const auto cls = FurnitureClass(int(u(rng) * kFurnitureClassCount * 0.999f));
-    std::vector<const CatalogEntry*> meshes;
-    for (const auto& e : catalog)
-      if (e.cls == className(cls)) meshes.push_back(&e);
-    if (!meshes.empty() && u(rng) < p.mesh_probability)
-      o.model = loadCatalogFurniture(mesh_dir, meshes[std::size_t(u(rng) * float(meshes.size()) * 0.999f)]->name);
-    else
-      o.model = makeFurniture(cls, &model_rng);
-    place(std::move(o));
-  }
-  if (!empty && u(rng) < p.distractor_probability) {
-    std::vector<const CatalogEntry*> others;
-    for (const auto& e : catalog)
-      if (e.cls.empty()) others.push_back(&e);
-    if (!others.empty()) {
-      PlacedObject o;
-      o.id = next_id++;
-      o.kind = "distractor";
-      o.model = loadCatalogFurniture(mesh_dir, others[std::size_t(u(rng) * float(others.size()) * 0.999f)]->name);
-      place(std::move(o));
-    }
-  }
-  const int clutter = int(u(rng) * float(p.max_clutter + 1) * 0.999f);
-  for (int k = 0; k < clutter; ++k) {
-    PlacedObject o;
-    o.id = kFirstClutterId + std::uint32_t(k);
-    o.kind = "clutter";
-    o.model.cls = "clutter";
-    o.model.instance = "box";
-    const V half(uniform(0.08f, 0.25f), uniform(0.08f, 0.25f), 0);
-    o.model.mesh = makeBox(V(-half.x(), -half.y(), 0), V(half.x(), half.y(), uniform(0.1f, 0.45f)));
-    o.model.size = o.model.mesh.bounds().sizes();
-    place(std::move(o));
-  }
-
-  Renderer renderer(s.room.worldObjects());
-  RenderResult r = renderer.render(cam, cam, sensor, seed * 7919u + 1u);
-  s.view.true_pose = cam;
-  s.view.given_pose = cam;
-  s.view.cloud = std::move(r.cloud);
-  s.view.pixels = std::move(r.pixels);
-  return s;
 }
 
 std::string viewsGroundTruthJson(const ViewSet& set, const std::vector<std::string>& files, std::uint64_t seed) {
@@ -370,7 +772,17 @@ std::string sceneGroundTruthJson(const SimulatedScene& s, const std::string& fil
                  {"viewpoint", poseJson(s.view.given_pose)},
                  {"intrinsics",
                   {{"width", s.sensor.width}, {"height", s.sensor.height}, {"fx", s.sensor.fx}, {"fy", s.sensor.fy},
-                   {"cx", s.sensor.cx}, {"cy", s.sensor.cy}}}};
+                   {"cx", s.sensor.cx}, {"cy", s.sensor.cy}}},
+                 {"profile", s.sensor.profile}};
+  j["cloud"] = {{"organized", !s.fused}, {"frame", s.world_frame ? "world" : "sensor"}};
+  if (s.fused) {
+    j["cloud"]["fused_views"] = s.fused_poses.size();
+    j["cloud"]["density"] = s.density;
+    nlohmann::json poses = nlohmann::json::array();
+    for (const auto& t : s.fused_poses) poses.push_back(poseJson(t));
+    j["cloud"]["view_poses"] = poses;
+  }
+  if (s.world_frame) j["up"] = "+z";
   j["objects"] = nlohmann::json::array();
   for (const PlacedObject& o : s.room.objects) j["objects"].push_back(objectJson(o, &s.view.pixels));
   return j.dump(2) + "\n";

@@ -98,21 +98,20 @@ TriangleMesh makeCushion(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, f
   return m;
 }
 
-TriangleMesh loadMesh(const std::string& path, const Eigen::Vector3f& size, bool y_up) {
-  if (!std::filesystem::is_regular_file(path)) throw InputError(path, "no such mesh file");
-  Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
-                aiProcess_DropNormals | aiProcess_FindDegenerates | aiProcess_SortByPType);
-  if (!scene || !scene->mRootNode) throw InputError(path, std::string("cannot read the mesh: ") + importer.GetErrorString());
+namespace {
+
+/// The triangles of an assimp scene, turned by `rotation` in the file's frame, then z-up, scaled
+/// to `size` (see loadMesh) with the base centre at the origin.
+TriangleMesh fromScene(const aiScene* scene, const std::string& name, const Eigen::Vector3f& size, bool y_up,
+                       const Eigen::Matrix3f& rotation) {
   TriangleMesh m;
   for (unsigned k = 0; k < scene->mNumMeshes; ++k) {
     const aiMesh* am = scene->mMeshes[k];
     const int base = int(m.vertices.size());
     for (unsigned i = 0; i < am->mNumVertices; ++i) {
-      const aiVector3D& v = am->mVertices[i];
+      const Eigen::Vector3f v = rotation * Eigen::Vector3f(am->mVertices[i].x, am->mVertices[i].y, am->mVertices[i].z);
       // y-up (x, y, z) -> z-up (x, -z, y); the model's front (+z) becomes -y.
-      m.vertices.push_back(y_up ? Eigen::Vector3f(v.x, -v.z, v.y) : Eigen::Vector3f(v.x, v.y, v.z));
+      m.vertices.push_back(y_up ? Eigen::Vector3f(v.x(), -v.z(), v.y()) : v);
     }
     for (unsigned f = 0; f < am->mNumFaces; ++f) {
       const aiFace& face = am->mFaces[f];
@@ -120,16 +119,38 @@ TriangleMesh loadMesh(const std::string& path, const Eigen::Vector3f& size, bool
       m.triangles.emplace_back(base + int(face.mIndices[0]), base + int(face.mIndices[1]), base + int(face.mIndices[2]));
     }
   }
-  if (m.triangles.empty()) throw InputError(path, "the mesh has no triangles");
+  if (m.triangles.empty()) throw InputError(name, "the mesh has no triangles");
   m.part.assign(m.triangles.size(), -1);
   // Scale to the real size, base centre at the origin.
   const Eigen::AlignedBox3f b = m.bounds();
   const Eigen::Vector3f ext = b.sizes().cwiseMax(1e-9f);
-  const Eigen::Vector3f target = y_up ? Eigen::Vector3f(size.x(), size.y(), size.z()) : size;
-  const Eigen::Vector3f scale = target.cwiseQuotient(ext);
+  const Eigen::Vector3f scale = size.cwiseQuotient(ext);
   const Eigen::Vector3f centre(0.5f * (b.min().x() + b.max().x()), 0.5f * (b.min().y() + b.max().y()), b.min().z());
   for (auto& v : m.vertices) v = (v - centre).cwiseProduct(scale);
   return m;
+}
+
+constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
+                                  aiProcess_DropNormals | aiProcess_FindDegenerates | aiProcess_SortByPType;
+
+}  // namespace
+
+TriangleMesh loadMesh(const std::string& path, const Eigen::Vector3f& size, bool y_up) {
+  if (!std::filesystem::is_regular_file(path)) throw InputError(path, "no such mesh file");
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFile(path, kImportFlags);
+  if (!scene || !scene->mRootNode) throw InputError(path, std::string("cannot read the mesh: ") + importer.GetErrorString());
+  return fromScene(scene, path, size, y_up, Eigen::Matrix3f::Identity());
+}
+
+TriangleMesh loadMeshFromMemory(const std::string& data, const std::string& name, const Eigen::Vector3f& size,
+                                const Eigen::Matrix3f& rotation) {
+  Assimp::Importer importer;
+  std::string hint = std::filesystem::path(name).extension().string();
+  if (!hint.empty()) hint.erase(0, 1);
+  const aiScene* scene = importer.ReadFileFromMemory(data.data(), data.size(), kImportFlags, hint.c_str());
+  if (!scene || !scene->mRootNode) throw InputError(name, std::string("cannot read the mesh: ") + importer.GetErrorString());
+  return fromScene(scene, name, size, true, rotation);
 }
 
 }  // namespace fg::sim

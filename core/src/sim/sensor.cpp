@@ -31,9 +31,39 @@ std::vector<ParamSpec> SensorParams::describe() {
       .real("grazing-start", &SensorParams::grazing_start_deg, "deg", 0, 90, "incidence where returns start to go missing")
       .real("grazing-end", &SensorParams::grazing_end_deg, "deg", 0, 90, "incidence beyond which all are missing")
       .real("shadow-drop", &SensorParams::shadow_drop, "", 0, 1, "probability a pixel in the projector's shadow is missing")
-      .boolean("color", &SensorParams::color, "shade an RGB colour per object");
+      .boolean("color", &SensorParams::color, "shade an RGB colour per object")
+      .real("flying-pixels", &SensorParams::flying_pixels, "", 0, 1,
+            "share of pixels on a depth step whose return mixes both depths (time-of-flight)")
+      .real("flying-edge", &SensorParams::flying_edge, "m", 0.01, 10, "depth step that makes a flying pixel");
   return t.specs();
 }
+
+SensorParams sensorProfile(const std::string& name) {
+  SensorParams p;
+  if (name == "kinect1") return p;
+  if (name != "tof") throw InputError("--profile", "unknown sensor profile '" + name + "' (kinect1 or tof)");
+  p.profile = "tof";
+  p.width = 512;
+  p.height = 424;
+  p.fx = p.fy = 365.0;
+  p.cx = 255.5;
+  p.cy = 211.5;
+  p.min_range = 0.5f;
+  p.max_range = 6.0f;
+  p.axial_a = 0.0015f;
+  p.axial_b = 0.00025f;
+  p.axial_z0 = 0.5f;
+  p.lateral_sigma_px = 0.3f;
+  p.disparity_step_px = 0.0f;
+  p.shadow_drop = 0.0f;
+  p.grazing_start_deg = 78.0f;
+  p.grazing_end_deg = 88.0f;
+  p.flying_pixels = 0.3f;
+  p.flying_edge = 0.1f;
+  return p;
+}
+
+std::vector<std::string> sensorProfileNames() { return {"kinect1", "tof"}; }
 
 Eigen::Isometry3f lookAt(const Eigen::Vector3f& eye, const Eigen::Vector3f& target) {
   const Eigen::Vector3f z = (target - eye).normalized();  // forward
@@ -124,6 +154,30 @@ class Rng {
   bool has_spare_ = false;
 };
 
+/// Time-of-flight flying pixels: a pixel whose 4-neighbour lies more than `flying_edge` farther
+/// integrates both surfaces; with probability `flying_pixels` its depth becomes a mix of the two
+/// (uniform between them), on its own ray. Decided on the depths before any change.
+void addFlyingPixels(Cloud& c, const SensorParams& p, Rng& rng) {
+  const int w = int(c.width), h = int(c.height);
+  std::vector<float> z(c.points.size());
+  for (std::size_t i = 0; i < z.size(); ++i) z[i] = c.points[i].z();  // NaN where no return
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = std::size_t(v) * std::size_t(w) + std::size_t(u);
+      if (!std::isfinite(z[i])) continue;
+      float far = -1.0f;
+      const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+      for (int k = 0; k < 4; ++k) {
+        const int uu = u + du[k], vv = v + dv[k];
+        if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
+        const float zn = z[std::size_t(vv) * std::size_t(w) + std::size_t(uu)];
+        if (std::isfinite(zn) && zn - z[i] > p.flying_edge) far = std::max(far, zn);
+      }
+      if (far < 0 || rng.uniform() >= p.flying_pixels) continue;
+      c.points[i] *= (z[i] + rng.uniform() * (far - z[i])) / z[i];
+    }
+}
+
 }  // namespace
 
 RenderResult Renderer::render(const Eigen::Isometry3f& pose, const Eigen::Isometry3f& given_pose,
@@ -209,6 +263,8 @@ RenderResult Renderer::render(const Eigen::Isometry3f& pose, const Eigen::Isomet
           // Missing returns at grazing incidence.
           if (cosi[k] < cos_end) continue;
           if (cosi[k] < cos_start && rng.uniform() < (cos_start - cosi[k]) / (cos_start - cos_end)) continue;
+        }
+        if (p.noise && p.shadow_drop > 0) {
           // The IR projector must see the point too: shadows along depth edges.
           const Eigen::Vector3f hit = eye + z * d, to = projector - hit;
           sh.org_x[k] = hit.x();
@@ -233,7 +289,7 @@ RenderResult Renderer::render(const Eigen::Isometry3f& pose, const Eigen::Isomet
         float z = depth[k];
         if (z < 0) continue;
         if (p.noise) {
-          if (sh.tfar[k] < 0 && rng.uniform() < p.shadow_drop) continue;  // tfar = -inf: occluded
+          if (shadow_valid[k] && sh.tfar[k] < 0 && rng.uniform() < p.shadow_drop) continue;  // tfar = -inf: occluded
           // Axial noise (Nguyen et al. 2012), then disparity quantisation.
           z += axialSigma(p, z) * rng.normal();
           if (p.disparity_step_px > 0 && z > 0) {
@@ -260,6 +316,7 @@ RenderResult Renderer::render(const Eigen::Isometry3f& pose, const Eigen::Isomet
       }
     }
   }
+  if (p.noise && p.flying_pixels > 0) addFlyingPixels(c, p, rng);
   r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

@@ -34,6 +34,9 @@ struct FurnitureModel {
   Eigen::Vector3f size = Eigen::Vector3f::Zero();  ///< extent along x, y, z
   /// Height of the main horizontal surface (table top, seat, mattress, chest top).
   float main_height = 0.0f;
+  /// The corpus split of the piece's design: "tune" or "validation" (resources/corpus/README.md).
+  /// Parametric pieces and the bundled meshes are tune.
+  std::string split = "tune";
 };
 
 /// A parametric model with dimensions drawn from realistic ranges (`rng`), or, when `rng` is null,
@@ -46,6 +49,11 @@ FurnitureModel makeFurniture(FurnitureClass cls, std::mt19937* rng = nullptr, fl
 /// name of catalog_dimensions.tsv ("chair2", "sofa", "bookcase", ...). Its class is the catalog's
 /// mapping to the six classes, or "distractor:<name>" for furniture outside them.
 FurnitureModel loadCatalogFurniture(const std::string& mesh_dir, const std::string& name);
+
+/// A piece from a mesh in the simulator's frame (base centre at the origin, front towards -y):
+/// its size, and as parts the whole mesh and its main surface seen from above (the H component
+/// of largest area), which gives `main_height`.
+FurnitureModel meshFurniture(TriangleMesh mesh, const std::string& cls, const std::string& instance);
 
 /// The catalog models and their classes ("" = distractor).
 struct CatalogEntry {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "furnigraph/params.h"
+#include "furnigraph/sim/corpus.h"
 #include "furnigraph/sim/furniture.h"
 #include "furnigraph/sim/sensor.h"
 
@@ -78,17 +79,56 @@ struct ScenesParams {
   float room_max = 7.5f;
   float mesh_probability = 0.3f;      ///< chance a piece is a catalog mesh instead of parametric
   float empty_probability = 0.0f;     ///< chance of an empty room (negative examples)
+  float eye_height_min = 1.0f;        ///< [m] sensor height, drawn between these
+  float eye_height_max = 1.4f;
+  float tilt_min = 15.0f;             ///< [deg] sensor tilt down from the horizon, drawn between these
+  float tilt_max = 35.0f;
+  float distance_min = 1.3f;          ///< [m] a piece's distance from the sensor, drawn between these
+  float distance_max = 4.0f;
+  float tof_probability = 0.0f;       ///< chance the scene is taken by the time-of-flight profile (sensorProfile("tof"))
+  float arrangement_probability = 0.0f;  ///< chance a piece comes in a touching arrangement (against a wall, chairs under a table, ...)
+  float on_top_probability = 0.0f;    ///< chance a piece carries things lying on its main surface (books, boxes, pillows, a blanket)
+  float fused_probability = 0.0f;     ///< chance the scene is one unorganized cloud fused from several views and decimated
+  int fused_views = 4;                ///< views a fused scene is made of
+  float density_min = 100.0f;         ///< [1/m^2] a fused scene's points per square metre of surface, drawn between these
+  float density_max = 2000.0f;
+  float viewpoint_probability = 0.5f; ///< chance a fused scene keeps a VIEWPOINT (else: world frame, z up)
   static std::vector<ParamSpec> describe();
+};
+
+/// Where a scene's pieces come from when not from the built-in library (parametric pieces and
+/// resources/meshes): corpus entries (resources/corpus), read from `catalog_dir`. Meshes are
+/// loaded once and kept.
+struct PieceSource {
+  std::string catalog_dir;
+  std::vector<CorpusPiece> furniture;    ///< pieces of the six classes
+  std::vector<CorpusPiece> distractors;  ///< pieces of class "distractor"
+  std::map<std::string, FurnitureModel> cache;  ///< by CorpusPiece::id()
+  const FurnitureModel& model(const CorpusPiece& piece);
 };
 
 struct SimulatedScene {
   Room room;
-  SimulatedView view;
+  SimulatedView view;   ///< organized: the one view; fused: the first view's pose, `cloud` the fused cloud
   SensorParams sensor;  ///< the sensor that took it (its intrinsics go into the ground truth)
+  bool fused = false;   ///< unorganized, fused from `fused_poses` and decimated
+  float density = 0.0f; ///< [1/m^2] fused: the decimation's target density
+  bool world_frame = false;  ///< fused without VIEWPOINT: points in the world frame (z up, floor at z = 0)
+  std::vector<Eigen::Isometry3f> fused_poses;
 };
 
+/// A simulated room seen by one sensor. `source` (may be null) gives corpus pieces instead of
+/// the built-in library; `mesh_dir` the bundled meshes otherwise.
 SimulatedScene simulateScene(const ScenesParams& params, const SensorParams& sensor, std::uint64_t seed,
-                             const std::string& mesh_dir);
+                             const std::string& mesh_dir, PieceSource* source = nullptr);
+
+/// Views on a circle around `piece` (already loaded, e.g. from the corpus), as simulateViews.
+ViewSet simulateViewsOf(const FurnitureModel& piece, const ViewsParams& params, const SensorParams& sensor,
+                        std::uint64_t seed);
+
+/// Thins a cloud to about `density` points per square metre of surface, evenly spread (as a room
+/// scan's mesh vertices are): Poisson-disk thinning in a seeded random order. Unorganized.
+Cloud decimate(const Cloud& cloud, float density, std::uint64_t seed);
 
 /// Registration error of estimated sensor poses against the true ones, measured where it matters,
 /// at `point` (the object): the displacement of the point by est * true^-1 and that transform's

@@ -34,4 +34,10 @@ TriangleMesh makeCushion(const Eigen::Vector3f& min, const Eigen::Vector3f& max,
 /// them), turns it z-up and puts its base centre at the origin. Throws InputError.
 TriangleMesh loadMesh(const std::string& path, const Eigen::Vector3f& size, bool y_up = true);
 
+/// The same for a y-up mesh file held in memory (`name`'s extension tells its format; `name`
+/// labels errors), turned by `rotation` in its own frame first (Sweet Home 3D's modelRotation).
+/// A material library it refers to is not read: the simulator colours objects itself.
+TriangleMesh loadMeshFromMemory(const std::string& data, const std::string& name, const Eigen::Vector3f& size,
+                                const Eigen::Matrix3f& rotation);
+
 }  // namespace fg::sim

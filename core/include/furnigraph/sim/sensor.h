@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <map>
+#include <string>
 #include <memory>
 #include <vector>
 
@@ -35,9 +36,22 @@ struct SensorParams {
   float grazing_end_deg = 88.0f;     ///< [deg] and are all missing beyond it
   float shadow_drop = 0.9f;          ///< probability a pixel in the projector's shadow is missing
   bool color = true;                 ///< shade an RGB colour per object
+  /// Time-of-flight mixing at depth edges: the share of pixels on a depth step (a 4-neighbour
+  /// more than `flying_edge` farther) whose return mixes the two depths (flying pixels). 0: none.
+  float flying_pixels = 0.0f;
+  float flying_edge = 0.1f;          ///< [m] depth step that makes a flying pixel
+  std::string profile = "kinect1";   ///< the profile these values came from (ground truth)
 
   static std::vector<ParamSpec> describe();
 };
+
+/// The sensor profiles: "kinect1" (the defaults above: structured light, 640x480) and "tof", a
+/// time-of-flight camera like Kinect v2 (512x424, fx = fy = 365 px; axial sigma 1.5 mm + 0.25 mm/m^2
+/// (z - 0.5 m)^2 after Fankhauser et al. 2015; no disparity steps and no projector shadow, the
+/// emitter sits beside the lens; 30 % flying pixels on depth steps over 10 cm; range 0.5-6 m).
+/// InputError for another name.
+SensorParams sensorProfile(const std::string& name);
+std::vector<std::string> sensorProfileNames();
 
 /// Kinect's axial noise for depth z (metres).
 inline float axialSigma(const SensorParams& p, float z) {
