@@ -173,6 +173,7 @@ constexpr std::size_t kShareBins = std::size(kShareEdges) - 1;
 struct SplitTally {
   EvaluationTally tally;
   std::size_t scenes = 0;
+  std::size_t level_failed = 0;  ///< scenes the levelling found no floor in (nothing detected)
   std::array<std::size_t, kShareBins> share_expected{}, share_found{};
   std::vector<PoseError> pose;  ///< of the true positives
 };
@@ -186,8 +187,17 @@ nlohmann::json evaluateScene(const DetectArgs& a, const ModelLibrary& lib, const
   Cloud cloud = a.input.load(file);
   LevelParams level = a.level;
   if (truth.up == "+z" && level.up == UpPrior::Sensor) level.up = UpPrior::PosZ;
-  levelCloud(cloud, level, file, nullptr);
-  const DetectionResult r = detectFurniture(cloud, lib, a.detection, a.extraction, nullptr);
+  // A scene the levelling cannot bring to the floor is one the detector finds nothing in: its
+  // pieces count as missed (judged in the simulator's world frame), the run goes on.
+  std::string level_failure;
+  try {
+    levelCloud(cloud, level, file, nullptr);
+  } catch (const InputError& e) {
+    level_failure = e.what();
+    if (truth.up.empty()) applyViewpoint(cloud);
+  }
+  DetectionResult r;
+  if (level_failure.empty()) r = detectFurniture(cloud, lib, a.detection, a.extraction, nullptr);
   markExpected(truth, cloud, a.evaluation);
   const SceneJudgement j = judgeDetections(r.detections, truth, classes, a.evaluation);
   t.tally.add(j, r.detections, truth);
@@ -233,6 +243,7 @@ nlohmann::json evaluateScene(const DetectArgs& a, const ModelLibrary& lib, const
     for (const auto& jd : j.detections) tps += jd.verdict == Verdict::TruePositive, fps += jd.verdict == Verdict::FalsePositive;
     std::printf("  %-16s %-10s %2zu detections: %zu true, %zu false, %zu missed  %5.0f ms\n", fs::path(file).filename().c_str(),
                 truth.split().c_str(), r.detections.size(), tps, fps, j.missed.size(), r.timings.total_ms);
+    if (!level_failure.empty()) std::printf("      not levelled, nothing detected: %s\n", level_failure.c_str());
     for (std::size_t k = 0; k < r.detections.size(); ++k)
       if (j.detections[k].verdict == Verdict::FalsePositive)
         std::printf("      false: %s %.3f on %s\n", r.detections[k].cls.c_str(), double(r.detections[k].score),
@@ -243,8 +254,11 @@ nlohmann::json evaluateScene(const DetectArgs& a, const ModelLibrary& lib, const
                   o.main_pixels, 100.0 * double(o.main_share));
     }
   }
-  return {{"file", file}, {"split", truth.split()}, {"time_ms", r.timings.total_ms}, {"detections", dets},
-          {"missed", miss}, {"furniture", pieces}};
+  nlohmann::json out = {{"file", file}, {"split", truth.split()}, {"time_ms", r.timings.total_ms}, {"detections", dets},
+                        {"missed", miss}, {"furniture", pieces}};
+  if (!level_failure.empty()) out["level_failed"] = level_failure;
+  t.level_failed += !level_failure.empty();
+  return out;
 }
 
 nlohmann::json countsJson(const ClassCounts& k) {
@@ -271,7 +285,7 @@ nlohmann::json splitJson(const SplitTally& t) {
     by_share.push_back({{"from", kShareEdges[b]}, {"to", kShareEdges[b + 1]}, {"expected", t.share_expected[b]},
                         {"found", t.share_found[b]},
                         {"recall", t.share_expected[b] ? double(t.share_found[b]) / double(t.share_expected[b]) : 0.0}});
-  return {{"scenes", t.scenes}, {"classes", cls}, {"overall", countsJson(t.tally.overall)}, {"confusion", t.tally.confusion},
+  return {{"scenes", t.scenes}, {"level_failed", t.level_failed}, {"classes", cls}, {"overall", countsJson(t.tally.overall)}, {"confusion", t.tally.confusion},
           {"recall_by_top_share", by_share}, {"pose_error_median", poseJson(t.pose)}};
 }
 
@@ -303,7 +317,7 @@ void printSplitTable(const std::map<std::string, SplitTally>& splits, const std:
 }
 
 void printSplitDetails(const std::string& name, const SplitTally& t, const std::vector<std::string>& classes) {
-  std::printf("\n%s: %zu scenes. Recall by how much of its top an expected piece showed:", name.c_str(), t.scenes);
+  std::printf("\n%s: %zu scenes (%zu not levelled: no floor found). Recall by how much of its top an expected piece showed:", name.c_str(), t.scenes, t.level_failed);
   for (std::size_t b = 0; b < kShareBins; ++b)
     std::printf("%s %.0f-%.0f %%: %zu of %zu", b ? "," : "", 100 * kShareEdges[b], 100 * kShareEdges[b + 1], t.share_found[b],
                 t.share_expected[b]);
@@ -351,6 +365,7 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
   for (const auto& c : classes) all.tally.per_class[c];
   for (const auto& [name, t] : splits) {
     all.scenes += t.scenes;
+    all.level_failed += t.level_failed;
     for (const auto& [c, k] : t.tally.per_class) {
       ClassCounts& x = all.tally.per_class[c];
       x.tp += k.tp, x.fp += k.fp, x.fn += k.fn;
