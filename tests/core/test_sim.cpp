@@ -396,8 +396,8 @@ TEST(Generators, DecimationKeepsTheDensityAskedFor) {
   EXPECT_EQ(d.label.size(), d.size());
   EXPECT_EQ(d.height, 1u);
   std::mt19937 g(5);
-  std::normal_distribution<float> n(0.0f, 0.005f);
-  for (auto& q : dense.points) q.z() = n(g);
+  std::normal_distribution<float> noise(0.0f, 0.005f);
+  for (auto& q : dense.points) q.z() = noise(g);
   EXPECT_NEAR(double(decimate(dense, 400.0f, 3).size()) / 6.0, 400.0, 60.0);
 
   ScenesParams sp;

@@ -294,8 +294,8 @@ struct SceneBuilder {
   std::mt19937_64 rng, extra;
   std::mt19937 model_rng;
   std::uniform_real_distribution<float> u01{0.0f, 1.0f};
-  std::vector<std::array<Eigen::Vector2f, 4>> taken;
-  std::vector<CatalogEntry> catalog;
+  std::vector<std::array<Eigen::Vector2f, 4>> taken{};
+  std::vector<CatalogEntry> catalog{};
   V eye = V::Zero();
   float cam_yaw = 0.0f;
   std::uint32_t next_id = kFirstFurnitureId, next_clutter = kFirstClutterId;
