@@ -20,6 +20,7 @@ struct DetectArgs {
   std::vector<std::string> scenes;
   std::string models, json, scenes_dir;
   bool force = false, explain = false;
+  bool keep_going = false;  ///< evaluate: a scene that cannot be levelled counts as nothing detected
   InputOptions input;
   LevelParams level;
   ExtractionParams extraction;
@@ -187,12 +188,14 @@ nlohmann::json evaluateScene(const DetectArgs& a, const ModelLibrary& lib, const
   Cloud cloud = a.input.load(file);
   LevelParams level = a.level;
   if (truth.up == "+z" && level.up == UpPrior::Sensor) level.up = UpPrior::PosZ;
-  // A scene the levelling cannot bring to the floor is one the detector finds nothing in: its
-  // pieces count as missed (judged in the simulator's world frame), the run goes on.
+  // With --keep-going, a scene the levelling cannot bring to the floor is one the detector finds
+  // nothing in: its pieces count as missed (judged in the simulator's world frame), the run goes
+  // on. Without it, that scene is bad input (exit 2), as for detect.
   std::string level_failure;
   try {
     levelCloud(cloud, level, file, nullptr);
   } catch (const InputError& e) {
+    if (!a.keep_going) throw;
     level_failure = e.what();
     if (truth.up.empty()) applyViewpoint(cloud);
   }
@@ -414,6 +417,8 @@ void addDetectCommands(CLI::App& app, const GlobalOptions& g) {
     CLI::App* c = app.add_subcommand("evaluate", "Detection on simulated scenes against their ground truth: precision, recall, F1");
     c->add_option("SCENES_DIR", a->scenes_dir, "folder made by 'simulate scenes' (scene_*.pcd + scene_*.json)")->required();
     c->add_option("--json", a->json, "write the per-scene verdicts and the totals as JSON (- = stdout)");
+    c->add_flag("--keep-going", a->keep_going,
+                "a scene whose floor cannot be found counts as one where nothing is detected (else: exit 2)");
     addCommon(c, *a);
     addParamOptions(c, EvaluationParams::describe(), &a->evaluation, "Evaluation");
     c->callback([a, &g] { runEvaluate(*a, g); });
