@@ -179,11 +179,11 @@ struct SplitTally {
   std::vector<PoseError> pose;  ///< of the true positives
 };
 
-/// One scene: levelled (a world-frame cloud by its own up axis), detected, judged, added to `t`.
+/// One scene (`truth`, read from `truth_path`): levelled (a world-frame cloud by its own up
+/// axis), detected, judged, added to `t`.
 nlohmann::json evaluateScene(const DetectArgs& a, const ModelLibrary& lib, const std::vector<std::string>& classes,
-                             const std::string& truth_path, SplitTally& t, std::vector<double>& times,
+                             SceneTruth truth, const std::string& truth_path, SplitTally& t, std::vector<double>& times,
                              std::size_t& not_expected, const GlobalOptions& g) {
-  SceneTruth truth = readSceneTruth(truth_path);
   const std::string file = (fs::path(truth_path).parent_path() / truth.file).string();
   Cloud cloud = a.input.load(file);
   LevelParams level = a.level;
@@ -357,11 +357,11 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
   nlohmann::json per_scene = nlohmann::json::array();
   std::size_t not_expected = 0;
   for (const std::string& tp : truths) {
-    const std::string split = readSceneTruth(tp).split();
-    SplitTally& t = splits[split];
+    SceneTruth truth = readSceneTruth(tp);
+    SplitTally& t = splits[truth.split()];
     if (t.scenes == 0)
       for (const auto& c : classes) t.tally.per_class[c];
-    per_scene.push_back(evaluateScene(a, lib, classes, tp, t, times, not_expected, g));
+    per_scene.push_back(evaluateScene(a, lib, classes, std::move(truth), tp, t, times, not_expected, g));
   }
   // The whole set, as evaluate has always reported it.
   SplitTally all;

@@ -22,6 +22,7 @@ struct SimArgs {
   std::string corpus;    ///< folder of the corpus table (resources/corpus)
   std::string catalogs = sim::kDefaultCatalogDir;
   std::string profile = "kinect1";
+  CLI::App* app = nullptr;  ///< the subcommand, to tell which sensor options were given
   std::string encoding = "binary_compressed";
   std::uint64_t seed = 1;
   bool force = false;
@@ -64,12 +65,12 @@ void writeText(const std::string& path, const std::string& text, bool overwrite,
   files.add(path, overwrite, [&](std::ostream& os) { os << text; });
 }
 
-/// The sensor: the profile's values, then noise and colour as given.
+/// The sensor: the profile's values, with every sensor option given on the command line over them.
 sim::SensorParams sensorOf(const SimArgs& a) {
   if (a.profile == "kinect1") return a.sensor;
   sim::SensorParams s = sim::sensorProfile(a.profile);
-  s.noise = a.sensor.noise;
-  s.color = a.sensor.color;
+  for (const ParamSpec& spec : sim::SensorParams::describe())
+    if (a.app && a.app->count("--" + spec.name) > 0) spec.set(&s, spec.get(&a.sensor));
   return s;
 }
 
@@ -80,14 +81,10 @@ std::vector<sim::CorpusPiece> corpusTable(const SimArgs& a) {
 const sim::CorpusPiece& findPiece(const std::vector<sim::CorpusPiece>& table, const std::string& id) {
   for (const auto& p : table)
     if (p.id() == id) return p;
-  const auto hash = id.find('#');
-  if (hash != std::string::npos) {
-    try {
-      if (sim::isReserved(id.substr(0, hash), std::stoi(id.substr(hash + 1))))
-        throw InputError(id, "is reserved for an independent evaluation and is never read");
-    } catch (const std::logic_error&) {
-    }
-  }
+  // The table holds no reserved entry; say so when one is asked for by name.
+  for (const sim::ReservedEntry& r : sim::reservedEntries())
+    if (id == std::string(r.catalog) + "#" + std::to_string(r.index))
+      throw InputError(id, "is reserved for an independent evaluation and is never read");
   throw InputError(id, "is not in the corpus table (CATALOG#INDEX, e.g. Scopia#33; see resources/corpus/pieces.tsv)");
 }
 
@@ -200,13 +197,14 @@ void runScenes(const ScenesArgs& a, const GlobalOptions& g) {
 }
 
 void addCommon(CLI::App* sub, SimArgs& a) {
+  a.app = sub;
   sub->add_option("--out,-o", a.out, "output folder (created)")->required();
   sub->add_option("--seed", a.seed, "random seed: the same seed gives the same files")->capture_default_str();
   sub->add_option("--meshes", a.meshes, "folder of the catalog meshes (default: the installed or bundled ones)");
   sub->add_option("--corpus", a.corpus, "folder of the corpus table pieces.tsv (default: the installed or bundled one)");
   sub->add_option("--catalogs", a.catalogs, "folder of the Sweet Home 3D catalogs (*.sh3f) the corpus reads")
       ->capture_default_str();
-  sub->add_option("--profile", a.profile, "sensor profile: kinect1, or tof (like Kinect v2); its values replace the sensor options but noise and color")
+  sub->add_option("--profile", a.profile, "sensor profile: kinect1, or tof (like Kinect v2); sensor options given here override its values")
       ->check(CLI::IsMember(sim::sensorProfileNames()))
       ->capture_default_str();
   sub->add_option("--encoding", a.encoding, "PCD encoding")

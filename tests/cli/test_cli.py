@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """End-to-end tests of furnigraph-cli: exit codes, one-line messages, no partial output, JSON.
 Run by CTest: test_cli.py CLI DATA_DIR"""
-import json, os, shutil, struct, subprocess, sys, tempfile, unittest
+import json, math, os, shutil, struct, subprocess, sys, tempfile, unittest
 
 CLI = DATA = None
 
@@ -76,6 +76,111 @@ BAD = {
                b"property float z\nend_header\n" + b"\0" * 12,
     "not_depth.png": b"this is no png",
 }
+
+
+class Corpus(unittest.TestCase):
+    """The generalization corpus through the CLI: corpus pieces, the reserved refusal, the
+    time-of-flight profile, and evaluate's tune/validation report."""
+
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="fg_corpus_")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def test_views_of_a_corpus_piece_and_the_reserved_refusal(self):
+        out = os.path.join(self.tmp, "v")
+        rc, text, err = run("simulate", "views", "--piece", "Scopia#33", "--count", "2", "--out", out)
+        self.assertEqual(rc, 0, err)
+        gt = load_json(os.path.join(out, "views.json"))
+        piece = [o for o in gt["objects"] if o["kind"] == "furniture"][0]
+        self.assertEqual((piece["class"], piece["instance"]), ("center_table", "Scopia#33"))
+        self.assertIn(piece["split"], ("tune", "validation"))
+        for args, word in ((["--piece", "BlendSwap-CC-0#93"], "reserved"), (["--piece", "Scopia#99999"], "corpus table"),
+                           (["--piece", "Scopia#33", "--catalogs", "/no/such/dir"], "sweethome3d-furniture")):
+            d = os.path.join(self.tmp, "refused")
+            rc, _, err = run("simulate", "views", *args, "--out", d)
+            self.assertEqual(rc, 2, args)
+            self.assertEqual(len(err.strip().splitlines()), 1, err)
+            self.assertIn(word, err)
+            self.assertFalse(os.path.exists(d), "nothing is left behind")
+
+    def test_the_tof_profile_keeps_the_options_given(self):
+        out = os.path.join(self.tmp, "t")
+        rc, _, err = run("simulate", "views", "--furniture", "chair", "--profile", "tof", "--max-range", "2.5",
+                         "--count", "1", "--out", out)
+        self.assertEqual(rc, 0, err)
+        info = json.loads(run("info", os.path.join(out, "view_00.pcd"), "--json", "-")[1])
+        self.assertEqual((info["width"], info["height"]), (512, 424))
+        self.assertLessEqual(info["bounds"]["max"][2], 2.5 + 1e-6)
+
+    def scenes(self, split, name):
+        d = os.path.join(self.tmp, name)
+        rc, _, err = run("-q", "simulate", "scenes", "--split", split, "--count", "2", "--seed", "3", "--min-objects", "2",
+                         "--out", d)
+        self.assertEqual(rc, 0, err)
+        return d
+
+    def test_evaluate_reports_tune_and_validation_side_by_side(self):
+        mixed = os.path.join(self.tmp, "mixed")
+        os.makedirs(mixed)
+        for k, split in enumerate(("tune", "validation")):
+            d = self.scenes(split, split)
+            for j in range(2):
+                gt = load_json(os.path.join(d, "scene_%03d.json" % j))
+                for o in gt["objects"]:
+                    if o["kind"] in ("furniture", "distractor"):
+                        self.assertEqual(o["split"], split)
+                        self.assertAlmostEqual(math.hypot(*o["front"]), 1.0, places=5)
+                        self.assertAlmostEqual(o["front"][0], math.sin(o["yaw"]), places=5)
+                name = "scene_%03d" % (2 * k + j)
+                gt["file"] = name + ".pcd"
+                spit(os.path.join(mixed, name + ".json"), json.dumps(gt))
+                shutil.copy(os.path.join(d, "scene_%03d.pcd" % j), os.path.join(mixed, name + ".pcd"))
+        out = os.path.join(self.tmp, "eval.json")
+        rc, text, err = run("evaluate", "--models", MODELS, "--json", out, mixed)
+        self.assertEqual(rc, 0, err)
+        doc = load_json(out)
+        self.assertEqual(set(doc["splits"]), {"tune", "validation"})
+        self.assertEqual([s["split"] for s in doc["scenes"]], ["tune", "tune", "validation", "validation"])
+        for split in ("tune", "validation"):
+            self.assertEqual(doc["splits"][split]["scenes"], 2)
+        # The whole set is the sum of its splits; the gap is tune F1 - validation F1.
+        for key in ("tp", "fp", "fn"):
+            self.assertEqual(doc["overall"][key], sum(doc["splits"][s]["overall"][key] for s in ("tune", "validation")))
+        self.assertAlmostEqual(doc["f1_gap"]["overall"],
+                               doc["splits"]["tune"]["overall"]["f1"] - doc["splits"]["validation"]["overall"]["f1"])
+        self.assertIn("gap", text)
+        tps = [d for s in doc["scenes"] for d in s["detections"] if d["verdict"] == "true_positive"]
+        self.assertTrue(tps, "the shipped library finds some of the corpus pieces")
+        for d in tps:
+            self.assertEqual(set(d["pose_error"]), {"center", "side_long", "side_short", "height", "axis_deg"})
+            self.assertLessEqual(d["pose_error"]["axis_deg"], 90.0)
+        self.assertEqual(doc["pose_error_median"]["true_positives"], len(tps))
+
+    def test_a_scene_without_floor_is_bad_input_unless_keep_going(self):
+        d = self.scenes("validation", "v")
+        gt = load_json(os.path.join(d, "scene_001.json"))
+        expected_pieces = [o for o in gt["objects"] if o["kind"] == "furniture"]
+        # Two planes whose normals are far from the sensor's up axis (-y): a usable cloud with no
+        # floor to find.
+        body = "".join("0 %.2f %.2f\n%.2f %.2f 2\n" % (0.04 * i, 0.04 * j, 0.04 * i + 0.1, 0.04 * j)
+                       for i in range(50) for j in range(25)).encode()
+        with open(os.path.join(d, "scene_001.pcd"), "wb") as f:
+            f.write(pcd("ascii", body, "WIDTH 2500\nHEIGHT 1\nPOINTS 2500"))
+        out = os.path.join(self.tmp, "e.json")
+        rc, _, err = run("evaluate", "--models", MODELS, "--json", out, d)
+        Cli.assertBadInput(self, rc, err, "scene_001.pcd")
+        self.assertFalse(os.path.exists(out))
+        rc, _, err = run("evaluate", "--keep-going", "--models", MODELS, "--json", out, d)
+        self.assertEqual(rc, 0, err)
+        doc = load_json(out)
+        self.assertEqual(doc["level_failed"], 1)
+        bad = doc["scenes"][1]
+        self.assertIn("no floor", bad["level_failed"])
+        self.assertEqual(bad["detections"], [])
+        self.assertEqual(len(bad["furniture"]), len(expected_pieces))
+        self.assertEqual(len(bad["missed"]), sum(p["expected"] for p in bad["furniture"]))
 
 
 class Cli(unittest.TestCase):

@@ -113,8 +113,10 @@ TEST(Corpus, EveryTableEntryIsInTheInstalledCatalogsAsTheTableSays) {
 }
 
 TEST(Corpus, APieceComesAtItsCatalogSizeInTheSimulatorsFrame) {
+  int loaded = 0;
   for (const CorpusPiece& p : table()) {
     if (p.id() != "Scopia#33" && p.id() != "BlendSwap-CC-0#26") continue;  // a coffee table, an oak chair
+    ++loaded;
     const FurnitureModel m = loadCorpusFurniture(kDefaultCatalogDir, p);
     const Eigen::AlignedBox3f b = m.mesh.bounds();
     EXPECT_LT((b.sizes() - p.size_cm / 100.0f).cwiseAbs().maxCoeff(), 0.002f) << p.id();
@@ -126,6 +128,7 @@ TEST(Corpus, APieceComesAtItsCatalogSizeInTheSimulatorsFrame) {
     EXPECT_GT(m.main_height, 0.3f);  // the top of the table, the chair's seat
     EXPECT_LT(m.main_height, 0.6f);
   }
+  EXPECT_EQ(loaded, 2);
 }
 
 TEST(Corpus, AMissingCatalogNamesThePackage) {

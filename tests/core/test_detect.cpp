@@ -1458,5 +1458,56 @@ TEST(Evaluate, AMeshPieceIsExpectedOnlyWhenItsMainSurfaceIsSeen) {
   FAIL() << "no scene of seeds 1-39 has a catalog piece seen well enough";
 }
 
+TEST(Evaluate, APoseErrorMatchesSidesLongestToLongestAndTheAxisModulo180) {
+  OrientedBox truth;
+  truth.center = Eigen::Vector3f(1, 2, 0.4f);
+  truth.size = Eigen::Vector3f(2.0f, 0.9f, 0.5f);  // width 2 m, depth 0.9 m
+  truth.yaw = 0.3f;
+  // The same box with its sides given the other way round and turned a quarter: no error.
+  OrientedBox d = truth;
+  d.size = Eigen::Vector3f(0.9f, 2.0f, 0.5f);
+  d.yaw = 0.3f + float(M_PI / 2);
+  PoseError e = poseError(d, truth);
+  EXPECT_NEAR(e.center, 0.0f, 1e-6f);
+  EXPECT_NEAR(e.side_long, 0.0f, 1e-6f);
+  EXPECT_NEAR(e.side_short, 0.0f, 1e-6f);
+  EXPECT_NEAR(e.axis_deg, 0.0f, 1e-3f);
+  // Turned half a turn (the front the other way): the axis is the same.
+  d = truth;
+  d.yaw += float(M_PI);
+  EXPECT_NEAR(poseError(d, truth).axis_deg, 0.0f, 1e-3f);
+  // 0.3 m off, 10 cm too long, 5 cm too shallow, 20 cm too high, turned 30 degrees.
+  d = truth;
+  d.center += Eigen::Vector3f(0.3f, 0.0f, 0.5f);
+  d.size = Eigen::Vector3f(2.1f, 0.85f, 0.7f);
+  d.yaw -= float(M_PI / 6);
+  e = poseError(d, truth);
+  EXPECT_NEAR(e.center, 0.3f, 1e-5f);
+  EXPECT_NEAR(e.side_long, 0.1f, 1e-5f);
+  EXPECT_NEAR(e.side_short, 0.05f, 1e-5f);
+  EXPECT_NEAR(e.height, 0.2f, 1e-5f);
+  EXPECT_NEAR(e.axis_deg, 30.0f, 1e-3f);
+  // A square piece has no axis to get wrong.
+  truth.size = Eigen::Vector3f(1.0f, 0.98f, 0.7f);
+  EXPECT_EQ(poseError(d, truth).axis_deg, 0.0f);
+}
+
+TEST(Evaluate, ASceneIsValidationWhenAnyPieceOrDistractorIsAValidationDesign) {
+  SceneTruth t;
+  TruthObject o;
+  o.kind = "furniture";
+  o.split = "tune";
+  t.objects.push_back(o);
+  EXPECT_EQ(t.split(), "tune");
+  o.kind = "clutter";
+  o.split = "validation";  // clutter belongs to no design
+  t.objects.push_back(o);
+  EXPECT_EQ(t.split(), "tune");
+  o.kind = "distractor";
+  t.objects.push_back(o);
+  EXPECT_EQ(t.split(), "validation");
+  EXPECT_EQ(SceneTruth{}.split(), "tune");
+}
+
 }  // namespace
 }  // namespace fg

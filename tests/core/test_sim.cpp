@@ -428,16 +428,16 @@ TEST(Generators, DecimationKeepsTheDensityAskedFor) {
   EXPECT_TRUE(world && sensor);
 }
 
-/// The distance from a footprint corner of `o` to the nearest wall.
-float wallGap(const SimulatedScene& s, const PlacedObject& o) {
+/// The distances from the two back corners of `o`'s footprint (local +y, a bed's head) to the
+/// nearest wall.
+std::pair<float, float> backGaps(const SimulatedScene& s, const PlacedObject& o) {
   const Eigen::AlignedBox3f b = o.model.mesh.bounds();
-  float gap = 1e9f;
-  for (float x : {b.min().x(), b.max().x()})
-    for (float y : {b.min().y(), b.max().y()}) {
-      const V w = o.pose * V(x, y, 0);
-      gap = std::min({gap, w.x() - s.room.min.x(), s.room.max.x() - w.x(), w.y() - s.room.min.y(), s.room.max.y() - w.y()});
-    }
-  return gap;
+  float gap[2];
+  for (int k = 0; k < 2; ++k) {
+    const V w = o.pose * V(k ? b.max().x() : b.min().x(), b.max().y(), 0);
+    gap[k] = std::min({w.x() - s.room.min.x(), s.room.max.x() - w.x(), w.y() - s.room.min.y(), s.room.max.y() - w.y()});
+  }
+  return {gap[0], gap[1]};
 }
 
 TEST(Generators, ABedStandsAgainstAWallWithItsNightStandsTouchingIt) {
@@ -452,9 +452,10 @@ TEST(Generators, ABedStandsAgainstAWallWithItsNightStandsTouchingIt) {
       const PlacedObject& bed = s.room.objects[k];
       if (bed.model.cls != "bed") continue;
       ++beds;
-      // Its head against a wall: the footprint's back corners within 3 cm of it, inside the room.
-      EXPECT_GE(wallGap(s, bed), 0.0f);
-      EXPECT_LE(wallGap(s, bed), 0.031f) << seed;
+      // Its head against a wall: both back corners of its footprint within 3 cm of it, inside the room.
+      const auto [g0, g1] = backGaps(s, bed);
+      EXPECT_GE(std::min(g0, g1), 0.0f) << seed;
+      EXPECT_LE(std::max(g0, g1), 0.031f) << seed;
       // The head (local +y) faces the wall: the front (sin yaw, -cos yaw) points into the room.
       const float yaw = std::atan2(bed.pose.linear()(1, 0), bed.pose.linear()(0, 0));
       const Eigen::Vector2f front(std::sin(yaw), -std::cos(yaw));

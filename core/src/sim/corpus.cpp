@@ -171,10 +171,12 @@ std::vector<CorpusPiece> readCorpusTable(const std::string& path) {
     if (line.empty() || line[0] == '#' || line.rfind("catalog\t", 0) == 0) continue;
     const std::string where = path + ":" + std::to_string(row);
     const std::vector<std::string> f = splitTabs(line);
-    if (f.size() < 8) throw InputError(where, "expected 9 tab-separated fields");
+    if (f.size() < 8) throw InputError(where, "expected 8 or 9 tab-separated fields");
     CorpusPiece p;
     p.catalog = f[0];
-    p.index = int(number(f[1], where));
+    const float index = number(f[1], where);
+    if (index < 0 || index != std::floor(index) || index > 1e6f) throw InputError(where, "index must be a whole number");
+    p.index = int(index);
     p.name = f[2];
     p.cls = f[3];
     p.split = f[4];
@@ -191,9 +193,10 @@ std::vector<CorpusPiece> readCorpusTable(const std::string& path) {
   return out;
 }
 
-std::map<int, CatalogRecord> readCatalogArchive(const std::string& catalog_dir, const std::string& catalog) {
-  const std::string path = archivePath(catalog_dir, catalog);
-  ZipArchive zip(path);
+namespace {
+
+/// The entries of an open catalog archive (see readCatalogArchive).
+std::map<int, CatalogRecord> readRecords(ZipArchive& zip, const std::string& path, const std::string& catalog) {
   std::istringstream text(zip.read("PluginFurnitureCatalog.properties", 16u << 20));
   std::map<int, std::map<std::string, std::string>> raw;
   std::string line;
@@ -244,18 +247,26 @@ std::map<int, CatalogRecord> readCatalogArchive(const std::string& catalog_dir, 
   return out;
 }
 
+}  // namespace
+
+std::map<int, CatalogRecord> readCatalogArchive(const std::string& catalog_dir, const std::string& catalog) {
+  const std::string path = archivePath(catalog_dir, catalog);
+  ZipArchive zip(path);
+  return readRecords(zip, path, catalog);
+}
+
 FurnitureModel loadCorpusFurniture(const std::string& catalog_dir, const CorpusPiece& piece) {
   if (isReserved(piece.catalog, piece.index))
     throw InputError(piece.id(), "is reserved for an independent evaluation and is never read");
-  const std::map<int, CatalogRecord> records = readCatalogArchive(catalog_dir, piece.catalog);
-  const auto it = records.find(piece.index);
   const std::string path = archivePath(catalog_dir, piece.catalog);
+  ZipArchive zip(path);
+  const std::map<int, CatalogRecord> records = readRecords(zip, path, piece.catalog);
+  const auto it = records.find(piece.index);
   if (it == records.end()) throw InputError(path, "has no furniture entry " + std::to_string(piece.index));
   const CatalogRecord& r = it->second;
   if (r.name != piece.name || (r.size_cm - piece.size_cm).cwiseAbs().maxCoeff() > 0.05f)
     throw InputError(path, "entry " + std::to_string(piece.index) + " is '" + r.name + "', not the corpus table's '" +
                                piece.name + "' (another version of the catalog?)");
-  ZipArchive zip(path);
   const std::string obj = zip.read(r.model);
   TriangleMesh mesh = loadMeshFromMemory(obj, path + ":" + r.model, r.size_cm / 100.0f, r.model_rotation);
   FurnitureModel m = meshFurniture(std::move(mesh), piece.cls == "distractor" ? "distractor:" + piece.name : piece.cls,

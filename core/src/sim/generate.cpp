@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "furnigraph/error.h"
+#include "../voxel.h"
 
 namespace fg::sim {
 namespace {
@@ -245,11 +246,6 @@ Cloud decimate(const Cloud& cloud, float density, std::uint64_t seed) {
   // evenly on each surface however noisy its points are (a voxel grid would keep two layers of a
   // noisy floor); a maximal random disk packing holds about 0.70 / r^2 points per m^2.
   const float r = std::sqrt(0.70f / density), inv = 1.0f / r;
-  auto cell = [&](const Eigen::Vector3f& q, int dx, int dy, int dz) {
-    return (std::int64_t(std::floor(q.x() * inv) + dx) & 0x1FFFFF) |
-           ((std::int64_t(std::floor(q.y() * inv) + dy) & 0x1FFFFF) << 21) |
-           ((std::int64_t(std::floor(q.z() * inv) + dz) & 0x1FFFFF) << 42);
-  };
   std::unordered_map<std::int64_t, std::vector<std::uint32_t>> grid;
   Cloud out;
   out.fields = cloud.fields;
@@ -261,7 +257,7 @@ Cloud decimate(const Cloud& cloud, float density, std::uint64_t seed) {
     for (int dx = -1; dx <= 1 && !near; ++dx)
       for (int dy = -1; dy <= 1 && !near; ++dy)
         for (int dz = -1; dz <= 1 && !near; ++dz) {
-          const auto it = grid.find(cell(q, dx, dy, dz));
+          const auto it = grid.find(detail::voxelKey(q, inv, dx, dy, dz));
           if (it == grid.end()) continue;
           for (std::uint32_t k : it->second)
             if ((out.points[k] - q).squaredNorm() < r * r) {
@@ -270,7 +266,7 @@ Cloud decimate(const Cloud& cloud, float density, std::uint64_t seed) {
             }
         }
     if (near) continue;
-    grid[cell(q, 0, 0, 0)].push_back(std::uint32_t(out.points.size()));
+    grid[detail::voxelKey(q, inv, 0, 0, 0)].push_back(std::uint32_t(out.points.size()));
     out.points.push_back(q);
     if (cloud.hasColor()) out.rgb.push_back(cloud.rgb[i]);
     if (cloud.hasLabel()) out.label.push_back(cloud.label[i]);
@@ -326,9 +322,8 @@ struct SceneBuilder {
     for (const PlacedObject& o : group) {
       PlacedObject w = o;
       w.pose = where * o.pose;
-      if (!inside(footprint(w, wall_ok ? 0.0f : margin), wall_ok ? 0.0f : 0.05f)) return false;
-      if (!clear(footprint(w, margin))) return false;
       fps.push_back(footprint(w, margin));
+      if (!inside(wall_ok ? footprint(w, 0.0f) : fps.back(), wall_ok ? 0.0f : 0.05f) || !clear(fps.back())) return false;
     }
     for (std::size_t k = 0; k < group.size(); ++k) {
       PlacedObject w = group[k];
@@ -675,8 +670,7 @@ SimulatedScene simulateScene(const ScenesParams& p, const SensorParams& sensor, 
     s.sensor.color = sensor.color;
   }
   s.room = makeRoom(Eigen::Vector2f(-sx / 2, -sy / 2), Eigen::Vector2f(sx / 2, sy / 2));
-  if (mesh_dir.empty() || source) b.catalog.clear();
-  else b.catalog = readCatalog(mesh_dir);
+  if (!mesh_dir.empty() && !source) b.catalog = readCatalog(mesh_dir);
 
   // The sensor stands near one wall and looks into the room.
   b.cam_yaw = b.uniform(-0.4f, 0.4f);
