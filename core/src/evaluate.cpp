@@ -47,9 +47,13 @@ SceneTruth readSceneTruth(const std::string& path) {
   }
   SceneTruth t;
   try {
-    if (j.value("format", std::string()) != "furnigraph-sim-scene")
-      throw InputError(path, "not a simulator scene ground truth (format is not \"furnigraph-sim-scene\")");
+    const std::string format = j.value("format", std::string());
+    const bool annotation = format == "furnigraph-annotation";
+    if (format != "furnigraph-sim-scene" && !annotation)
+      throw InputError(path, "not a scene ground truth (format is neither \"furnigraph-sim-scene\" nor "
+                             "\"furnigraph-annotation\")");
     t.file = j.at("file").get<std::string>();
+    t.split_name = j.value("split", std::string());
     if (j.contains("sensor") && j.at("sensor").contains("intrinsics")) {
       const auto& intr = j.at("sensor").at("intrinsics");
       t.fx = intr.at("fx").get<double>(), t.fy = intr.at("fy").get<double>();
@@ -76,6 +80,19 @@ SceneTruth readSceneTruth(const std::string& path) {
       x.box.size = Eigen::Vector3f(s.at(0).get<float>(), s.at(1).get<float>(), s.at(2).get<float>());
       x.box.yaw = o.at("yaw").get<float>();
       x.main_height = o.value("main_height", 0.0f);
+      if (annotation) {
+        // A hand annotation: the box and whether a detector could find the piece (its main
+        // surface in view), said by the annotator; the pose is the box's.
+        x.expected_given = true;
+        x.expected = o.value("expected", true);
+        x.pose = Eigen::Translation3f(x.box.center.x(), x.box.center.y(), 0.0f) *
+                 Eigen::AngleAxisf(x.box.yaw, Eigen::Vector3f::UnitZ());
+        if (!x.box.center.allFinite() || !x.box.size.allFinite() || !std::isfinite(x.box.yaw) ||
+            !(x.box.size.array() > 0.0f).all())
+          throw InputError(path, "objects[" + std::to_string(k) + "]: the box needs a finite centre and yaw and positive sizes");
+        t.objects.push_back(x);
+        continue;
+      }
       const auto& pose = o.at("pose");
       const auto q = pose.at("rotation_wxyz"), tr = pose.at("translation");
       x.pose.linear() = Eigen::Quaternionf(q.at(0).get<float>(), q.at(1).get<float>(), q.at(2).get<float>(), q.at(3).get<float>())
@@ -101,6 +118,7 @@ SceneTruth readSceneTruth(const std::string& path) {
 }
 
 std::string SceneTruth::split() const {
+  if (!split_name.empty()) return split_name;
   for (const TruthObject& o : objects)
     if ((o.kind == "furniture" || o.kind == "distractor") && o.split == "validation") return "validation";
   return "tune";
@@ -122,6 +140,11 @@ PoseError poseError(const OrientedBox& d, const OrientedBox& t) {
 
 void markExpected(SceneTruth& truth, const Cloud& scene, const EvaluationParams& p) {
   for (TruthObject& o : truth.objects) {
+    if (o.expected_given) {  // an annotation says so itself; how much of its top shows is not measured
+      o.expected = o.expected && o.kind == "furniture";
+      o.main_share = 1.0f;
+      continue;
+    }
     // The main part's top face: within 3 cm of it in height and 3 cm inside its edges (the seat,
     // not the backrest at the seat's height seen from behind, nor a chest's front below its top).
     o.main_pixels = 0;

@@ -158,6 +158,26 @@ class Corpus(unittest.TestCase):
             self.assertLessEqual(d["pose_error"]["axis_deg"], 90.0)
         self.assertEqual(doc["pose_error_median"]["true_positives"], len(tps))
 
+    def test_the_real_clouds_annotations_evaluate_on_their_own(self):
+        truth = os.path.join(DATA, "real", "truth")
+        out = os.path.join(self.tmp, "real.json")
+        rc, text, err = run("evaluate", "--models", MODELS, "--json", out, truth)
+        self.assertEqual(rc, 0, err)
+        doc = load_json(out)
+        self.assertEqual(set(doc["splits"]), {"real"})
+        names = sorted(os.path.basename(s["file"]) for s in doc["scenes"])
+        self.assertEqual(names, ["TUM_depth.png", "capture0001.pcd", "five_people.pcd", "office1.pcd",
+                                 "region_growing_rgb_tutorial.pcd"])
+        self.assertEqual(doc["level_failed"], 0)
+        # Every annotated piece is judged, expected as its annotation says.
+        for s in doc["scenes"]:
+            gt = load_json(os.path.join(truth, "scene_" + {"TUM_depth.png": "tum"}.get(
+                os.path.basename(s["file"]), os.path.splitext(os.path.basename(s["file"]))[0]) + ".json"))
+            pieces = {o["id"]: o for o in gt["objects"] if o["kind"] == "furniture"}
+            self.assertEqual({p["id"]: p["expected"] for p in s["furniture"]},
+                             {i: o["expected"] for i, o in pieces.items()}, s["file"])
+        self.assertGreaterEqual(doc["overall"]["tp"] + doc["overall"]["fn"], 3)  # the three chairs in view
+
     def test_a_scene_without_floor_is_bad_input_unless_keep_going(self):
         d = self.scenes("validation", "v")
         gt = load_json(os.path.join(d, "scene_001.json"))

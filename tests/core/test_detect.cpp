@@ -1509,5 +1509,54 @@ TEST(Evaluate, ASceneIsValidationWhenAnyPieceOrDistractorIsAValidationDesign) {
   EXPECT_EQ(SceneTruth{}.split(), "tune");
 }
 
+TEST(Evaluate, ReadsAHandAnnotationOfARealCloud) {
+  const test::TempDir dir;
+  const std::string path = dir.file("scene_x.json");
+  test::writeBytes(path, R"({"format": "furnigraph-annotation", "version": 1, "split": "real", "file": "../x.pcd",
+    "objects": [
+      {"id": 100, "kind": "furniture", "class": "chair", "instance": "office chair",
+       "center": [1.0, 2.0, 0.45], "size": [0.6, 0.5, 0.9], "yaw": 1.5708, "expected": true},
+      {"id": 101, "kind": "furniture", "class": "chest_of_drawers", "instance": "pedestal",
+       "center": [-1.0, 2.0, 0.35], "size": [0.4, 0.6, 0.7], "yaw": 0.0, "expected": false},
+      {"id": 102, "kind": "distractor", "class": "distractor:desk", "instance": "desk",
+       "center": [0.0, 3.0, 0.37], "size": [1.2, 0.8, 0.74], "yaw": 0.0}]})");
+  SceneTruth t = readSceneTruth(path);
+  EXPECT_EQ(t.file, "../x.pcd");
+  EXPECT_EQ(t.split(), "real");
+  ASSERT_EQ(t.objects.size(), 3u);
+  // The pose is the box's: the chair's local front (-y) faces (sin yaw, -cos yaw) = +x.
+  const Eigen::Vector3f front = t.objects[0].pose.linear() * Eigen::Vector3f(0, -1, 0);
+  EXPECT_NEAR(front.x(), 1.0f, 1e-4f);
+  EXPECT_NEAR(t.objects[0].pose.translation().y(), 2.0f, 1e-6f);
+  // markExpected keeps what the annotator said, on a cloud with no labels.
+  markExpected(t, Cloud{}, EvaluationParams{});
+  EXPECT_TRUE(t.objects[0].expected);
+  EXPECT_FALSE(t.objects[1].expected);
+  EXPECT_FALSE(t.objects[2].expected);  // a distractor is never expected
+  // A chair detection on the chair is a true positive, one on the pedestal is ignored, a chest
+  // of drawers on the desk is false; nothing is missed.
+  std::vector<Detection> dets(3);
+  dets[0].cls = "chair", dets[0].score = 0.9f, dets[0].box.center = Eigen::Vector3f(1.05f, 2.0f, 0.4f);
+  dets[1].cls = "chest_of_drawers", dets[1].score = 0.8f, dets[1].box.center = Eigen::Vector3f(-1.0f, 2.1f, 0.3f);
+  dets[2].cls = "chest_of_drawers", dets[2].score = 0.7f, dets[2].box.center = Eigen::Vector3f(0.1f, 3.0f, 0.3f);
+  const SceneJudgement j = judgeDetections(dets, t, {"chair", "chest_of_drawers"}, EvaluationParams{});
+  EXPECT_EQ(j.detections[0].verdict, Verdict::TruePositive);
+  EXPECT_EQ(j.detections[1].verdict, Verdict::Ignored);
+  EXPECT_EQ(j.detections[2].verdict, Verdict::FalsePositive);
+  EXPECT_TRUE(j.missed.empty());
+  // A box without size, and a file in another format, are refused naming the file.
+  test::writeBytes(path, R"({"format": "furnigraph-annotation", "file": "x.pcd", "objects": [
+      {"id": 1, "kind": "furniture", "class": "chair", "center": [0, 0, 0], "size": [0, 0.5, 0.9], "yaw": 0}]})");
+  EXPECT_THROW(readSceneTruth(path), InputError);
+  test::writeBytes(path, R"({"format": "something-else", "file": "x.pcd", "objects": []})");
+  try {
+    readSceneTruth(path);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("furnigraph-annotation"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace fg

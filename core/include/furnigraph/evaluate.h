@@ -30,6 +30,7 @@ struct TruthObject {
   float main_area = 0.0f;       ///< [m^2] of that top the sensor sees: the footprints of those returns
   float main_share = 0.0f;      ///< main_area / the top's area, at most 1 (1 when it cannot be measured)
   bool expected = false;     ///< visible enough that a detector should find it
+  bool expected_given = false;  ///< a hand annotation states `expected` itself (markExpected keeps it)
 };
 
 struct SceneTruth {
@@ -39,7 +40,8 @@ struct SceneTruth {
   bool organized = true;     ///< `cloud.organized` (false: a fused, decimated cloud)
   std::string up;            ///< "+z" when the points are in the world frame without a VIEWPOINT; "" otherwise
   std::vector<TruthObject> objects;
-  /// "validation" when any piece of furniture or distractor in it is a validation design, else "tune".
+  std::string split_name;    ///< the file's own `split` (annotations of real clouds: "real"); "" when not given
+  /// `split_name` when given; else "validation" when any piece of furniture or distractor in it is a validation design, else "tune".
   std::string split() const;
 };
 
@@ -52,7 +54,10 @@ struct EvaluationParams {
   static std::vector<ParamSpec> describe();
 };
 
-/// Reads a simulator scene's ground truth (scene_NNN.json). InputError names the file and the problem.
+/// Reads a scene's ground truth: a simulator scene's (scene_NNN.json, "furnigraph-sim-scene") or a
+/// hand annotation of a real cloud ("furnigraph-annotation": per object its box `center`, `size`
+/// as [width, depth, height], `yaw` with the front facing (sin yaw, -cos yaw), and `expected`;
+/// docs/DETECTION.md "Real clouds"). InputError names the file and the problem.
 SceneTruth readSceneTruth(const std::string& path);
 
 /// Counts the main-surface returns of every object from the labels of the (levelled) scene and
