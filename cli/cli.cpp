@@ -1,7 +1,15 @@
 #include "cli.h"
 
+#include <atomic>
+#include <cerrno>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
+#include <thread>
+
+#include <pthread.h>
+#include <unistd.h>
 
 #include "common.h"
 #include "furnigraph/components.h"
@@ -9,8 +17,41 @@
 #include "furnigraph/version.h"
 
 namespace fg::cli {
+namespace {
+
+/// Set by the signal thread before it removes anything: an error the run meets from then on (its
+/// temporary file gone) is the signal's doing, and the run waits for the exit instead of printing it.
+std::atomic<bool> cancelling{false};
+
+/// SIGINT, SIGTERM and SIGHUP end the run with exit code 130 and leave nothing behind: they are
+/// blocked in every thread (threads made later inherit the mask), and one thread waits for them,
+/// removes the temporary files and the new folders of the outputs not yet in place
+/// (removeUnfinishedOutputs, which waits for a commit in progress), prints one line and exits.
+void handleSignalsByCleaningUp() {
+  static bool installed = false;
+  if (installed) return;
+  installed = true;
+  sigset_t set;
+  sigemptyset(&set);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&set, sig);
+  if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) return;
+  std::thread([set] {
+    int sig = 0;
+    if (sigwait(&set, &sig) != 0) return;
+    cancelling = true;
+    removeUnfinishedOutputs();
+    const char* name = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "SIGHUP";
+    char line[96];
+    const int n = std::snprintf(line, sizeof line, "furnigraph-cli: cancelled (%s); nothing was written\n", name);
+    if (n > 0) (void)!::write(2, line, std::size_t(n));
+    ::_exit(kCancelled);
+  }).detach();
+}
+
+}  // namespace
 
 int run(int argc, char** argv) {
+  handleSignalsByCleaningUp();
   setImageThreads(1);  // the image steps are too small for a thread pool (docs/PERFORMANCE.md)
   GlobalOptions g;
   CLI::App app{"furnigraph-cli: author and check graph models of furniture from RGB-D point clouds",
@@ -21,6 +62,7 @@ int run(int argc, char** argv) {
   app.require_subcommand(1);
   app.fallthrough();
   auto fail = [](const std::string& msg, int code) {
+    while (cancelling) ::pause();  // the signal thread prints the one line and exits
     std::fprintf(stderr, "furnigraph-cli: %s\n", msg.c_str());
     return code;
   };
@@ -46,6 +88,10 @@ int run(int argc, char** argv) {
   }
   try {
     app.parse(argc, argv);
+    // Whatever was printed must have reached standard output (a full disk, a closed pipe).
+    std::cout.flush();
+    if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))
+      throw OutputError("standard output", std::string("cannot write: ") + std::strerror(errno ? errno : EIO));
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {

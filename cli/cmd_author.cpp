@@ -126,9 +126,8 @@ AuthorResult run(const AuthorArgs& a, const GlobalOptions& g, bool model) {
 }
 
 void runRegister(const AuthorArgs& a, const GlobalOptions& g) {
-  if (!a.force && fs::exists(a.out)) throw InputError(a.out, "already exists (use --force to replace it)");
-  if (!a.report.empty() && !a.force && fs::exists(a.report))
-    throw InputError(a.report, "already exists (use --force to replace it)");
+  for (const std::string& v : a.views) protectInput(v);
+  checkOutputs({a.out, a.report}, a.force);
   const AuthorResult r = run(a, g, false);
   SaveOptions so;
   so.overwrite = a.force;
@@ -147,9 +146,9 @@ void runRegister(const AuthorArgs& a, const GlobalOptions& g) {
 void runAuthor(const AuthorArgs& a, const GlobalOptions& g) {
   if (!a.front.empty() && (a.front.size() != 2 || std::hypot(a.front[0], a.front[1]) < 1e-6f))
     throw InputError("--front", "expected two numbers x,y of a non-zero direction");
-  checkModelOutput(a.out, a.name, a.force);
-  if (!a.report.empty() && !a.force && fs::exists(a.report))
-    throw InputError(a.report, "already exists (use --force to replace it)");
+  for (const std::string& v : a.views) protectInput(v);
+  checkModelOutput(a.out, a.name, a.cls, a.force);
+  checkOutputs({a.report}, a.force);
   AuthorArgs args = a;
   if (!a.front.empty()) args.params.front = Eigen::Vector2f(a.front[0], a.front[1]);
   const AuthorResult r = run(args, g, true);

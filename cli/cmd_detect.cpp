@@ -116,13 +116,9 @@ void printDetections(const std::string& file, const DetectionResult& r) {
                 double(d.box.yaw) * 180.0 / M_PI, d.subgraph.c_str());
 }
 
-void checkOutput(const std::string& path, bool force) {
-  if (!path.empty() && path != "-" && !force && fs::exists(path))
-    throw InputError(path, "already exists (use --force to replace it)");
-}
-
 void runDetect(const DetectArgs& a, const GlobalOptions& g) {
-  checkOutput(a.json, a.force);
+  for (const std::string& s : a.scenes) protectInput(s);
+  checkOutputs({a.json}, a.force);
   const ModelLibrary lib = loadLibrary(a, g);
   auto progress = makeProgress(g);
   nlohmann::json doc;
@@ -346,8 +342,9 @@ void printSplitDetails(const std::string& name, const SplitTally& t, const std::
 }
 
 void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
-  checkOutput(a.json, a.force);
   const std::vector<std::string> truths = sceneTruths(a.scenes_dir);
+  for (const std::string& t : truths) protectInput(t);  // the report never replaces a ground truth
+  checkOutputs({a.json}, a.force);
   const ModelLibrary lib = loadLibrary(a, g);
   std::vector<std::string> classes;
   for (const auto& m : lib.models)

@@ -37,8 +37,8 @@ nlohmann::json componentJson(const Component& c) {
 }
 
 void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
-  if (!a.json.empty() && a.json != "-" && !a.force && fs::exists(a.json))
-    throw InputError(a.json, "already exists (use --force to replace it)");
+  protectInput(a.cloud);
+  checkOutputs({a.json}, a.force);
   if (!a.points_out.empty() && fs::exists(a.points_out) && !fs::is_directory(a.points_out))
     throw InputError(a.points_out, "exists and is not a folder");
   Cloud cloud = a.input.load(a.cloud);
@@ -56,8 +56,7 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "component_%02d_%s.pcd", c.id, componentTypeName(c.type));
       names.emplace_back(buf);
-      if (!a.force && fs::exists(fs::path(a.points_out) / buf))
-        throw InputError((fs::path(a.points_out) / buf).string(), "already exists (use --force to replace it)");
+      checkOutputs({(fs::path(a.points_out) / buf).string()}, a.force);
     }
     SaveOptions so;
     so.overwrite = a.force;

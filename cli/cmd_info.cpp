@@ -18,6 +18,8 @@ struct InfoArgs {
 };
 
 void runInfo(const InfoArgs& a, const GlobalOptions& g) {
+  protectInput(a.cloud);
+  checkOutputs({a.json}, a.force);
   const Cloud cloud = a.input.load(a.cloud);
   const CloudStats st = computeStats(cloud);
   const LevelCheck lc = checkLevel(cloud, a.level);

@@ -20,10 +20,9 @@ void runLevel(const LevelArgs& a, const GlobalOptions& g) {
   so.overwrite = a.force;
   if (a.encoding == "ascii") so.pcd_encoding = PcdEncoding::Ascii;
   else if (a.encoding == "binary_compressed") so.pcd_encoding = PcdEncoding::BinaryCompressed;
-  // Refuse an existing output before doing any work.
-  if (!a.force && std::filesystem::exists(a.out)) throw InputError(a.out, "already exists (use --force to replace it)");
-  if (!a.json.empty() && a.json != "-" && !a.force && std::filesystem::exists(a.json))
-    throw InputError(a.json, "already exists (use --force to replace it)");
+  // Refuse an output that cannot be written before doing any work.
+  protectInput(a.cloud);
+  checkOutputs({a.out, a.json}, a.force);
   Cloud cloud = a.input.load(a.cloud);
   auto progress = makeProgress(g);
   const LevelResult r = levelCloud(cloud, a.level, a.cloud, progress.get());

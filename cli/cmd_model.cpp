@@ -83,7 +83,8 @@ void runBuild(const BuildArgs& a, const GlobalOptions& g) {
     throw InputError("--front", "expected two numbers x,y of a non-zero direction");
   const std::string cloud_name = a.name + ".pcd";
   const fs::path cloud_path = fs::path(a.out).parent_path() / cloud_name;
-  checkModelOutput(a.out, a.name, a.force);
+  protectInput(a.cloud);
+  checkModelOutput(a.out, a.name, a.cls, a.force);
   Cloud cloud = a.input.load(a.cloud);
   auto progress = makeProgress(g);
   const LevelResult lr = levelCloud(cloud, a.level, a.cloud, progress.get());

@@ -51,14 +51,11 @@ SaveOptions saveOptions(const SimArgs& a) {
   return so;
 }
 
-/// Refuses (before writing anything) to replace files without --force.
+/// Refuses (before writing anything) to replace files without --force, or to write what is no regular file.
 void checkOutput(const SimArgs& a, const std::vector<std::string>& names) {
   std::error_code ec;
   if (fs::exists(a.out, ec) && !fs::is_directory(a.out, ec)) throw InputError(a.out, "exists and is not a folder");
-  if (!a.force)
-    for (const auto& n : names)
-      if (fs::exists(fs::path(a.out) / n, ec))
-        throw InputError((fs::path(a.out) / n).string(), "already exists (use --force to replace it)");
+  for (const auto& n : names) checkOutputs({(fs::path(a.out) / n).string()}, a.force);
 }
 
 void writeText(const std::string& path, const std::string& text, bool overwrite, OutputSet& files) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
@@ -13,6 +14,7 @@
 
 #include "furnigraph/error.h"
 #include "furnigraph/model.h"
+#include "furnigraph/text.h"
 
 namespace fg::cli {
 
@@ -26,10 +28,16 @@ void InputOptions::add(CLI::App* app) {
       ->capture_default_str()
       ->group(g);
   app->add_option("--color", color, "depth images: colour image of the same size")->group(g);
-  app->add_option("--max-points", max_points, "refuse clouds with more points")->capture_default_str()->group(g);
+  // Bounded so that the file-size limit derived from it (256 bytes a point) cannot overflow.
+  app->add_option("--max-points", max_points, "refuse clouds with more points (1 to 1e12)")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1e12))
+      ->group(g);
 }
 
 Cloud InputOptions::load(const std::string& path) const {
+  protectInput(path);  // no output of this run may replace it
+  if (!color.empty()) protectInput(color);
   LoadOptions lo;
   lo.max_points = max_points;
   Cloud cloud = formatFromPath(path) == CloudFormat::DepthImage ? loadDepthImage(path, intrinsics, color, lo)
@@ -80,7 +88,8 @@ void addParamOptions(CLI::App* app, const std::vector<ParamSpec>& specs, void* p
                if (spec.kind == ParamSpec::Kind::Integer && v != std::floor(v))
                  throw InputError("--" + spec.name, "'" + text + "' is not a whole number");
              }
-             if (v < spec.min_value || v > spec.max_value) {
+             // Compared as the member holds it (a float), like validateParams: a documented bound is in range.
+             if (!spec.inRange(v)) {
                std::ostringstream os;
                os << "value " << text << " is out of range [" << spec.min_value << ", " << spec.max_value << "]";
                throw InputError("--" + spec.name, os.str());
@@ -131,29 +140,45 @@ std::unique_ptr<Progress> makeProgress(const GlobalOptions& g) {
   return std::make_unique<TtyProgress>();
 }
 
-OutputFolder::OutputFolder(std::string path) : path_(std::move(path)) {
-  if (path_.empty()) return;
-  std::error_code ec;
-  if (std::filesystem::exists(path_, ec)) {
-    if (!std::filesystem::is_directory(path_, ec)) throw InputError(path_, "exists and is not a folder");
-    return;
+namespace {
+
+/// `j` with every string and key made printable (fg::printable), for a document holding text that
+/// is not UTF-8 (a file name): nlohmann::json refuses to write such text.
+nlohmann::json printableJson(const nlohmann::json& j) {
+  if (j.is_string()) return printable(j.get_ref<const std::string&>());
+  if (j.is_array()) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& v : j) out.push_back(printableJson(v));
+    return out;
   }
-  std::filesystem::create_directories(path_, ec);
-  if (ec) throw OutputError(path_, "cannot create the folder: " + ec.message());
-  made_ = true;
+  if (j.is_object()) {
+    nlohmann::json out = nlohmann::json::object();
+    for (const auto& [k, v] : j.items()) out[printable(k)] = printableJson(v);
+    return out;
+  }
+  return j;
 }
 
-OutputFolder::~OutputFolder() {
-  std::error_code ec;
-  if (made_) std::filesystem::remove_all(path_, ec);
+}  // namespace
+
+std::string dumpJson(const nlohmann::json& doc) {
+  try {
+    return doc.dump(2) + "\n";
+  } catch (const nlohmann::json::type_error&) {  // 316: a string that is not UTF-8
+    return printableJson(doc).dump(2) + "\n";
+  }
+}
+
+void writeStdout(const std::string& text) {
+  std::cout << text << std::flush;
+  if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))
+    throw OutputError("standard output", std::string("cannot write: ") + std::strerror(errno ? errno : EIO));
 }
 
 void writeJson(const nlohmann::json& doc, const std::string& path, bool overwrite, OutputSet* set) {
-  if (path == "-") {
-    std::cout << doc.dump(2) << "\n";
-    return;
-  }
-  auto write = [&](std::ostream& os) { os << doc.dump(2) << "\n"; };
+  const std::string text = dumpJson(doc);
+  if (path == "-") return writeStdout(text);
+  auto write = [&](std::ostream& os) { os << text; };
   if (set) set->add(path, overwrite, write);
   else writeFileAtomically(path, overwrite, write);
 }
@@ -181,16 +206,19 @@ nlohmann::json paramsJson(const std::vector<ParamSpec>& specs, const void* param
   return j;
 }
 
-void checkModelOutput(const std::string& out, const std::string& name, bool force) {
+void checkOutputs(const std::vector<std::string>& paths, bool force) {
+  for (const std::string& p : paths)
+    if (!p.empty() && p != "-") (void)checkOutputPath(p, force);
+}
+
+void checkModelOutput(const std::string& out, const std::string& name, const std::string& cls, bool force) {
   namespace fs = std::filesystem;
   const std::string file = fs::path(out).filename().string();
   if (file.size() < 9 || file.substr(file.size() - 9) != ".fgm.json")
     throw InputError(out, "a model file's name ends in .fgm.json");
-  if (name.empty() || name.find('/') != std::string::npos) throw InputError("--name", "expected a plain name");
-  const fs::path cloud_path = fs::path(out).parent_path() / (name + ".pcd");
-  std::error_code ec;
-  if (!force && fs::exists(out, ec)) throw InputError(out, "already exists (use --force to replace it)");
-  if (!force && fs::exists(cloud_path, ec)) throw InputError(cloud_path.string(), "already exists (use --force to replace it)");
+  if (const std::string why = plainNameProblem(name); !why.empty()) throw InputError("--name", why);
+  if (!isValidUtf8(cls)) throw InputError("--class", "is not valid UTF-8");
+  checkOutputs({out, (fs::path(out).parent_path() / (name + ".pcd")).string()}, force);
 }
 
 }  // namespace fg::cli

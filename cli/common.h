@@ -41,22 +41,14 @@ void addParamOptions(CLI::App* app, const std::vector<ParamSpec>& specs, void* p
 /// A progress line on stderr ("\r[stage] 42%"), only when stderr is a terminal (or --progress) and not --quiet.
 std::unique_ptr<Progress> makeProgress(const GlobalOptions& g);
 
-/// Writes `doc` to `path` atomically ("-" = stdout).
-/// An output folder: made when missing, and removed again (with what is in it) unless keep() is called,
-/// so that a command that fails leaves no folder it made. Declare it before the OutputSet that writes
-/// into it: the set's temporaries are removed first, then the folder.
-class OutputFolder {
- public:
-  explicit OutputFolder(std::string path);
-  OutputFolder(const OutputFolder&) = delete;
-  OutputFolder& operator=(const OutputFolder&) = delete;
-  ~OutputFolder();
-  void keep() { made_ = false; }
+using fg::OutputFolder;
 
- private:
-  std::string path_;
-  bool made_ = false;
-};
+/// The JSON text of `doc` (indent 2, a final newline); text that is not UTF-8 (a file name) is written
+/// printable (fg::printable) rather than refused.
+std::string dumpJson(const nlohmann::json& doc);
+
+/// Writes `text` to standard output and flushes it; OutputError (exit 3) when it cannot be written.
+void writeStdout(const std::string& text);
 
 /// "-" prints to stdout; otherwise atomically, or into `set` (put in place by its commit()).
 void writeJson(const nlohmann::json& doc, const std::string& path, bool overwrite, OutputSet* set = nullptr);
@@ -67,8 +59,13 @@ nlohmann::json toJson(const Eigen::Isometry3f& m);  ///< 4x4 row-major
 /// The values of a Params struct as a JSON object keyed by the parameters' names.
 nlohmann::json paramsJson(const std::vector<ParamSpec>& specs, const void* params);
 
-/// Refuses (InputError) a model path not ending in .fgm.json, or an existing model or NAME.pcd beside it without `force`.
-void checkModelOutput(const std::string& out, const std::string& name, bool force);
+/// checkOutputPath for each path ("" and "-" skipped): before any work, so that a long run does not
+/// end in a refusal.
+void checkOutputs(const std::vector<std::string>& paths, bool force);
+
+/// Refuses (InputError) a model path not ending in .fgm.json, a name that is no plain file name, a
+/// class that is not UTF-8, or a model or NAME.pcd beside it that checkOutputPath refuses.
+void checkModelOutput(const std::string& out, const std::string& name, const std::string& cls, bool force);
 
 /// Prints a model readably (model show, model build, author).
 void printModel(const FurnitureModelFile& m);

@@ -20,6 +20,7 @@ foreach(pcl_target pcl_common pcl_filters pcl_features pcl_sample_consensus pcl_
 endforeach()
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(liblzf REQUIRED)
+find_package(PNG REQUIRED)  # depth and colour PNGs: decoded with libpng's errors caught, nothing on stderr
 find_package(embree 3 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -31,7 +32,9 @@ configure_file(include/furnigraph/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/inclu
 add_library(furnigraph_core SHARED
   src/cloud.cpp
   src/params.cpp
+  src/text.cpp
   src/io.cpp
+  src/output.cpp
   src/pcd.cpp
   src/ply.cpp
   src/depth.cpp
@@ -72,7 +75,7 @@ target_include_directories(furnigraph_core PUBLIC
 target_link_libraries(furnigraph_core
   PUBLIC Eigen3::Eigen
   PRIVATE pcl_common pcl_filters pcl_features pcl_sample_consensus pcl_segmentation pcl_search pcl_kdtree pcl_registration
-          ${OpenCV_LIBS} liblzf::liblzf embree assimp::assimp PkgConfig::MINIZIP nlohmann_json::nlohmann_json)
+          ${OpenCV_LIBS} PNG::PNG liblzf::liblzf embree assimp::assimp PkgConfig::MINIZIP nlohmann_json::nlohmann_json)
 # Never ${PCL_LIBRARIES}: PCL's config appends every VTK target to it.
 target_include_directories(furnigraph_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 target_link_options(furnigraph_core PRIVATE -Wl,--as-needed)

@@ -28,10 +28,10 @@ if(FURNIGRAPH_FUZZ)
     INSTALL_COMMAND ""
     USES_TERMINAL_BUILD ON)
   set(FG_FUZZ_SECONDS 60 CACHE STRING "How long each fuzz smoke test runs [s]")
-  foreach(t pcd ply model)
+  foreach(t pcd ply model png)
     add_test(NAME fuzz_${t}_smoke
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${PROJECT_BINARY_DIR}/fuzz/fuzz_${t} ${FG_FUZZ_SECONDS}
-                     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${t})
+                     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${t} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/dict/${t}.dict)
     set_tests_properties(fuzz_${t}_smoke PROPERTIES LABELS "fuzz;reliability" TIMEOUT 600)
   endforeach()
 endif()

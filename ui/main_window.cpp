@@ -37,6 +37,7 @@
 #include <QtConcurrent/QtConcurrentRun>
 
 #include "cloud_view.h"
+#include "furnigraph/text.h"
 #include "furnigraph/error.h"
 #include "furnigraph/model.h"
 #include "graph_editor.h"
@@ -375,6 +376,11 @@ void MainWindow::saveModelDialog(bool ask_path) {
     const QString name = QInputDialog::getText(this, tr("Save model"), tr("Model name (NAME.fgm.json and NAME.pcd):"),
                                                QLineEdit::Normal, session_->modelName(), &ok);
     if (!ok || name.isEmpty()) return;
+    if (const std::string why = plainNameProblem(name.toStdString()); !why.empty()) {
+      showError(tr("Model name '%1' %2: it names the files NAME.fgm.json and NAME.pcd.")
+                    .arg(QString::fromStdString(printable(name.toStdString())), QString::fromStdString(why)));
+      return;
+    }
     const QStringList classes = {QStringLiteral("dining_table"), QStringLiteral("chair"), QStringLiteral("couch"),
                                  QStringLiteral("center_table"), QStringLiteral("bed"), QStringLiteral("chest_of_drawers")};
     const QString cls = QInputDialog::getItem(this, tr("Save model"), tr("Furniture class:"), classes,

@@ -49,7 +49,7 @@ void readParamsObject(const json& j, const std::vector<ParamSpec>& specs, void* 
     } else {
       if (!it->is_number()) throw InputError(source, group + "." + it.key() + ": expected a number");
       v = it->get<double>();
-      if (!(v >= spec->min_value && v <= spec->max_value))
+      if (!spec->inRange(v))
         throw InputError(source, group + "." + it.key() + ": " + std::to_string(v) + " is outside [" +
                                      std::to_string(spec->min_value) + ", " + std::to_string(spec->max_value) + "]");
     }

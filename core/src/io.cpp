@@ -5,11 +5,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <random>
+#include <limits>
 #include <sstream>
 
-#include <fcntl.h>
-#include <unistd.h>
 
 #include "furnigraph/error.h"
 #include "furnigraph/io.h"
@@ -46,10 +44,16 @@ std::string readFilePrefix(const std::string& path, std::size_t n) {
   return bytes;
 }
 
+std::uint64_t maxFileBytes(const LoadOptions& options) {
+  // An ascii PCD of max_points points needs well under 256 bytes a point; saturated, not wrapped.
+  constexpr std::uint64_t kMax = std::numeric_limits<std::uint64_t>::max();
+  const std::uint64_t n = options.max_points;
+  return n > (kMax - (1u << 20)) / 256u ? kMax : n * 256u + (1u << 20);
+}
+
 std::string readWholeFile(const std::string& path, const LoadOptions& options) {
   const std::uintmax_t size = checkedSize(path);
-  // An ascii PCD of max_points points needs well under 256 bytes a point.
-  const std::uintmax_t limit = std::uintmax_t(options.max_points) * 256u + (1u << 20);
+  const std::uintmax_t limit = maxFileBytes(options);
   if (size > limit)
     throw InputError(path, "the file is " + std::to_string(size >> 20) + " MiB, larger than a cloud of at most " +
                                std::to_string(options.max_points) + " points can be");
@@ -127,67 +131,6 @@ void saveCloud(const Cloud& cloud, const std::string& path, const SaveOptions& o
   if (ext == ".pcd") return savePcd(cloud, path, options);
   if (ext == ".ply") return savePly(cloud, path, options);
   throw InputError(path, "cannot write '" + ext + "' files (use .pcd or .ply)");
-}
-
-OutputSet::~OutputSet() {
-  std::error_code ec;
-  for (const Entry& e : entries_) fs::remove(e.tmp, ec);
-}
-
-void OutputSet::add(const std::string& path, bool overwrite, const std::function<void(std::ostream&)>& write) {
-  std::error_code ec;
-  const fs::path target(path);
-  if (fs::is_directory(target, ec)) throw InputError(path, "is a directory; give a file name to write");
-  if (!overwrite && fs::exists(target, ec)) throw InputError(path, "already exists (use --force to replace it)");
-  for (const Entry& e : entries_)
-    if (fs::path(e.target).lexically_normal() == target.lexically_normal())
-      throw InputError(path, "is written twice by the same command");
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  if (!fs::is_directory(dir, ec)) throw OutputError(path, "cannot write: folder '" + dir.string() + "' does not exist");
-  std::random_device rd;
-  const fs::path tmp = dir / ("." + target.filename().string() + ".tmp" + std::to_string(rd() % 1000000u));
-  try {
-    {
-      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out) throw OutputError(path, std::string("cannot write: ") + std::strerror(errno));
-      write(out);
-      out.flush();
-      if (!out) throw OutputError(path, "writing failed (disk full?)");
-    }
-    // fsync so that a crash after the rename cannot leave an empty file behind.
-    const int fd = ::open(tmp.c_str(), O_RDONLY);
-    if (fd < 0 || ::fsync(fd) != 0) {
-      const std::string why = std::strerror(errno);
-      if (fd >= 0) ::close(fd);
-      throw OutputError(path, "writing failed: " + why);
-    }
-    ::close(fd);
-  } catch (...) {
-    fs::remove(tmp, ec);
-    throw;
-  }
-  entries_.push_back({path, tmp.string()});
-}
-
-void OutputSet::commit() {
-  std::error_code ec;
-  for (std::size_t k = 0; k < entries_.size(); ++k) {
-    fs::rename(entries_[k].tmp, entries_[k].target, ec);
-    if (ec) {
-      const std::string why = ec.message();
-      for (std::size_t j = k; j < entries_.size(); ++j) fs::remove(entries_[j].tmp, ec);
-      const std::string target = entries_[k].target;
-      entries_.clear();
-      throw OutputError(target, "cannot replace the file: " + why);
-    }
-  }
-  entries_.clear();
-}
-
-void writeFileAtomically(const std::string& path, bool overwrite, const std::function<void(std::ostream&)>& write) {
-  OutputSet set;
-  set.add(path, overwrite, write);
-  set.commit();
 }
 
 }  // namespace fg

@@ -16,6 +16,9 @@ namespace fg::detail {
 /// Reads a whole regular file; InputError for a missing file, a directory, an unreadable or
 /// empty file, or one far larger than `options.max_points` could need.
 std::string readWholeFile(const std::string& path, const LoadOptions& options);
+/// The largest file (and decoded data) a cloud within `options` may have: 256 bytes a point and 1 MiB,
+/// saturated instead of wrapping for any max_points.
+std::uint64_t maxFileBytes(const LoadOptions& options);
 
 /// The first `n` bytes (or the whole file when shorter), with readWholeFile's checks of the path:
 /// the readers look at the header before they read (and allocate for) the data.

@@ -312,7 +312,10 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
   }
 
   Eigen::Vector3f prior = axisOf(p.up);
-  if (p.up == UpPrior::Sensor) prior = vp.linear() * prior;  // the sensor's up, in the world frame
+  // The sensor's up, in the world frame; a cloud its file marks level (Cloud::known_level: levelled
+  // by FurniGraph) is in the world frame already, where up is +z, whatever sensor took it.
+  if (p.up == UpPrior::Sensor)
+    prior = cloud.known_level && !r.viewpoint_applied ? Eigen::Vector3f::UnitZ() : Eigen::Vector3f(vp.linear() * prior);
   FloorSearch s = findFloor(ds, prior.normalized(), p.max_prior_angle_deg, p, progress, 0.4, 0.9);
   if (s.chosen < 0) {
     std::size_t best = 0;

@@ -11,6 +11,7 @@
 
 #include "furnigraph/error.h"
 #include "furnigraph/io.h"
+#include "furnigraph/text.h"
 #include "io_detail.h"
 
 namespace fg {
@@ -91,6 +92,28 @@ json vec(const Eigen::Vector3f& v) { return {v.x(), v.y(), v.z()}; }
 
 json features(const Features& f) { return {{"height", f.height}, {"height_std", f.height_std}, {"area", f.area}}; }
 
+/// Where `text` first nests arrays and objects deeper than kMaxModelNesting (a byte offset), or npos.
+/// A plain scan, before any parser or writer could recurse on it.
+std::size_t tooDeepAt(const std::string& text) {
+  int depth = 0;
+  bool in_string = false, escaped = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxModelNesting) return i;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return std::string::npos;
+}
+
 }  // namespace
 
 std::string modelToJson(const FurnitureModelFile& m) {
@@ -151,6 +174,9 @@ std::string modelToJson(const FurnitureModelFile& m) {
 
 FurnitureModelFile parseModel(const std::string& text, const std::string& source) {
   const Reader r(source);
+  if (const std::size_t at = tooDeepAt(text); at != std::string::npos)
+    throw InputError(source, "arrays and objects nested more than " + std::to_string(kMaxModelNesting) +
+                                 " deep (at byte " + std::to_string(at) + "); FurniGraph models nest fewer than 10 deep");
   json j;
   try {
     j = json::parse(text);
@@ -167,9 +193,11 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
   if (version < 1) r.fail("version", "must be at least 1");
   FurnitureModelFile m;
   m.name = r.string(j, "", "name");
-  if (m.name.empty()) r.fail("name", "must not be empty");
+  // The name makes the file names NAME.fgm.json and NAME.pcd beside it: a plain file name only.
+  if (const std::string why = plainNameProblem(m.name); !why.empty()) r.fail("name", why);
   m.cls = r.string(j, "", "class");
   m.cloud = r.has(j, "cloud") ? r.string(j, "", "cloud") : std::string();
+  if (const std::string why = m.cloud.empty() ? "" : plainNameProblem(m.cloud); !why.empty()) r.fail("cloud", why);
   FurnitureGraph& g = m.graph;
   g.front = r.vec<2>(j, "", "front");
   if (g.front.norm() < 1e-6f) r.fail("front", "must not be zero");
@@ -178,6 +206,9 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
   if (std::abs(g.front.squaredNorm() - 1.0f) > 4 * std::numeric_limits<float>::epsilon()) g.front.normalize();
   const json& nodes = r.array(j, "", "nodes");
   if (nodes.empty()) r.fail("nodes", "must not be empty");
+  if (nodes.size() > kMaxModelNodes)
+    r.fail("nodes", std::to_string(nodes.size()) + " nodes, more than the " + std::to_string(kMaxModelNodes) +
+                        " a model may have");
   std::set<int> ids;
   int mains = 0;
   for (std::size_t k = 0; k < nodes.size(); ++k) {
@@ -234,14 +265,20 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
     return std::make_pair(std::min(a, b), std::max(a, b));
   };
   const json& edges = r.array(j, "", "edges");
+  const std::size_t pairs = ids.size() * (ids.size() - 1) / 2;
+  if (edges.size() > pairs) r.fail("edges", "more edges than there are pairs of nodes");
   for (std::size_t k = 0; k < edges.size(); ++k) {
     const auto [a, b] = pairOf(edges[k], Reader::at("edges", k));
     g.edges.push_back({a, b});
   }
   const json& opp = r.array(j, "", "opposite");
+  if (opp.size() > pairs) r.fail("opposite", "more pairs than there are pairs of nodes");
   for (std::size_t k = 0; k < opp.size(); ++k) g.opposite.push_back(pairOf(opp[k], Reader::at("opposite", k)));
   const json& subs = r.array(j, "", "subgraphs");
   if (subs.empty()) r.fail("subgraphs", "must not be empty");
+  if (subs.size() > kMaxModelSubgraphs)
+    r.fail("subgraphs", std::to_string(subs.size()) + " subgraphs, more than the " +
+                            std::to_string(kMaxModelSubgraphs) + " a model may have");
   for (std::size_t k = 0; k < subs.size(); ++k) {
     const std::string p = Reader::at("subgraphs", k);
     Subgraph s;

@@ -167,7 +167,7 @@ PcdHeader parseHeader(const std::string& path, const std::string& bytes, const L
   h.point_step = offset;
   h.columns = column;
   if (h.width == 0 || h.height == 0) throw InputError(path, "PCD header: WIDTH or HEIGHT is 0 (no points)");
-  if (h.width > opt.max_points || h.height > opt.max_points || h.width * h.height > opt.max_points)
+  if (h.width > opt.max_points || h.height > opt.max_points || h.height > opt.max_points / h.width)
     throw InputError(path, "the cloud has " + std::to_string(h.width) + "x" + std::to_string(h.height) +
                                " points, more than the limit of " + std::to_string(opt.max_points) +
                                " (--max-points; docs/RELIABILITY.md)");
@@ -180,6 +180,13 @@ PcdHeader parseHeader(const std::string& path, const std::string& bytes, const L
     return std::any_of(h.fields.begin(), h.fields.end(), [&](const PcdField& f) { return f.name == n; });
   };
   if (!has("x") || !has("y") || !has("z")) throw InputError(path, "the cloud has no x, y, z fields");
+  // The data's size is bounded like the file's (detail::maxFileBytes): a few hundred bytes of header
+  // may not announce gigabytes (COUNT 4096 on many fields).
+  if (const std::uint64_t data = h.points * h.point_step; h.point_step > 0 && (data / h.point_step != h.points ||
+                                                                               data > detail::maxFileBytes(opt)))
+    throw InputError(path, "the header announces " + std::to_string(h.points) + " points of " +
+                               std::to_string(h.point_step) + " bytes, more data than a cloud within the limits may have (" +
+                               std::to_string(detail::maxFileBytes(opt) >> 20) + " MiB; docs/RELIABILITY.md)");
   return h;
 }
 
@@ -360,6 +367,11 @@ Cloud parsePcd(const std::string& bytes, const std::string& path, const LoadOpti
     if (compressed > avail - 8)
       throw InputError(path, "truncated: " + std::to_string(compressed) + " compressed bytes announced, " +
                                  std::to_string(avail - 8) + " present");
+    // LZF turns at most 3 bytes into 264 (a back reference of the longest length): checked before
+    // anything is allocated for the unpacked data.
+    if (std::uint64_t(need) > 88 * std::uint64_t(compressed) + 32)
+      throw InputError(path, "binary_compressed data: " + std::to_string(compressed) + " bytes cannot unpack to " +
+                                 std::to_string(need) + " (LZF packs at most 88 to 1); the file is corrupt");
     std::string raw(need, '\0');
     const unsigned got = lzf_decompress(bytes.data() + h.data_offset + 8, compressed, raw.data(), unsigned(need));
     if (got != need) throw InputError(path, "binary_compressed data is corrupt (LZF decompression failed)");

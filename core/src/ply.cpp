@@ -91,6 +91,30 @@ Cloud loadPly(const std::string& path, const LoadOptions& options) {
   return parsePly(detail::readWholeFile(path, options), path, options);
 }
 
+namespace {
+
+/// One ascii vertex line's numbers given to its properties: a list property is its count followed by
+/// that many items, all skipped (a vertex's x, y and z may come after one).
+void asciiValues(const std::vector<double>& tokens, const std::vector<PlyProperty>& props, std::vector<double>& vals,
+                 const std::string& path, std::uint64_t vertex) {
+  vals.assign(props.size(), 0.0);
+  std::size_t t = 0;
+  for (std::size_t k = 0; k < props.size(); ++k) {
+    if (t >= tokens.size()) throw InputError(path, "vertex " + std::to_string(vertex) + " has too few values");
+    if (!props[k].list) {
+      vals[k] = tokens[t++];
+      continue;
+    }
+    const double count = tokens[t++];
+    if (!(count >= 0) || count != std::floor(count) || count > double(tokens.size() - t))
+      throw InputError(path, "vertex " + std::to_string(vertex) + ": list property '" + props[k].name + "' counts " +
+                                 std::to_string(count) + " items, the line has " + std::to_string(tokens.size() - t));
+    t += std::size_t(count);
+  }
+}
+
+}  // namespace
+
 Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOptions& options) {
   if (bytes.empty()) throw InputError(path, "empty file");
   if (bytes.compare(0, 4, "ply\n") != 0 && bytes.compare(0, 5, "ply\r\n") != 0)
@@ -220,7 +244,7 @@ Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOpti
   const bool swap = format == PlyFormat::BinaryBE;
   const char* p = bytes.data() + data;
   const char* end = bytes.data() + bytes.size();
-  std::vector<double> vals;
+  std::vector<double> vals, tokens;
   auto truncated = [&](const std::string& what) {
     return InputError(path, "truncated: the data ends inside " + what);
   };
@@ -235,7 +259,7 @@ Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOpti
         const char* eol = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
         if (!eol) eol = end;
         if (is_vertex) {
-          vals.clear();
+          tokens.clear();
           const char* q = p;
           while (q < eol) {
             while (q < eol && (*q == ' ' || *q == '\t' || *q == '\r')) ++q;
@@ -246,10 +270,9 @@ Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOpti
             auto [pp, ec] = std::from_chars(b, q, v);
             if (ec != std::errc() || pp != q)
               throw InputError(path, "vertex " + std::to_string(i) + ": '" + std::string(b, q) + "' is not a number");
-            vals.push_back(v);
+            tokens.push_back(v);
           }
-          if (vals.size() < vertex.props.size())
-            throw InputError(path, "vertex " + std::to_string(i) + " has too few values");
+          asciiValues(tokens, vertex.props, vals, path, i);
         }
         p = eol + 1;
       } else {

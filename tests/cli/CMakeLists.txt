@@ -19,3 +19,8 @@ add_test(NAME models_reproducible
          COMMAND ${FG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_models_reproducible.py $<TARGET_FILE:furnigraph-cli>
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(models_reproducible PROPERTIES LABELS cli TIMEOUT ${fg_cli_timeout})
+# What attacking the tools found: non-UTF-8 text, signals, races, odd outputs, bounds (docs/RELIABILITY.md).
+add_test(NAME cli_reliability
+         COMMAND ${FG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_reliability.py $<TARGET_FILE:furnigraph-cli>
+                 ${PROJECT_SOURCE_DIR}/tests/data ${PROJECT_SOURCE_DIR}/models)
+set_tests_properties(cli_reliability PROPERTIES LABELS "cli;reliability" TIMEOUT ${fg_cli_timeout})

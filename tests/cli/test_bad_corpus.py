@@ -237,6 +237,25 @@ class Corpus(unittest.TestCase):
             self.assertEqual(slurp(os.path.join(ro, "keep.pcd")), b"precious")
             self.assertEqual(os.listdir(ro), ["keep.pcd"])
 
+    def test_no_case_needs_more_than_2_gb(self):
+        """Every corpus file refused by `info` (clouds) or `model show` (models) under `ulimit -v 2000000`: a
+        size field that announces gigabytes is refused before anything is allocated for it."""
+        if SANITIZED:
+            self.skipTest("an address-space limit and AddressSanitizer do not mix")
+
+        def limited():
+            resource.setrlimit(resource.RLIMIT_AS, (2_000_000 * 1024, 2_000_000 * 1024))
+
+        problems = []
+        for c in self.cases:
+            f = os.path.join(DATA, "bad", c["file"])
+            args = ["model", "show", f] if c["kind"] == "model" else ["extract" if "info" in c.get("accepted_by", [])
+                                                                      else "info", f]
+            rc, _, err = run(*args, preexec=limited)
+            if rc != 2 or c["expect"] not in err:
+                problems.append("%s: exit %d, %r" % (c["file"], rc, err))
+        self.assertEqual(problems, [])
+
     def test_twenty_million_points_are_refused_before_anything_is_allocated(self):
         """The default limit is 20 million points; a header that promises more is refused at once, at a
         small fraction of what the points would need (docs/RELIABILITY.md "Resource bounds")."""

@@ -1,6 +1,7 @@
 // libFuzzer target: the model file reader on arbitrary bytes (docs/RELIABILITY.md "Fuzzing").
 // Every input is either refused with an InputError or read into a model whose numbers are all finite
 // and whose graph is consistent; such a model must survive a write/read round trip unchanged.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -37,6 +38,27 @@ void check(const fg::FurnitureModelFile& m) {
   }
 }
 
+/// The deepest nesting of arrays and objects in `text`, strings skipped: the fuzz property that the
+/// reader refuses anything deeper than kMaxModelNesting before it parses (a JSON writer or a
+/// comparison would recurse on it).
+int nestingDepth(const std::string& text) {
+  int depth = 0, deepest = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (in_string) {
+      if (text[i] == '\\') ++i;
+      else if (text[i] == '"') in_string = false;
+    } else if (text[i] == '"') {
+      in_string = true;
+    } else if (text[i] == '[' || text[i] == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if (text[i] == ']' || text[i] == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -47,6 +69,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const fg::InputError&) {
     return 0;  // refused: what bad input must get
   }
+  if (nestingDepth(text) > fg::kMaxModelNesting) std::abort();  // read although nested too deep
+  if (m.graph.nodes.size() > fg::kMaxModelNodes || m.graph.subgraphs.size() > fg::kMaxModelSubgraphs) std::abort();
   check(m);
   // What was read is written and read back to the same document.
   const std::string once = fg::modelToJson(m);

@@ -396,6 +396,25 @@ class WorkbenchTest : public QObject {
     f.close();
     QVERIFY(w.openModelFrom(broken).contains(QStringLiteral("broken.fgm.json")));
     QCOMPARE(graphJson(s->graph()), edited);
+    // A model named ../victim is refused, and Save never writes outside the model's folder.
+    QFile saved_file(path);
+    QVERIFY(saved_file.open(QIODevice::ReadOnly));
+    QString text = QString::fromUtf8(saved_file.readAll());
+    saved_file.close();
+    text.replace(QStringLiteral("\"name\": \"demo_chair\""), QStringLiteral("\"name\": \"../victim\""));
+    const QString victim_model = dir.filePath(QStringLiteral("victim.fgm.json"));
+    QFile victim_file(victim_model);
+    QVERIFY(victim_file.open(QIODevice::WriteOnly));
+    victim_file.write(text.toUtf8());
+    victim_file.close();
+    QVERIFY(w.openModelFrom(victim_model).contains(QStringLiteral("plain file name")));
+    QCOMPARE(graphJson(s->graph()), edited);
+    const QString outside = QFileInfo(dir.path() + QStringLiteral("/../victim.pcd")).absoluteFilePath();
+    QFile::remove(outside);
+    s->setModelName(QStringLiteral("../victim"), QStringLiteral("chair"));
+    QVERIFY(w.saveModelTo(path, true).contains(QStringLiteral("plain file name")));
+    QVERIFY2(!QFile::exists(outside), "nothing written outside the model's folder");
+    s->setModelName(QStringLiteral("demo_chair"), QStringLiteral("chair"));
   }
 
   void aKilledSessionIsRecoveredFromItsAutosave() {

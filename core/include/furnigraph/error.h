@@ -10,20 +10,27 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
+
+#include "furnigraph/text.h"
 
 namespace fg {
 
 class Error : public std::runtime_error {
  public:
-  /// `subject` is the file path or parameter name the message is about (may be empty).
+  /// `subject` is the file path or parameter name the message is about (may be empty). Both are kept
+  /// printable (fg::printable): a file name or a file's bytes cannot put a control character or
+  /// broken UTF-8 on the terminal, nor split the one-line message.
   Error(const std::string& subject, const std::string& problem)
-      : std::runtime_error(subject.empty() ? problem : subject + ": " + problem),
-        subject_(subject),
-        problem_(problem) {}
+      : Error(printable(subject), printable(problem), 0) {}
   const std::string& subject() const noexcept { return subject_; }
   const std::string& problem() const noexcept { return problem_; }
 
  private:
+  Error(std::string subject, std::string problem, int)
+      : std::runtime_error(subject.empty() ? problem : subject + ": " + problem),
+        subject_(std::move(subject)),
+        problem_(std::move(problem)) {}
   std::string subject_;
   std::string problem_;
 };

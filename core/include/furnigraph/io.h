@@ -47,6 +47,9 @@ Cloud loadDepthImage(const std::string& depth_path, const DepthIntrinsics& intri
 /// checks as loadPcd/loadPly, which are readWholeFile + these; the fuzz targets call them directly.
 Cloud parsePcd(const std::string& bytes, const std::string& source, const LoadOptions& options = {});
 Cloud parsePly(const std::string& bytes, const std::string& source, const LoadOptions& options = {});
+/// loadDepthImage on the depth PNG's bytes (`source` names them); the colour image, if any, is read from `color_path`.
+Cloud parseDepthImage(const std::string& bytes, const std::string& source, const DepthIntrinsics& intrinsics = {},
+                      const std::string& color_path = {}, const LoadOptions& options = {});
 /// InputError(source, geometryProblem(cloud)) when the cloud is of no use to the method (one spot,
 /// line or plane; millimetres; far outliers). Every command and the GUI's open paths call it after
 /// loading; estimateLevel calls it too.
@@ -54,28 +57,71 @@ void requireUsableGeometry(const Cloud& cloud, const std::string& source);
 /// Loads by extension; depth images use `intrinsics`.
 Cloud loadCloud(const std::string& path, const LoadOptions& options = {}, const DepthIntrinsics& intrinsics = {});
 
-/// Files written together, all or none (docs/RELIABILITY.md "Never lose work"): add() writes each to a
-/// temporary file beside its target at once (flushed and synced; an existing target is refused unless
-/// `overwrite`), commit() renames them all into place. When anything fails before commit(), or the set
-/// is destroyed without it, no target has been touched and every temporary file is removed.
+/// Where an output may be written (docs/RELIABILITY.md "Never lose work"). checkOutputPath refuses
+/// (InputError) what cannot be written as asked: an existing file or symbolic link without
+/// `overwrite`; a folder, a device, a FIFO or a socket even with it; a symbolic link to nothing; a file
+/// given to protectInput(). With `overwrite`, a symbolic link to a regular file is followed (the link
+/// stays, the file it names is replaced). OutputError when the path cannot be looked at.
+struct OutputTarget {
+  std::string path;     ///< the file to write (a symbolic link resolved)
+  bool exists = false;  ///< a regular file that will be replaced
+  unsigned mode = 0;    ///< its permission bits, which the new file keeps
+};
+OutputTarget checkOutputPath(const std::string& path, bool overwrite);
+
+/// Marks a file as an input of this run: no output may replace it, --force or not (an author run
+/// whose model cloud NAME.pcd is one of its own views). Files that do not exist are ignored.
+void protectInput(const std::string& path);
+
+/// Files written together, all or none: add() checks the target (checkOutputPath) and writes the
+/// file at once to a new temporary file beside it (created exclusively, flushed and synced; the name
+/// fits NAME_MAX); commit() puts them all in place. A target that did not exist is put in place only
+/// if it still does not (renameat2 RENAME_NOREPLACE): a file another program made meanwhile is never
+/// replaced. When anything fails before commit() or during it, or the set is destroyed without it, no
+/// target has been touched and every temporary file is removed. A signal that ends the process waits
+/// for a commit in progress (removeUnfinishedOutputs).
 class OutputSet {
  public:
   OutputSet() = default;
   OutputSet(const OutputSet&) = delete;
   OutputSet& operator=(const OutputSet&) = delete;
   ~OutputSet();
-  /// InputError when `path` exists and !overwrite, or is already in the set; OutputError when writing fails.
+  /// InputError when checkOutputPath refuses `path` or it is already in the set; OutputError when writing fails.
   void add(const std::string& path, bool overwrite, const std::function<void(std::ostream&)>& write);
-  /// Renames every file into place (in the order added). OutputError when a rename fails.
+  /// Puts every file in place (in the order added). InputError when a target was made meanwhile,
+  /// OutputError when a rename fails; then the files this set had already put in place are removed.
   void commit();
   bool empty() const { return entries_.empty(); }
 
  private:
   struct Entry {
-    std::string target, tmp;
+    std::string shown, target, tmp;
+    bool overwrite = false;
   };
   std::vector<Entry> entries_;
 };
+
+/// An output folder: made when missing (every missing level), and removed again unless keep() is
+/// called, so that a command that fails leaves no folder it made. Only empty folders are removed:
+/// files another program put there meanwhile stay. Declare it before the OutputSet that writes into
+/// it: the set's temporaries are removed first, then the folder.
+class OutputFolder {
+ public:
+  explicit OutputFolder(const std::string& path);
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  ~OutputFolder();
+  void keep();
+
+ private:
+  void removeMade() noexcept;
+  std::vector<std::string> made_;
+};
+
+/// Removes the temporary files of every OutputSet not yet committed and the folders OutputFolder made
+/// that are empty: what an interrupted run leaves (furnigraph-cli calls it on SIGINT, SIGTERM and
+/// SIGHUP, then exits with 130). Safe to call from any thread; waits for a commit in progress.
+void removeUnfinishedOutputs() noexcept;
 
 struct SaveOptions {
   bool overwrite = false;  ///< replace an existing file (else InputError "exists")

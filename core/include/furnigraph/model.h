@@ -2,6 +2,8 @@
 // file per piece of furniture (NAME.fgm.json) and its merged cloud (NAME.pcd) by relative path.
 #pragma once
 
+#include <cstddef>
+
 #include <string>
 #include <vector>
 
@@ -15,6 +17,13 @@ namespace fg {
 
 constexpr const char* kModelFormat = "furnigraph-model";
 constexpr int kModelVersion = 1;
+/// Limits of a model file (docs/MODEL_FORMAT.md "Limits"), checked before anything else is done with
+/// its contents: arrays and objects nested deeper than this are refused before the document is parsed
+/// (the JSON library's writer and comparisons recurse), and a model has at most this many nodes and
+/// subgraphs (the detector's assignment is cubic in the nodes of a type).
+constexpr int kMaxModelNesting = 64;
+constexpr std::size_t kMaxModelNodes = 256;
+constexpr std::size_t kMaxModelSubgraphs = 64;
 
 /// Where a model's data came from (one entry per source view).
 struct ModelSource {

@@ -16,12 +16,20 @@ struct ParamSpec {
   std::string unit;  ///< "m", "deg", "" ...
   std::string help;
   Kind kind = Kind::Real;
-  double min_value = 0.0;
+  double min_value = 0.0;  ///< the documented bounds (see inRange)
   double max_value = 0.0;
   double default_value = 0.0;
   std::vector<std::string> choices;  ///< Kind::Choice: the names of the enum values 0..n-1
   std::function<double(const void*)> get;
   std::function<void(void*, double)> set;
+  /// `v` as the member would hold it (a float member rounds it to a float).
+  std::function<double(double)> hold;
+  /// Whether `v` lies within [min_value, max_value] as the member holds them all (NaN never does).
+  bool inRange(double v) const {
+    if (!hold) return v >= min_value && v <= max_value;
+    const double h = hold(v);
+    return h >= hold(min_value) && h <= hold(max_value);
+  }
 };
 
 /// Builds the table of a Params struct P. Example:
@@ -62,6 +70,9 @@ class ParamTable {
     s.kind = kind;
     s.min_value = lo;
     s.max_value = hi;
+    // A float member rounds a value (0.2 becomes 0.2000000030): inRange compares it so rounded with
+    // its bounds rounded the same way, so a documented bound is in range once it is in the member.
+    if constexpr (std::is_floating_point_v<T>) s.hold = [](double v) { return static_cast<double>(static_cast<T>(v)); };
     s.choices = std::move(choices);
     s.get = [member](const void* p) { return static_cast<double>(static_cast<const P*>(p)->*member); };
     s.set = [member](void* p, double v) { static_cast<P*>(p)->*member = static_cast<T>(v); };

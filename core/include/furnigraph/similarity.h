@@ -31,7 +31,7 @@ struct ComponentSimilarity {
 ComponentSimilarity componentSimilarity(const Features& model, const Features& eps, const Features& scene,
                                         const FeatureWeights& w, float zero_guard = 1e-3f);
 
-/// Maximum-gain one-to-one assignment (Hungarian method, O(n^3)): `gain` is rows x cols,
+/// Maximum-gain one-to-one assignment (Hungarian method, O(min(rows, cols)^2 max(rows, cols))): `gain` is rows x cols,
 /// row-major, every entry >= 0. Returns, per row, the assigned column or -1 (more rows than
 /// columns, or a zero gain: a pair that gains nothing is not a match).
 std::vector<int> assignMaxGain(const std::vector<float>& gain, int rows, int cols);

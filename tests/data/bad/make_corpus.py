@@ -238,6 +238,30 @@ def clouds():
     rows = [b"".join(struct.pack(">H", 4000 + int(noisy.uniform(0, 2000))) for _ in range(64)) for _ in range(64)]
     whole = png(64, 64, 16, 0, rows)
     put("clouds/truncated_depth.png", whole[:len(whole) // 2], C, "cannot decode", "a 16-bit PNG cut in half")
+    # --- sizes announced by a few bytes: refused before anything is allocated for them
+    # 131,000 points of 32,780 bytes (a field of COUNT 4096 doubles): 4.29 GB in 145 bytes of LZF.
+    bomb = ("# .PCD v0.7\nVERSION 0.7\nFIELDS x y z pad\nSIZE 4 4 4 8\nTYPE F F F F\nCOUNT 1 1 1 4096\n"
+            "WIDTH 131000\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 131000\nDATA binary_compressed\n").encode()
+    put("clouds/compressed_bomb.pcd", bomb + struct.pack("<II", 4, 131000 * 32780) + b"\x00\x00\xe0\xff", C,
+        "cannot unpack", "binary_compressed: 4 bytes announcing 4.29 GB unpacked")
+    put("clouds/count_bomb.pcd", header("binary", 20000000, fields="x y z").replace(
+        b"COUNT 1 1 1", b"COUNT 1 1 4096") + b"\0" * 64, C, "more data",
+        "20 million points of 16 KB each (COUNT 4096) announced by a 200-byte header")
+    put("clouds/depth_huge_ihdr.png", png(1000000, 1000000, 16, 0, [b"\0" * 8] * 4), C, "more than the limit",
+        "a depth PNG whose header says 1e6 x 1e6 pixels")
+    put("clouds/depth_bomb.png", png(4500, 4500, 16, 0, [b"\0" * 9000] * 4500), C, "more than the limit",
+        "a 60 KB depth PNG that unpacks to 40 MB of zeros: 20.25 million pixels, over the point limit")
+    corrupt = png(64, 64, 16, 0, rows)
+    idat = corrupt.index(b"IDAT")
+    body = bytes(b ^ 0x5A for b in corrupt[idat + 4 + 2:idat + 4 + 40])
+    tampered = corrupt[:idat + 4 + 2] + body + corrupt[idat + 4 + 40:]
+    length = struct.unpack(">I", corrupt[idat - 4:idat])[0]
+    crc = zlib.crc32(tampered[idat:idat + 4 + length]) & 0xFFFFFFFF
+    tampered = tampered[:idat + 4 + length] + struct.pack(">I", crc) + tampered[idat + 8 + length:]
+    put("clouds/depth_corrupt_data.png", tampered, C, "corrupt PNG",
+        "a depth PNG whose chunks are sound but whose pixel data does not inflate (libpng's own complaint)")
+    put("clouds/escape_keyword.pcd", b"VERSION 0.7\nFIELDS x y z\n\x1b[2J\x1b[31mRED 1\n", C, "\\x1B[2J",
+        "an escape sequence as a header keyword: shown as \\x1B, never sent to the terminal")
     # --- names
     put("clouds/cloud.xyz", b"0 0 0\n1 1 1\n", C, "unknown file kind", "an extension FurniGraph does not read")
     put("clouds/a_directory.pcd/README", b"A folder named like a cloud.\n", C, "is a directory",
@@ -327,6 +351,33 @@ def models():
            "a quadrant called north")
     edited("transform_rows.fgm.json", lambda d: d["provenance"]["sources"][0]["transform"].pop(),
            "transform: expected 4 rows", "a source transform of three rows")
+    def nested(depth):
+        return "[" * depth + "]" * depth
+
+    text = json.dumps(dict(base, cloud="", parameters={}))
+    put("models/deep_parameters.fgm.json", text.replace('"parameters": {}', '"parameters": ' + nested(100000), 1), M,
+        "nested more than 64 deep", "parameters nested 100,000 deep (crashed the JSON writer's recursion)")
+    put("models/deep_registration.fgm.json", text.replace('"registration": ', '"registration": ' + nested(100000) +
+                                                          ', "was": ', 1), M, "nested more than 64 deep",
+        "provenance.sources[0].registration nested 100,000 deep")
+    leg = [n for n in base["nodes"] if n["type"] == "leg"][0]
+
+    def many(d):
+        top = max(n["id"] for n in d["nodes"])
+        d["nodes"] += [dict(leg, id=top + 1 + k, main=False) for k in range(257 - len(d["nodes"]))]
+        for s in d["subgraphs"]:
+            s["nodes"] = [n["id"] for n in d["nodes"]]
+            s["weights"] = [0.01] * len(d["nodes"])
+    edited("many_nodes.fgm.json", many, "more than the 256 a model may have",
+           "257 nodes (the detector's assignment is cubic in them)")
+    edited("name_path.fgm.json", setp("../victim", "name"), "name: must be a plain file name",
+           "name ../victim (NAME.pcd would be written outside the model's folder)")
+    edited("cloud_path.fgm.json", setp("../../victim.pcd", "cloud"), "cloud: must be a plain file name",
+           "the cloud a folder up")
+    edited("name_newline.fgm.json", setp("chair\nwrote chair.pcd", "name"), "control characters",
+           "a newline in the name (it would split the one-line message)")
+    put("models/not_utf8.fgm.json", text.replace('"name": "', '"name": "\xff', 1).encode("latin-1"), M,
+        "ill-formed UTF-8", "a name with a byte that is not UTF-8")
     edited("main_vertical.fgm.json", lambda d: [n.update(type="vertical") for n in d["nodes"] if n["main"]],
            "must be a horizontal plane", "the main node a vertical plane")
 
