@@ -125,11 +125,14 @@ class Reliability(unittest.TestCase):
         shutil.move(os.path.join(self.path("s"), "view_00.pcd"), big)
         shutil.rmtree(self.path("s"))
         interrupted = 0
-        for after in (0.3, 0.8, 1.5):
+        for after in (0.3, 0.8, 1.5, 3.0):
             rc, err = self.interrupt(["extract", big, "--points-out", out, "--json", keep, "--force"],
                                      signal.SIGTERM, after, out)
             if rc == 0:
                 continue  # finished before the signal: nothing to check
+            if rc == -signal.SIGTERM:  # before the handler was installed (a slow start): nothing made yet
+                self.assertFalse(os.path.exists(out))
+                continue
             interrupted += 1
             self.assertEqual(rc, 130, err)
             self.assertFalse(os.path.exists(out))
