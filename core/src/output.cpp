@@ -54,8 +54,9 @@ std::string cutName(const std::string& name, std::size_t n) {
   return name.substr(0, k);
 }
 
-/// A new, empty temporary file beside `target` (created exclusively, registered for removal on a
-/// signal before it exists). Its name ".NAME.tmpXXXXXX" keeps within NAME_MAX however long NAME is.
+/// A new, empty temporary file beside `target`, created exclusively and registered for removal on a
+/// signal under the same lock, so that no signal can miss it. Its name ".NAME.tmpXXXXXX" keeps within
+/// NAME_MAX however long NAME is.
 std::string createTemporary(const fs::path& dir, const std::string& target_name, const std::string& path) {
   static constexpr char kChars[] = "abcdefghijklmnopqrstuvwxyz0123456789";
   static constexpr std::size_t kSuffix = 6;

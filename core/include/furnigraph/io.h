@@ -77,9 +77,10 @@ void protectInput(const std::string& path);
 /// file at once to a new temporary file beside it (created exclusively, flushed and synced; the name
 /// fits NAME_MAX); commit() puts them all in place. A target that did not exist is put in place only
 /// if it still does not (renameat2 RENAME_NOREPLACE): a file another program made meanwhile is never
-/// replaced. When anything fails before commit() or during it, or the set is destroyed without it, no
-/// target has been touched and every temporary file is removed. A signal that ends the process waits
-/// for a commit in progress (removeUnfinishedOutputs).
+/// replaced. When anything fails before commit(), or the set is destroyed without it, no target has
+/// been touched and every temporary file is removed; when commit() fails, the new files it had put in
+/// place are removed again (a file it had replaced with `overwrite` stays replaced). A signal that
+/// ends the process waits for a commit in progress (removeUnfinishedOutputs).
 class OutputSet {
  public:
   OutputSet() = default;
