@@ -14,7 +14,6 @@
 
 #include "furnigraph/error.h"
 #include "furnigraph/io.h"
-#include "furnigraph/text.h"
 #include "io_detail.h"
 
 namespace fg {
@@ -62,7 +61,7 @@ PngHeader checkPng(const std::string& bytes, const std::string& path) {
     constexpr bool kCheckCrc = true;
 #endif
     if (kCheckCrc && (crc32(b + pos + 4, std::size_t(len) + 4) ^ 0xFFFFFFFFu) != be32(b + pos + 8 + len))
-      throw InputError(path, "cannot decode the image (corrupt PNG: the " + printable(type) + " chunk fails its CRC)");
+      throw InputError(path, "cannot decode the image (corrupt PNG: the " + type + " chunk fails its CRC)");
     if (first) {
       h.width = be32(b + pos + 8);
       h.height = be32(b + pos + 12);

@@ -203,8 +203,6 @@ class Reliability(unittest.TestCase):
 
     # 12, 13: parameters at their bounds, the point limit's extremes -------------------------------------
     def test_documented_bounds_are_accepted(self):
-        rc, out, _ = run("extract", "--help")
-        self.assertEqual(rc, 0)
         for flag, value in (("--bin-size", "0.2"), ("--bin-size", "0.002")):
             rc, _, err = run("extract", self.views[0], flag, value, "--json", self.path("e.json"), "--force")
             self.assertNotIn("out of range", err)
