@@ -26,7 +26,9 @@ std::atomic<bool> cancelling{false};
 /// SIGINT, SIGTERM and SIGHUP end the run with exit code 130 and leave nothing behind: they are
 /// blocked in every thread (threads made later inherit the mask), and one thread waits for them,
 /// removes the temporary files and the new folders of the outputs not yet in place
-/// (removeUnfinishedOutputs, which waits for a commit in progress), prints one line and exits.
+/// (removeUnfinishedOutputs, which waits for a commit in progress and keeps every other thread from
+/// making anything afterwards), prints one line and exits. A signal that arrives after the commit
+/// finds the outputs complete and says so.
 void handleSignalsByCleaningUp() {
   static bool installed = false;
   if (installed) return;
@@ -39,10 +41,11 @@ void handleSignalsByCleaningUp() {
     int sig = 0;
     if (sigwait(&set, &sig) != 0) return;
     cancelling = true;
-    removeUnfinishedOutputs();
+    const bool placed = removeUnfinishedOutputs();
     const char* name = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "SIGHUP";
-    char line[96];
-    const int n = std::snprintf(line, sizeof line, "furnigraph-cli: cancelled (%s); nothing was written\n", name);
+    char line[128];
+    const int n = std::snprintf(line, sizeof line, "furnigraph-cli: cancelled (%s); %s\n", name,
+                                placed ? "its outputs were already in place" : "nothing was written");
     if (n > 0) (void)!::write(2, line, std::size_t(n));
     ::_exit(kCancelled);
   }).detach();

@@ -30,6 +30,7 @@ struct Registry {
   std::vector<std::string> temporaries;
   std::vector<std::string> folders;  ///< made by OutputFolder, in the order made
   std::vector<std::pair<dev_t, ino_t>> inputs;
+  bool placed = false;  ///< a commit has put outputs in place
 };
 
 Registry& registry() {
@@ -40,6 +41,16 @@ Registry& registry() {
 void forget(std::vector<std::string>& list, const std::string& item) {
   const auto it = std::find(list.begin(), list.end(), item);
   if (it != list.end()) list.erase(it);
+}
+
+/// Whether `file` lies inside folder `dir` (both as given: relative to the same working folder).
+bool inside(const fs::path& file, const fs::path& dir) {
+  const fs::path f = file.lexically_normal(), d = dir.lexically_normal();
+  auto fi = f.begin();
+  for (auto di = d.begin(); di != d.end(); ++di, ++fi)
+    if (di->empty()) continue;  // "scenes/" ends in an empty element
+    else if (fi == f.end() || *fi != *di) return false;
+  return fi != f.end();
 }
 
 std::string errnoText() {
@@ -215,6 +226,11 @@ void OutputSet::commit() {
                        "--force to replace it)");
     throw OutputError(shown, std::string("cannot replace the file: ") + std::strerror(err));
   }
+  // A folder made for these outputs holds them now: it is kept, whatever happens next.
+  for (const Entry& e : entries_)
+    for (std::size_t f = reg.folders.size(); f-- > 0;)
+      if (inside(e.target, reg.folders[f])) reg.folders.erase(reg.folders.begin() + std::ptrdiff_t(f));
+  reg.placed = reg.placed || !entries_.empty();
   entries_.clear();
 }
 
@@ -284,13 +300,19 @@ void OutputFolder::keep() {
   made_.clear();
 }
 
-void removeUnfinishedOutputs() noexcept {
+bool removeUnfinishedOutputs() noexcept {
   Registry& reg = registry();
   // A thread stopped while holding the lock must not block the exit for ever.
   std::unique_lock<std::mutex> lock(reg.mutex, std::defer_lock);
   for (int i = 0; i < 200 && !lock.try_lock(); ++i) ::usleep(10000);
   for (const std::string& t : reg.temporaries) ::unlink(t.c_str());
+  reg.temporaries.clear();
   for (auto it = reg.folders.rbegin(); it != reg.folders.rend(); ++it) ::rmdir(it->c_str());
+  reg.folders.clear();
+  // The lock stays taken until the process exits: no other thread can make a file or a folder after
+  // the cleanup.
+  if (lock.owns_lock()) lock.release();
+  return reg.placed;
 }
 
 }  // namespace fg

@@ -111,6 +111,11 @@ class Reliability(unittest.TestCase):
             rc, err = self.interrupt(["simulate", "scenes", "--count", "400", "--out", out], sig, 1.5, out)
             self.assertEqual(rc, 130, err)
             one_line(self, err, "cancelled")
+            if "already in place" in err:  # the signal came after the commit: every scene is there
+                self.assertEqual(leftovers(self.tmp), [])
+                self.assertTrue(os.path.exists(os.path.join(out, "scene_399.pcd")), os.listdir(out))
+                shutil.rmtree(out)
+                continue
             self.assertFalse(os.path.exists(out), os.listdir(out) if os.path.exists(out) else "")
             self.assertEqual(os.listdir(self.tmp), [])
 
@@ -133,11 +138,19 @@ class Reliability(unittest.TestCase):
             if rc == -signal.SIGTERM:  # before the handler was installed (a slow start): nothing made yet
                 self.assertFalse(os.path.exists(out))
                 continue
-            interrupted += 1
             self.assertEqual(rc, 130, err)
+            self.assertEqual(leftovers(self.tmp), [])
+            if "already in place" in err:  # after the commit: every output complete, the old JSON replaced
+                one_line(self, err, "cancelled")
+                self.assertNotEqual(slurp(keep), "old")
+                self.assertGreater(len(os.listdir(out)), 0)
+                shutil.rmtree(out)
+                spit(keep, "old")
+                continue
+            interrupted += 1
+            one_line(self, err, "nothing was written")
             self.assertFalse(os.path.exists(out))
             self.assertEqual(slurp(keep), "old")
-            self.assertEqual(leftovers(self.tmp), [])
         self.assertGreater(interrupted, 0, "extract always finished before the signal")
 
     # 7: two runs racing for one output ------------------------------------------------------------------

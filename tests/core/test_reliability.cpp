@@ -211,15 +211,39 @@ TEST(Output, AFailedCommandRemovesOnlyTheEmptyFoldersItMade) {
   EXPECT_TRUE(fs::is_directory(d.file("kept")));
 }
 
+// removeUnfinishedOutputs keeps its lock until the process exits, so each case runs in a child
+// process (a death test) and the parent looks at what it left.
 TEST(Output, AnInterruptedRunLeavesNothing) {
   TempDir d;
   const std::string out = d.file("scenes");
-  OutputFolder folder(out);
-  OutputSet set;
-  set.add(out + "/scene_000.pcd", false, [](std::ostream& os) { os << std::string(1 << 16, 'x'); });
-  ASSERT_FALSE(fs::is_empty(out));
-  removeUnfinishedOutputs();  // what the signal thread does before exiting with 130
+  EXPECT_EXIT(
+      {
+        OutputFolder folder(out);
+        OutputSet set;
+        set.add(out + "/scene_000.pcd", false, [](std::ostream& os) { os << std::string(1 << 16, 'x'); });
+        if (fs::is_empty(out)) std::_Exit(1);
+        removeUnfinishedOutputs();  // what the signal thread does before exiting with 130
+        std::_Exit(0);
+      },
+      ::testing::ExitedWithCode(0), "");
   EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Output, ASignalAfterTheCommitKeepsWhatWasPutInPlace) {
+  TempDir d;
+  const std::string out = d.file("parts");
+  EXPECT_EXIT(
+      {
+        OutputFolder folder(out);
+        OutputSet set;
+        set.add(out + "/component_00.pcd", false, [](std::ostream& os) { os << "done"; });
+        set.commit();
+        // The signal arrives before folder.keep(): the folder holds outputs and stays.
+        std::_Exit(removeUnfinishedOutputs() ? 0 : 1);
+      },
+      ::testing::ExitedWithCode(0), "");
+  EXPECT_EQ(slurp(out + "/component_00.pcd"), "done");
+  EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 1);
 }
 
 TEST(Params, EveryDocumentedBoundIsInRange) {

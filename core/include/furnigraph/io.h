@@ -120,9 +120,12 @@ class OutputFolder {
 };
 
 /// Removes the temporary files of every OutputSet not yet committed and the folders OutputFolder made
-/// that are empty: what an interrupted run leaves (furnigraph-cli calls it on SIGINT, SIGTERM and
-/// SIGHUP, then exits with 130). Safe to call from any thread; waits for a commit in progress.
-void removeUnfinishedOutputs() noexcept;
+/// that are empty and hold no committed output: what an interrupted run leaves
+/// (furnigraph-cli calls it on SIGINT, SIGTERM and SIGHUP, then exits with 130). Safe to call from
+/// any thread; waits for a commit in progress, and leaves the lock taken, so nothing is made after
+/// it: call it only right before the process exits. Returns whether a commit of this process had put
+/// outputs in place.
+bool removeUnfinishedOutputs() noexcept;
 
 struct SaveOptions {
   bool overwrite = false;  ///< replace an existing file (else InputError "exists")
