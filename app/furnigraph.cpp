@@ -30,10 +30,10 @@
 
 namespace {
 
-/// furnigraph --inspect SCENE|DIR --models DIR [--screenshot OUT.png [--report OUT.json]]
+/// furnigraph --inspect SCENE|DIR --models DIR [--verify] [--screenshot OUT.png [--report OUT.json]]
 int runInspector(const QCommandLineParser& parser, const QCommandLineOption& inspect, const QCommandLineOption& models,
                  const QCommandLineOption& shot, const QCommandLineOption& size, const QCommandLineOption& force,
-                 const QCommandLineOption& report) {
+                 const QCommandLineOption& report, const QCommandLineOption& verify) {
   auto fail = [](const QString& m) {
     std::fprintf(stderr, "furnigraph: %s\n", qUtf8Printable(m));
     return 2;
@@ -52,6 +52,7 @@ int runInspector(const QCommandLineParser& parser, const QCommandLineOption& ins
     if (wh.size() == 2) w.resize(wh[0].toInt(), wh[1].toInt());
   }
   w.show();
+  if (parser.isSet(verify)) w.setVerify(true);
   QString error = w.setModels(parser.value(models));
   if (!error.isEmpty()) {
     if (headless) return fail(error);
@@ -136,10 +137,13 @@ int main(int argc, char** argv) {
                             QStringLiteral("DIR"));
   QCommandLineOption report(QStringLiteral("report"), QStringLiteral("with --inspect and --screenshot: also write the JSON report"),
                             QStringLiteral("OUT.json"));
-  parser.addOptions({shot, size, force, view_only, camera, color, run_all, model, project, recover, inspect, models, report});
+  QCommandLineOption verify(QStringLiteral("verify"),
+                            QStringLiteral("with --inspect: verify each detection against the sensor (pose, front)"));
+  parser.addOptions({shot, size, force, view_only, camera, color, run_all, model, project, recover, inspect, models, report,
+                     verify});
   parser.process(app);
 
-  if (parser.isSet(inspect)) return runInspector(parser, inspect, models, shot, size, force, report);
+  if (parser.isSet(inspect)) return runInspector(parser, inspect, models, shot, size, force, report, verify);
 
   fg::ui::MainWindow window;
   const QStringList files = parser.positionalArguments();

@@ -2,7 +2,9 @@
 // matching) and how it grows with the library: 6 models (the typical pieces), the shipped library
 // (43 models), 50 and 200 (the shipped models, cycled, their features scaled by up to +-15 % so
 // that no two are alike). PCL has no furniture detector; its plane segmentation, the stage it
-// does have, is compared in `furnigraph-bench extract`.
+// does have, is compared in `furnigraph-bench extract`. Each library is timed as the detector
+// ships (the vetoes of the rules) and with the verification against the sensor (`--verify true`,
+// docs/DETECTION.md "Verification").
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -32,7 +34,21 @@ fg::ModelLibrary scaled(const fg::ModelLibrary& base, std::size_t n, std::uint32
     }
     lib.models.push_back(std::move(m));
     lib.files.push_back(base.files[k % base.files.size()]);
+    lib.shapes.push_back(base.shapes[k % base.shapes.size()]);
   }
+  return lib;
+}
+
+/// The models of `base` named `names`, in that order.
+fg::ModelLibrary pick(const fg::ModelLibrary& base, const std::vector<std::string>& names) {
+  fg::ModelLibrary lib;
+  for (const std::string& n : names)
+    for (std::size_t k = 0; k < base.models.size(); ++k)
+      if (base.models[k].name == n) {
+        lib.models.push_back(base.models[k]);
+        lib.files.push_back(base.files[k]);
+        lib.shapes.push_back(base.shapes[k]);
+      }
   return lib;
 }
 
@@ -40,12 +56,8 @@ fg::ModelLibrary scaled(const fg::ModelLibrary& base, std::size_t n, std::uint32
 
 int runDetectBenchmark(const Options& opt) {
   const std::string dir = opt.source_dir + "/models";
-  const fg::ModelLibrary shipped = fg::loadModelLibrary(dir);
-  fg::ModelLibrary typical;
-  for (const char* name : {"dining_table", "chair", "couch", "center_table", "bed", "chest_of_drawers"}) {
-    typical.models.push_back(fg::readModel(dir + "/" + name + ".fgm.json"));
-    typical.files.push_back(dir + "/" + name + ".fgm.json");
-  }
+  const fg::ModelLibrary shipped = fg::loadModelLibrary(dir, true);
+  const fg::ModelLibrary typical = pick(shipped, {"dining_table", "chair", "couch", "center_table", "bed", "chest_of_drawers"});
   std::vector<fg::Cloud> frames;
   for (int k = 0; k < opt.scenes; ++k) {
     const auto s = fg::sim::simulateScene(fg::sim::ScenesParams{}, fg::sim::SensorParams{}, 1000 + std::uint64_t(k),
@@ -56,32 +68,40 @@ int runDetectBenchmark(const Options& opt) {
   }
   std::printf("furnigraph-bench detect: %d simulated 640x480 scenes, %d repeat(s), single thread\n\n", opt.scenes,
               opt.repeat);
-  std::printf("| library | per frame (median) | p95 | extraction | graphs | matching | detections per frame |\n"
-              "|---|---|---|---|---|---|---|\n");
+  std::printf("| library | decision | per frame (median) | p95 | extraction | graphs | matching | of it verification | "
+              "detections per frame |\n|---|---|---|---|---|---|---|---|---|\n");
   const std::string shipped_name = std::to_string(shipped.models.size()) + " models (shipped)";
   const std::pair<std::string, fg::ModelLibrary> libs[] = {{"6 models (typical pieces)", typical},
                                                            {shipped_name, shipped},
                                                            {"50 models", scaled(shipped, 50, 1)},
                                                            {"200 models", scaled(shipped, 200, 2)}};
-  double median6 = 0, median200 = 0;
-  for (const auto& [name, lib] : libs) {
-    std::vector<double> total, ex, gr, ma;
-    std::size_t found = 0;
-    for (int r = 0; r < opt.repeat; ++r)
-      for (const fg::Cloud& c : frames) {
-        const auto t0 = std::chrono::steady_clock::now();
-        const fg::DetectionResult d = fg::detectFurniture(c, lib);
-        total.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-        ex.push_back(d.timings.extract_ms), gr.push_back(d.timings.graphs_ms), ma.push_back(d.timings.match_ms);
-        found += d.detections.size();
-      }
-    std::printf("| %-26s | %7.2f ms | %7.2f ms | %6.2f ms | %5.2f ms | %6.2f ms | %4.2f |\n", name.c_str(), median(total),
-                percentile(total, 0.95), median(ex), median(gr), median(ma), double(found) / double(total.size()));
-    if (lib.models.size() == 6) median6 = median(total);
-    if (lib.models.size() == 200) median200 = median(total);
-  }
-  std::printf("\ngoals: <= 10 ms median with 6 models (%s), <= 20 ms with 200 (%s)\n", median6 <= 10 ? "met" : "missed",
-              median200 <= 20 ? "met" : "missed");
+  double median6 = 0, median200 = 0, verified6 = 0, verified200 = 0;
+  for (const auto& [name, lib] : libs)
+    for (bool verify : {false, true}) {
+      fg::DetectionParams params;
+      params.verify = verify;
+      std::vector<double> total, ex, gr, ma, ve;
+      std::size_t found = 0;
+      for (int r = 0; r < opt.repeat; ++r)
+        for (const fg::Cloud& c : frames) {
+          const auto t0 = std::chrono::steady_clock::now();
+          const fg::DetectionResult d = fg::detectFurniture(c, lib, params);
+          total.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+          ex.push_back(d.timings.extract_ms), gr.push_back(d.timings.graphs_ms), ma.push_back(d.timings.match_ms);
+          ve.push_back(d.timings.verify_ms);
+          found += d.detections.size();
+        }
+      std::printf("| %-26s | %-8s | %7.2f ms | %7.2f ms | %6.2f ms | %5.2f ms | %6.2f ms | %6.2f ms | %4.2f |\n",
+                  name.c_str(), verify ? "verified" : "vetoes", median(total), percentile(total, 0.95), median(ex),
+                  median(gr), median(ma), median(ve), double(found) / double(total.size()));
+      double& m6 = verify ? verified6 : median6;
+      double& m200 = verify ? verified200 : median200;
+      if (lib.models.size() == 6) m6 = median(total);
+      if (lib.models.size() == 200) m200 = median(total);
+    }
+  std::printf("\ngoals: <= 10 ms median with 6 models (%s; verified %s), <= 20 ms with 200 (%s; verified %s)\n",
+              median6 <= 10 ? "met" : "missed", verified6 <= 10 ? "met" : "missed", median200 <= 20 ? "met" : "missed",
+              verified200 <= 20 ? "met" : "missed");
   return 0;
 }
 

@@ -35,12 +35,14 @@ void addCommon(CLI::App* c, DetectArgs& a) {
   addParamOptions(c, LevelParams::describe(), &a.level, "Levelling");
   addParamOptions(c, ExtractionParams::describe(), &a.extraction, "Extraction");
   addParamOptions(c, DetectionParams::describe(), &a.detection, "Detection");
+  addParamOptions(c, VerifyParams::describe(), &a.detection.verification, "Verification (with --verify)");
 }
 
 ModelLibrary loadLibrary(const DetectArgs& a, const GlobalOptions& g) {
-  ModelLibrary lib = loadModelLibrary(a.models);
-  // A broken model file is reported and skipped; the rest is used (issue 6).
+  ModelLibrary lib = loadModelLibrary(a.models, a.detection.verify);
+  // A broken model file is reported and skipped; the rest is used.
   for (const auto& p : lib.problems) std::fprintf(stderr, "furnigraph-cli: skipped %s\n", p.message.c_str());
+  for (const auto& p : lib.warnings) std::fprintf(stderr, "furnigraph-cli: warning: %s\n", p.message.c_str());
   if (!g.quiet && a.json != "-") {
     std::printf("%zu models from %s:", lib.models.size(), a.models.c_str());
     for (const auto& m : lib.models) std::printf(" %s (%s)", m.name.c_str(), m.cls.c_str());
@@ -101,19 +103,32 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
         }
       char head[64];
       std::snprintf(head, sizeof head, "%s %.4f", m.name.c_str(), double(mc.main.s));
+      std::string verdict = mc.best >= 0 ? std::to_string(mc.score).substr(0, 6) : "X: " + mc.rejection;
+      if (mc.verification.done) {  // the decision score and what the sensor said (docs/DETECTION.md "Verification")
+        char v[96];
+        std::snprintf(v, sizeof v, "  decision %.3f (seen through: main %.0f %%, parts %.0f %%)", double(mc.decision),
+                      100.0 * double(mc.verification.violatedShareMain()), 100.0 * double(mc.verification.violatedShareParts()));
+        verdict += v;
+      }
       std::printf("  H%-5d %-22s %-9.9s %-40s %s\n", r.graphs[gi].main, head, s ? s->name.c_str() : "-",
-                  adj.empty() ? "-" : adj.c_str(), mc.best >= 0 ? std::to_string(mc.score).substr(0, 6).c_str() : ("X: " + mc.rejection).c_str());
+                  adj.empty() ? "-" : adj.c_str(), verdict.c_str());
     }
 }
 
 void printDetections(const std::string& file, const DetectionResult& r) {
   std::printf("%s: %zu components, %zu scene graphs, %zu detections in %.0f ms\n", file.c_str(),
               r.components.size(), r.graphs.size(), r.detections.size(), r.timings.total_ms);
-  for (const Detection& d : r.detections)
+  for (const Detection& d : r.detections) {
     std::printf("  %-16s %-20s score %.3f  at (%5.2f, %5.2f, %4.2f)  size (%4.2f, %4.2f, %4.2f)  yaw %6.1f deg  [%s]\n",
                 d.cls.c_str(), d.model_name.c_str(), double(d.score), double(d.box.center.x()), double(d.box.center.y()),
                 double(d.box.center.z()), double(d.box.size.x()), double(d.box.size.y()), double(d.box.size.z()),
                 double(d.box.yaw) * 180.0 / M_PI, d.subgraph.c_str());
+    if (d.verification.done)
+      std::printf("  %-16s verified: decision %.3f, front (%5.2f, %5.2f), %d of %d visible points explained, %d seen "
+                  "through, %d hidden\n",
+                  "", double(d.decision), double(d.verification.front.x()), double(d.verification.front.y()),
+                  d.verification.explained, d.verification.visible, d.verification.violated, d.verification.hidden);
+  }
 }
 
 void runDetect(const DetectArgs& a, const GlobalOptions& g) {
@@ -173,6 +188,8 @@ struct SplitTally {
   std::size_t level_failed = 0;  ///< scenes the levelling found no floor in (nothing detected)
   std::array<std::size_t, kShareBins> share_expected{}, share_found{};
   std::vector<PoseError> pose;  ///< of the true positives
+  std::vector<float> front_deg;  ///< verified true positives of the classes with a front: the front's error [deg]
+  std::map<std::string, std::size_t> miss_kinds;  ///< misses by MissReason::kind
 };
 
 /// One scene (`truth`, read from `truth_path`): levelled (a world-frame cloud by its own up
@@ -219,16 +236,40 @@ nlohmann::json evaluateScene(const DetectArgs& a, const ModelLibrary& lib, const
                         {"verdict", verdictName(jd.verdict)},
                         {"truth", jd.truth >= 0 ? nlohmann::json(truth.objects[std::size_t(jd.truth)].instance) : nlohmann::json(nullptr)},
                         {"truth_class", jd.truth_class}};
+    if (d.verification.done)
+      e["verification"] = {{"decision", d.decision},
+                           {"visible", d.verification.visible},
+                           {"explained", d.verification.explained},
+                           {"seen_through", d.verification.violated},
+                           {"hidden", d.verification.hidden},
+                           {"front", toJson(Eigen::Vector3f(d.verification.front.x(), d.verification.front.y(), 0))}};
     if (jd.verdict == Verdict::TruePositive) {
-      const PoseError pe = poseError(d.box, truth.objects[std::size_t(jd.truth)].box);
+      const OrientedBox& tb = truth.objects[std::size_t(jd.truth)].box;
+      const PoseError pe = poseError(d.box, tb);
       t.pose.push_back(pe);
       e["pose_error"] = {{"center", pe.center}, {"side_long", pe.side_long}, {"side_short", pe.side_short},
                          {"height", pe.height}, {"axis_deg", pe.axis_deg}};
+      // The front the verified pose gives against the piece's (sin yaw, -cos yaw): for the classes
+      // whose shape has a front (a table's turned half round is the same table).
+      static const std::vector<std::string> kFronted = {"chair", "couch", "bed", "chest_of_drawers"};
+      if (d.verification.done && std::find(kFronted.begin(), kFronted.end(), d.cls) != kFronted.end()) {
+        const Eigen::Vector2f f(std::sin(tb.yaw), -std::cos(tb.yaw));
+        const float deg = std::acos(std::clamp(f.dot(d.verification.front.normalized()), -1.0f, 1.0f)) * float(180 / M_PI);
+        t.front_deg.push_back(deg);
+        e["pose_error"]["front_deg"] = deg;
+      }
     }
     dets.push_back(e);
   }
-  nlohmann::json miss = nlohmann::json::array(), pieces = nlohmann::json::array();
-  for (int m : j.missed) miss.push_back(truth.objects[std::size_t(m)].cls + " (" + truth.objects[std::size_t(m)].instance + ")");
+  nlohmann::json miss = nlohmann::json::array(), pieces = nlohmann::json::array(), why = nlohmann::json::array();
+  for (int m : j.missed) {
+    const TruthObject& o = truth.objects[std::size_t(m)];
+    miss.push_back(o.cls + " (" + o.instance + ")");
+    const MissReason w = level_failure.empty() ? whyMissed(r, lib, o, a.evaluation, a.detection)
+                                                : MissReason{"not_levelled", "the scene was not levelled"};
+    why.push_back({{"piece", o.cls + " (" + o.instance + ")"}, {"kind", w.kind}, {"why", w.text}});
+    ++t.miss_kinds[w.kind];
+  }
   for (std::size_t k = 0; k < truth.objects.size(); ++k) {
     const TruthObject& o = truth.objects[k];
     if (o.kind != "furniture") continue;
@@ -247,25 +288,34 @@ nlohmann::json evaluateScene(const DetectArgs& a, const ModelLibrary& lib, const
       if (j.detections[k].verdict == Verdict::FalsePositive)
         std::printf("      false: %s %.3f on %s\n", r.detections[k].cls.c_str(), double(r.detections[k].score),
                     j.detections[k].truth >= 0 ? truth.objects[std::size_t(j.detections[k].truth)].instance.c_str() : "nothing");
-    for (int m : j.missed) {
-      const TruthObject& o = truth.objects[std::size_t(m)];
-      std::printf("      missed: %s (%zu returns, %zu on its top: %.0f %% of it)\n", o.instance.c_str(), o.pixels,
-                  o.main_pixels, 100.0 * double(o.main_share));
+    for (std::size_t k = 0; k < j.missed.size(); ++k) {
+      const TruthObject& o = truth.objects[std::size_t(j.missed[k])];
+      std::printf("      missed: %s (%zu returns, %zu on its top: %.0f %% of it): %s\n", o.instance.c_str(), o.pixels,
+                  o.main_pixels, 100.0 * double(o.main_share), why[k]["why"].get<std::string>().c_str());
     }
   }
   nlohmann::json out = {{"file", file}, {"split", truth.split()}, {"time_ms", r.timings.total_ms}, {"detections", dets},
-                        {"missed", miss}, {"furniture", pieces}};
+                        {"missed", miss}, {"why_missed", why}, {"furniture", pieces}};
   if (!level_failure.empty()) out["level_failed"] = level_failure;
   t.level_failed += !level_failure.empty();
   return out;
+}
+
+/// The verified true positives' front errors (chairs, couches, beds, chests): median and the share
+/// within 20 degrees.
+nlohmann::json frontJson(const std::vector<float>& deg) {
+  if (deg.empty()) return "not given: the detections were not verified (--verify true gives the front)";
+  std::vector<double> v(deg.begin(), deg.end());
+  const double within = double(std::count_if(v.begin(), v.end(), [](double d) { return d <= 20.0; })) / double(v.size());
+  return {{"verified", v.size()}, {"median_deg", percentile(v, 0.5)}, {"within_20_deg", within}};
 }
 
 nlohmann::json countsJson(const ClassCounts& k) {
   return {{"tp", k.tp}, {"fp", k.fp}, {"fn", k.fn}, {"precision", k.precision()}, {"recall", k.recall()}, {"f1", k.f1()}};
 }
 
-/// Medians of the true positives' pose errors.
-nlohmann::json poseJson(const std::vector<PoseError>& pose) {
+/// Medians of the true positives' pose errors; the front's error where the detections were verified.
+nlohmann::json poseJson(const std::vector<PoseError>& pose, const std::vector<float>& front_deg) {
   auto med = [&](float PoseError::*f) {
     std::vector<double> v;
     for (const PoseError& e : pose) v.push_back(double(e.*f));
@@ -273,7 +323,7 @@ nlohmann::json poseJson(const std::vector<PoseError>& pose) {
   };
   return {{"true_positives", pose.size()}, {"center_m", med(&PoseError::center)}, {"side_long_m", med(&PoseError::side_long)},
           {"side_short_m", med(&PoseError::side_short)}, {"height_m", med(&PoseError::height)},
-          {"axis_deg", med(&PoseError::axis_deg)}, {"front", "not given: detections carry no front direction yet"}};
+          {"axis_deg", med(&PoseError::axis_deg)}, {"front", frontJson(front_deg)}};
 }
 
 nlohmann::json splitJson(const SplitTally& t) {
@@ -285,7 +335,8 @@ nlohmann::json splitJson(const SplitTally& t) {
                         {"found", t.share_found[b]},
                         {"recall", t.share_expected[b] ? double(t.share_found[b]) / double(t.share_expected[b]) : 0.0}});
   return {{"scenes", t.scenes}, {"level_failed", t.level_failed}, {"classes", cls}, {"overall", countsJson(t.tally.overall)}, {"confusion", t.tally.confusion},
-          {"recall_by_top_share", by_share}, {"pose_error_median", poseJson(t.pose)}};
+          {"recall_by_top_share", by_share}, {"pose_error_median", poseJson(t.pose, t.front_deg)},
+          {"misses_by_kind", t.miss_kinds}};
 }
 
 /// Per class: precision, recall, F1 of each split that has scenes, and tune F1 - validation F1.
@@ -320,14 +371,23 @@ void printSplitDetails(const std::string& name, const SplitTally& t, const std::
   for (std::size_t b = 0; b < kShareBins; ++b)
     std::printf("%s %.0f-%.0f %%: %zu of %zu", b ? "," : "", 100 * kShareEdges[b], 100 * kShareEdges[b + 1], t.share_found[b],
                 t.share_expected[b]);
-  const nlohmann::json pose = poseJson(t.pose);
+  const nlohmann::json pose = poseJson(t.pose, t.front_deg);
   if (!t.pose.empty())
-    std::printf("\n  true positives' pose error (median): centre %.3f m, sides %.3f / %.3f m, height %.3f m, long axis %.1f deg; "
-                "front: not given by the detector",
+    std::printf("\n  true positives' pose error (median): centre %.3f m, sides %.3f / %.3f m, height %.3f m, long axis %.1f deg",
                 pose["center_m"].get<double>(), pose["side_long_m"].get<double>(), pose["side_short_m"].get<double>(),
                 pose["height_m"].get<double>(), pose["axis_deg"].get<double>());
+  if (!t.front_deg.empty())
+    std::printf("; front %.1f deg, %.0f %% within 20 deg", pose["front"]["median_deg"].get<double>(),
+                100 * pose["front"]["within_20_deg"].get<double>());
+  else if (!t.pose.empty())
+    std::printf("; front: not given (not verified)");
   std::vector<std::string> cols = classes;
   cols.push_back("missed");
+  if (!t.miss_kinds.empty()) {
+    std::printf("\n  misses by the furthest stage reached:");
+    const char* sep = " ";
+    for (const auto& [kind, n] : t.miss_kinds) std::printf("%s%s %zu", sep, kind.c_str(), n), sep = ", ";
+  }
   std::printf("\n  Confusion (rows: what a detection hit, or the class missed; columns: detected class)\n    %-18s", "");
   for (const auto& c : cols) std::printf(" %8.8s", c.c_str());
   std::printf("\n");
@@ -375,6 +435,8 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
       for (const auto& [col, n] : m) all.tally.confusion[row][col] += n;
     for (std::size_t b = 0; b < kShareBins; ++b) all.share_expected[b] += t.share_expected[b], all.share_found[b] += t.share_found[b];
     all.pose.insert(all.pose.end(), t.pose.begin(), t.pose.end());
+    all.front_deg.insert(all.front_deg.end(), t.front_deg.begin(), t.front_deg.end());
+    for (const auto& [kind, n] : t.miss_kinds) all.miss_kinds[kind] += n;
   }
   nlohmann::json doc = splitJson(all);
   doc["scenes_dir"] = a.scenes_dir;

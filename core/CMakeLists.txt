@@ -50,6 +50,7 @@ add_library(furnigraph_core SHARED
   src/author.cpp
   src/similarity.cpp
   src/detect.cpp
+  src/verify.cpp
   src/detect_report.cpp
   src/evaluate.cpp
   src/sim/mesh.cpp

@@ -269,6 +269,15 @@ void CloudView::setOverlays(const std::vector<BoxOverlay>& boxes) {
     for (int k = 0; k < 8; ++k)
       for (int bit : {1, 2, 4})
         if (!(k & bit)) addLine(pts, cells, colors, corner[k], corner[k | bit], o.color);
+    if (o.front.norm() > 1e-6f) {  // from the top's centre out past the front side, with a head
+      const Eigen::Vector3f u(o.front.normalized().x(), o.front.normalized().y(), 0);
+      const Eigen::Vector3f from = o.box.center + Eigen::Vector3f(0, 0, 0.5f * o.box.size.z());
+      const float len = 0.5f * std::max(o.box.size.x(), o.box.size.y()) + 0.25f, head = 0.12f;
+      const Eigen::Vector3f to = from + len * u, side(-u.y(), u.x(), 0);
+      addLine(pts, cells, colors, from, to, o.color);
+      addLine(pts, cells, colors, to, to - head * u + 0.5f * head * side, o.color);
+      addLine(pts, cells, colors, to, to - head * u - 0.5f * head * side, o.color);
+    }
   }
   overlay_poly_->Initialize();
   overlay_poly_->SetPoints(pts);

@@ -26,6 +26,8 @@ struct BoxOverlay {
   OrientedBox box;
   QColor color;
   float width = 1.5f;
+  /// Non-zero: the direction the piece's front faces (xy), drawn as an arrow from the top's centre.
+  Eigen::Vector2f front = Eigen::Vector2f::Zero();
 };
 
 /// A text drawn in the 3D scene, facing the camera (detections' labels).

@@ -16,6 +16,7 @@
 #include <QMessageBox>
 #include <QSlider>
 #include <QDialog>
+#include <QCheckBox>
 #include <QDialogButtonBox>
 #include <QDoubleSpinBox>
 #include <QFormLayout>
@@ -232,6 +233,13 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
   };
   slider(tr("Candidate threshold (Table 6.1)"), params_.candidate_threshold, candidate_, candidate_label_);
   slider(tr("Detection threshold (eq. 5.11)"), params_.detection_threshold, detection_, detection_label_);
+  verify_ = new QCheckBox(tr("Verify against the sensor"));
+  verify_->setObjectName(QStringLiteral("verify"));
+  verify_->setToolTip(tr("Pose each model on its scene plane, verify it against the sensor (what the sensor sees "
+                         "through where the posed model says there is something) and give each detection's front"));
+  verify_->setChecked(params_.verify);
+  cl->addWidget(verify_);
+  connect(verify_, &QCheckBox::toggled, this, &InspectorWindow::setVerify);
   tally_label_ = new QLabel(tr("No ground truth yet"));
   tally_label_->setWordWrap(true);
   cl->addWidget(tally_label_);
@@ -364,7 +372,8 @@ QString InspectorWindow::setModels(const QString& dir) {
     return m;
   }
   try {
-    ModelLibrary lib = loadModelLibrary(dir.toStdString());
+    // With the shapes: the detection panel's `verify` may be turned on at any time.
+    ModelLibrary lib = loadModelLibrary(dir.toStdString(), true);
     library_ = std::move(lib);
   } catch (const std::exception& e) {
     const QString m = QString::fromStdString(e.what());
@@ -374,7 +383,8 @@ QString InspectorWindow::setModels(const QString& dir) {
   models_dir_ = dir;
   problems_->clear();
   for (const auto& p : library_.problems) problems_->addItem(QString::fromStdString(p.message));
-  if (library_.problems.empty()) problems_->addItem(tr("none: %1 models loaded").arg(library_.models.size()));
+  for (const auto& p : library_.warnings) problems_->addItem(QString::fromStdString(p.message));
+  if (library_.problems.empty() && library_.warnings.empty()) problems_->addItem(tr("none: %1 models loaded").arg(library_.models.size()));
   tally_ = EvaluationTally{};
   tallied_.clear();
   // A new library: the scene shown is matched again (its extraction stays).
@@ -499,6 +509,15 @@ void InspectorWindow::previous() {
   openScene(scenes_[--index_]);
 }
 
+void InspectorWindow::setVerify(bool on) {
+  params_.verify = on;
+  {
+    const QSignalBlocker b(verify_);
+    verify_->setChecked(on);
+  }
+  setThresholds(params_.candidate_threshold, params_.detection_threshold);
+}
+
 void InspectorWindow::setThresholds(float candidate, float detection) {
   params_.candidate_threshold = candidate;
   params_.detection_threshold = detection;
@@ -568,7 +587,7 @@ void InspectorWindow::showResult() {
     if (has_truth_ && k < judgement_.detections.size())
       c = judgement_.detections[k].verdict == fg::Verdict::TruePositive ? QColor(60, 220, 90)
         : judgement_.detections[k].verdict == fg::Verdict::FalsePositive ? QColor(255, 70, 60) : QColor(200, 200, 80);
-    boxes.push_back({d.box, c, 2.5f});
+    boxes.push_back({d.box, c, 2.5f, d.verification.done ? d.verification.front : Eigen::Vector2f::Zero()});
     labels.push_back({d.box.center + Eigen::Vector3f(0, 0, 0.5f * d.box.size.z() + 0.12f),
                       QStringLiteral("%1 · %2 · %3").arg(QString::fromStdString(d.cls), QString::fromStdString(d.model_name))
                           .arg(double(d.score), 0, 'f', 2),

@@ -19,6 +19,7 @@
 #include "inspector_models.h"
 #include "session.h"
 
+class QCheckBox;
 class QLabel;
 class QProgressBar;
 class QTimer;
@@ -64,6 +65,10 @@ class InspectorWindow : public QMainWindow {
   void previous();
   /// Re-runs only the matching (not the extraction) with these thresholds.
   void setThresholds(float candidate, float detection);
+  /// Turns the verification against the sensor on or off (docs/DETECTION.md "Verification": each
+  /// detection posed, its front drawn as an arrow) and re-runs the matching.
+  void setVerify(bool on);
+  bool verifying() const { return params_.verify; }
   void setInteractive(bool on) { interactive_ = on; }
   /// Intrinsics for depth images (PNG); File > Depth image intrinsics edits them.
   void setIntrinsics(const DepthIntrinsics& k) { intrinsics_ = k; }
@@ -113,6 +118,7 @@ class InspectorWindow : public QMainWindow {
   QSlider* detection_;
   QLabel* candidate_label_;
   QLabel* detection_label_;
+  QCheckBox* verify_;
   QListWidget* problems_;
   QTableView* detections_view_;
   QTableView* similarity_view_;

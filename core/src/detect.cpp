@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "furnigraph/error.h"
+#include "furnigraph/io.h"
 
 namespace fs = std::filesystem;
 
@@ -97,11 +98,77 @@ std::vector<ParamSpec> DetectionParams::describe() {
             "higher): it joins no comparison of that graph (0: off)")
       .real("suppress-overlap", &DetectionParams::suppress_overlap, "", 0, 1,
             "a detection whose floor box overlaps a better one's by this share (IoU) is a duplicate")
-      .real("zero-guard", &DetectionParams::zero_guard, "", 1e-9, 1, "model features below this divide by it (eq. 5.3)");
+      .real("zero-guard", &DetectionParams::zero_guard, "", 1e-9, 1, "model features below this divide by it (eq. 5.3)")
+      .boolean("verify", &DetectionParams::verify,
+               "pose each model a scene graph matches, verify it against the sensor (what the sensor sees through "
+               "where the posed model says there is something) and decide on both (docs/DETECTION.md "
+               "\"Verification\"); needs the models' clouds and the scene's sensor position")
+      .real("verify-weight", &DetectionParams::verify_weight, "", 0, 10,
+            "with verify: the decision score is the graph score less this times the seen-through share of the posed "
+            "model's main node beyond verify-allowance, ...")
+      .real("verify-parts-weight", &DetectionParams::verify_parts_weight, "", 0, 10,
+            "... less this times the seen-through share of its other points (its parts, which vary more between "
+            "pieces of a class) beyond verify-allowance")
+      .real("verify-allowance", &DetectionParams::verify_allowance, "", 0, 1,
+            "the share of a posed model's points with evidence that may be seen through at no cost")
+      .real("cost-no-match", &DetectionParams::cost_no_match, "", 0, 1,
+            "with verify: the cost of a scene component of a type the subgraph has no node of (1: it rules the subgraph "
+            "out, Table 6.2)")
+      .real("cost-rise-rules-out", &DetectionParams::cost_rise_rules_out, "", 0, 1,
+            "with verify: the cost of a scene part rising above the plane where no node does (1: a veto)")
+      .real("cost-inner-face", &DetectionParams::cost_inner_face, "", 0, 1,
+            "with verify: the cost of an inner face no node has (1: a veto)")
+      .real("cost-posts", &DetectionParams::cost_posts, "", 0, 1,
+            "with verify: the cost of posts on the plane where no leg rises (1: a veto)")
+      .real("cost-rise-required", &DetectionParams::cost_rise_required, "", 0, 1,
+            "with verify: the cost of a rising node where nothing of a plane in view whole rises (1: a veto)")
+      .real("cost-main-fit", &DetectionParams::cost_main_fit, "", 0, 1,
+            "with verify: the cost of a scene plane larger than the main node (main-fit; 1: a veto)")
+      .real("cost-whole-fit", &DetectionParams::cost_whole_fit, "", 0, 1,
+            "with verify: the cost of a plane seen whole and smaller than the main node (whole-fit; 1: a veto)")
+      .real("cost-area-share", &DetectionParams::cost_area_share, "", 0, 1,
+            "with verify: the cost of showing less than min-area-share of the subgraph's area (1: a veto)")
+      .real("unmatched-weight", &DetectionParams::unmatched_weight, "", 0, 10,
+            "with verify: the decision score drops by this times the share of the graph's area in components no node "
+            "took that lie inside the posed model (outside it they are another object's and cost nothing)");
   return t.specs();
 }
 
-ModelLibrary loadModelLibrary(const std::string& dir) {
+namespace {
+
+/// The shape of model `m` from its merged cloud, or a problem: a library still detects without it.
+void loadShape(ModelLibrary& lib, std::size_t m) {
+  const FurnitureModelFile& model = lib.models[m];
+  if (model.cloud.empty()) {
+    lib.warnings.push_back({lib.files[m], lib.files[m] + ": names no merged cloud: it is not verified"});
+    return;
+  }
+  const std::string path = (fs::path(lib.files[m]).parent_path() / model.cloud).string();
+  try {
+    lib.shapes[m] = makeModelShape(loadPcd(path), model.graph);
+  } catch (const InputError& e) {
+    lib.warnings.push_back({path, std::string(e.what()) + " (the model is not verified)"});
+  }
+}
+
+}  // namespace
+
+const char* ruleName(int bit) {
+  static const char* const kNames[kRuleCount] = {"no-match",   "rise-rules-out", "inner-face", "posts",
+                                                 "rise-required", "main-fit",   "whole-fit",  "area-share"};
+  return bit >= 0 && bit < kRuleCount ? kNames[bit] : "?";
+}
+
+float DetectionParams::ruleCost(unsigned rules) const {
+  const float costs[kRuleCount] = {cost_no_match,      cost_rise_rules_out, cost_inner_face, cost_posts,
+                                   cost_rise_required, cost_main_fit,       cost_whole_fit,  cost_area_share};
+  float sum = 0.0f;
+  for (int b = 0; b < kRuleCount; ++b)
+    if (rules & (1u << b)) sum += costs[b];
+  return sum;
+}
+
+ModelLibrary loadModelLibrary(const std::string& dir, bool shapes) {
   std::error_code ec;
   if (!fs::exists(dir, ec)) throw InputError(dir, "no such folder");
   if (!fs::is_directory(dir, ec)) throw InputError(dir, "is not a folder (a model library is a folder of *.fgm.json)");
@@ -127,6 +194,9 @@ ModelLibrary loadModelLibrary(const std::string& dir) {
   if (lib.models.empty())
     throw InputError(dir, "no model file loads (" + std::to_string(lib.problems.size()) + " broken; first: " +
                               lib.problems.front().message + ")");
+  lib.shapes.assign(lib.models.size(), {});
+  if (shapes)
+    for (std::size_t m = 0; m < lib.models.size(); ++m) loadShape(lib, m);
   return lib;
 }
 
@@ -215,6 +285,22 @@ OrientedBox boxOf(const std::vector<Component>& comps, const std::vector<int>& w
   return b;
 }
 
+/// Records that rule `rule` rules the subgraph out; the first rule's text is its rejection.
+void reject(SubgraphScore& ss, unsigned rule, std::string text) {
+  ss.rules |= rule;
+  if (ss.rejection.empty()) ss.rejection = std::move(text);
+}
+
+/// `b` in the piece's frame: its yaw such that the front faces (sin yaw, -cos yaw), its size
+/// [width, depth, height] with the depth the side along the front.
+OrientedBox facing(OrientedBox b, const Eigen::Vector2f& front) {
+  const Eigen::Vector2f ax(std::cos(b.yaw), std::sin(b.yaw));
+  if (std::abs(front.dot(ax)) > std::abs(front.dot(Eigen::Vector2f(-ax.y(), ax.x()))))
+    std::swap(b.size.x(), b.size.y());  // the box's x side runs along the front: it is the depth
+  b.yaw = std::atan2(front.x(), -front.y());
+  return b;
+}
+
 }  // namespace
 
 ModelComparison compareWithModel(const std::vector<Component>& comps, const SceneGraph& graph,
@@ -236,7 +322,9 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
   // couch's 1.9 m backrest top is no 0.9 m chest top, however alike their heights). It rules out
   // every subgraph not ruled out already (the candidate stays a candidate, as in Table 6.1).
   std::string misfit;
+  unsigned misfit_rule = 0;
   if (p.main_fit > 0 && largerThanMain(h.box, main->box, p.main_fit)) {
+    misfit_rule = kRuleMainFit;
     const auto [sl, sw] = floorExtents(h.box);
     const auto [ml, mw] = floorExtents(main->box);
     char buf[160];
@@ -260,6 +348,7 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
                     "model's main node %.2f x %.2f m",
                     100.0 * double(graph.free_outline), double(sl), double(sw), double(ml), double(mw));
       misfit = buf;
+      misfit_rule = kRuleWholeFit;
     }
   }
   // Part fit: the same for every other part, along its longer floor extent and its height (a
@@ -325,12 +414,12 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       // Not a sliver (no-match-share), and not a "leg" whose foot is off the floor (leg-foot: a
       // leg stands on the floor; a vertical sliver of a sofa's arm does not; docs/DETECTION.md).
       const float share = t == ComponentType::Horizontal ? p.no_match_share_h : p.no_match_share;
-      if (required > 0 && cols.empty() && ss.rejection.empty())
+      if (required > 0 && cols.empty())
         for (std::size_t r = 0; r < required; ++r)
           if (const int c = rows[r]; double(comps[std::size_t(c)].area) >= double(share) * graph_area &&
               !(t == ComponentType::Leg && p.leg_foot > 0 &&
                 bottomOf(comps[std::size_t(c)].box) > p.leg_foot)) {
-            ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")";
+            reject(ss, kRuleNoMatch, std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")");
             break;
           }
       std::vector<ComponentSimilarity> sims(rows.size() * cols.size());
@@ -359,8 +448,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       for (std::size_t r = 0; r < required; ++r)
         if (asg[r] < 0) {
           ss.unmatched.push_back(rows[r]);
-          if (p.unmatched_rules_out && ss.rejection.empty())
-            ss.rejection = std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows[r]) + ")";
+          if (p.unmatched_rules_out)
+            reject(ss, kRuleNoMatch, std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows[r]) + ")");
         }
     }
     // The subgraph's first node that rises above its main node (a backrest, a headboard), if any:
@@ -376,7 +465,7 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     // type it has no node of is (Table 6.2).
     // An H occluder's parts count too where that H is no piece of its own (own_parts: a couch's
     // back beside the arm top that hides its seat; not a chest's front beside the chest's top).
-    if (p.rise_rules_out && p.rise_height > 0 && ss.rejection.empty() && !rising) {
+    if (p.rise_rules_out && p.rise_height > 0 && !rising) {
       auto risesOut = [&](int c) {
         const Component& k = comps[std::size_t(c)];
         return topOf(k.box) - scene_h > p.rise_height + kRiseSlack && double(k.area) >= double(p.no_match_share) * graph_area;
@@ -384,13 +473,13 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       std::vector<int> parts = graph.components;
       if (graph.own_parts) parts.insert(parts.end(), graph.occluder_parts.begin(), graph.occluder_parts.end());
       if (const auto it = std::find_if(parts.begin(), parts.end(), risesOut); it != parts.end())
-        ss.rejection = "no part of it rises above the main plane like component " + std::to_string(*it);
+        reject(ss, kRuleRiseRulesOut, "no part of it rises above the main plane like component " + std::to_string(*it));
     }
     // Inner faces (a decision of ours, docs/DETECTION.md): a face below the plane that looks at
     // the plane's centre is seen from inside the piece, through an opening under it (a desk's
     // side panel through its knee space). A box's sides are seen from outside: a subgraph with no
     // node below its main node facing its centre so is ruled out, as by a part of a type it lacks.
-    if (p.inner_face > 0 && ss.rejection.empty() && !graph.inner_faces.empty()) {
+    if (p.inner_face > 0 && !graph.inner_faces.empty()) {
       bool faces_in = false;
       for (int id : sg.nodes)
         if (const Node* n = model.node(id); n && n->type == ComponentType::Vertical && !nodeRises(*n)) {
@@ -402,14 +491,15 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
         return double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area;
       });
       if (!faces_in && it != graph.inner_faces.end())
-        ss.rejection = "its face of component " + std::to_string(*it) +
-                       " below the plane looks at the plane's centre, and no node of it does";
+        reject(ss, kRuleInnerFace,
+               "its face of component " + std::to_string(*it) +
+                   " below the plane looks at the plane's centre, and no node of it does");
     }
     // Posts (a decision of ours, docs/DETECTION.md): legs that stand on the plane and rise high
     // above it (a crib's bars round its mattress, an open backrest's posts on a seat) are a part
     // the piece has. Two or more rule out a subgraph none of whose legs rises, as a part of a type
     // it lacks does; one alone may be the edge of a headboard or an arm taken for a leg.
-    if (p.post_rise > 0 && ss.rejection.empty()) {
+    if (p.post_rise > 0) {
       constexpr float kPostFoot = 0.08f;  // [m] "stands on the plane" (the extraction's post-foot)
       constexpr int kMinPosts = 2;
       bool rising_leg = false;
@@ -422,18 +512,19 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
                  topOf(k.box) - scene_h >= p.post_rise;
       }
       if (!rising_leg && posts >= kMinPosts)
-        ss.rejection = std::to_string(posts) + " posts stand on the main plane and rise above it, and no leg of it does";
+        reject(ss, kRulePosts,
+               std::to_string(posts) + " posts stand on the main plane and rise above it, and no leg of it does");
     }
     // Rise required (a decision of ours, docs/DETECTION.md): the other way round, a subgraph with a
     // node that rises (a backrest, a chair's open posts) is ruled out where nothing of the scene
     // graph rises, if the graph's H is in view whole: seen whole (whole-edge) and clear of the
     // image's border, beyond which a part above it could be. A stool's seat is no chair's.
-    if (p.rise_required && p.rise_height > 0 && ss.rejection.empty() && rising && graph.free_outline >= p.whole_edge &&
+    if (p.rise_required && p.rise_height > 0 && rising && graph.free_outline >= p.whole_edge &&
         graph.border_px > 0) {
       auto up = [&](int c) { return topOf(comps[std::size_t(c)].box) - scene_h > p.rise_height - kRiseSlack; };
       if (std::none_of(graph.components.begin(), graph.components.end(), up) &&
           std::none_of(optional.begin(), optional.end(), up))
-        ss.rejection = "nothing of it rises above the main plane as the model's " + rising->label + " does";
+        reject(ss, kRuleRiseRequired, "nothing of it rises above the main plane as the model's " + rising->label + " does");
     }
     // Eq. 5.11: s_F = Σ_j w_Fj s_Gc,j (unmatched nodes contribute zero).
     double score = 0.0, seen = 0.0, model_area = 0.0;
@@ -447,14 +538,14 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     }
     ss.score = float(score);
     ss.area_share = model_area > 0 ? float(seen / model_area) : 0.0f;
-    if (ss.rejection.empty() && !misfit.empty()) ss.rejection = misfit;
+    if (!misfit.empty()) reject(ss, misfit_rule, misfit);
     // The similarity saturates (d <= 1): a box's 0.04 m^2 top at a bed's height is 0.75 similar
     // to a 2.5 m^2 mattress. What the scene shows must be a fair share of what the subgraph holds.
-    if (ss.rejection.empty() && ss.area_share < p.min_area_share) {
+    if (ss.area_share < p.min_area_share) {
       char buf[96];
       std::snprintf(buf, sizeof buf, "shows %.0f %% of the model's area (at least %.0f %%)", 100.0 * double(ss.area_share),
                     100.0 * double(p.min_area_share));
-      ss.rejection = buf;
+      reject(ss, kRuleAreaShare, buf);
     }
     mc.subgraphs.push_back(ss);
   }
@@ -728,9 +819,115 @@ bool liesOn(const Cloud& scene, const Component& k, const Component& base, const
 }
 }  // namespace
 
+namespace {
+
+/// The share of the graph's area (its H and adjacent parts) held by `unmatched` components inside
+/// the model posed by `pose`: its points' box (5 cm larger) in the model's frame.
+float unmatchedInside(const Cloud& scene, const std::vector<Component>& comps, const SceneGraph& g,
+                      const std::vector<int>& unmatched, const ModelShape& shape, const FloorPose& pose) {
+  if (unmatched.empty()) return 0.0f;
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e9f), hi = -lo;
+  for (const Eigen::Vector3f& q : shape.points) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
+  lo -= Eigen::Vector3f::Constant(0.05f), hi += Eigen::Vector3f::Constant(0.05f);
+  const float c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  double area = comps[std::size_t(g.main)].area, inside = 0;
+  for (int k : g.components) area += double(comps[std::size_t(k)].area);
+  for (int k : unmatched) {
+    const Component& u = comps[std::size_t(k)];
+    if (u.indices.empty()) continue;
+    const std::size_t step = std::max<std::size_t>(1, u.indices.size() / 200);
+    std::size_t in = 0, n = 0;
+    for (std::size_t i = 0; i < u.indices.size(); i += step, ++n) {
+      const Eigen::Vector3f w = scene.points[std::size_t(u.indices[i])] - Eigen::Vector3f(pose.t.x(), pose.t.y(), pose.dz);
+      const Eigen::Vector3f m(c * w.x() + s * w.y(), -s * w.x() + c * w.y(), w.z());  // into the model's frame
+      in += (m.array() >= lo.array()).all() && (m.array() <= hi.array()).all();
+    }
+    inside += double(u.area) * double(in) / double(n);
+  }
+  return area > 0 ? float(inside / area) : 0.0f;
+}
+
+/// The subgraph a model counts with under verification: the best by graph score less the costs of
+/// the rules that rule it out (a cost of 1 is a veto). -1: none.
+int softBest(const ModelComparison& mc, const DetectionParams& p, float& score) {
+  int best = -1;
+  for (std::size_t k = 0; k < mc.subgraphs.size(); ++k) {
+    const SubgraphScore& s = mc.subgraphs[k];
+    const float cost = p.ruleCost(s.rules);
+    if (cost >= 1.0f) continue;
+    const float v = s.score - cost;
+    if (best < 0 || v > score) best = int(k), score = v;
+  }
+  return best;
+}
+
+/// The verification of detector v2 (docs/DETECTION.md "Verification"): the models a scene graph
+/// matches are posed on the graph's H and verified against the sensor, best graph score (less the
+/// rules' costs) first. A model's decision score is that score less what the sensor sees through
+/// of its main node and of its parts beyond verify-allowance, and the unmatched components inside
+/// the posed model (unmatched-weight):
+/// never more than its graph score, so the models whose graph score cannot beat the best decision
+/// so far are not verified (they keep their graph score as the decision). Sets, per graph, the best
+/// model by decision score (>= detection-threshold).
+void verifyGraphs(const Cloud& scene, const ModelLibrary& lib, const DetectionParams& p, DetectionResult& r,
+                  std::vector<int>& best_model) {
+  // The sensor's position is known for an organized scene only (its pixel grid is the sensor's): an
+  // unorganized cloud may be fused from several views or moved, and one z-buffer from its origin
+  // would call space free that no sensor looked through. Its models keep their score less the
+  // rules' costs.
+  VisibilityBuffer buffer;
+  if (scene.organized()) buffer.build(scene, p.verification);
+  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
+    const SceneGraph& g = r.graphs[gi];
+    std::vector<std::pair<float, std::size_t>> order;  // (graph score less the rules' costs, comparison)
+    for (std::size_t k = 0; k < r.comparisons[gi].size(); ++k) {
+      ModelComparison& mc = r.comparisons[gi][k];
+      float score = 0.0f;
+      const int sub = softBest(mc, p, score);
+      if (sub < 0) continue;
+      mc.best = sub;
+      mc.score = mc.subgraphs[std::size_t(sub)].score;
+      mc.decision = score;
+      order.emplace_back(score, k);
+    }
+    std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    GraphPoints near;
+    int& best = best_model[gi];
+    best = -1;
+    for (const auto& [score, k] : order) {
+      if (score < p.detection_threshold || (best >= 0 && score <= r.comparisons[gi][std::size_t(best)].decision)) break;
+      ModelComparison& mc = r.comparisons[gi][k];
+      const std::size_t m = std::size_t(mc.model);
+      if (m < lib.shapes.size() && !lib.shapes[m].empty() && !buffer.empty()) {
+        if (!near.tree) {
+          std::vector<int> members = {g.main};
+          for (const auto* list : {&g.components, &g.occluders, &g.occluder_parts})
+            members.insert(members.end(), list->begin(), list->end());
+          near = graphPoints(scene, r.components, members);
+        }
+        mc.verification = verifyModel(buffer, near, r.components[std::size_t(g.main)], lib.shapes[m], p.verification);
+        const Verification& v = mc.verification;
+        const float foreign = p.unmatched_weight > 0
+                                  ? unmatchedInside(scene, r.components, g, mc.subgraphs[std::size_t(mc.best)].unmatched,
+                                                    lib.shapes[m], mc.verification.pose)
+                                  : 0.0f;
+        mc.decision = score - p.verify_weight * std::max(0.0f, v.violatedShareMain() - p.verify_allowance) -
+                      p.verify_parts_weight * std::max(0.0f, v.violatedShareParts() - p.verify_allowance) -
+                      p.unmatched_weight * foreign;
+      }
+      if (mc.decision >= p.detection_threshold &&
+          (best < 0 || mc.decision > r.comparisons[gi][std::size_t(best)].decision))
+        best = int(m);
+    }
+  }
+}
+
+}  // namespace
+
 void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionParams& p, const ExtractionParams& ep,
                 DetectionResult& r) {
   validateParams(DetectionParams::describe(), &p);
+  validateParams(VerifyParams::describe(), &p.verification);
   const auto t0 = Clock::now();
   // H fragments: adjacent H components at one height are one surface that something in front of
   // it cut (the models' graphs are built the same way, buildGraph).
@@ -838,6 +1035,7 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     for (std::size_t m = 0; m < lib.models.size(); ++m) {
       ModelComparison mc = compareWithModel(comps, r.graphs[gi], lib.models[m].graph, p);
       mc.model = int(m);
+      mc.decision = mc.score;
       r.comparisons[gi].push_back(mc);
       if (mc.best < 0 || mc.score < p.detection_threshold) continue;
       if (best < 0 || mc.score > r.comparisons[gi][std::size_t(best)].score) best = int(m);
@@ -859,6 +1057,12 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
       });
       if (g.own_parts) compareGraph(gi);
     }
+  }
+  r.timings.verify_ms = 0;
+  if (p.verify) {
+    const auto tv = Clock::now();
+    verifyGraphs(scene, lib, p, r, best_model);
+    r.timings.verify_ms = msSince(tv);
   }
   // The main node of a piece is its largest H (METHOD.md): an H whose graph shares a component
   // with the graph of a larger H that is detected as a piece (a couch's arm top shares the arm
@@ -887,17 +1091,21 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     d.cls = lib.models[std::size_t(best)].cls;
     d.model_name = lib.models[std::size_t(best)].name;
     d.score = mc.score;
+    d.decision = mc.decision;
+    d.verification = mc.verification;
     d.subgraph = ss.name;
     d.assignment = ss.nodes;
     for (const NodeMatch& m : ss.nodes)
       if (m.component >= 0) d.components.push_back(m.component);
     d.box = boxOf(comps, d.components);
+    if (d.verification.done) d.box = facing(d.box, d.verification.front);
     found.push_back(std::move(d));
   }
   // Duplicates: a detection sharing a component with a better one, whose floor box overlaps a
   // better one's by suppress_overlap (IoU), or whose main plane is another fragment of a better
   // one's (below), is the same piece seen through another H component.
-  std::stable_sort(found.begin(), found.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
+  std::stable_sort(found.begin(), found.end(),
+                   [](const Detection& a, const Detection& b) { return a.decision > b.decision; });
   r.detections.clear();
   r.suppressed.clear();
   for (Detection& d : found) {

@@ -35,13 +35,33 @@ json matchesJson(const std::vector<NodeMatch>& nodes, const FurnitureGraph& mode
   return out;
 }
 
+json verificationJson(const Verification& v) {
+  if (!v.done) return nullptr;
+  return {{"yaw", v.pose.yaw},
+          {"shift", {v.pose.t.x(), v.pose.t.y(), v.pose.dz}},
+          {"front", {v.front.x(), v.front.y()}},
+          {"visible", v.visible},
+          {"explained", v.explained},
+          {"seen_through", v.violated},
+          {"hidden", v.hidden},
+          {"no_return", v.unknown},
+          {"explained_share", v.explainedShare()},
+          {"seen_through_share", v.violatedShare()},
+          {"seen_through_share_main", v.violatedShareMain()},
+          {"seen_through_share_parts", v.violatedShareParts()},
+          {"hypotheses", v.hypotheses}};
+}
+
 json detectionJson(const Detection& d, const ModelLibrary& lib) {
   return {{"class", d.cls},
           {"model", d.model_name},
           {"score", d.score},
+          {"decision", d.decision},
+          {"verification", verificationJson(d.verification)},
           {"center", vec3(d.box.center)},
           {"size", vec3(d.box.size)},
           {"yaw", d.box.yaw},
+          {"front", d.verification.done ? json::array({d.verification.front.x(), d.verification.front.y()}) : json(nullptr)},
           {"subgraph", d.subgraph},
           {"main_component", d.components.empty() ? -1 : d.components.front()},
           {"components", d.components},
@@ -57,7 +77,8 @@ std::string sceneReportJson(const std::string& file, const std::string& level, c
   j["file"] = file;
   j["level"] = level;
   j["time_ms"] = r.timings.total_ms;
-  j["timings_ms"] = {{"extract", r.timings.extract_ms}, {"graphs", r.timings.graphs_ms}, {"match", r.timings.match_ms}};
+  j["timings_ms"] = {{"extract", r.timings.extract_ms}, {"graphs", r.timings.graphs_ms}, {"match", r.timings.match_ms},
+                     {"verify", r.timings.verify_ms}};
   j["components"] = json::array();
   for (std::size_t c = 0; c < r.components.size(); ++c) {
     const Component& k = r.components[c];
@@ -78,7 +99,8 @@ std::string sceneReportJson(const std::string& file, const std::string& level, c
     for (const ModelComparison& mc : r.comparisons[gi]) {
       const FurnitureModelFile& m = lib.models[std::size_t(mc.model)];
       json e = {{"model", m.name},        {"class", m.cls},          {"main_similarity", similarityJson(mc.main)},
-                          {"candidate", mc.candidate}, {"score", mc.score}, {"rejection", mc.rejection}};
+                          {"candidate", mc.candidate}, {"score", mc.score}, {"rejection", mc.rejection},
+                          {"decision", mc.decision}, {"verification", verificationJson(mc.verification)}};
       json subs = json::array();
       for (const SubgraphScore& s : mc.subgraphs)
         subs.push_back({{"name", s.name},

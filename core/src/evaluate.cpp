@@ -250,4 +250,72 @@ void EvaluationTally::add(const SceneJudgement& j, const std::vector<Detection>&
   }
 }
 
+MissReason whyMissed(const DetectionResult& r, const ModelLibrary& lib, const TruthObject& piece,
+                     const EvaluationParams& p, const DetectionParams& dp) {
+  // Stages in the order a detection passes them; the furthest one any graph on the piece reached.
+  enum Stage { kNoPlane, kNotCandidate, kRuledOut, kBelow, kTaken, kSecondary, kSuppressed };
+  static const char* const kKinds[] = {"no_plane", "not_candidate", "ruled_out", "below_threshold",
+                                       "taken", "secondary", "suppressed"};
+  MissReason why{kKinds[kNoPlane], "no scene H on it"};
+  int furthest = -1;
+  auto reach = [&](int stage, std::string text) {
+    if (stage <= furthest) return;
+    furthest = stage;
+    why = {kKinds[stage], std::move(text)};
+  };
+  char buf[256];
+  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
+    const SceneGraph& g = r.graphs[gi];
+    const Component& h = r.components[std::size_t(g.main)];
+    if (hit(piece.box, h.center.head<2>(), p.margin) < 0) continue;
+    const ModelComparison* best_main = nullptr;  // the piece's class: best main-node similarity
+    const ModelComparison* best_kept = nullptr;  // ... best decision of a subgraph not ruled out
+    const ModelComparison* winner = nullptr;     // another class: its best decision
+    for (const ModelComparison& mc : r.comparisons[gi]) {
+      const bool same = lib.models[std::size_t(mc.model)].cls == piece.cls;
+      if (same && (!best_main || mc.main.s > best_main->main.s)) best_main = &mc;
+      if (same && mc.best >= 0 && (!best_kept || mc.decision > best_kept->decision)) best_kept = &mc;
+      if (!same && mc.best >= 0 && (!winner || mc.decision > winner->decision)) winner = &mc;
+    }
+    const auto name = [&](const ModelComparison* mc) { return lib.models[std::size_t(mc->model)].name.c_str(); };
+    if (!best_main) {
+      reach(kNotCandidate, "no model of its class");
+      continue;
+    }
+    std::snprintf(buf, sizeof buf, "H%d: best main-node similarity %.2f (%s)", g.main, double(best_main->main.s),
+                  name(best_main));
+    if (!best_main->candidate) {
+      reach(kNotCandidate, buf);
+      continue;
+    }
+    if (!best_kept) {
+      const ModelComparison* c = best_main;
+      std::snprintf(buf, sizeof buf, "H%d: %s ruled out: %s", g.main, name(c), c->rejection.c_str());
+      reach(kRuledOut, buf);
+      continue;
+    }
+    if (best_kept->decision < dp.detection_threshold) {
+      std::snprintf(buf, sizeof buf, "H%d: best score %.3f (%s) below the threshold", g.main,
+                    double(best_kept->decision), name(best_kept));
+      reach(kBelow, buf);
+      continue;
+    }
+    if (winner && winner->decision > best_kept->decision) {
+      std::snprintf(buf, sizeof buf, "H%d: taken by %s (%.3f) over %s (%.3f)", g.main, name(winner),
+                    double(winner->decision), name(best_kept), double(best_kept->decision));
+      reach(kTaken, buf);
+      continue;
+    }
+    if (g.secondary_to >= 0) {
+      std::snprintf(buf, sizeof buf, "H%d: secondary to H%d", g.main, g.secondary_to);
+      reach(kSecondary, buf);
+      continue;
+    }
+    std::snprintf(buf, sizeof buf, "H%d: %s (%.3f) suppressed as a duplicate of a better detection", g.main,
+                  name(best_kept), double(best_kept->decision));
+    reach(kSuppressed, buf);
+  }
+  return why;
+}
+
 }  // namespace fg

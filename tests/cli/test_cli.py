@@ -27,7 +27,7 @@ def load_json(path):
 
 # Where the JSON outputs may hold null: "no component assigned", "no subgraph matched". Anywhere else a
 # null is a NaN that nlohmann::json wrote as null (docs/RELIABILITY.md: no NaN in any output).
-NULL_OK = {"component", "best_subgraph", "secondary_to", "free_outline", "border_px"}
+NULL_OK = {"component", "best_subgraph", "secondary_to", "free_outline", "border_px", "front", "verification"}
 
 
 def nan_free(doc, path=""):
@@ -683,6 +683,50 @@ class Detect(unittest.TestCase):
         self.assertEqual(strict["detections"], [])
         self.assertEqual(strict["components"], doc["scenes"][0]["components"])
 
+    def test_verify_poses_each_detection_and_gives_its_front(self):
+        rc, text, err = run("detect", "--models", MODELS, "--json", "-", "--verify", "true", *self.scenes)
+        self.assertEqual(rc, 0, err)
+        doc = json.loads(text)
+        verified = 0
+        for s in doc["scenes"]:
+            self.assertGreaterEqual(s["timings_ms"]["verify"], 0)
+            for d in s["detections"]:
+                v = d["verification"]
+                self.assertIsNotNone(v, d)
+                verified += 1
+                self.assertAlmostEqual(math.hypot(*v["front"]), 1.0, places=4)
+                # The box in the piece's frame: its front faces (sin yaw, -cos yaw).
+                self.assertAlmostEqual(d["front"][0], math.sin(d["yaw"]), places=4)
+                self.assertAlmostEqual(d["front"][1], -math.cos(d["yaw"]), places=4)
+                self.assertEqual(v["visible"], v["explained"] + v["seen_through"] + v["hidden"] + v["no_return"])
+                self.assertGreater(v["explained"], 0)
+                self.assertLessEqual(d["decision"], d["score"] + 1e-6)
+                self.assertGreaterEqual(d["decision"], 0.5)
+        self.assertGreater(verified, 0)
+        # Without --verify nothing is verified, and the decision is the graph score.
+        rc, text, err = run("detect", "--models", MODELS, "--json", "-", self.scenes[0])
+        for d in json.loads(text)["scenes"][0]["detections"]:
+            self.assertIsNone(d["verification"])
+            self.assertIsNone(d["front"])
+            self.assertEqual(d["decision"], d["score"])
+        # evaluate --verify measures the front's error against the ground truth's.
+        out = os.path.join(self.tmp, "verified.json")
+        rc, text, err = run("evaluate", "--models", MODELS, "--verify", "true", "--json", out, "--force", self.sc)
+        self.assertEqual(rc, 0, err)
+        front = load_json(out)["pose_error_median"]["front"]
+        self.assertIsInstance(front, dict, front)
+        self.assertTrue(0 <= front["within_20_deg"] <= 1 and 0 <= front["median_deg"] <= 180, front)
+        self.assertIn("within 20 deg", text)
+        # A model whose merged cloud is missing still detects, unverified, with a warning.
+        lib = os.path.join(self.tmp, "noclouds")
+        os.makedirs(lib)
+        shutil.copy(os.path.join(MODELS, "chair.fgm.json"), lib)
+        rc, text, err = run("detect", "--models", lib, "--json", "-", "--verify", "true", self.scenes[0])
+        self.assertEqual(rc, 0, err)
+        self.assertIn("warning", err)
+        self.assertIn("not verified", err)
+        self.assertEqual(len(err.strip().splitlines()), 1, err)
+
     def test_bad_scenes_and_libraries_exit_2_and_leave_nothing(self):
         d = os.path.join(self.tmp, "bad")
         os.makedirs(d)
@@ -719,6 +763,9 @@ class Detect(unittest.TestCase):
             rc, text, err = run("extract", real(name), "--json", "-")
             self.assertEqual(rc, 0, f"{name}: {err}")
             self.assertEqual(nan_free(json.loads(text)), [], name)
+            rc, text, err = run("detect", "--models", MODELS, "--json", "-", "--verify", "true", real(name))
+            self.assertEqual(rc, 0, f"{name}: {err}")
+            self.assertEqual(nan_free(json.loads(text)), [], name + " (verified)")
             if name == "five_people.pcd":
                 self.assertEqual(scene["detections"], [], "five people are no furniture")
             if name == "office1.pcd":

@@ -204,6 +204,31 @@ TEST(DetectRules, AScenePlaneLargerThanTheMainNodeIsAnotherPiece) {
   EXPECT_LT(compareWithModel(partial, graphOfAll(partial), chest, p).best, 0);
 }
 
+TEST(DetectRules, EveryRuleThatRulesOutIsRecordedAndItsCostIsWhatVerificationSubtracts) {
+  // The couch's backrest top of the test above, with the back rising 0.4 m above it: larger than
+  // the chest's top (main fit) and a part rising where no chest node does (rise rules out).
+  const std::vector<Component> scene = {
+      partOf(ComponentType::Horizontal, 0.88f, 0.30f, boxOf(1.90f, 0.20f, 0.86f, 0.90f)),
+      partOf(ComponentType::Vertical, 1.05f, 0.80f, boxOf(1.90f, 0.03f, 0.88f, 1.30f, 0, 0.1f))};
+  DetectionParams p;
+  const ModelComparison mc = compareWithModel(scene, graphOfAll(scene), chestModel(), p);
+  ASSERT_FALSE(mc.subgraphs.empty());
+  for (const SubgraphScore& s : mc.subgraphs) {
+    EXPECT_EQ(s.rules & (kRuleMainFit | kRuleRiseRulesOut), kRuleMainFit | kRuleRiseRulesOut) << s.rules;
+    // The text is the first rule's, in the order the rules are checked (as before the bits).
+    EXPECT_NE(s.rejection.find("rises above the main plane"), std::string::npos) << s.rejection;
+  }
+  // The costs: 1 is a veto; under verification a subgraph counts with its score less their sum.
+  p.cost_main_fit = 1.0f;
+  EXPECT_GE(p.ruleCost(kRuleMainFit | kRuleRiseRulesOut), 1.0f);
+  DetectionParams soft;
+  soft.cost_main_fit = 0.1f, soft.cost_rise_rules_out = 0.05f, soft.cost_no_match = 1.0f;
+  EXPECT_FLOAT_EQ(soft.ruleCost(kRuleMainFit | kRuleRiseRulesOut), 0.15f);
+  EXPECT_FLOAT_EQ(soft.ruleCost(0), 0.0f);
+  EXPECT_GE(soft.ruleCost(kRuleMainFit | kRuleNoMatch), 1.0f);
+  for (int b = 0; b < kRuleCount; ++b) EXPECT_STRNE(ruleName(b), "?");
+}
+
 TEST(DetectRules, APartLongerThanItsNodeIsAnotherPart) {
   // A couch seen from behind: its back's top strip fits a chest's top, but its back is 1.6 m long
   // against the chest's 0.9 m back: no match.
@@ -1326,6 +1351,61 @@ TEST(Evaluate, TruePositivesFalsePositivesMissesAndIgnored) {
   EXPECT_EQ(t.confusion["distractor"]["chest_of_drawers"], 1u);
   EXPECT_EQ(t.confusion["chair"]["couch"], 1u);
   EXPECT_EQ(t.confusion["bed"]["missed"], 1u);
+}
+
+TEST(Evaluate, AMissIsExplainedByTheFurthestStageItsPlaneReached) {
+  // A chair (class "chair") at the origin; the library: a chair model and a table model.
+  ModelLibrary lib;
+  for (const char* cls : {"chair", "center_table"}) {
+    FurnitureModelFile m;
+    m.name = std::string(cls) + "_model";
+    m.cls = cls;
+    lib.models.push_back(m);
+  }
+  TruthObject chair;
+  chair.cls = "chair";
+  chair.box.size = Eigen::Vector3f(0.5f, 0.5f, 0.9f);
+  DetectionResult r;
+  const EvaluationParams ep;
+  const DetectionParams dp;
+  EXPECT_EQ(whyMissed(r, lib, chair, ep, dp).kind, "no_plane");
+  Component seat;
+  seat.center = Eigen::Vector3f(0.05f, 0, 0.45f);
+  r.components = {seat};
+  SceneGraph g;
+  g.main = 0;
+  r.graphs = {g};
+  ModelComparison c, t;
+  c.model = 0, t.model = 1;
+  c.main.s = 0.6f;
+  r.comparisons = {{c, t}};
+  MissReason why = whyMissed(r, lib, chair, ep, dp);
+  EXPECT_EQ(why.kind, "not_candidate");
+  EXPECT_NE(why.text.find("0.60 (chair_model)"), std::string::npos) << why.text;
+  // A candidate whose every subgraph is ruled out.
+  c.main.s = 0.8f, c.candidate = true, c.rejection = "no match for leg (component 3)";
+  r.comparisons = {{c, t}};
+  why = whyMissed(r, lib, chair, ep, dp);
+  EXPECT_EQ(why.kind, "ruled_out");
+  EXPECT_NE(why.text.find("no match for leg"), std::string::npos) << why.text;
+  // Kept, but below the threshold; then above it, and the table better: taken.
+  c.best = 0, c.score = c.decision = 0.4f;
+  r.comparisons = {{c, t}};
+  EXPECT_EQ(whyMissed(r, lib, chair, ep, dp).kind, "below_threshold");
+  c.score = c.decision = 0.6f;
+  t.best = 0, t.score = t.decision = 0.7f;
+  r.comparisons = {{c, t}};
+  why = whyMissed(r, lib, chair, ep, dp);
+  EXPECT_EQ(why.kind, "taken");
+  EXPECT_NE(why.text.find("center_table_model (0.700)"), std::string::npos) << why.text;
+  // The chair best, but its H secondary to a larger one's: secondary. A plane beyond the piece's
+  // box (and its margin) says nothing about it.
+  t.score = t.decision = 0.55f;
+  r.graphs[0].secondary_to = 4;
+  r.comparisons = {{c, t}};
+  EXPECT_EQ(whyMissed(r, lib, chair, ep, dp).kind, "secondary");
+  r.components[0].center.x() = 0.5f;
+  EXPECT_EQ(whyMissed(r, lib, chair, ep, dp).kind, "no_plane");
 }
 
 TEST(Evaluate, ReadsTheSimulatorsGroundTruth) {

@@ -3,6 +3,7 @@
 // `furnigraph-cli detect --json` for the same scenes; a threshold re-runs the matching; Next steps
 // to the next scene; the running precision/recall; the headless --inspect screenshot; a render
 // test against a baseline.
+#include <QCheckBox>
 #include <QDir>
 #include <QJsonArray>
 #include <QJsonDocument>
@@ -160,6 +161,24 @@ class InspectorTest : public QObject {
     QCOMPARE(w.result().components.size(), components);
     w.setThresholds(0.7f, 0.5f);
     QCOMPARE(w.detectionsModel()->rowCount(), dets.size());
+    QCOMPARE(comparable(QJsonDocument::fromJson(w.reportJson().toUtf8()).object()), comparable(cli[1].toObject()));
+
+    // Verification (the checkbox): the matching runs again, each detection posed with a unit front
+    // and its box facing it; off again, the report is the CLI's once more.
+    auto* verify = w.findChild<QCheckBox*>(QStringLiteral("verify"));
+    QVERIFY(verify);
+    QVERIFY(!w.verifying());
+    verify->click();
+    QVERIFY(w.verifying());
+    QCOMPARE(w.result().components.size(), components);
+    for (const Detection& d : w.result().detections) {
+      QVERIFY(d.verification.done);
+      QVERIFY(std::abs(d.verification.front.norm() - 1.0f) < 1e-4f);
+      QVERIFY(std::abs(std::sin(d.box.yaw) - d.verification.front.x()) < 1e-4f);
+      QVERIFY(d.decision <= d.score + 1e-6f);
+    }
+    verify->click();
+    QVERIFY(!w.verifying());
     QCOMPARE(comparable(QJsonDocument::fromJson(w.reportJson().toUtf8()).object()), comparable(cli[1].toObject()));
 
     // Export: written once, never replaced without being asked.

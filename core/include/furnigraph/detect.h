@@ -12,6 +12,7 @@
 #include "furnigraph/params.h"
 #include "furnigraph/progress.h"
 #include "furnigraph/similarity.h"
+#include "furnigraph/verify.h"
 
 namespace fg {
 
@@ -19,15 +20,19 @@ namespace fg {
 struct ModelLibrary {
   std::vector<FurnitureModelFile> models;
   std::vector<std::string> files;  ///< one per model
+  std::vector<ModelShape> shapes;  ///< one per model: its merged cloud, thinned (empty: no cloud, or not loaded)
   struct Problem {
     std::string file, message;  ///< message: the reader's one line ("FILE: nodes[3]...: ...")
   };
   std::vector<Problem> problems;  ///< broken files, skipped
+  std::vector<Problem> warnings;  ///< models kept without a shape (their cloud missing or broken): not verified
 };
 
 /// Loads every *.fgm.json in `dir` (sorted by name). A broken file is listed in `problems` and
-/// skipped. InputError when `dir` is not a readable folder or holds no model that loads.
-ModelLibrary loadModelLibrary(const std::string& dir);
+/// skipped. InputError when `dir` is not a readable folder or holds no model that loads. With
+/// `shapes`, each model's merged cloud is read too (the verification's shape); a model whose cloud
+/// is missing or broken keeps an empty shape and is listed in `warnings` with the reason.
+ModelLibrary loadModelLibrary(const std::string& dir, bool shapes = false);
 
 struct DetectionParams {
   float candidate_threshold = 0.7f;  ///< a scene H whose similarity to a main node reaches this is a candidate (Table 6.1)
@@ -59,6 +64,18 @@ struct DetectionParams {
   float rest_layer = 0.08f;          ///< [m] an adjacent smaller H at most this far above a graph's H lies on it wherever it is (a pillow); 0: off
   float suppress_overlap = 0.3f;     ///< a detection whose floor box overlaps a better one's by this share (IoU) is a duplicate
   float zero_guard = 1e-3f;          ///< model features below this divide by it (eq. 5.3)
+  bool verify = false;               ///< pose each surviving model and verify it against the sensor; the decision uses both
+  float verify_weight = 1.0f;         ///< the decision score: s_F - this x (the main node's seen-through share - verify-allowance)+ ...
+  float verify_parts_weight = 0.0f;   ///< ... - this x (the other points' seen-through share - verify-allowance)+ ...
+  float verify_allowance = 0.15f;    ///< ... the seen-through share a true piece shows (pose error, thin parts)
+  /// With verify: a subgraph a rule rules out still counts, its score less the rule's cost (1: a
+  /// veto), one per RuleBit in its order. Fitted on the tune split; 0 where the ablation on the
+  /// validation split found that the rule does not earn its place (docs/DETECTION.md).
+  float cost_no_match = 0.05f, cost_rise_rules_out = 0.0f, cost_inner_face = 0.0f, cost_posts = 0.0f,
+        cost_rise_required = 0.0f, cost_main_fit = 1.0f, cost_whole_fit = 0.1f, cost_area_share = 0.1f;
+  float ruleCost(unsigned rules) const;  ///< the sum of the costs of `rules`; >= 1: ruled out
+  float unmatched_weight = 0.0f;     ///< with verify: the score drops by this x the graph's area share no node took inside the posed model
+  VerifyParams verification;         ///< the verification's own parameters (VerifyParams::describe)
 
   static std::vector<ParamSpec> describe();
 };
@@ -85,13 +102,28 @@ struct NodeMatch {
   ComponentSimilarity similarity;  ///< s_Gc (zero when unmatched)
 };
 
+/// The rules that may rule a subgraph out (docs/DETECTION.md): bits of SubgraphScore::rules.
+enum RuleBit : unsigned {
+  kRuleNoMatch = 1u << 0,        ///< a scene component of a type the subgraph has no node of (Table 6.2)
+  kRuleRiseRulesOut = 1u << 1,   ///< a scene part rises above the plane, no node does
+  kRuleInnerFace = 1u << 2,      ///< a face below the plane looks at its centre, no node does
+  kRulePosts = 1u << 3,          ///< posts stand on the plane, no leg of the subgraph rises
+  kRuleRiseRequired = 1u << 4,   ///< a node rises, nothing of a plane in view whole does
+  kRuleMainFit = 1u << 5,        ///< the scene plane is larger than the main node
+  kRuleWholeFit = 1u << 6,       ///< the scene plane is seen whole and smaller than the main node
+  kRuleAreaShare = 1u << 7,      ///< the scene shows too small a share of the subgraph's area
+};
+constexpr int kRuleCount = 8;
+const char* ruleName(int bit_index);  ///< "no-match", "rise-rules-out", ... (the cost parameters' names)
+
 /// One subgraph of a model against a scene graph (eq. 5.11).
 struct SubgraphScore {
   int subgraph = -1;
   std::string name;         ///< "front_left+front_right"
   float score = 0.0f;       ///< s_F = Σ w_j s_j
   float area_share = 0.0f;  ///< matched scene components' area / the subgraph's nodes' area
-  std::string rejection;    ///< non-empty: ruled out ("no match for leg")
+  std::string rejection;    ///< non-empty: ruled out ("no match for leg"): the first rule's text
+  unsigned rules = 0;       ///< every rule that rules it out (RuleBit)
   std::vector<NodeMatch> nodes;     ///< every node of the subgraph, the main node first
   std::vector<int> unmatched;       ///< scene components of the graph no node took
 };
@@ -105,6 +137,8 @@ struct ModelComparison {
   int best = -1;                     ///< index into subgraphs of the best one not ruled out, -1 none
   float score = 0.0f;                ///< the best subgraph's score (0 if none)
   std::string rejection;             ///< why no subgraph counts, when every one is ruled out
+  Verification verification;         ///< with DetectionParams::verify: the posed model against the sensor
+  float decision = 0.0f;             ///< the decision score: `score`, less what the verification counts against it
 };
 
 struct Detection {
@@ -112,14 +146,20 @@ struct Detection {
   int model = -1;              ///< index into the library
   std::string cls, model_name;
   float score = 0.0f;          ///< graph similarity of the best subgraph
+  float decision = 0.0f;       ///< the decision score (`score` when not verified)
+  Verification verification;   ///< the posed model against the sensor (done: false when not verified)
   std::string subgraph;        ///< its name
   std::vector<NodeMatch> assignment;  ///< model node -> scene component
   std::vector<int> components; ///< the matched scene components (main first)
-  OrientedBox box;             ///< around the matched components' own boxes (z from the lowest to the highest)
+  /// Around the matched components' own boxes (z from the lowest to the highest); yaw in (-90, 90]
+  /// deg. Verified: in the piece's frame, yaw with the front facing (sin yaw, -cos yaw) and size =
+  /// [width, depth, height].
+  OrientedBox box;
 };
 
 struct DetectionTimings {
   double extract_ms = 0, graphs_ms = 0, match_ms = 0, total_ms = 0;
+  double verify_ms = 0;  ///< of match_ms: the verification (DetectionParams::verify)
 };
 
 struct DetectionResult {

@@ -84,6 +84,17 @@ struct SceneJudgement {
 SceneJudgement judgeDetections(const std::vector<Detection>& detections, const SceneTruth& truth,
                                const std::vector<std::string>& library_classes, const EvaluationParams& params);
 
+/// Why an expected piece was missed: the furthest stage a scene graph whose H lies on it (its centre
+/// within the margin-grown floor box) reached with a model of the piece's class. `kind` is one of
+/// "no_plane" (no scene H on it), "not_candidate" (Table 6.1), "ruled_out" (every subgraph, Table
+/// 6.2 and the rules), "below_threshold", "secondary" (its H is secondary to a larger one),
+/// "suppressed" (a duplicate of a better detection), "taken" (another class won its graph).
+struct MissReason {
+  std::string kind, text;  ///< text: one line with the model and the numbers
+};
+MissReason whyMissed(const DetectionResult& result, const ModelLibrary& library, const TruthObject& piece,
+                     const EvaluationParams& params, const DetectionParams& detection);
+
 /// How far a true positive's box is from its piece's: the centre on the floor, the sides
 /// (horizontal sides matched longest to longest, as detections do not yet say which side is the
 /// width), and the direction of the longer horizontal side (modulo 180 degrees).
