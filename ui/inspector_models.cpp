@@ -55,6 +55,14 @@ QVariant DetectionsModel::data(const QModelIndex& index, int role) const {
                                                                                                     : QColor(190, 30, 30);
   if (role == Qt::UserRole) return index.row();
   if (role == Qt::EditRole && index.column() == Score) return double(d.score);
+  if (role == Qt::ToolTipRole && index.column() == Score && d.verification.done)  // what the sensor said
+    return tr("decision %1 (verified against the sensor): front (%2, %3); %4 of %5 visible points explained, %6 "
+              "seen through, %7 hidden")
+        .arg(num(d.decision, 3), num(d.verification.front.x(), 2), num(d.verification.front.y(), 2))
+        .arg(d.verification.explained)
+        .arg(d.verification.visible)
+        .arg(d.verification.violated)
+        .arg(d.verification.hidden);
   if (role != Qt::DisplayRole) return {};
   switch (index.column()) {
     case Class: return QString::fromStdString(d.cls);

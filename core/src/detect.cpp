@@ -876,7 +876,7 @@ void verifyGraphs(const Cloud& scene, const ModelLibrary& lib, const DetectionPa
   // would call space free that no sensor looked through. Its models keep their score less the
   // rules' costs.
   VisibilityBuffer buffer;
-  if (scene.organized()) buffer.build(scene, p.verification);
+  bool built = false;  // made when the first model is verified: a scene with no candidate needs none
   for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
     const SceneGraph& g = r.graphs[gi];
     std::vector<std::pair<float, std::size_t>> order;  // (graph score less the rules' costs, comparison)
@@ -898,6 +898,10 @@ void verifyGraphs(const Cloud& scene, const ModelLibrary& lib, const DetectionPa
       if (score < p.detection_threshold || (best >= 0 && score <= r.comparisons[gi][std::size_t(best)].decision)) break;
       ModelComparison& mc = r.comparisons[gi][k];
       const std::size_t m = std::size_t(mc.model);
+      if (!built && scene.organized() && m < lib.shapes.size() && !lib.shapes[m].empty()) {
+        buffer.build(scene, p.verification);
+        built = true;
+      }
       if (m < lib.shapes.size() && !lib.shapes[m].empty() && !buffer.empty()) {
         if (!near.tree) {
           std::vector<int> members = {g.main};

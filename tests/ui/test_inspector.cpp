@@ -171,6 +171,9 @@ class InspectorTest : public QObject {
     verify->click();
     QVERIFY(w.verifying());
     QCOMPARE(w.result().components.size(), components);
+    for (int k = 0; k < w.detectionsModel()->rowCount(); ++k)
+      QVERIFY(w.detectionsModel()->index(k, DetectionsModel::Score).data(Qt::ToolTipRole).toString().startsWith(
+          QStringLiteral("decision ")));
     for (const Detection& d : w.result().detections) {
       QVERIFY(d.verification.done);
       QVERIFY(std::abs(d.verification.front.norm() - 1.0f) < 1e-4f);
