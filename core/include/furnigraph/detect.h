@@ -134,11 +134,12 @@ struct ModelComparison {
   ComponentSimilarity main;          ///< the scene H against the model's main node (Table 6.1)
   bool candidate = false;            ///< main.s >= candidate_threshold
   std::vector<SubgraphScore> subgraphs;  ///< candidates only: one per subgraph
-  int best = -1;                     ///< index into subgraphs of the best one not ruled out, -1 none
+  int best = -1;                     ///< index into subgraphs of the best one not ruled out (with verify: the best by
+                                     ///< score less its rules' costs, which may be ruled out), -1 none
   float score = 0.0f;                ///< the best subgraph's score (0 if none)
   std::string rejection;             ///< why no subgraph counts, when every one is ruled out
   Verification verification;         ///< with DetectionParams::verify: the posed model against the sensor
-  float decision = 0.0f;             ///< the decision score: `score`, less what the verification counts against it
+  float decision = 0.0f;             ///< the decision score: `score`; with verify less the rules' costs and what the sensor says
 };
 
 struct Detection {
@@ -146,7 +147,7 @@ struct Detection {
   int model = -1;              ///< index into the library
   std::string cls, model_name;
   float score = 0.0f;          ///< graph similarity of the best subgraph
-  float decision = 0.0f;       ///< the decision score (`score` when not verified)
+  float decision = 0.0f;       ///< the decision score (`score` without verify)
   Verification verification;   ///< the posed model against the sensor (done: false when not verified)
   std::string subgraph;        ///< its name
   std::vector<NodeMatch> assignment;  ///< model node -> scene component
