@@ -372,8 +372,8 @@ QString InspectorWindow::setModels(const QString& dir) {
     return m;
   }
   try {
-    // With the shapes: the detection panel's `verify` may be turned on at any time.
-    ModelLibrary lib = loadModelLibrary(dir.toStdString(), true);
+    // The models' clouds only when verifying (setVerify reads them when it is turned on).
+    ModelLibrary lib = loadModelLibrary(dir.toStdString(), params_.verify);
     library_ = std::move(lib);
   } catch (const std::exception& e) {
     const QString m = QString::fromStdString(e.what());
@@ -381,10 +381,7 @@ QString InspectorWindow::setModels(const QString& dir) {
     return m;
   }
   models_dir_ = dir;
-  problems_->clear();
-  for (const auto& p : library_.problems) problems_->addItem(QString::fromStdString(p.message));
-  for (const auto& p : library_.warnings) problems_->addItem(QString::fromStdString(p.message));
-  if (library_.problems.empty() && library_.warnings.empty()) problems_->addItem(tr("none: %1 models loaded").arg(library_.models.size()));
+  showLibraryProblems();
   tally_ = EvaluationTally{};
   tallied_.clear();
   // A new library: the scene shown is matched again (its extraction stays).
@@ -509,8 +506,26 @@ void InspectorWindow::previous() {
   openScene(scenes_[--index_]);
 }
 
+void InspectorWindow::showLibraryProblems() {
+  problems_->clear();
+  for (const auto& p : library_.problems) problems_->addItem(QString::fromStdString(p.message));
+  for (const auto& p : library_.warnings) problems_->addItem(QString::fromStdString(p.message));
+  if (library_.problems.empty() && library_.warnings.empty())
+    problems_->addItem(tr("none: %1 models loaded").arg(library_.models.size()));
+}
+
 void InspectorWindow::setVerify(bool on) {
+  if (busy()) {  // the running job reads the library and its own copy of the parameters
+    const QSignalBlocker b(verify_);
+    verify_->setChecked(params_.verify);
+    showError(tr("still detecting; cancel it first (Esc)"));
+    return;
+  }
   params_.verify = on;
+  if (on && !library_.models.empty()) {
+    loadModelShapes(library_);  // those not read yet; the list of problems shows the ones missing
+    showLibraryProblems();
+  }
   {
     const QSignalBlocker b(verify_);
     verify_->setChecked(on);

@@ -107,6 +107,7 @@ class InspectorWindow : public QMainWindow {
   void showResult();
   void judge();
   void showError(const QString& m);
+  void showLibraryProblems();
   void selectDetection(int k);
 
   CloudView* view_;

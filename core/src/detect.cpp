@@ -195,9 +195,15 @@ ModelLibrary loadModelLibrary(const std::string& dir, bool shapes) {
     throw InputError(dir, "no model file loads (" + std::to_string(lib.problems.size()) + " broken; first: " +
                               lib.problems.front().message + ")");
   lib.shapes.assign(lib.models.size(), {});
-  if (shapes)
-    for (std::size_t m = 0; m < lib.models.size(); ++m) loadShape(lib, m);
+  if (shapes) loadModelShapes(lib);
   return lib;
+}
+
+void loadModelShapes(ModelLibrary& lib) {
+  lib.shapes.resize(lib.models.size());
+  lib.warnings.clear();  // they are the shapes' only: the ones still missing are listed again
+  for (std::size_t m = 0; m < lib.models.size() && m < lib.files.size(); ++m)
+    if (lib.shapes[m].empty()) loadShape(lib, m);
 }
 
 namespace {

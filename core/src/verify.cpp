@@ -39,27 +39,22 @@ namespace {
 constexpr float kFloorThreshold = 0.03f;  // [m] the extraction's floor band: model points below say nothing
 constexpr float kNoise = 0.0025f;         // [1/m] range noise grows as kNoise x range^2 (a structured-light sensor)
 
-/// One point per cell of `voxel`: the mean of the points in it.
+/// One point per cell of `voxel`: the mean of the points in it (cells in first-seen order).
 std::vector<Eigen::Vector3f> thinned(const std::vector<Eigen::Vector3f>& pts, float voxel) {
-  std::unordered_map<std::int64_t, std::pair<Eigen::Vector3f, int>> cells;
-  cells.reserve(pts.size() / 4 + 1);
+  std::unordered_map<std::int64_t, std::uint32_t> slot;
+  slot.reserve(pts.size() / 4 + 1);
+  std::vector<Eigen::Vector3f> sum;
+  std::vector<std::uint32_t> count;
   const float inv = 1.0f / voxel;
-  std::vector<std::int64_t> order;  // first-seen order keeps the result deterministic
   for (const Eigen::Vector3f& p : pts) {
     if (!isFinite(p)) continue;
-    const std::int64_t key = detail::voxelKey(p, inv, 0, 0, 0);
-    auto [it, fresh] = cells.try_emplace(key, Eigen::Vector3f::Zero(), 0);
-    if (fresh) order.push_back(key);
-    it->second.first += p;
-    ++it->second.second;
+    const auto [it, fresh] = slot.try_emplace(detail::voxelKey(p, inv, 0, 0, 0), std::uint32_t(sum.size()));
+    if (fresh) sum.emplace_back(Eigen::Vector3f::Zero()), count.push_back(0);
+    sum[it->second] += p;
+    ++count[it->second];
   }
-  std::vector<Eigen::Vector3f> out;
-  out.reserve(order.size());
-  for (std::int64_t key : order) {
-    const auto& [sum, n] = cells[key];
-    out.push_back(sum / float(n));
-  }
-  return out;
+  for (std::size_t k = 0; k < sum.size(); ++k) sum[k] /= float(count[k]);
+  return sum;
 }
 
 }  // namespace

@@ -171,6 +171,8 @@ class InspectorTest : public QObject {
     verify->click();
     QVERIFY(w.verifying());
     QCOMPARE(w.result().components.size(), components);
+    QVERIFY(w.detectionsModel()->rowCount() > 0);
+    QVERIFY(!w.library().shapes.empty() && !w.library().shapes.front().empty());  // read when it was turned on
     for (int k = 0; k < w.detectionsModel()->rowCount(); ++k)
       QVERIFY(w.detectionsModel()->index(k, DetectionsModel::Score).data(Qt::ToolTipRole).toString().startsWith(
           QStringLiteral("decision ")));

@@ -34,6 +34,11 @@ struct ModelLibrary {
 /// is missing or broken keeps an empty shape and is listed in `warnings` with the reason.
 ModelLibrary loadModelLibrary(const std::string& dir, bool shapes = false);
 
+/// Reads the shape of every model of `lib` that has none yet (what loadModelLibrary does with
+/// `shapes`): for a library loaded without them when verification is turned on later. `warnings`
+/// lists the models still without one.
+void loadModelShapes(ModelLibrary& lib);
+
 struct DetectionParams {
   float candidate_threshold = 0.7f;  ///< a scene H whose similarity to a main node reaches this is a candidate (Table 6.1)
   float detection_threshold = 0.5f;  ///< graph similarity a detection needs (eq. 5.11)
