@@ -146,8 +146,10 @@ void runDetect(const DetectArgs& a, const GlobalOptions& g) {
     const LevelResult lr = levelCloud(cloud, a.level, file, progress.get());
     DetectionResult r = detectFurniture(cloud, lib, a.detection, a.extraction, progress.get());
     doc["scenes"].push_back(nlohmann::json::parse(sceneReportJson(file, lr.summary, r, lib)));
+    if (g.quiet || a.json == "-") printLevelWarnings(file, lr);
     if (!g.quiet && a.json != "-") {
       progress.reset();
+      printLevelWarnings(file, lr);
       printDetections(file, r);
       if (a.explain) printExplanation(r, lib);
       progress = makeProgress(g);

@@ -46,6 +46,7 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
   const LevelResult lr = levelCloud(cloud, a.level, a.cloud, progress.get());
   const ExtractionResult r = extractComponents(cloud, a.extraction, progress.get());
   progress.reset();
+  printLevelWarnings(a.cloud, lr);
   // The component clouds and the JSON: all or none; a folder made here goes again if writing fails.
   std::optional<OutputFolder> folder;
   if (!a.points_out.empty()) folder.emplace(a.points_out);
@@ -83,6 +84,7 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
   j["counts"] = {{"input", r.input_points}, {"finite", r.finite_points}, {"floor", r.floor_points},
                  {"above_floor", r.above_points}, {"horizontal", r.horizontal_points},
                  {"vertical_and_legs", r.vertical_points}, {"unassigned", r.unassigned_points}};
+  j["sampling"] = {{"point_spacing", r.point_spacing}, {"grid_scale", r.grid_scale}};
   j["histogram"] = {{"z0", r.histogram_z0},
                     {"bin_size", r.bin_size},
                     {"counts", r.histogram},
@@ -102,6 +104,8 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
   std::printf("%s: %s\n", a.cloud.c_str(), lr.summary.c_str());
   std::printf("%zu components in %.2f ms (%zu points above the floor, %zu peaks)\n", r.components.size(),
               r.timings.total_ms, r.above_points, r.peaks.size());
+  if (r.grid_scale > 1.0f)
+    std::printf("points %.1f cm apart: the grids scaled by %.2f\n", double(r.point_spacing) * 100, double(r.grid_scale));
   std::printf("  id  type        points  height  h.std    area   center (x, y, z)          size (x, y, z)\n");
   for (const Component& c : r.components)
     std::printf("  %2d  %-10s %7zu  %6.3f  %5.3f  %6.3f   (%6.2f, %6.2f, %5.2f)   (%4.2f, %4.2f, %4.2f)\n", c.id,

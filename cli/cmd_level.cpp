@@ -27,6 +27,7 @@ void runLevel(const LevelArgs& a, const GlobalOptions& g) {
   auto progress = makeProgress(g);
   const LevelResult r = levelCloud(cloud, a.level, a.cloud, progress.get());
   progress.reset();
+  printLevelWarnings(a.cloud, r);
   OutputSet files;  // the cloud and the JSON: both or neither
   so.output_set = &files;
   saveCloud(cloud, a.out, so);
@@ -43,6 +44,7 @@ void runLevel(const LevelArgs& a, const GlobalOptions& g) {
   j["transform"] = toJson(r.transform);
   j["time_ms"] = r.time_ms;
   j["summary"] = r.summary;
+  j["warnings"] = r.warnings;
   nlohmann::json cands = nlohmann::json::array();
   for (const auto& c : r.candidates)
     cands.push_back({{"normal", toJson(c.normal)},

@@ -91,6 +91,7 @@ void runBuild(const BuildArgs& a, const GlobalOptions& g) {
   const Cloud finite = finitePoints(cloud);
   const ExtractionResult r = extractComponents(finite, a.extraction, progress.get());
   progress.reset();
+  printLevelWarnings(a.cloud, lr);
   if (std::none_of(r.components.begin(), r.components.end(),
                    [](const Component& c) { return c.type == ComponentType::Horizontal; }))
     throw InputError(a.cloud, "no horizontal plane found: a model needs a main horizontal plane");

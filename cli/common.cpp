@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "furnigraph/error.h"
+#include "furnigraph/level.h"
 #include "furnigraph/model.h"
 #include "furnigraph/text.h"
 
@@ -134,6 +135,11 @@ class TtyProgress : public Progress {
 };
 
 }  // namespace
+
+void printLevelWarnings(const std::string& file, const LevelResult& r) {
+  for (const std::string& w : r.warnings)
+    std::fprintf(stderr, "furnigraph-cli: warning: %s: %s\n", printable(file).c_str(), w.c_str());
+}
 
 std::unique_ptr<Progress> makeProgress(const GlobalOptions& g) {
   if (g.quiet || !(g.progress || ::isatty(2))) return std::make_unique<Progress>();

@@ -15,6 +15,7 @@
 
 namespace fg {
 struct FurnitureModelFile;
+struct LevelResult;
 }
 
 namespace fg::cli {
@@ -66,6 +67,10 @@ void checkOutputs(const std::vector<std::string>& paths, bool force);
 /// Refuses (InputError) a model path not ending in .fgm.json, a name that is no plain file name, a
 /// class that is not UTF-8, or a model or NAME.pcd beside it that checkOutputPath refuses.
 void checkModelOutput(const std::string& out, const std::string& name, const std::string& cls, bool force);
+
+/// Prints each of the levelling's warnings (LevelResult::warnings) on stderr, as
+/// "furnigraph-cli: warning: FILE: ...", with --quiet too (like a model library's warnings).
+void printLevelWarnings(const std::string& file, const LevelResult& r);
 
 /// Prints a model readably (model show, model build, author).
 void printModel(const FurnitureModelFile& m);

@@ -17,6 +17,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "furnigraph/error.h"
+#include "nn.h"
 #include "select.h"
 
 namespace fg {
@@ -272,7 +273,10 @@ std::vector<ParamSpec> ExtractionParams::describe() {
       .real("post-foot", &ExtractionParams::post_foot, "m", 0, 1,
             "... unless their lowest point is this close to an H plane's height, over the plane's box: a post "
             "standing on it (an open backrest's; 0: off)")
-      .real("area-cell", &ExtractionParams::area_cell, "m", 0.002, 0.2, "grid cell of the area feature");
+      .real("area-cell", &ExtractionParams::area_cell, "m", 0.002, 0.2, "grid cell of the area feature")
+      .boolean("follow-spacing", &ExtractionParams::follow_spacing,
+               "a cloud sampled sparser than cell-size (a room scan): the cells, the gaps closed and the point "
+               "counts scale to its point spacing");
   return t.specs();
 }
 
@@ -511,10 +515,77 @@ float rowAngleStep(const Cloud& cloud) {
 }
 }  // namespace
 
-ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& p, Progress* progress) {
-  validateParams(ExtractionParams::describe(), &p);
+float pointSpacing(const Cloud& cloud, float z_lo, float z_hi) {
+  auto inRange = [&](const Eigen::Vector3f& q) { return q.allFinite() && q.z() >= z_lo && q.z() < z_hi; };
+  std::vector<float> d2s;  // squared distances to the nearest neighbour
+  constexpr std::size_t kSample = 1000;
+  if (cloud.organized() && cloud.points.size() == std::size_t(cloud.width) * cloud.height && cloud.width > 1) {
+    // The nearest of a pixel's eight neighbours, for an even sample of the pixels.
+    const std::size_t w = cloud.width, h = cloud.height, step = std::max<std::size_t>(1, w * h / (4 * kSample));
+    for (std::size_t i = 0; i < w * h && d2s.size() < kSample; i += step) {
+      const Eigen::Vector3f& q = cloud.points[i];
+      if (!inRange(q)) continue;
+      const std::size_t u = i % w, v = i / w;
+      float best = std::numeric_limits<float>::max();
+      for (std::size_t y = v > 0 ? v - 1 : 0; y <= std::min(h - 1, v + 1); ++y)
+        for (std::size_t x = u > 0 ? u - 1 : 0; x <= std::min(w - 1, u + 1); ++x)
+          if ((x != u || y != v) && cloud.points[y * w + x].allFinite())
+            best = std::min(best, (cloud.points[y * w + x] - q).squaredNorm());
+      if (best < std::numeric_limits<float>::max()) d2s.push_back(best);
+    }
+  } else {
+    // The sample's nearest neighbours among the other points in range (a kd-tree of those).
+    std::vector<std::size_t> in;
+    for (std::size_t i = 0; i < cloud.points.size(); ++i)
+      if (inRange(cloud.points[i])) in.push_back(i);
+    const std::size_t step = std::max<std::size_t>(2, in.size() / kSample);
+    std::vector<float> rest;
+    rest.reserve(3 * in.size());
+    for (std::size_t k = 0; k < in.size(); ++k)
+      if (k % step != 0)
+        for (int a = 0; a < 3; ++a) rest.push_back(cloud.points[in[k]][a]);
+    detail::KdTree3 tree;
+    tree.build(rest.data(), rest.size() / 3, 3);
+    for (std::size_t k = 0; k < in.size() && !tree.empty(); k += step) {
+      float d2 = 0;
+      if (tree.nearest(cloud.points[in[k]].data(), d2) >= 0) d2s.push_back(d2);
+    }
+  }
+  if (d2s.size() < 20) return 0.0f;
+  std::nth_element(d2s.begin(), d2s.begin() + std::ptrdiff_t(d2s.size() / 2), d2s.end());
+  return std::sqrt(d2s[d2s.size() / 2]);
+}
+
+ExtractionParams scaledToSpacing(const ExtractionParams& p, float spacing, float* scale) {
+  // At most 8: a cloud whose points lie further apart than 8 cells (16 cm by default) shows no
+  // furniture's components, and its grids stay within the parameters' ranges.
+  const float k = spacing > p.cell_size ? std::min(8.0f, spacing / p.cell_size) : 1.0f;
+  if (scale) *scale = k;
+  if (k == 1.0f) return p;
+  ExtractionParams q = p;
+  for (float* len : {&q.cell_size, &q.vertical_cell, &q.wall_cell, &q.close_gap, &q.close_gap_max}) *len *= k;
+  // The area feature's grid as wide as the spacing: about one point in each cell of a surface, so
+  // the area is the surface's, as on the densely sampled model it is compared with (eq. 5.11).
+  q.area_cell = std::max(p.area_cell, k * p.cell_size);
+  // Within the parameters' documented ranges (close_gap_max, 0.12 m by default, would pass 0.5 m).
+  for (const ParamSpec& spec : ExtractionParams::describe())
+    if (spec.kind == ParamSpec::Kind::Real) spec.set(&q, std::clamp(spec.get(&q), spec.min_value, spec.max_value));
+  for (int* count : {&q.min_peak_points, &q.min_component_points})
+    *count = std::max(3, int(std::lround(float(*count) / (k * k))));
+  return q;
+}
+
+ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& given, Progress* progress) {
+  validateParams(ExtractionParams::describe(), &given);
   const auto t_start = Clock::now();
+  // A sparse cloud (a room scan's vertices, a far or low-resolution sensor) is sampled coarser
+  // than the images' cells: the grids follow its spacing (docs/EXTRACTION.md "Sparse clouds").
+  const float spacing = given.follow_spacing ? pointSpacing(cloud, given.floor_threshold, given.max_height) : 0.0f;
+  float grid_scale = 1.0f;
+  const ExtractionParams p = scaledToSpacing(given, spacing, &grid_scale);
   ExtractionResult r;
+  r.point_spacing = spacing;
+  r.grid_scale = grid_scale;
   r.input_points = cloud.size();
   r.bin_size = p.bin_size;
   r.histogram_z0 = p.floor_threshold;

@@ -248,6 +248,22 @@ std::string fmt(float v, int prec = 2) {
   return os.str();
 }
 
+/// LevelResult::warnings for the floor n.x + d = 0 of `world`, seen from `sensor` (in the same
+/// frame; none: an unorganized cloud with no VIEWPOINT and its origin at 0, a world frame).
+std::vector<std::string> implausibleFloor(const pcl::PointCloud<pcl::PointXYZ>& world, const Eigen::Vector3f& n,
+                                          float d, const Eigen::Vector3f* sensor) {
+  std::vector<std::string> out;
+  if (sensor && n.dot(*sensor) + d > kPlausibleHeight)
+    out.push_back("the floor found lies " + fmt(n.dot(*sensor) + d, 1) + " m below the sensor (more than " +
+                  fmt(kPlausibleHeight, 0) + " m): it may be no floor; check --up or the cloud's VIEWPOINT");
+  std::size_t high = 0;
+  for (const auto& q : world.points) high += n.dot(q.getVector3fMap()) + d > kPlausibleHeight;
+  if (!world.empty() && 10 * high > world.size())
+    out.push_back(fmt(100.0f * float(high) / float(world.size()), 0) + " % of the points lie more than " +
+                  fmt(kPlausibleHeight, 0) + " m above the floor found: it may be a wall; check --up");
+  return out;
+}
+
 }  // namespace
 
 std::vector<ParamSpec> LevelParams::describe() { return levelSpecs(); }
@@ -273,11 +289,16 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
   if (world->size() < 3) throw InputError(source, "too few finite points to find a floor");
   const Downsampled ds = downsample(world, p);
 
+  // The sensor, in the frame after VIEWPOINT: an organized cloud's origin, or any cloud's with a
+  // VIEWPOINT or an origin set (an unorganized cloud with neither is in a world frame).
+  const bool has_sensor = cloud.organized() || r.viewpoint_applied || !cloud.origin.isZero();
+  const Eigen::Vector3f sensor = r.transform * cloud.origin;
   auto accept = [&](const FloorSearch& s, const Eigen::Vector3f& prior) {
     const FloorCandidate& c = s.candidates[std::size_t(s.chosen)];
     Eigen::Vector3f n = c.normal;
     float d = c.offset;
     refinePlane(*world, n, d, 1.5f * p.distance_threshold, r.floor_points, r.floor_center);
+    r.warnings = implausibleFloor(*world, n, d, has_sensor ? &sensor : nullptr);
     r.floor_found = true;
     r.up_prior = prior;
     r.tilt_deg = std::acos(std::clamp(n.z(), -1.0f, 1.0f)) / kDeg;
@@ -301,6 +322,7 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
       }
     }
     r.floor_found = false;
+    r.warnings.clear();
     // No floor at z = 0 to check it on, but the file says it is level: an object cloud FurniGraph
     // wrote (register, author) has no floor left, and the search below would take one of its
     // sides for the floor.

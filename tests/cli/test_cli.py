@@ -266,6 +266,8 @@ class Cli(unittest.TestCase):
             self.assertEqual(rc, 0, f"{name}: {err}")
             rep = load_json(out_pcd + ".json")
             self.assertTrue(rep["levelled"] or rep["was_level"])
+            self.assertEqual(rep["warnings"], [], name)
+            self.assertNotIn("warning", err, name)
             self.assertEqual(len(rep["transform"]), 4)
             rc, out, err = run("info", out_pcd, "--json", "-")
             self.assertEqual(rc, 0, err)
@@ -290,6 +292,23 @@ class Cli(unittest.TestCase):
             rc, _, err = run("info", f)
             self.assertEqual(rc, 2)
             self.assertEqual(len(err.strip().splitlines()), 1)
+
+    def test_level_warns_of_a_floor_far_below_the_sensor(self):
+        # An organized cloud seen from its origin with its floor 4 m below it: levelled, exit 0, but
+        # the floor it found is implausible, and every command that levels says so.
+        pts = [(-1 + 0.02 * (k % 100), -1 + 0.02 * (k // 100), -4.0) for k in range(6000)]
+        pts += [(0.3 + 0.02 * (k % 20), 0.02 * (k // 20), -3.55) for k in range(400)]  # a box's top
+        f = self.path("deep.pcd")
+        spit(f, "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 80\nHEIGHT 80\n"
+                "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 6400\nDATA ascii\n" + "".join("%g %g %g\n" % p for p in pts))
+        out_pcd = self.path("deep_level.pcd")
+        rc, out, err = run("level", f, "--up", "+z", "--out", out_pcd, "--json", out_pcd + ".json")
+        self.assertEqual(rc, 0, err)
+        self.assertRegex(err, r"furnigraph-cli: warning: .*deep.pcd: the floor found lies 4\.0 m below the sensor")
+        self.assertEqual(len(load_json(out_pcd + ".json")["warnings"]), 1)
+        rc, _, err = run("-q", "extract", f, "--up", "+z")
+        self.assertEqual(rc, 0, err)
+        self.assertIn("below the sensor", err, "warned with --quiet too")
 
     def test_level_refuses_to_overwrite_without_force(self):
         out = self.path("keep.pcd")
@@ -371,6 +390,34 @@ class Extract(unittest.TestCase):
         tops = [c for c in d["components"] if c["type"] == "horizontal" and abs(c["height"] - gt["main_height"]) < 0.02]
         self.assertEqual(len(tops), 1, d["components"])
         self.assertGreaterEqual(sum(1 for c in d["components"] if c["type"] == "leg"), 3)
+
+    def test_a_sparse_room_scan_gets_grids_of_its_spacing(self):
+        # A fused room scan of 300 points per m^2 (about 5 cm apart): extract says the grids follow
+        # the spacing and finds the pieces' tops; with --follow-spacing false it finds almost none.
+        scenes = os.path.join(self.tmp, "s")
+        rc, _, err = run("simulate", "scenes", "--count", "1", "--seed", "4", "--fused", "1", "--density-min", "300",
+                         "--density-max", "300", "--viewpoint", "0", "--out", scenes)
+        self.assertEqual(rc, 0, err)
+        cloud = os.path.join(scenes, "scene_000.pcd")
+        rc, out, err = run("extract", cloud)
+        self.assertEqual(rc, 0, err)
+        self.assertIn("cm apart: the grids scaled by", out)
+        rc, out, err = run("extract", cloud, "--json", "-")
+        d = json.loads(out)
+        self.assertGreater(d["sampling"]["point_spacing"], 0.04)
+        self.assertAlmostEqual(d["sampling"]["grid_scale"], d["sampling"]["point_spacing"] / 0.02, places=4)
+        truth = load_json(os.path.join(scenes, "scene_000.json"))
+        heights = [o["main_height"] for o in truth["objects"] if o["kind"] == "furniture" and "main_height" in o]
+        self.assertTrue(heights, truth["objects"])
+
+        def tops(doc):
+            return [h for h in heights if any(c["type"] == "horizontal" and abs(c["height"] - h) < 0.04
+                                              for c in doc["components"])]
+        self.assertGreaterEqual(len(tops(d)), max(1, len(heights) - 1), d["components"])
+        rc, out, err = run("extract", cloud, "--json", "-", "--follow-spacing", "false")
+        fixed = json.loads(out)
+        self.assertEqual(fixed["sampling"]["grid_scale"], 1.0)
+        self.assertLess(len(tops(fixed)), len(tops(d)))
 
     def test_bad_parameters_and_no_floor(self):
         for args in (["--bin-size", "0"], ["--leg-max-extent", "x"]):

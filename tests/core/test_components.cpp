@@ -293,6 +293,82 @@ TEST(Extraction, TheRowAngleIsMeasuredOnAnyOrganizedCloud) {
   }
 }
 
+TEST(Sampling, PointSpacingIsTheNearestNeighboursDistance) {
+  // A lattice 3 cm apart (a patch of floor and a table top), unorganized: its spacing is 3 cm;
+  // the same points in rows of an organized cloud: the same, from neighbouring pixels.
+  Cloud c = test::levelScene(4.0f, 0.03f);
+  EXPECT_NEAR(pointSpacing(c, -1.0f, 3.0f), 0.03f, 1e-4f);
+  EXPECT_NEAR(pointSpacing(c, 0.5f, 3.0f), 0.03f, 1e-4f) << "the table and its legs only";
+  EXPECT_EQ(pointSpacing(c, 5.0f, 6.0f), 0.0f) << "no points in that range";
+  Cloud grid;
+  grid.width = 80, grid.height = 60;
+  for (std::uint32_t v = 0; v < grid.height; ++v)
+    for (std::uint32_t u = 0; u < grid.width; ++u) grid.points.emplace_back(0.004f * float(u), 0.005f * float(v), 0.7f);
+  EXPECT_NEAR(pointSpacing(grid, 0.0f, 3.0f), 0.004f, 1e-5f);
+}
+
+TEST(Sampling, ParametersScaleOnlyForACloudSparserThanTheCells) {
+  const ExtractionParams p;
+  float k = 0;
+  const ExtractionParams same = scaledToSpacing(p, 0.5f * p.cell_size, &k);
+  EXPECT_EQ(k, 1.0f);
+  EXPECT_EQ(same.cell_size, p.cell_size);
+  EXPECT_EQ(same.min_peak_points, p.min_peak_points);
+  EXPECT_EQ(same.area_cell, p.area_cell);
+  const ExtractionParams q = scaledToSpacing(p, 3.0f * p.cell_size, &k);
+  EXPECT_FLOAT_EQ(k, 3.0f);
+  EXPECT_FLOAT_EQ(q.cell_size, 3.0f * p.cell_size);
+  EXPECT_FLOAT_EQ(q.vertical_cell, 3.0f * p.vertical_cell);
+  EXPECT_FLOAT_EQ(q.close_gap, 3.0f * p.close_gap);
+  EXPECT_FLOAT_EQ(q.area_cell, 3.0f * p.cell_size) << "the spacing itself";
+  EXPECT_EQ(q.min_peak_points, int(std::lround(p.min_peak_points / 9.0)));
+  EXPECT_EQ(q.min_plane_width, p.min_plane_width) << "geometric sizes stay";
+  EXPECT_EQ(q.min_plane_area, p.min_plane_area);
+  scaledToSpacing(p, 100.0f, &k);
+  EXPECT_EQ(k, 8.0f) << "at most 8";
+  // Every scaled value is still within its parameter's documented range.
+  EXPECT_NO_THROW(validateParams(ExtractionParams::describe(), &q));
+  EXPECT_NO_THROW(validateParams(ExtractionParams::describe(), &static_cast<const ExtractionParams&>(
+                                                                   scaledToSpacing(p, 100.0f))));
+}
+
+TEST(Extraction, ARoomScansSparsePointsGiveTheTopWithItsArea) {
+  // A dining table seen densely, then the same cloud thinned to 250 points per m^2 (points about
+  // 5 cm apart, a room scan's mesh vertices): with the grids following the spacing, the top is
+  // one plane at its height with about its area (its area cell the spacing); with the 2 cm grids
+  // it falls apart into single points (no plane).
+  const sim::FurnitureModel table = sim::makeFurniture(FurnitureClass::DiningTable);
+  const Scene s = render({{table}}, V(1.5f, -1.9f, 1.4f), V(0, 0, 0.4f));
+  auto top = [&](const ExtractionResult& r) -> const Component* {
+    for (const Component& c : r.components)
+      if (c.type == ComponentType::Horizontal && std::abs(c.height - table.main_height) < 0.03f &&
+          c.area > 0.25f * table.size.x() * table.size.y())
+        return &c;
+    return nullptr;
+  };
+  const Component* dense = top(s.result);
+  ASSERT_TRUE(dense) << s.dump();
+  const Cloud sparse = sim::decimate(s.cloud, 250.0f, 3);
+  const ExtractionResult r = extractComponents(sparse);
+  EXPECT_GT(r.point_spacing, 0.04f);
+  EXPECT_GT(r.grid_scale, 2.0f);
+  const Component* found = top(r);
+  ASSERT_TRUE(found) << "points " << sparse.size() << " spacing " << r.point_spacing;
+  const float area = table.size.x() * table.size.y();
+  EXPECT_NEAR(found->area, area, 0.25f * area) << "dense: " << dense->area;
+  EXPECT_NEAR(found->height, dense->height, 0.02f);
+  EXPECT_NEAR(std::max(found->box.size.x(), found->box.size.y()), std::max(dense->box.size.x(), dense->box.size.y()),
+              0.12f);
+  ExtractionParams fixed;
+  fixed.follow_spacing = false;
+  const ExtractionResult without = extractComponents(sparse, fixed);
+  EXPECT_EQ(without.grid_scale, 1.0f);
+  EXPECT_EQ(top(without), nullptr) << "found with the dense cloud's grids";
+  // A dense cloud's grids stay as given: the same components with the measure on or off.
+  EXPECT_EQ(s.result.grid_scale, 1.0f);
+  EXPECT_EQ(extractComponents(s.cloud, fixed).components.size(), s.result.components.size());
+}
+
 TEST(Extraction, WallsComeOutAsVerticalComponents) {
   const Scene s = render({{sim::makeFurniture(FurnitureClass::Chair)}}, V(0.5f, -1.5f, 1.3f), V(0, 1.0f, 0.8f), true, 5.0f);
   std::size_t wall_v = 0;

@@ -45,6 +45,44 @@ float floorSpread(const Cloud& c) {
   return v[v.size() / 2];
 }
 
+TEST(Level, AnImplausibleFloorIsWarnedOf) {
+  // A room patch seen from 1.2 m: a plausible floor, no warning.
+  const Cloud world = test::levelScene();
+  Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();
+  pose.linear() = Eigen::AngleAxisf(-1.9f, Eigen::Vector3f::UnitX()).toRotationMatrix();
+  pose.translation() = Eigen::Vector3f(0.3f, -2.0f, 1.2f);
+  auto seenFrom = [&](const Eigen::Isometry3f& at, const Cloud& c) {
+    Cloud s = c;
+    transformPoints(s, at.inverse());
+    s.origin.setZero();  // the sensor, at the origin of its own frame
+    s.viewpoint = Pose::fromMatrix(at);
+    return s;
+  };
+  Cloud low = seenFrom(pose, world);
+  LevelParams force;
+  force.mode = LevelMode::Force;
+  EXPECT_TRUE(levelCloud(low, force).warnings.empty());
+  // The same from 4.5 m up: the floor found lies more than 3 m below the sensor.
+  Eigen::Isometry3f high_pose = pose;
+  high_pose.translation().z() = 4.5f;
+  Cloud high = seenFrom(high_pose, world);
+  const LevelResult hr = levelCloud(high, force);
+  ASSERT_EQ(hr.warnings.size(), 1u);
+  EXPECT_NE(hr.warnings[0].find("4.5 m below the sensor"), std::string::npos) << hr.warnings[0];
+  // A world-frame room patch with a wall 2.5 m high at its edge, levelled with a wrong up prior
+  // (-x): the wall is taken for the floor, and the real floor reaches 4 m above it.
+  Cloud walled = world;
+  for (float y = -2.0f; y < 2.0f; y += 0.02f)
+    for (float z = 0.0f; z < 2.5f; z += 0.02f) walled.points.emplace_back(2.0f, y, z);
+  walled.width = std::uint32_t(walled.points.size());
+  LevelParams wrong = force;
+  wrong.up = UpPrior::NegX;
+  const LevelResult wr = levelCloud(walled, wrong);
+  EXPECT_GT(wr.tilt_deg, 80.0f);
+  ASSERT_EQ(wr.warnings.size(), 1u);
+  EXPECT_NE(wr.warnings[0].find("above the floor found: it may be a wall"), std::string::npos) << wr.warnings[0];
+}
+
 TEST(Level, ExactViewpointGivesTheWorldFrameAndKeepsIt) {
   const Cloud world = test::levelScene();
   Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();  // a camera 1.2 m up, tilted, yawed

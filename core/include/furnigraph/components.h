@@ -74,6 +74,7 @@ struct ExtractionParams {
   float steep_plane = 75.0f;         ///< [deg] an H region whose flattest direction is this far from vertical is a V (0: off)
   float post_foot = 0.08f;           ///< [m] ... or this close to the height of an H it stands over (its box grown by as much): an open backrest's post; 0: off
   float area_cell = 0.01f;           ///< [m] grid cell of the area feature
+  bool follow_spacing = true;        ///< a cloud sampled sparser than cell_size: grids, gaps and point counts scaled to its spacing
 
   static std::vector<ParamSpec> describe();
 };
@@ -123,10 +124,29 @@ struct ExtractionResult {
   /// [rad] the angle between the sensor's neighbouring rows, measured on an organized cloud (0: an
   /// unorganized one, or close_gap_max off): the H stage's closing bridges the rows it predicts.
   float row_angle_step = 0.0f;
+  float point_spacing = 0.0f;  ///< [m] pointSpacing() of the cloud (0: follow_spacing off, or too few points)
+  float grid_scale = 1.0f;     ///< the factor scaledToSpacing() applied (1: the parameters as given)
   ExtractionTimings timings;
 };
 
-/// Extracts the components of a levelled cloud (z up, floor at z = 0, metres).
+/// The typical distance between neighbouring points of a surface [m]: the median distance from a
+/// point to its nearest neighbour over an even sample of up to 1000 finite points with z in
+/// [z_lo, z_hi). An organized cloud's neighbours are its neighbouring pixels; an unorganized
+/// cloud's are found in a kd-tree of its points in that range. 0 with fewer than 20 such points.
+float pointSpacing(const Cloud& cloud, float z_lo, float z_hi);
+
+/// The extraction's parameters for a cloud whose points lie `spacing` apart (docs/EXTRACTION.md
+/// "Sparse clouds"). Unchanged while spacing <= cell_size. Beyond, the images' cells (cell_size,
+/// vertical_cell, wall_cell) and the gaps closed (close_gap, close_gap_max) grow by
+/// k = spacing / cell_size (at most 8) and the point counts (min_peak_points,
+/// min_component_points) shrink by k^2: a surface then lights the same cells with as many points
+/// in each as a densely sampled one. The area feature's cell becomes the spacing (k x cell_size),
+/// about one point per cell of a surface. Geometric sizes (plane widths and areas, heights, leg
+/// extents) stay. `scale` receives k.
+ExtractionParams scaledToSpacing(const ExtractionParams& p, float spacing, float* scale = nullptr);
+
+/// Extracts the components of a levelled cloud (z up, floor at z = 0, metres). With
+/// follow_spacing, the parameters are first scaledToSpacing() of the cloud's pointSpacing().
 ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& params = {},
                                    Progress* progress = nullptr);
 

@@ -67,7 +67,15 @@ struct LevelResult {
   std::vector<FloorCandidate> candidates;
   double time_ms = 0.0;
   std::string summary;  ///< one readable sentence: what was done
+  /// Why the floor found may not be the floor (kPlausibleHeight): the sensor more than that above
+  /// it, or a tenth of the points. Empty when it is plausible, or no floor was found.
+  std::vector<std::string> warnings;
 };
+
+/// [m] no room is higher, and no sensor looking at furniture: a floor found with the sensor or a
+/// tenth of the points further above it is likely a wall, or a table top seen from below
+/// (LevelResult::warnings).
+constexpr float kPlausibleHeight = 3.0f;
 
 /// Estimates the levelling transform of `cloud` without changing it. Throws InputError (naming
 /// `source`) when a floor is needed and none is found.
