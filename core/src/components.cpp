@@ -575,8 +575,10 @@ ExtractionParams scaledToSpacing(const ExtractionParams& p, float spacing, float
   return q;
 }
 
-ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& given, Progress* progress) {
-  validateParams(ExtractionParams::describe(), &given);
+namespace {
+
+/// extractComponents in the cloud's own frame.
+ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& given, Progress* progress) {
   const auto t_start = Clock::now();
   // A sparse cloud (a room scan's vertices, a far or low-resolution sensor) is sampled coarser
   // than the images' cells: the grids follow its spacing (docs/EXTRACTION.md "Sparse clouds").
@@ -1764,6 +1766,62 @@ ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& g
   r.timings.features_ms = msSince(t);
   r.timings.total_ms = msSince(t_start);
   reportProgress(progress, 1.0, "components");
+  return r;
+}
+
+/// [m] a cloud whose middle lies further than this from its frame's origin is extracted in a
+/// local frame: float coordinates a kilometre out keep a tenth of a millimetre, and their squares,
+/// summed for a fit, nothing of a wall's spread.
+constexpr float kLocalFrameDistance = 10.0f;
+
+/// The xy shift to a local frame: the middle of the xy bounds of every 64th finite point, rounded
+/// to a metre; 0 when that middle is within kLocalFrameDistance of the origin.
+Eigen::Vector2f localShift(const Cloud& cloud) {
+  Eigen::Vector2f lo(std::numeric_limits<float>::max(), std::numeric_limits<float>::max()), hi = -lo;
+  for (std::size_t i = 0; i < cloud.points.size(); i += 64)
+    if (cloud.points[i].allFinite()) {
+      lo = lo.cwiseMin(cloud.points[i].head<2>());
+      hi = hi.cwiseMax(cloud.points[i].head<2>());
+    }
+  if (!(lo.x() <= hi.x())) return Eigen::Vector2f::Zero();
+  const Eigen::Vector2f mid = 0.5f * (lo + hi);
+  if (mid.norm() <= kLocalFrameDistance) return Eigen::Vector2f::Zero();
+  return Eigen::Vector2f(std::round(mid.x()), std::round(mid.y()));
+}
+
+/// Moves what an extraction in a local frame found by `d` (back into the cloud's frame).
+void moveBy(ExtractionResult& r, const Eigen::Vector2f& d) {
+  for (Component& c : r.components) {
+    c.center.head<2>() += d;
+    c.box.center.head<2>() += d;
+  }
+  auto move = [&](ProjectionImage& img) {
+    img.origin += d;
+    for (auto& contour : img.contours)
+      for (Eigen::Vector2f& q : contour) q += d;
+  };
+  for (ProjectionImage& img : r.peak_images) move(img);
+  move(r.vertical_image);
+}
+
+}  // namespace
+
+ExtractionResult extractComponents(const Cloud& cloud, const ExtractionParams& params, Progress* progress) {
+  validateParams(ExtractionParams::describe(), &params);
+  // Features that do not depend on where the cloud lies: far from its frame's origin, the points
+  // are extracted relative to their middle (the same indices; positions moved back after).
+  const Eigen::Vector2f shift = localShift(cloud);
+  if (shift.isZero()) return extractInFrame(cloud, params, progress);
+  const auto t0 = Clock::now();
+  Cloud local;
+  local.width = cloud.width, local.height = cloud.height;
+  local.origin = cloud.origin - Eigen::Vector3f(shift.x(), shift.y(), 0.0f);
+  local.points.resize(cloud.points.size());
+  for (std::size_t i = 0; i < cloud.points.size(); ++i)  // NaN stays NaN
+    local.points[i] = cloud.points[i] - Eigen::Vector3f(shift.x(), shift.y(), 0.0f);
+  ExtractionResult r = extractInFrame(local, params, progress);
+  moveBy(r, shift);
+  r.timings.total_ms = msSince(t0);  // the copy too
   return r;
 }
 

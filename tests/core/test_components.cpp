@@ -369,6 +369,32 @@ TEST(Extraction, ARoomScansSparsePointsGiveTheTopWithItsArea) {
   EXPECT_EQ(extractComponents(s.cloud, fixed).components.size(), s.result.components.size());
 }
 
+TEST(Extraction, ACloudMovedAKilometreGivesTheSameComponents) {
+  // A room with a table and a chair, 1 km out in x and 0.5 km in y, and the same float points
+  // brought back (far - d: exact, so both hold the same information): in float coordinates that
+  // far out a sum of squared coordinates keeps nothing of a wall's spread, and the extraction,
+  // run in a local frame, gives the same components, moved.
+  const Scene s = render({{sim::makeFurniture(FurnitureClass::DiningTable)},
+                          {sim::makeFurniture(FurnitureClass::Chair), V(0.9f, 0.6f, 0), 0.4f}},
+                         V(2.5f, -3.2f, 1.3f), V(0, 0.5f, 0.4f), true, 8.0f);
+  const Eigen::Vector3f d(1000.0f, 500.0f, 0.0f);
+  Cloud far = s.cloud, near = s.cloud;
+  transformPoints(far, Eigen::Isometry3f(Eigen::Translation3f(d)));
+  for (std::size_t i = 0; i < far.points.size(); ++i) near.points[i] = far.points[i] - d;
+  const ExtractionResult a = extractComponents(near), b = extractComponents(far);
+  ASSERT_EQ(a.components.size(), b.components.size());
+  for (std::size_t k = 0; k < a.components.size(); ++k) {
+    const Component &x = a.components[k], &y = b.components[k];
+    EXPECT_EQ(x.type, y.type) << k;
+    EXPECT_EQ(x.indices, y.indices) << k;
+    EXPECT_NEAR(x.height, y.height, 1e-4f) << k;
+    EXPECT_NEAR(x.area, y.area, 1e-6f) << k;
+    EXPECT_LT((y.center - d - x.center).norm(), 1e-3f) << k;
+    EXPECT_LT((y.box.center - d - x.box.center).norm(), 1e-3f) << k;
+    EXPECT_NEAR(x.box.yaw, y.box.yaw, 1e-3f) << k;
+  }
+}
+
 TEST(Extraction, WallsComeOutAsVerticalComponents) {
   const Scene s = render({{sim::makeFurniture(FurnitureClass::Chair)}}, V(0.5f, -1.5f, 1.3f), V(0, 1.0f, 0.8f), true, 5.0f);
   std::size_t wall_v = 0;
