@@ -383,8 +383,9 @@ void MainWindow::saveModelDialog(bool ask_path) {
     }
     const QStringList classes = {QStringLiteral("dining_table"), QStringLiteral("chair"), QStringLiteral("couch"),
                                  QStringLiteral("center_table"), QStringLiteral("bed"), QStringLiteral("chest_of_drawers")};
+    // A choice of the six classes, not editable: Enter accepts the class shown.
     const QString cls = QInputDialog::getItem(this, tr("Save model"), tr("Furniture class:"), classes,
-                                              std::max(0, int(classes.indexOf(session_->modelClass()))), true, &ok);
+                                              std::max(0, int(classes.indexOf(session_->modelClass()))), false, &ok);
     if (!ok || cls.isEmpty()) return;
     session_->setModelName(name, cls);
     const QString dir = last_model_dir_.isEmpty() ? QDir::currentPath() : last_model_dir_;
@@ -393,7 +394,16 @@ void MainWindow::saveModelDialog(bool ask_path) {
     if (path.isEmpty()) return;
     if (!path.endsWith(QStringLiteral(".fgm.json"))) path += QStringLiteral(".fgm.json");
   }
-  // The file dialog asked before replacing the model; NAME.pcd beside it goes with it.
+  // The model is named after its file (AuthorSession::saveModel). The file dialog asked before
+  // replacing NAME.fgm.json, and NAME.pcd beside it goes with it; a NAME.pcd with no model beside
+  // it is asked about here.
+  const QString file = QFileInfo(path).fileName();
+  const QString base = file.endsWith(QStringLiteral(".fgm.json")) ? file.chopped(9) : file;
+  const QString cloud = QFileInfo(path).dir().filePath(base + QStringLiteral(".pcd"));
+  if (!QFileInfo::exists(path) && QFileInfo::exists(cloud) &&
+      QMessageBox::question(this, tr("Save model"), tr("%1 exists and is no model's cloud here. Replace it?").arg(cloud),
+                            QMessageBox::Yes | QMessageBox::No, QMessageBox::No) != QMessageBox::Yes)
+    return;
   saveModelTo(path, true);
 }
 

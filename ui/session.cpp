@@ -9,6 +9,7 @@
 #include <QTimer>
 #include <QtConcurrent/QtConcurrentRun>
 
+#include "furnigraph/text.h"
 #include "furnigraph/error.h"
 #include "furnigraph/graph_edit.h"
 #include "furnigraph/io.h"
@@ -332,6 +333,12 @@ void AuthorSession::saveModel(const QString& path, bool overwrite) {
   const std::string file = QFileInfo(path).fileName().toStdString();
   if (file.size() < 9 || file.substr(file.size() - 9) != ".fgm.json")
     throw InputError(path.toStdString(), "a model file's name ends in .fgm.json");
+  // NAME.fgm.json and its cloud NAME.pcd share the file's base name: the model is named after the
+  // file it is saved as, and never writes the cloud of a model of another name.
+  const std::string base = file.substr(0, file.size() - 9);
+  if (const std::string why = plainNameProblem(base); !why.empty())
+    throw InputError(path.toStdString(), "model name '" + printable(base) + "' " + why);
+  name_ = QString::fromStdString(base);
   FurnitureModelFile m;
   const Cloud* cloud = nullptr;
   Cloud opened_cloud;

@@ -411,9 +411,26 @@ class WorkbenchTest : public QObject {
     QCOMPARE(graphJson(s->graph()), edited);
     const QString outside = QFileInfo(dir.path() + QStringLiteral("/../victim.pcd")).absoluteFilePath();
     QFile::remove(outside);
+    // The model is named after the file it is saved as, its cloud too: a name set before (or
+    // inherited) never names the files.
     s->setModelName(QStringLiteral("../victim"), QStringLiteral("chair"));
-    QVERIFY(w.saveModelTo(path, true).contains(QStringLiteral("plain file name")));
+    QCOMPARE(w.saveModelTo(path, true), QString());
     QVERIFY2(!QFile::exists(outside), "nothing written outside the model's folder");
+    QCOMPARE(s->modelName(), QStringLiteral("demo_chair"));
+    QCOMPARE(QString::fromStdString(readModel(path.toStdString()).cloud), QStringLiteral("demo_chair.pcd"));
+    const QString other = dir.filePath(QStringLiteral("combo_test.fgm.json"));
+    const QByteArray chair_cloud = [&] {
+      QFile f(dir.filePath(QStringLiteral("demo_chair.pcd")));
+      return f.open(QIODevice::ReadOnly) ? f.readAll() : QByteArray();
+    }();
+    QCOMPARE(w.saveModelTo(other, false), QString());
+    QVERIFY(QFile::exists(dir.filePath(QStringLiteral("combo_test.pcd"))));
+    QCOMPARE(QString::fromStdString(readModel(other.toStdString()).name), QStringLiteral("combo_test"));
+    QFile again(dir.filePath(QStringLiteral("demo_chair.pcd")));
+    QVERIFY(again.open(QIODevice::ReadOnly));
+    QCOMPARE(again.readAll(), chair_cloud);  // the other model's cloud is untouched
+    QVERIFY(w.saveModelTo(dir.filePath(QStringLiteral(".fgm.json")), true).contains(QStringLiteral("model name")));
+    QVERIFY(w.saveModelTo(path, true).isEmpty());
     s->setModelName(QStringLiteral("demo_chair"), QStringLiteral("chair"));
   }
 
