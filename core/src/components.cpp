@@ -10,6 +10,7 @@
 #include <memory>
 #include <numeric>
 #include <tuple>
+#include <unordered_map>
 #include <utility>
 
 #include <Eigen/Eigenvalues>
@@ -18,6 +19,7 @@
 
 #include "furnigraph/error.h"
 #include "nn.h"
+#include "voxel.h"
 #include "select.h"
 
 namespace fg {
@@ -534,21 +536,57 @@ float pointSpacing(const Cloud& cloud, float z_lo, float z_hi) {
       if (best < std::numeric_limits<float>::max()) d2s.push_back(best);
     }
   } else {
-    // The sample's nearest neighbours among the other points in range (a kd-tree of those).
     std::vector<std::size_t> in;
     for (std::size_t i = 0; i < cloud.points.size(); ++i)
       if (inRange(cloud.points[i])) in.push_back(i);
     const std::size_t step = std::max<std::size_t>(2, in.size() / kSample);
-    std::vector<float> rest;
-    rest.reserve(3 * in.size());
-    for (std::size_t k = 0; k < in.size(); ++k)
-      if (k % step != 0)
-        for (int a = 0; a < 3; ++a) rest.push_back(cloud.points[in[k]][a]);
-    detail::KdTree3 tree;
-    tree.build(rest.data(), rest.size() / 3, 3);
-    for (std::size_t k = 0; k < in.size() && !tree.empty(); k += step) {
-      float d2 = 0;
-      if (tree.nearest(cloud.points[in[k]].data(), d2) >= 0) d2s.push_back(d2);
+    // First the neighbours within kNear, looked up in the 27 voxels of that size around each
+    // sample (every point that near lies in them; only those voxels are filled): exact for a
+    // densely sampled cloud, where most neighbours are that near, at one pass over the points.
+    constexpr float kNear = 0.01f, inv = 1.0f / kNear;
+    std::unordered_map<std::int64_t, std::vector<std::size_t>> near;
+    std::vector<std::uint64_t> filled(4096, 0);  // a 262,144-bit filter of the voxels' keys: most points skip the map
+    auto bit = [](std::int64_t key) { return std::uint64_t(key) * 0x9E3779B97F4A7C15ull >> 46; };
+    for (std::size_t k = 0; k < in.size(); k += step)
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const std::int64_t key = detail::voxelKey(cloud.points[in[k]], inv, dx, dy, dz);
+            near.try_emplace(key);
+            filled[bit(key) >> 6] |= std::uint64_t(1) << (bit(key) & 63);
+          }
+    for (std::size_t i : in) {
+      const std::int64_t key = detail::voxelKey(cloud.points[i], inv, 0, 0, 0);
+      if (!(filled[bit(key) >> 6] >> (bit(key) & 63) & 1)) continue;
+      if (auto it = near.find(key); it != near.end()) it->second.push_back(i);
+    }
+    std::size_t within = 0;
+    for (std::size_t k = 0; k < in.size(); k += step) {
+      const Eigen::Vector3f& q = cloud.points[in[k]];
+      float best = std::numeric_limits<float>::max();
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            for (std::size_t j : near[detail::voxelKey(q, inv, dx, dy, dz)])
+              if (j != in[k]) best = std::min(best, (cloud.points[j] - q).squaredNorm());
+      within += best <= kNear * kNear;
+      d2s.push_back(best);
+    }
+    if (2 * within <= d2s.size()) {
+      // A sparse cloud: the sample's nearest neighbours among the other points in range, from a
+      // kd-tree of those.
+      d2s.clear();
+      std::vector<float> rest;
+      rest.reserve(3 * in.size());
+      for (std::size_t k = 0; k < in.size(); ++k)
+        if (k % step != 0)
+          for (int a = 0; a < 3; ++a) rest.push_back(cloud.points[in[k]][a]);
+      detail::KdTree3 tree;
+      tree.build(rest.data(), rest.size() / 3, 3);
+      for (std::size_t k = 0; k < in.size() && !tree.empty(); k += step) {
+        float d2 = 0;
+        if (tree.nearest(cloud.points[in[k]].data(), d2) >= 0) d2s.push_back(d2);
+      }
     }
   }
   if (d2s.size() < 20) return 0.0f;

@@ -132,7 +132,8 @@ struct ExtractionResult {
 /// The typical distance between neighbouring points of a surface [m]: the median distance from a
 /// point to its nearest neighbour over an even sample of up to 1000 finite points with z in
 /// [z_lo, z_hi). An organized cloud's neighbours are its neighbouring pixels; an unorganized
-/// cloud's are found in a kd-tree of its points in that range. 0 with fewer than 20 such points.
+/// cloud's are looked up within 1 cm on a voxel hash of the samples' surroundings, and in a
+/// kd-tree of its points in that range when most are further. 0 with fewer than 20 such points.
 float pointSpacing(const Cloud& cloud, float z_lo, float z_hi);
 
 /// The extraction's parameters for a cloud whose points lie `spacing` apart (docs/EXTRACTION.md
