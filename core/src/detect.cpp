@@ -941,7 +941,8 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
   const auto t0 = Clock::now();
   // H fragments: adjacent H components at one height are one surface that something in front of
   // it cut (the models' graphs are built the same way, buildGraph).
-  // A sparse cloud's areas are measured on the grid its extraction scaled (scaledToSpacing).
+  // A sparse cloud's merged fragments: area_cell times the extraction's grid scale (half the spacing
+  // the components' own area cell is: an open defect, docs/EXTRACTION.md "Sparse clouds").
   MergedComponents merged = mergeSurfaceFragments(scene, r.extraction.components, p.adjacency_distance, p.merge_height,
                                                   ep.area_cell * r.extraction.grid_scale);
   r.components = std::move(merged.components);
