@@ -57,7 +57,7 @@ void transformPoints(Cloud& cloud, const Eigen::Isometry3f& t) {
 
 Eigen::Isometry3f applyViewpoint(Cloud& cloud) {
   const Eigen::Isometry3f t = cloud.viewpoint.matrix();
-  if (!cloud.viewpoint.isIdentity()) transformPoints(cloud, t);
+  if (!cloud.viewpoint.isIdentity()) transformPoints(cloud, t), cloud.sensor_at_origin = true;
   cloud.viewpoint = Pose{};
   return t;
 }
@@ -68,6 +68,7 @@ Cloud finitePoints(const Cloud& cloud) {
   out.origin = cloud.origin;
   out.fields = cloud.fields;
   out.known_level = cloud.known_level;
+  out.sensor_at_origin = cloud.sensorKnown();  // an organized cloud's origin stays its sensor's
   out.points.reserve(cloud.size());
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     if (!cloud.points[i].allFinite()) continue;

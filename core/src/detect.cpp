@@ -877,10 +877,13 @@ int softBest(const ModelComparison& mc, const DetectionParams& p, float& score) 
 /// model by decision score (>= detection-threshold).
 void verifyGraphs(const Cloud& scene, const ModelLibrary& lib, const DetectionParams& p, DetectionResult& r,
                   std::vector<int>& best_model) {
-  // The sensor's position is known for an organized scene only (its pixel grid is the sensor's): an
-  // unorganized cloud may be fused from several views or moved, and one z-buffer from its origin
-  // would call space free that no sensor looked through. Its models keep their score less the
-  // rules' costs.
+  // The scene's own points are the z-buffer, from where its sensor stood: an organized scene's
+  // origin, or an unorganized one's with a VIEWPOINT (Cloud::sensorKnown). A cloud fused from
+  // several views is buffered from its VIEWPOINT's view: the least range per direction is the
+  // first surface any view saw along that ray, and that view saw every surface in its own frame,
+  // so space is called free wrongly only behind it, where no view saw the nearer surface. An
+  // unorganized cloud without a sensor (a world frame) is not verified: its models keep their
+  // score less the rules' costs.
   VisibilityBuffer buffer;
   bool built = false;  // made when the first model is verified: a scene with no candidate needs none
   for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
@@ -904,7 +907,7 @@ void verifyGraphs(const Cloud& scene, const ModelLibrary& lib, const DetectionPa
       if (score < p.detection_threshold || (best >= 0 && score <= r.comparisons[gi][std::size_t(best)].decision)) break;
       ModelComparison& mc = r.comparisons[gi][k];
       const std::size_t m = std::size_t(mc.model);
-      if (!built && scene.organized() && m < lib.shapes.size() && !lib.shapes[m].empty()) {
+      if (!built && scene.sensorKnown() && m < lib.shapes.size() && !lib.shapes[m].empty()) {
         buffer.build(scene, p.verification);
         built = true;
       }

@@ -364,6 +364,7 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
 LevelResult levelCloud(Cloud& cloud, const LevelParams& params, const std::string& source, Progress* progress) {
   LevelResult r = estimateLevel(cloud, params, source, progress);
   transformPoints(cloud, r.transform);
+  if (r.viewpoint_applied) cloud.sensor_at_origin = true;
   cloud.viewpoint = Pose{};
   if (r.levelled || r.was_level) cloud.known_level = true;  // what it writes says so (Cloud::known_level)
   return r;

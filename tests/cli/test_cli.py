@@ -774,6 +774,30 @@ class Detect(unittest.TestCase):
         self.assertIn("not verified", err)
         self.assertEqual(len(err.strip().splitlines()), 1, err)
 
+    def test_a_fused_scan_with_a_viewpoint_is_verified_from_it(self):
+        # A room scan fused from several views, unorganized: with its VIEWPOINT its sensor is known and
+        # its detections are verified (and get a front); the same scan in a world frame is not.
+        docs = {}
+        for vp in ("1", "0"):
+            d = os.path.join(self.tmp, "fused" + vp)
+            rc, _, err = run("simulate", "scenes", "--count", "1", "--seed", "4", "--fused", "1", "--density-min",
+                             "2000", "--density-max", "2000", "--viewpoint", vp, "--out", d)
+            self.assertEqual(rc, 0, err)
+            self.assertFalse(load_json(os.path.join(d, "scene_000.json"))["cloud"]["organized"])
+            rc, text, err = run("detect", "--models", MODELS, "--json", "-", "--verify", "true",
+                                os.path.join(d, "scene_000.pcd"))
+            self.assertEqual(rc, 0, err)
+            docs[vp] = json.loads(text)["scenes"][0]["detections"]
+            self.assertTrue(docs[vp], vp)
+        for d in docs["1"]:
+            v = d["verification"]
+            self.assertIsNotNone(v, d)
+            self.assertGreater(v["explained"], 0)
+            self.assertAlmostEqual(math.hypot(*d["front"]), 1.0, places=4)
+        for d in docs["0"]:
+            self.assertIsNone(d["verification"], d)
+            self.assertIsNone(d["front"])
+
     def test_bad_scenes_and_libraries_exit_2_and_leave_nothing(self):
         d = os.path.join(self.tmp, "bad")
         os.makedirs(d)
@@ -816,7 +840,7 @@ class Detect(unittest.TestCase):
             if name == "five_people.pcd":
                 self.assertEqual(scene["detections"], [], "five people are no furniture")
             if name == "office1.pcd":
-                # Its office chair, at the left of the image (docs/DETECTION.md, session 20).
+                # Its office chair, at the left of the image (docs/DETECTION.md).
                 chairs = [d for d in scene["detections"] if d["class"] == "chair"]
                 self.assertEqual(len(chairs), 1, scene["detections"])
                 self.assertLess(abs(chairs[0]["center"][0] + 0.93) + abs(chairs[0]["center"][1] - 2.38), 0.3, chairs)

@@ -91,6 +91,7 @@ TEST(Level, ExactViewpointGivesTheWorldFrameAndKeepsIt) {
   pose.translation() = Eigen::Vector3f(0.3f, -2.0f, 1.2f);
   Cloud sensor = world;
   transformPoints(sensor, pose.inverse());
+  sensor.origin.setZero();  // as read: the points in the sensor's frame
   sensor.viewpoint = Pose::fromMatrix(pose);
   const LevelResult r = levelCloud(sensor);
   EXPECT_TRUE(r.viewpoint_applied);
@@ -99,6 +100,15 @@ TEST(Level, ExactViewpointGivesTheWorldFrameAndKeepsIt) {
   EXPECT_TRUE(sensor.viewpoint.isIdentity());
   for (std::size_t i = 0; i < world.size(); i += 37)
     EXPECT_LT((sensor.points[i] - world.points[i]).norm(), 1e-4f);
+  // The origin is now where the sensor stood, and the cloud says so (verification buffers from it).
+  EXPECT_LT((sensor.origin - pose.translation()).norm(), 1e-4f);
+  EXPECT_TRUE(sensor.sensorKnown());
+  EXPECT_TRUE(finitePoints(sensor).sensorKnown());
+  // An unorganized cloud in a world frame (no VIEWPOINT) has no known sensor.
+  ASSERT_FALSE(world.organized());
+  Cloud plain = world;
+  levelCloud(plain);
+  EXPECT_FALSE(plain.sensorKnown());
 }
 
 class TiltedFloor : public ::testing::TestWithParam<unsigned> {};

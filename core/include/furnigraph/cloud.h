@@ -38,10 +38,16 @@ struct Cloud {
   /// `comment furnigraph level` in a PLY's). levelCloud's auto mode keeps such a cloud as it is;
   /// transformPoints by anything but the identity clears the mark.
   bool known_level = false;
+  /// `origin` is where the one sensor of an unorganized cloud stood: the cloud had a VIEWPOINT
+  /// other than the identity when it was levelled (applyViewpoint, levelCloud), or a caller says so.
+  /// An organized cloud's origin is its sensor's anyway (sensorKnown()).
+  bool sensor_at_origin = false;
 
   std::size_t size() const { return points.size(); }
   bool empty() const { return points.empty(); }
   bool organized() const { return height > 1; }
+  /// The sensor's position is `origin`: the pixel grid is one sensor's, or sensor_at_origin.
+  bool sensorKnown() const { return organized() || sensor_at_origin; }
   bool hasColor() const { return !rgb.empty(); }
   bool hasLabel() const { return !label.empty(); }
 };
