@@ -21,13 +21,62 @@ namespace {
 constexpr ParamGroup kGroups[] = {ParamGroup::Level,      ParamGroup::Segment, ParamGroup::Registration,
                                   ParamGroup::Extraction, ParamGroup::Graph,   ParamGroup::Author};
 
+/// The decimals a value needs to be shown exactly (0.005 -> 3, 1e-6 -> 6), at most `cap`.
+int decimalsOf(double v, int cap) {
+  v = std::abs(v);
+  int d = 0;
+  while (d < cap && std::abs(v * std::pow(10.0, d) - std::round(v * std::pow(10.0, d))) > 1e-6 * std::max(1.0, v * std::pow(10.0, d)))
+    ++d;
+  return d;
+}
+
 int decimalsFor(const ParamSpec& s) {
-  // Enough decimals for the default and the range's small end (0.005 m -> 3, 1e-6 -> 6).
-  double v = std::abs(s.default_value);
-  if (v == 0) v = std::max(std::abs(s.min_value), 1e-3);
+  // Enough for the default and both ends of the range, so that every value of the range can be
+  // typed and the range's ends are shown as they are (icp-voxel's 0.002 needs 3: with 2 the
+  // field's least value would read, and be, 0.00). At least 2; at most 10 (a 1e-9 guard).
   int d = 2;
-  while (d < 6 && std::abs(v * std::pow(10.0, d) - std::round(v * std::pow(10.0, d))) > 1e-6) ++d;
-  return std::max(d, 2);
+  for (double v : {s.default_value, s.min_value, s.max_value})
+    if (std::isfinite(v)) d = std::max(d, decimalsOf(v, 10));
+  return d;
+}
+
+double stepFor(const ParamSpec& s, int decimals) {
+  // A tenth of the default's order of magnitude (0.05 m -> 0.01 m), or of the range's small end
+  // when the default is 0; never finer than the last decimal shown.
+  double ref = std::abs(s.default_value);
+  if (ref == 0) ref = std::max(std::abs(s.min_value), std::abs(s.max_value) / 100.0);
+  const double step = ref > 0 ? std::pow(10.0, std::floor(std::log10(ref))) / 10.0 : 0.1;
+  return std::max(step, std::pow(10.0, -decimals));
+}
+
+/// The field's tooltip: flag, unit, help, and the default of authoring (`def`: AuthorParams' own,
+/// which may differ from the stage's, e.g. levelling forced) with the range or the choices.
+QString paramTip(const ParamSpec& spec, double def) {
+  const QString unit = spec.unit.empty() ? QString() : QStringLiteral(" ") + QString::fromStdString(spec.unit);
+  QString tip = QStringLiteral("<b>--%1</b>%2<br>%3<br>")
+                    .arg(QString::fromStdString(spec.name),
+                         spec.unit.empty() ? QString() : QStringLiteral(" [%1]").arg(QString::fromStdString(spec.unit)),
+                         QString::fromStdString(spec.help).toHtmlEscaped());
+  switch (spec.kind) {
+    case ParamSpec::Kind::Choice: {
+      QStringList names;
+      for (const std::string& c : spec.choices) names << QString::fromStdString(c);
+      const int i = int(std::lround(def));
+      tip += QStringLiteral("choices: %1; default %2")
+                 .arg(names.join(QStringLiteral(", ")), i >= 0 && i < names.size() ? names[i] : QString::number(def));
+      break;
+    }
+    case ParamSpec::Kind::Bool:
+      tip += QStringLiteral("default %1").arg(def != 0 ? QStringLiteral("on") : QStringLiteral("off"));
+      break;
+    default: {
+      const int d = spec.kind == ParamSpec::Kind::Real ? decimalsFor(spec) : 0;
+      auto num = [d](double v) { return QString::number(v, 'f', d); };
+      tip += QStringLiteral("default %1%4, range [%2, %3]%4")
+                 .arg(num(def), num(spec.min_value), num(spec.max_value), unit);
+    }
+  }
+  return tip;
 }
 
 }  // namespace
@@ -35,26 +84,21 @@ int decimalsFor(const ParamSpec& s) {
 PipelinePanel::PipelinePanel(AuthorSession* session, QWidget* parent) : QWidget(parent), s_(session) {
   auto* layout = new QVBoxLayout(this);
   groups_ = new QToolBox(this);
+  AuthorParams defaults;  // what "Defaults" restores and a field is bold against
   for (ParamGroup g : kGroups) {
     auto* page = new QWidget;
     auto* form = new QFormLayout(page);
     form->setFieldGrowthPolicy(QFormLayout::AllNonFixedFieldsGrow);
     for (const ParamSpec& spec : paramSpecs(g)) {
       QWidget* w = nullptr;
-      const QString tip = QStringLiteral("<b>--%1</b>%2<br>%3<br>default %4, range [%5, %6]")
-                              .arg(QString::fromStdString(spec.name),
-                                   spec.unit.empty() ? QString() : QStringLiteral(" [%1]").arg(QString::fromStdString(spec.unit)),
-                                   QString::fromStdString(spec.help).toHtmlEscaped())
-                              .arg(spec.default_value)
-                              .arg(spec.min_value)
-                              .arg(spec.max_value);
+      const QString tip = paramTip(spec, spec.get(paramsOf(defaults, g)));
       const std::string name = spec.name;
       switch (spec.kind) {
         case ParamSpec::Kind::Real: {
           auto* box = new QDoubleSpinBox;
-          box->setDecimals(decimalsFor(spec));
+          box->setDecimals(decimalsFor(spec));  // before the range: setDecimals rounds it
           box->setRange(spec.min_value, spec.max_value);
-          box->setSingleStep(std::max(std::pow(10.0, -box->decimals()), std::abs(spec.default_value) / 10.0));
+          box->setSingleStep(stepFor(spec, box->decimals()));
           if (!spec.unit.empty()) box->setSuffix(QStringLiteral(" ") + QString::fromStdString(spec.unit));
           box->setKeyboardTracking(false);
           connect(box, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this, g, name](double v) {
@@ -178,12 +222,12 @@ QWidget* PipelinePanel::field(ParamGroup g, const std::string& name) const {
 
 void PipelinePanel::loadValues() {
   loading_ = true;
-  AuthorParams p = s_->params();
+  AuthorParams p = s_->params(), defaults;
   for (const auto& [g, name, w] : fields_) {
     for (const ParamSpec& spec : paramSpecs(g)) {
       if (spec.name != name) continue;
       const double v = spec.get(paramsOf(p, g));
-      const bool changed = std::abs(v - spec.default_value) > 1e-9;
+      const bool changed = std::abs(v - spec.get(paramsOf(defaults, g))) > 1e-9;
       if (auto* d = qobject_cast<QDoubleSpinBox*>(w)) d->setValue(v);
       else if (auto* i = qobject_cast<QSpinBox*>(w)) i->setValue(int(std::lround(v)));
       else if (auto* c = qobject_cast<QCheckBox*>(w)) c->setChecked(v != 0);

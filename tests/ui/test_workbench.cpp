@@ -7,12 +7,14 @@
 //  - the GUI thread's longest stall while the 8-view, 2.4-million-point demo is loaded and run;
 //  - render tests of the 3D view and the graph editor against committed baselines.
 #include <chrono>
+#include <cmath>
 #include <csignal>
 
 #include <sys/resource.h>
 
 #include <QAbstractItemModelTester>
 #include <QComboBox>
+#include <QDoubleSpinBox>
 #include <QDir>
 #include <QElapsedTimer>
 #include <QProcess>
@@ -192,6 +194,55 @@ class WorkbenchTest : public QObject {
     QVERIFY(views.setData(views.index(1, 0), Qt::Unchecked, Qt::CheckStateRole));
     QVERIFY(!views.visible(1));
     QCOMPARE(vis.size(), 1);
+  }
+
+  void parameterFieldsShowTheirRangeAndTakeNothingOutsideIt() {
+    AuthorSession s;
+    PipelinePanel panel(&s);
+    AuthorParams defaults;  // authoring's own (levelling forced, unlike the level stage's auto)
+    int reals = 0;
+    for (ParamGroup g : {ParamGroup::Level, ParamGroup::Segment, ParamGroup::Registration, ParamGroup::Extraction,
+                         ParamGroup::Graph, ParamGroup::Author})
+      for (const ParamSpec& spec : paramSpecs(g)) {
+        QWidget* w = panel.field(g, spec.name);
+        QVERIFY2(w, spec.name.c_str());
+        QVERIFY2(!w->font().bold(), spec.name.c_str());  // at its default
+        if (auto* d = qobject_cast<QDoubleSpinBox*>(w)) {
+          ++reals;
+          // The range's ends and the default are shown, and held, as they are: no end rounded to 0.
+          const auto near = [](double a, double b) { return std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(b)); };  // floats
+          QVERIFY2(near(d->minimum(), spec.min_value), spec.name.c_str());
+          QVERIFY2(near(d->maximum(), spec.max_value), spec.name.c_str());
+          QVERIFY2(near(d->value(), spec.get(paramsOf(defaults, g))), spec.name.c_str());
+          QVERIFY2(d->singleStep() >= std::pow(10.0, -d->decimals()) - 1e-12, spec.name.c_str());
+        }
+        if (spec.kind == ParamSpec::Kind::Choice) {
+          for (const std::string& c : spec.choices) QVERIFY2(w->toolTip().contains(QString::fromStdString(c)), spec.name.c_str());
+          QVERIFY(w->toolTip().contains(QStringLiteral("choices:")));
+        }
+      }
+    QVERIFY(reals > 20);
+    auto type = [](QDoubleSpinBox* box, const char* text) {
+      box->setFocus();
+      box->selectAll();
+      QTest::keyClicks(box, QString::fromLatin1(text));
+      QTest::keyClick(box, Qt::Key_Enter);
+    };
+    // icp-voxel's range is 0.002-0.2 m: 0.008 is taken as typed, 0 is not (the field stays at 0.002 or more).
+    auto* voxel = qobject_cast<QDoubleSpinBox*>(panel.field(ParamGroup::Registration, "icp-voxel"));
+    QVERIFY(voxel);
+    type(voxel, "0.008");
+    QCOMPARE(s.params().registration.voxel, 0.008f);
+    QVERIFY(voxel->font().bold());  // differs from its default
+    type(voxel, "0");
+    QVERIFY(voxel->value() >= 0.002 - 1e-12);
+    QVERIFY(s.params().registration.voxel >= 0.002f - 1e-9f);
+    auto* bin = qobject_cast<QDoubleSpinBox*>(panel.field(ParamGroup::Extraction, "bin-size"));
+    QVERIFY(bin);
+    type(bin, "0.005");
+    QCOMPARE(s.params().extraction.bin_size, 0.005f);
+    s.setParams(AuthorParams{});  // Defaults: nothing bold
+    QVERIFY(!voxel->font().bold() && !bin->font().bold());
   }
 
   void sessionKeepsWhatAParameterChangeDoesNotTouch() {
