@@ -11,6 +11,12 @@ if(FURNIGRAPH_BUILD_UI)
 endif()
 add_subdirectory(consumer)
 
+# The repository reads as reference: no numbered work-period references in any tracked text.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME repository_no_worklog_refs
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/repo/check_worklog_refs.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(repository_no_worklog_refs PROPERTIES LABELS repo TIMEOUT 60)
+
 # Fuzz targets (docs/RELIABILITY.md "Fuzzing"): their own project, built with clang (libFuzzer, ASan,
 # UBSan) as part of this build; each runs for about a minute over its committed corpus in the tests.
 if(FURNIGRAPH_FUZZ)

@@ -1421,10 +1421,9 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
         return all;
       };
       Eigen::Vector3f first(0, 0, 0);
-      // 90 % (85 % until session 15): the front and the end of a chest of drawers seen at its
-      // corner, the end seen face-on and the front at a grazing angle, fill so few cells beyond
-      // the end's band that 85 % of the L's cells lay in it, and the corner was one V plane
-      // (A scene 30; docs/EXTRACTION.md).
+      // 90 %: the front and the end of a chest of drawers seen at its corner, the end seen
+      // face-on and the front at a grazing angle, fill so few cells beyond the end's band that a
+      // lower share would make the corner one V plane (docs/EXTRACTION.md).
       constexpr double kOneLineShare = 0.90;
       if (!single && fitBest(cells, first, tol) >= std::size_t(kOneLineShare * double(cells.size()))) single = true;
       if (single) {

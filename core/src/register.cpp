@@ -289,7 +289,7 @@ class NearestCorrespondences : public pcl::registration::CorrespondenceEstimatio
   /// far view's face seen head-on is a slab of points 3-4 cm thick (the sensor's noise along the
   /// ray), and every source point finds a target point at its own height in it, so nothing pulls
   /// the source to the slab's middle. The slab's points, matched back to the source's surface, do
-  /// (docs/AUTHORING.md, "Reverse pairs"). Source boundary points are left out: target points
+  /// (docs/AUTHORING.md "Registration", reverse pairs). Source boundary points are left out: target points
   /// beyond the edge of what the source saw would match them and pull along the surface.
   void findReverse(double max_distance) {
     reverse_.pairs->pairs.clear();
@@ -342,12 +342,12 @@ struct Prepared {
 /// One real point per voxel: the one nearest the middle of the voxel's points, in the sensor's
 /// image when `pix` gives each point's pixel (an organized view), else in space. Voxel centroids
 /// themselves would move surfaces at edges and corners (a voxel across a box's edge holds one face
-/// in one view, both in another), by up to a quarter voxel. The first point in scan order (before
-/// session 11) sat at the corner of each voxel's patch that the view scans first, so two views
-/// sampled a face up to a voxel apart along it, in a direction set by where they looked from. Where
+/// in one view, both in another), by up to a quarter voxel. The first point in scan order would
+/// sit at the corner of each voxel's patch that the view scans first, so two views would sample a
+/// face up to a voxel apart along it, in a direction set by where they looked from. Where
 /// the target's normal is not square to that offset (a chest's front lip, the edges) the residual
 /// was not zero at the true pose: two noise-free chest views registered 8.2 mm apart, 1.0 mm with
-/// the middle point (docs/AUTHORING.md, "Where the remaining error comes from"). In the image, the
+/// the middle point (docs/AUTHORING.md "Registration", copies). In the image, the
 /// choice does not depend on the depth noise: the point nearest the 3D centroid is the one whose
 /// noise carried it towards the voxel's middle, and the bed's views slid further with it.
 ///
@@ -360,7 +360,7 @@ struct Prepared {
 /// with a period of the face's width, and its fitted plane turns. A chest's front, fitted on the
 /// raw points within 0.03 deg of its true plane, came out 0.29-0.36 deg turned in its 1.4 cm
 /// copies (the 8000-point cap), and views seeing it from either side registered 0.6 deg apart
-/// (docs/AUTHORING.md, "The voxel grid's aliasing").
+/// (docs/AUTHORING.md "Registration", the skewed grid).
 XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf, const std::vector<Eigen::Vector2f>* pix,
                         const Eigen::Matrix3f* turn) {
   // The middle is the mean of the voxel's points: in the image (u, v, 0) or in space.
@@ -438,7 +438,7 @@ bool usesEdges(const RegistrationParams& p) {
 /// that see opposite faces: the views in front of a bed see only the faces turned to -y, those
 /// behind it only the faces turned to +y, and how far apart the two groups sit along y was held
 /// only by the blurred normals at the edges, which pulled the views apart by up to 14 mm at the
-/// fixed point (docs/AUTHORING.md, "Occluding edges"). The headboard's end, seen from the side,
+/// fixed point (docs/AUTHORING.md "Registration", occluding edges). The headboard's end, seen from the side,
 /// ends where its back face is: an edge point there with normal +y is the back face's plane, and
 /// the views behind the bed match it. An edge is placed well across the sensor's ray (to a pixel)
 /// and poorly along it (the depth noise, a grazing pixel's long footprint): only edges whose
@@ -793,7 +793,7 @@ bool onCrease(const PN& x) {
   return nz > 0.3f && nz < 0.9f;
 }
 
-/// The joint refinement (docs/AUTHORING.md, "Joint refinement"): Gauss-Newton on one energy, the
+/// The joint refinement (docs/AUTHORING.md "Registration", joint refinement): Gauss-Newton on one energy, the
 /// sum over every ordered pair of accepted views (i, j) of the point-to-plane residuals of view i's
 /// points (object and occluding edges) against their nearest object points of view j, within the
 /// fine distance and with compatible normals: r = n_q . (p - q), both ends moving with their views'
@@ -817,7 +817,7 @@ bool onCrease(const PN& x) {
 /// a centre table's front views 6-7 mm from its back views: from their true poses too, so it was
 /// the energy's minimum, not a local one. As targets they still hold the flat points of the other
 /// views (the far edge of the upper face against the rim behind it); left out both ways, a dining
-/// table's views slid 6 mm towards its middle (docs/AUTHORING.md, "Creases").
+/// table's views slid 6 mm towards its middle (docs/AUTHORING.md "Registration", creases).
 RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State& s, int anchor,
                                         const RegistrationParams& p) {
   RegistrationResult::Joint out;

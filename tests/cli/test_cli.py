@@ -879,7 +879,7 @@ class Detect(unittest.TestCase):
 
     def test_the_issues_goal_holds_on_forty_scenes_with_distractors(self):
         # Issue 6: on >= 40 simulated scenes with occlusion, partial views and distractors, F1 >= 0.90
-        # overall and >= 0.80 for every class (docs/DETECTION.md "Measured": sets A and C).
+        # overall and >= 0.80 for every class (docs/DETECTION.md "Own simulated sets": sets A and C).
         for seed in ("1000", "3000"):
             d = os.path.join(self.tmp, "goal_" + seed)
             rc, _, err = run("-q", "simulate", "scenes", "--count", "40", "--seed", seed, "--out", d)

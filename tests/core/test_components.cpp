@@ -90,7 +90,7 @@ TEST(Extraction, DiningTableGivesOneHorizontalTopAndFourLegs) {
   EXPECT_NEAR(tops[0]->height, table.main_height, 0.02f);
   // One top, not two: the top's points that round 1 left out of its band (5,551 of 17,602 here),
   // found again by round 2 beside the band at the same height, join it rather than make a second
-  // plane (session 13).
+  // plane.
   EXPECT_GT(tops[0]->indices.size(), 15000u) << s.dump();
   EXPECT_EQ(s.of(kFirst, ComponentType::Leg).size(), 4u) << s.dump();
   EXPECT_TRUE(s.of(kFirst, ComponentType::Vertical).empty()) << s.dump();
@@ -185,9 +185,8 @@ TEST(Extraction, ATopJustBelowANearerOnesBandIsAnotherPlane) {
   // Two centre tables 3.5 cm apart in height (0.395 and 0.360 m, as in scene 12 of
   // `simulate scenes --seed 5000 --count 120`), the near one large in the image: the far top's
   // peak in the residual histogram sits beside the near top's band, where a plane's shoulder (its
-  // rim) would. Its points lie outside the near top's cells, so it is a plane of its own. Until
-  // session 13 round 2 dropped it as a shoulder and the far top was lost whole (this test then
-  // fails on the last line).
+  // rim) would. Its points lie outside the near top's cells, so it is a plane of its own; were it
+  // dropped as a shoulder, the far top would be lost whole (the last line).
   const sim::FurnitureModel near_table = sim::makeFurniture(FurnitureClass::CenterTable, nullptr, 0.3f);
   const sim::FurnitureModel far_table = sim::makeFurniture(FurnitureClass::CenterTable, nullptr, 1.0f / 15.0f);
   ASSERT_NEAR(near_table.main_height - far_table.main_height, 0.035f, 1e-4f);
@@ -568,7 +567,7 @@ TEST(Extraction, ATopReachingBeyondItsLegsStillGivesFourLegs) {
 // A thin upright that does not reach the floor is no leg (a column of drawer handles, a lamp's
 // stem), unless it stands on an H plane, within post-foot of its height and over its box: an open
 // backrest's posts (the catalog chair2, whose model was a seat, four legs and a rail it is not
-// joined to, and so a stool's or a bedside table's graph; session 16).
+// joined to, and so a stool's or a bedside table's graph).
 TEST(Extraction, APostStandingOnASeatIsALegAndAStemInTheAirIsNot) {
   Cloud c;
   for (float x = -1.5f; x < 1.5f; x += 0.02f)

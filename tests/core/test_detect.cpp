@@ -198,8 +198,8 @@ TEST(DetectRules, AScenePlaneLargerThanTheMainNodeIsAnotherPiece) {
   // Within the factor and the slack: a 1.1 m top for a 0.9 m model (the simulator's chests vary so).
   partial[0] = partOf(ComponentType::Horizontal, 0.90f, 0.45f, boxOf(1.10f, 0.50f, 0.89f, 0.91f));
   EXPECT_GE(compareWithModel(partial, graphOfAll(partial), chest, p).best, 0);
-  // Beyond them (1.2 x 0.9 + 0.05 m): a 1.2 m top is another piece. (Main-fit was 1.3 until
-  // session 18; a desk's top seen in part then fitted the chest models.)
+  // Beyond them (1.2 x 0.9 + 0.05 m): a 1.2 m top is another piece (at 1.3 a desk's top seen
+  // in part would fit the chest models).
   partial[0] = partOf(ComponentType::Horizontal, 0.90f, 0.45f, boxOf(1.20f, 0.50f, 0.89f, 0.91f));
   EXPECT_LT(compareWithModel(partial, graphOfAll(partial), chest, p).best, 0);
 }
@@ -826,8 +826,8 @@ TEST(Detect, ALargerHThatIsNoPieceDoesNotSilenceTheSeat) {
   // Scene 37 of `simulate scenes --seed 2000 --mesh-share 0 --distractors 0`: a couch whose
   // sloping back cushion is an H (0.17 m^2 at 0.55 m, 5.6 cm spread) larger than the seat beside
   // it (0.14 m^2). The cushion is no piece of any model; it must not make the seat secondary.
-  // Since session 16 the cushion, steeper than `steep-plane`, is a V plane, and the couch is lost
-  // to the 90x190 bed (docs/DETECTION.md); the rule is tested with the cushion an H as it was.
+  // The extraction makes the cushion, steeper than `steep-plane`, a V plane, and the couch is then
+  // lost to the 90x190 bed (docs/DETECTION.md); the rule is tested with the cushion an H.
   const SetScene s = setScene(2000, 37, true, "couch");
   ASSERT_TRUE(s.at.allFinite()) << "the scene has no couch";
   const Eigen::Vector2f couch_at = s.at;
@@ -1088,7 +1088,7 @@ TEST(Detect, APartRisingAboveTheSeatRulesOutAModelWithNothingThatRises) {
   // chair models have a backrest plane, no such leg, and scored 0.40-0.65; the coffee table took
   // the seat and two legs at 0.757. A scene part that rises above the main plane where nothing of
   // the subgraph rises is a part the subgraph lacks, like a part of a type it has no node of.
-  // The seat is seen whole, so whole-fit rules the 1.2 m coffee table out too since session 20:
+  // The seat is seen whole, so whole-fit rules the 1.2 m coffee table out too:
   // it is off here, to show this rule alone.
   const SetScene s = setScene(6000, 77, true, "chair");
   ASSERT_TRUE(s.at.allFinite()) << "the scene has no chair";

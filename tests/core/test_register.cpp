@@ -145,9 +145,8 @@ void expectClassGraph(const FurnitureGraph& g, const sim::ViewSet& set, sim::Fur
 class RegisterClass : public ::testing::TestWithParam<int> {};
 
 // The goal: every view within 0.5 cm / 0.3 deg of its true pose. Measured on these 48
-// views (the benchmark's set 0; docs/AUTHORING.md, "Joint refinement"): all within it since
-// session 24. Since session 25 (the skewed grid, creases) every view of 4 sets (192) and of 8
-// sets (384) is within it too (furnigraph-bench author --sets 8 --misses).
+// views (the benchmark's set 0; docs/AUTHORING.md "Registration", joint refinement): all within it, and
+// every view of 4 sets (192) and of 8 sets (384) too (furnigraph-bench author --sets 8 --misses).
 TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
   const auto cls = sim::FurnitureClass(GetParam());
   sim::ViewsParams vp;
@@ -178,11 +177,11 @@ TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
 INSTANTIATE_TEST_SUITE_P(AllClasses, RegisterClass, ::testing::Range(0, 6),
                          [](const auto& param_info) { return std::string(sim::className(sim::FurnitureClass(param_info.param))); });
 
-// The fixed point (docs/AUTHORING.md "Where the remaining error comes from"): noise-free views
+// The fixed point (docs/AUTHORING.md "Registration", copies): noise-free views
 // that start at their true poses must stay near them. With the copies' first point per voxel in
 // scan order they did not (the chest's views moved 8 mm along their faces, the bed's 13 mm, 38 of
 // 48 views within the 0.5 cm / 0.3 deg); with the point nearest the voxel's middle in the
-// image, 45 of 48 were within, every view within 6.5 mm; with the occluding edges (session 23),
+// image, 45 of 48 were within, every view within 6.5 mm; with the occluding edges,
 // all 48, the worst 3.1 mm (a chair's).
 TEST(Register, NoiseFreeViewsAtTheirTruePosesStayThere) {
   sim::ViewsParams vp;  // no pose error: every VIEWPOINT is the true pose
@@ -206,7 +205,7 @@ TEST(Register, NoiseFreeViewsAtTheirTruePosesStayThere) {
   EXPECT_EQ(within, views) << "views within 0.5 cm / 0.3 deg";
 }
 
-// Occluding edges (docs/AUTHORING.md "Occluding edges"): the bed's faces alone do not tie the
+// Occluding edges (docs/AUTHORING.md "Registration", occluding edges): the bed's faces alone do not tie the
 // views in front of it (they see the faces turned to -y) to those behind it (+y). Noise-free
 // views started at their true poses: without the edges the blurred normals at the box's edges
 // pull them 6 mm apart (2 of 8 views outside 0.5 cm); with them every view stays within 2 mm.
@@ -219,7 +218,7 @@ TEST(Register, EdgesTieTheViewsThatSeeOppositeFaces) {
   auto run = [&](bool edges, double& worst, std::size_t& within) {
     AuthorParams ap;
     ap.registration.edges = edges;
-    // As measured in session 23: the 1.5 cm copies, no joint step (both also hold the groups).
+    // The 1.5 cm copies, no joint step (both also hold the groups).
     ap.registration.voxel = 0.015f;
     ap.registration.joint_iterations = 0;
     const AuthorResult r = authorSet(set, ap);
@@ -246,7 +245,7 @@ TEST(Register, EdgesTieTheViewsThatSeeOppositeFaces) {
   EXPECT_EQ(on_in, set.views.size());
 }
 
-// The joint refinement (docs/AUTHORING.md "Joint refinement"): a bed's noisy views with a robot's
+// The joint refinement (docs/AUTHORING.md "Registration", joint refinement): a bed's noisy views with a robot's
 // pose errors (2 cm / 1.5 deg; the benchmark's set 2). One view at a time against the others, the
 // views in front of the bed and those behind it (no face seen by both) end 13 mm apart along it:
 // each view is held by its own group. Every view's x, y, yaw at once, on every pair of views,
@@ -256,7 +255,7 @@ TEST(Register, TheJointRefinementBringsTheViewsInFrontAndBehindTogether) {
   auto run = [&](int iterations, double& worst, std::size_t& within) {
     AuthorParams ap;
     ap.registration.joint_iterations = iterations;
-    // As measured in session 24, on the grid along the axes: on the skewed grid (session 25) these
+    // On the grid along the axes: on the skewed grid these
     // views end within the goal one at a time already (3.9 mm), the groups do not part.
     ap.registration.skewed_grid = false;
     const AuthorResult r = authorSet(set, ap);
@@ -281,7 +280,7 @@ TEST(Register, TheJointRefinementBringsTheViewsInFrontAndBehindTogether) {
   EXPECT_EQ(on_in, set.views.size());
 }
 
-// The noisy fixed point (docs/AUTHORING.md "Reverse pairs"): the bed's noisy views, started at
+// The noisy fixed point (docs/AUTHORING.md "Registration", reverse pairs): the bed's noisy views, started at
 // their true poses. Its two side views see the headboard's inner face at 66 deg, precisely (3.8 mm
 // along y), while the front views see it head-on from 3 m, a slab 3-4 cm thick. With forward pairs
 // only, every side point finds a slab point at its own depth, nothing holds the side views along
@@ -302,8 +301,8 @@ TEST(Register, ReversePairsHoldAPreciseViewInsideANoisySlab) {
     ap.registration.reverse_pairs = reverse;
     ap.registration.reverse_coarse = coarse;
     ap.registration.edges = false;
-    // As measured in session 22: the 1.5 cm copies on the grid along the axes, no joint step (its
-    // pairs run both ways too). On the skewed grid (session 25) the side views slide 2.2 mm with
+    // The 1.5 cm copies on the grid along the axes, no joint step (its
+    // pairs run both ways too). On the skewed grid the side views slide 2.2 mm with
     // forward pairs alone: the slab's sampling, not only its thickness, let them slide.
     ap.registration.voxel = 0.015f;
     ap.registration.joint_iterations = 0;
@@ -330,7 +329,7 @@ TEST(Register, ReversePairsHoldAPreciseViewInsideANoisySlab) {
                                         << off.accepted << ")";
 }
 
-// The voxel grid's aliasing (docs/AUTHORING.md, "The voxel grid's aliasing"): a chest's noisy views
+// The voxel grid's aliasing (docs/AUTHORING.md "Registration", the skewed grid): a chest's noisy views
 // from 2 cm / 1.5 deg (the benchmark's set 1). Its faces lie along the room's axes, within the
 // pose error of the grid's planes, so on a grid along the axes each face's copy is sampled with an
 // error that bends over the face's width: its front, whose raw points fit a plane within 0.03 deg
@@ -348,7 +347,7 @@ TEST(Register, TheSkewedGridDoesNotTurnTheFaces) {
   EXPECT_EQ(skewed.within, set.views.size());
 }
 
-// Creases in the joint refinement (docs/AUTHORING.md, "Creases"): a centre table's noisy views from
+// Creases in the joint refinement (docs/AUTHORING.md "Registration", creases): a centre table's noisy views from
 // 2 cm / 1.5 deg (the benchmark's set 1). Its top is 2.6 cm thick, under the normal radius, so its
 // rim is all crease, sampled differently from in front and from behind. Matched, the crease
 // points hold the front views 6-7 mm from the back ones (the energy's minimum: from the true

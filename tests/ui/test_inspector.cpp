@@ -83,7 +83,7 @@ class InspectorTest : public QObject {
     w.setInteractive(false);
     w.show();
     QCOMPARE(w.setModels(QStringLiteral(FG_MODELS_DIR)), QString());
-    // Every model file of the folder (the shipped library: 43 since session 13).
+    // Every model file of the folder (the shipped library).
     const int files = QDir(QStringLiteral(FG_MODELS_DIR)).entryList({QStringLiteral("*.fgm.json")}, QDir::Files).size();
     QVERIFY(files >= 19);
     QCOMPARE(w.library().models.size(), std::size_t(files));
