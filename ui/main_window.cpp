@@ -299,9 +299,13 @@ void MainWindow::selectNodes(const QList<int>& ids) {
 
 bool MainWindow::confirmDiscard(const QString& what) {
   if (!session_->dirty() || !interactive_) return true;
-  return QMessageBox::question(this, tr("FurniGraph"),
-                               tr("The model has unsaved changes. %1 discards them. Continue?").arg(what),
-                               QMessageBox::Discard | QMessageBox::Cancel, QMessageBox::Cancel) == QMessageBox::Discard;
+  const auto answer = QMessageBox::question(
+      this, tr("FurniGraph"), tr("The model has unsaved changes. %1 discards them: save them first?").arg(what),
+      QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel, QMessageBox::Save);
+  if (answer == QMessageBox::Discard) return true;
+  if (answer != QMessageBox::Save) return false;
+  saveModelDialog(false);
+  return !session_->dirty();  // saved; a cancelled or failed save cancels what was asked for
 }
 
 void MainWindow::requestRun(Stage target) {
@@ -543,7 +547,7 @@ QString MainWindow::openProjectFrom(const QString& path) {
   p->model_path = mf.isEmpty() ? QString() : dir.absoluteFilePath(mf);
   p->dirty = o.value(QStringLiteral("unsaved_edits")).toBool(true);
   pending_ = std::move(p);
-  openViews(views);  // continues in finishJob -> continueProject
+  loadViews(views);  // asked before (Open project); continues in finishJob -> continueProject
   return {};
 }
 
@@ -583,10 +587,11 @@ void MainWindow::closeEvent(QCloseEvent* event) {
 void MainWindow::buildMenus() {
   QMenu* file = menuBar()->addMenu(tr("&File"));
   QAction* open = file->addAction(tr("&Open cloud..."), this, [this] {
+    if (!session_->busy() && !confirmDiscard(tr("Opening other views"))) return;  // before choosing them
     const QStringList paths = QFileDialog::getOpenFileNames(
         this, tr("Open point clouds (several: views of one scene)"), QString(),
         tr("Point clouds (*.pcd *.ply *.png);;All files (*)"));
-    if (!paths.isEmpty()) openViews(paths);
+    if (!paths.isEmpty()) loadViews(paths);
   });
   open->setShortcut(QKeySequence::Open);
   recent_ = file->addMenu(tr("Open &recent"));
@@ -717,6 +722,11 @@ void MainWindow::openCloud(const QString& path) {
 }
 
 void MainWindow::openViews(const QStringList& paths) {
+  if (!session_->busy() && !confirmDiscard(tr("Opening other views"))) return;
+  loadViews(paths);
+}
+
+void MainWindow::loadViews(const QStringList& paths) {
   if (session_->busy()) {
     const QString m = tr("The pipeline is running on the current views; cancel it (Esc) before opening others.");
     showError(m);
@@ -811,10 +821,15 @@ void MainWindow::finishJob() {
   note_ = r.note;
   sensor_ = r.sensor;
   view_->setSensorPose(sensor_);
-  if (!r.view_paths.isEmpty()) {
+  if (!r.view_paths.isEmpty()) {  // a new session (AuthorSession::setViews): nothing of the last one stays
     session_->setViews(r.view_paths, std::move(r.views));
     mode_ = DisplayMode::ViewsLoaded;
+    const int k = mode_box_->findData(int(mode_));
+    if (k >= 0) mode_box_->setCurrentIndex(k);
     selected_.clear();
+    highlight_.clear();
+    histogram_->setExtraction(nullptr);
+    projections_->setExtraction(nullptr);
   }
   if (mode_ == DisplayMode::ViewsLoaded) {
     updateDisplay();

@@ -58,6 +58,7 @@ class MainWindow : public QMainWindow {
   void openCloud(const QString& path);
   /// Opens several views of one scene (each brought into the world frame by its VIEWPOINT) and
   /// shows them together; the label field is replaced by the view's index.
+  /// Opens views as one new session; with unsaved edits it first asks Save / Discard / Cancel.
   void openViews(const QStringList& paths);
   /// Levels the current cloud off the GUI thread (Tools > Level).
   void levelCurrent();
@@ -133,7 +134,10 @@ class MainWindow : public QMainWindow {
   void updateTitle();
   void saveModelDialog(bool ask_path);
   void openModelDialog();
+  /// With unsaved edits (interactive), asks Save / Discard / Cancel: true to go on.
   bool confirmDiscard(const QString& what);
+  /// Loads views without asking (openViews asked; a project's open asked before).
+  void loadViews(const QStringList& paths);
 
   CloudView* view_ = nullptr;
   QLabel* status_ = nullptr;

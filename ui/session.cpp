@@ -144,6 +144,34 @@ AuthorSession::~AuthorSession() {
   watcher_.waitForFinished();
 }
 
+QString proposedModelName(const QStringList& paths) {
+  if (paths.isEmpty()) return QStringLiteral("model");
+  // Several views of one folder are named after it (chair_views/view_00.pcd ...), one view after
+  // its file; characters a model name cannot hold become '_'.
+  const QFileInfo first(paths.first());
+  bool one_folder = paths.size() > 1;
+  for (const QString& p : paths) one_folder = one_folder && QFileInfo(p).absolutePath() == first.absolutePath();
+  QString name = one_folder ? first.absoluteDir().dirName() : first.completeBaseName();
+  for (QChar& c : name)
+    if (!(c.isLetterOrNumber() && c.unicode() < 128) && c != QLatin1Char('_') && c != QLatin1Char('-')) c = QLatin1Char('_');
+  if (name.isEmpty() || !plainNameProblem(name.toStdString()).empty()) return QStringLiteral("model");
+  return name;
+}
+
+QString proposedModelClass(const QString& name) {
+  const QString n = name.toLower();
+  // Most specific first: a "dining_chair" is a chair, a "coffee_table" a centre table.
+  const std::pair<const char*, const char*> words[] = {
+      {"chair", "chair"},       {"stool", "chair"},       {"sofa", "couch"},
+      {"couch", "couch"},       {"drawer", "chest_of_drawers"}, {"chest", "chest_of_drawers"},
+      {"dresser", "chest_of_drawers"}, {"coffee", "center_table"}, {"center", "center_table"},
+      {"centre", "center_table"}, {"dining", "dining_table"}, {"bed", "bed"},
+      {"table", "dining_table"}};
+  for (const auto& [w, cls] : words)
+    if (n.contains(QLatin1String(w))) return QLatin1String(cls);
+  return {};
+}
+
 void AuthorSession::setViews(const QStringList& paths, std::vector<Cloud> clouds) {
   if (busy()) return;
   paths_ = paths;
@@ -151,8 +179,18 @@ void AuthorSession::setViews(const QStringList& paths, std::vector<Cloud> clouds
   levelled_.clear();
   result_ = AuthorResult{};
   stage_ = shown_ = raw_.empty() ? Stage::Empty : Stage::Loaded;
+  // New views start a new session: no graph, no undo history, no model file; the name and class
+  // are proposed from the views, never inherited from the previous model.
+  undo_.clear();
+  graph_ = FurnitureGraph{};
+  model_path_.clear();
+  opened_ = FurnitureModelFile{};
+  name_ = proposedModelName(paths);
+  cls_ = proposedModelClass(name_);
+  setDirty(false);
   emit viewsChanged();
   emit stageChanged();
+  emit graphChanged();
 }
 
 void AuthorSession::setParam(ParamGroup g, const std::string& name, double value) {

@@ -58,6 +58,12 @@ class CancelFlag : public Progress {
   std::string stage_;
 };
 
+/// The model name new views propose: the views' folder (several views of one folder) or the
+/// view's file name, made a plain name ("model" when nothing is left).
+QString proposedModelName(const QStringList& view_paths);
+/// The class a model name suggests ("sofa_2" -> couch, "coffee_table" -> center_table), or "".
+QString proposedModelClass(const QString& name);
+
 class AuthorSession : public QObject {
   Q_OBJECT
  public:
@@ -65,7 +71,8 @@ class AuthorSession : public QObject {
   ~AuthorSession() override;
 
   // --- views ---
-  /// Replaces the views (clouds as loaded: sensor frame and VIEWPOINT) and drops every result.
+  /// Replaces the views (clouds as loaded: sensor frame and VIEWPOINT) and starts a new session:
+  /// every result, the graph, its undo history and model file go; name and class are proposed.
   void setViews(const QStringList& paths, std::vector<Cloud> clouds);
   const QStringList& viewPaths() const { return paths_; }
   int viewCount() const { return int(raw_.size()); }
@@ -144,7 +151,7 @@ class AuthorSession : public QObject {
   Stage shown_ = Stage::Empty;
   FurnitureGraph graph_;
   QUndoStack undo_;
-  QString name_ = QStringLiteral("model"), cls_ = QStringLiteral("chair");
+  QString name_ = QStringLiteral("model"), cls_;  // cls_ "": none proposed yet (the save dialog asks)
   QString model_path_;
   FurnitureModelFile opened_;  ///< the model file the graph came from (openModel), else empty
   bool dirty_ = false;

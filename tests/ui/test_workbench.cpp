@@ -17,6 +17,7 @@
 #include <QDoubleSpinBox>
 #include <QDir>
 #include <QElapsedTimer>
+#include <QMessageBox>
 #include <QProcess>
 #include <QPushButton>
 #include <QSignalSpy>
@@ -99,6 +100,22 @@ bool openViewsAndWait(MainWindow& w, const QStringList& paths) {
   QSignalSpy ok(&w, &MainWindow::cloudLoaded);
   w.openViews(paths);
   return ok.wait(300000);
+}
+
+/// Answers the next message box that opens (modal: its own event loop runs this timer) with `b`,
+/// and keeps its text in `text`.
+void answerMessageBox(QMessageBox::StandardButton b, QString* text = nullptr) {
+  auto* t = new QTimer;
+  t->setInterval(20);
+  QObject::connect(t, &QTimer::timeout, [t, b, text] {
+    auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget());
+    if (!box || !box->button(b)) return;
+    if (text) *text = box->text();
+    t->stop();
+    t->deleteLater();
+    box->button(b)->click();
+  });
+  t->start();
 }
 
 }  // namespace
@@ -518,6 +535,65 @@ class WorkbenchTest : public QObject {
     QVERIFY(w.close());
     QVERIFY(!QFile::exists(recovery));
     qunsetenv("FURNIGRAPH_RECOVERY_FILE");
+  }
+
+  void openingViewsWithUnsavedEditsAsksAndStartsANewSession() {
+    // Name and class proposed from the views, never inherited.
+    QCOMPARE(proposedModelClass(QStringLiteral("sofa_2")), QStringLiteral("couch"));
+    QCOMPARE(proposedModelClass(QStringLiteral("Coffee-Table")), QStringLiteral("center_table"));
+    QCOMPARE(proposedModelClass(QStringLiteral("dining_chair")), QStringLiteral("chair"));
+    QCOMPARE(proposedModelClass(QStringLiteral("views")), QString());
+    QCOMPARE(proposedModelName({QStringLiteral("/a/my chair/v1.pcd"), QStringLiteral("/a/my chair/v2.pcd")}),
+             QStringLiteral("my_chair"));
+    QCOMPARE(proposedModelName({QStringLiteral("/a/b/bed 3.ply")}), QStringLiteral("bed_3"));
+
+    MainWindow w;
+    w.setInteractive(false);
+    w.show();
+    const QStringList views = demoViews();
+    QVERIFY(openViewsAndWait(w, views));
+    AuthorSession* s = w.session();
+    QCOMPARE(s->modelName(), QStringLiteral("chair_views"));
+    QCOMPARE(s->modelClass(), QStringLiteral("chair"));
+    s->run(Stage::Graphed);
+    QVERIFY(waitRun(s));
+    QVERIFY(s->hasGraph());
+    QCOMPARE(s->edit(QStringLiteral("label"), [](FurnitureGraph& g) { setNodeLabel(g, g.nodes.front().id, "seat?"); }),
+             QString());
+    QVERIFY(s->dirty());
+    QVERIFY(w.isWindowModified());
+    s->setModelName(QStringLiteral("old_model"), QStringLiteral("bed"));
+
+    // Cancel: the session is as it was; the views are not even read.
+    w.setInteractive(true);
+    QString asked;
+    answerMessageBox(QMessageBox::Cancel, &asked);
+    QSignalSpy loaded(&w, &MainWindow::cloudLoaded);
+    w.openViews({views.first()});
+    QVERIFY(asked.contains(QStringLiteral("unsaved changes")));
+    QTest::qWait(300);
+    QCOMPARE(loaded.count(), 0);
+    QCOMPARE(s->viewCount(), 8);
+    QVERIFY(s->hasGraph() && s->dirty() && s->undoStack()->count() == 1);
+
+    // Discard: the one view is a new session, with nothing of the last one.
+    answerMessageBox(QMessageBox::Discard);
+    w.openViews({views.first()});
+    QVERIFY(loaded.wait(60000));
+    QCOMPARE(s->viewCount(), 1);
+    QCOMPARE(s->stage(), Stage::Loaded);
+    QVERIFY(!s->hasGraph());
+    QCOMPARE(s->undoStack()->count(), 0);
+    QVERIFY(!s->dirty());
+    QVERIFY(!w.isWindowModified());
+    QVERIFY(s->modelPath().isEmpty());
+    QCOMPARE(s->modelName(), QFileInfo(views.first()).completeBaseName());  // not old_model
+    QCOMPARE(s->modelClass(), QString());                                   // not bed
+    QVERIFY(s->result().registration.merged.empty());
+    // Nothing is asked now (no unsaved edits): another set of views opens at once.
+    w.setInteractive(false);
+    QVERIFY(openViewsAndWait(w, views));
+    QCOMPARE(s->viewCount(), 8);
   }
 
   void cancelDuringRegistrationLeavesTheSessionAsItWas() {
