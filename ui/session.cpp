@@ -366,6 +366,27 @@ void AuthorSession::setModelName(const QString& name, const QString& cls) {
   cls_ = cls;
 }
 
+namespace {
+
+/// Reads back what saveModel wrote, before the window says "Saved": a model or cloud that the
+/// readers refuse, or that differs from what was written (a full disk, a file replaced meanwhile),
+/// is an error now rather than when the model is next opened. Throws InputError.
+void checkSaved(const FurnitureModelFile& m, const Cloud* cloud, const QString& path) {
+  const std::string file = path.toStdString();
+  const FurnitureModelFile back = readModel(file);  // the reader's own message if it is broken
+  if (back.name != m.name || back.cls != m.cls || back.graph.nodes.size() != m.graph.nodes.size() ||
+      back.graph.edges.size() != m.graph.edges.size() || back.cloud != m.cloud)
+    throw InputError(file, "the model read back differs from the one saved (name, class, nodes, edges or cloud)");
+  if (!cloud) return;
+  const std::string cloud_file = QFileInfo(path).dir().filePath(QString::fromStdString(m.cloud)).toStdString();
+  const Cloud c = loadCloud(cloud_file);
+  if (c.size() != cloud->size())
+    throw InputError(cloud_file, "the cloud read back has " + std::to_string(c.size()) + " points, " +
+                                     std::to_string(cloud->size()) + " were saved");
+}
+
+}  // namespace
+
 void AuthorSession::saveModel(const QString& path, bool overwrite) {
   if (!hasGraph()) throw InputError(path.toStdString(), "there is no model graph to save yet (run the pipeline)");
   const std::string file = QFileInfo(path).fileName().toStdString();
@@ -401,6 +422,7 @@ void AuthorSession::saveModel(const QString& path, bool overwrite) {
   if (cloud && cloud->empty()) m.cloud.clear(), cloud = nullptr;
   if (cloud) writeModelAndCloud(m, *cloud, path.toStdString(), overwrite);
   else writeModel(m, path.toStdString(), overwrite);
+  checkSaved(m, cloud, path);
   if (!opened_.name.empty()) opened_.sources = m.sources;  // now relative to where it was saved
   model_path_ = path;
   undo_.setClean();
