@@ -11,6 +11,7 @@ add_library(furnigraph_ui STATIC
   inspector_models.cpp inspector_models.h
   item_models.cpp item_models.h
   main_window.cpp main_window.h
+  message_log.cpp message_log.h
   pipeline_panel.cpp pipeline_panel.h
   plots.cpp plots.h
   session.cpp session.h

@@ -84,8 +84,11 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   view_ = new CloudView(this);
   view_->setMinimumSize(480, 360);  // the docks give way to the 3D view, not the other way round
   setCentralWidget(view_);
+  // The session's summary is a normal status-bar widget: it gives way to a message (Saved,
+  // Cancelled, an error) while the message shows, and every message also goes to the log.
   status_ = new QLabel(this);
-  statusBar()->addPermanentWidget(status_, 1);
+  status_->setObjectName(QStringLiteral("status_summary"));
+  statusBar()->addWidget(status_, 1);
   session_ = new AuthorSession(this);
   buildMenus();
   buildDocks();
@@ -176,8 +179,14 @@ void MainWindow::buildDocks() {
   resizeDocks({views, graph}, {340, 360}, Qt::Horizontal);
   resizeDocks({comps}, {200}, Qt::Vertical);
 
+  // The message log (bottom, beside the components).
+  log_ = new MessageLog(this);
+  QDockWidget* messages = addDock(this, tr("Messages"), QStringLiteral("messages_dock"), log_, Qt::BottomDockWidgetArea);
+  tabifyDockWidget(comps, messages);
+  comps->raise();
+
   QMenu* panels = menuBar()->addMenu(tr("&Panels"));
-  for (QDockWidget* d : {views, pipe, comps, graph, plot}) panels->addAction(d->toggleViewAction());
+  for (QDockWidget* d : {views, pipe, comps, graph, plot, messages}) panels->addAction(d->toggleViewAction());
 
   // Wiring: runs, the display, the shared selection, refusals, the dirty marker.
   connect(pipeline_, &PipelinePanel::runRequested, this, &MainWindow::requestRun);
@@ -193,7 +202,9 @@ void MainWindow::buildDocks() {
   });
   connect(session_, &AuthorSession::cancelled, this, [this] {
     pending_.reset();
-    statusBar()->showMessage(tr("Cancelled: the session is as it was before the run"), 8000);
+    if (QApplication::overrideCursor()) QApplication::restoreOverrideCursor();
+    status_->setText(sessionSummary());
+    note(tr("Cancelled: the session is as it was before the run"));
   });
   connect(session_, &AuthorSession::graphChanged, this, [this] {
     // Node ids are renumbered by removals and merges: keep only ids that still exist.
@@ -203,6 +214,11 @@ void MainWindow::buildDocks() {
     selected_ = keep;
     graph_->setSelectedNodes(selected_);
     if (mode_ == DisplayMode::ComponentsByType || mode_ == DisplayMode::ComponentsEach) updateDisplay();
+    if (!session_->busy() && !watcher_.isRunning()) status_->setText(sessionSummary());  // counts after an edit
+  });
+  connect(session_->undoStack(), &QUndoStack::indexChanged, this, [this] {
+    const QUndoStack* u = session_->undoStack();
+    if (u->index() > 0 && u->index() == u->count()) log_->add(LogLevel::Info, tr("Edit: %1").arg(u->text(u->index() - 1)));
   });
   connect(views_model_, &ViewsModel::visibilityChanged, this, [this] { updateDisplay(); });
   connect(graph_, &GraphEditor::selectionChangedByUser, this, &MainWindow::selectNodes);
@@ -333,19 +349,58 @@ void MainWindow::onRunFinished(Stage reached) {
   updateDisplay(was_views);
   views_view_->resizeColumnsToContents();
   components_view_->resizeColumnsToContents();
-  QString text = tr("%1 · %2 views").arg(stageName(reached)).arg(session_->viewCount());
+  status_->setText(sessionSummary());
+  logRun(reached);
+  updateTitle();
+  if (pending_) continueProject();
+}
+
+QString MainWindow::sessionSummary() const {
+  const Stage reached = session_->shownStage();
+  if (reached < Stage::Registered && !session_->hasGraph()) return statusText();
+  const AuthorResult& r = session_->result();
+  QString text = tr("%1 · %2 views").arg(stageName(session_->stage())).arg(session_->viewCount());
   if (reached >= Stage::Registered)
     text += tr(" (%1 accepted) · merged %2 points").arg(r.registration.accepted).arg(r.registration.merged.size());
   if (reached >= Stage::Extracted) text += tr(" · %1 components").arg(r.extraction.components.size());
-  if (reached >= Stage::Graphed) text += tr(" · graph %1 nodes, %2 edges").arg(session_->graph().nodes.size()).arg(session_->graph().edges.size());
-  text += tr(" · last run %1 ms (register %2, extract %3, graph %4)")
-              .arg(session_->lastRunMs(), 0, 'f', 0)
-              .arg(r.register_ms, 0, 'f', 0)
-              .arg(r.extract_ms, 0, 'f', 0)
-              .arg(r.graph_ms, 0, 'f', 0);
-  status_->setText(text);
-  updateTitle();
-  if (pending_) continueProject();
+  if (session_->hasGraph())
+    text += tr(" · graph %1 nodes, %2 edges").arg(session_->graph().nodes.size()).arg(session_->graph().edges.size());
+  if (session_->lastRunMs() > 0)
+    text += tr(" · last run %1 ms (register %2, extract %3, graph %4)")
+                .arg(session_->lastRunMs(), 0, 'f', 0)
+                .arg(r.register_ms, 0, 'f', 0)
+                .arg(r.extract_ms, 0, 'f', 0)
+                .arg(r.graph_ms, 0, 'f', 0);
+  return text;
+}
+
+void MainWindow::logRun(Stage reached) {
+  const AuthorResult& r = session_->result();
+  log_->add(LogLevel::Info, tr("Run finished: %1").arg(sessionSummary()));
+  if (reached < Stage::Registered) return;
+  for (const AuthorView& v : r.views) {
+    for (const std::string& w : v.level.warnings)
+      log_->add(LogLevel::Warning, QStringLiteral("%1: %2").arg(QString::fromStdString(v.name), QString::fromStdString(w)));
+    if (!v.problem.empty())
+      log_->add(LogLevel::Warning, QStringLiteral("%1: %2").arg(QString::fromStdString(v.name), QString::fromStdString(v.problem)));
+  }
+  for (const ViewRegistration& v : r.registration.views) {
+    const QString name = QString::fromStdString(v.name);
+    if (v.verdict == ViewVerdict::Accepted)
+      log_->add(LogLevel::Info, tr("%1: accepted%2 (fitness %3, RMSE %4 mm, correction %5 mm / %6 deg)")
+                                    .arg(name, v.anchor ? tr(", the anchor") : QString())
+                                    .arg(v.fitness, 0, 'f', 2)
+                                    .arg(1000 * v.rmse, 0, 'f', 1)
+                                    .arg(1000 * v.correction_translation, 0, 'f', 1)
+                                    .arg(v.correction_rotation_deg, 0, 'f', 2));
+    else
+      log_->add(LogLevel::Warning, tr("%1: rejected: %2").arg(name, QString::fromStdString(v.reason)));
+  }
+}
+
+void MainWindow::note(const QString& text, LogLevel level, int ms) {
+  statusBar()->showMessage(text, ms);
+  log_->add(level, text);
 }
 
 void MainWindow::updateTitle() {
@@ -364,7 +419,7 @@ QString MainWindow::saveModelTo(const QString& path, bool overwrite) {
     return m;
   }
   last_model_dir_ = QFileInfo(path).absolutePath();
-  statusBar()->showMessage(tr("Saved %1").arg(path), 8000);
+  note(tr("Saved %1 and its cloud (read back)").arg(path));
   updateTitle();
   return {};
 }
@@ -430,6 +485,7 @@ QString MainWindow::openModelFrom(const QString& path) {
   if (k >= 0) mode_box_->setCurrentIndex(k);
   if (mode_ != DisplayMode::ViewsLoaded) updateDisplay(true);
   status_->setText(tr("Model %1: %2 nodes, %3 edges").arg(path).arg(session_->graph().nodes.size()).arg(session_->graph().edges.size()));
+  log_->add(LogLevel::Info, tr("Opened model %1").arg(path));
   updateTitle();
   return {};
 }
@@ -457,8 +513,8 @@ QString MainWindow::autosave() {
   if (session_->viewCount() == 0) return tr("nothing to save: no views");
   QDir().mkpath(QFileInfo(recoveryPath()).absolutePath());
   const QString err = saveProjectTo(recoveryPath(), true, true);
-  if (err.isEmpty()) statusBar()->showMessage(tr("Session autosaved for recovery"), 3000);
-  else statusBar()->showMessage(tr("Autosave failed: %1").arg(err), 10000);
+  if (err.isEmpty()) statusBar()->showMessage(tr("Session autosaved for recovery"), 3000);  // not logged: every minute
+  else note(tr("Autosave failed: %1").arg(err), LogLevel::Warning, 10000);
   return err;
 }
 
@@ -497,7 +553,7 @@ QString MainWindow::saveProjectTo(const QString& path, bool overwrite, bool quie
     if (!quiet) showError(m);
     return m;
   }
-  if (!quiet) statusBar()->showMessage(tr("Saved project %1").arg(path), 8000);
+  if (!quiet) note(tr("Saved project %1").arg(path));
   return {};
 }
 
@@ -571,6 +627,7 @@ void MainWindow::continueProject() {
   pending_.reset();
   updateTitle();
   status_->setText(tr("Project %1 restored · %2").arg(QFileInfo(path).fileName(), stageName(session_->stage())));
+  log_->add(LogLevel::Info, status_->text());
   emit projectRestored(path);
 }
 
@@ -837,6 +894,8 @@ void MainWindow::finishJob() {
   }
   setWindowTitle(QStringLiteral("FurniGraph — %1").arg(QFileInfo(file_).fileName()));
   status_->setText(statusText() + QStringLiteral("  ·  %1 ms").arg(r.ms, 0, 'f', 0));
+  log_->add(LogLevel::Info, tr("Opened %1 in %2 ms").arg(statusText()).arg(r.ms, 0, 'f', 0));
+  if (!level_.level) log_->add(LogLevel::Warning, tr("%1 is not level (Tools > Level)").arg(QFileInfo(file_).fileName()));
   if (!same_file) addRecent(file_);
   emit cloudLoaded(file_);
   if (pending_) continueProject();
@@ -856,7 +915,7 @@ QString MainWindow::statusText() const {
 }
 
 void MainWindow::showError(const QString& message) {
-  statusBar()->showMessage(message, 10000);
+  note(message, LogLevel::Error, 10000);
   if (interactive_) QMessageBox::critical(this, tr("FurniGraph"), message);
 }
 
@@ -909,7 +968,7 @@ void MainWindow::saveCloudDialog() {
     SaveOptions so;
     so.overwrite = true;  // QFileDialog asked before replacing
     saveCloud(cloud_, path.toStdString(), so);
-    statusBar()->showMessage(tr("Saved %1").arg(path), 5000);
+    note(tr("Saved %1").arg(path), LogLevel::Info, 5000);
   } catch (const std::exception& e) {
     showError(QString::fromStdString(e.what()));
   }

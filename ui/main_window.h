@@ -11,6 +11,7 @@
 #include "cloud_view.h"
 #include "furnigraph/level.h"
 #include "display.h"
+#include "message_log.h"
 #include "session.h"
 
 class QLabel;
@@ -71,6 +72,7 @@ class MainWindow : public QMainWindow {
 
   CloudView* view() const { return view_; }
   AuthorSession* session() const { return session_; }
+  MessageLog* messageLog() const { return log_; }
   GraphEditor* graphEditor() const { return graph_; }
   PipelinePanel* pipeline() const { return pipeline_; }
   HistogramPlot* histogram() const { return histogram_; }
@@ -136,11 +138,18 @@ class MainWindow : public QMainWindow {
   void openModelDialog();
   /// With unsaved edits (interactive), asks Save / Discard / Cancel: true to go on.
   bool confirmDiscard(const QString& what);
+  /// A message: shown in the status bar for `ms` and logged (the message log).
+  void note(const QString& text, LogLevel level = LogLevel::Info, int ms = 8000);
+  /// The status bar's summary of the session now (stage, counts, the last run's times).
+  QString sessionSummary() const;
+  /// Logs a finished run: its summary, each view's levelling warnings, problems and verdict.
+  void logRun(Stage reached);
   /// Loads views without asking (openViews asked; a project's open asked before).
   void loadViews(const QStringList& paths);
 
   CloudView* view_ = nullptr;
   QLabel* status_ = nullptr;
+  MessageLog* log_ = nullptr;
   QMenu* recent_ = nullptr;
   QActionGroup* color_group_ = nullptr;
   QFutureWatcher<std::shared_ptr<LoadedCloud>> watcher_;

@@ -17,10 +17,12 @@
 #include <QDoubleSpinBox>
 #include <QDir>
 #include <QElapsedTimer>
+#include <QLabel>
 #include <QMessageBox>
 #include <QProcess>
 #include <QPushButton>
 #include <QSignalSpy>
+#include <QStatusBar>
 #include <QSurfaceFormat>
 #include <QTableView>
 #include <QTemporaryDir>
@@ -34,6 +36,7 @@
 #include "graph_editor.h"
 #include "item_models.h"
 #include "main_window.h"
+#include "message_log.h"
 #include "pipeline_panel.h"
 #include "plots.h"
 #include "screenshot.h"
@@ -594,6 +597,58 @@ class WorkbenchTest : public QObject {
     w.setInteractive(false);
     QVERIFY(openViewsAndWait(w, views));
     QCOMPARE(s->viewCount(), 8);
+  }
+
+  void theStatusBarShowsEachMessageAndTheLogKeepsThem() {
+    MainWindow w;
+    w.setInteractive(false);
+    w.show();
+    MessageLog* log = w.messageLog();
+    auto* summary = w.findChild<QLabel*>(QStringLiteral("status_summary"));
+    QVERIFY(log && summary);
+    auto logged = [log](const QString& what, LogLevel level) {
+      for (const auto& e : log->entries())
+        if (e.level == level && e.text.contains(what)) return true;
+      return false;
+    };
+    QVERIFY(openViewsAndWait(w, demoViews()));
+    QVERIFY(logged(QStringLiteral("Opened"), LogLevel::Info));
+    AuthorSession* s = w.session();
+    s->run(Stage::Graphed);
+    QVERIFY(waitRun(s));
+    QVERIFY(logged(QStringLiteral("Run finished"), LogLevel::Info));
+    int verdicts = 0;
+    for (const auto& e : log->entries()) verdicts += e.text.contains(QStringLiteral(": accepted")) || e.text.contains(QStringLiteral(": rejected"));
+    QCOMPARE(verdicts, 8);  // one per view
+    const int nodes = int(s->graph().nodes.size());
+    QVERIFY(summary->text().contains(QStringLiteral("graph %1 nodes").arg(nodes)));
+    // An edit: the summary's counts follow, the log names it.
+    QCOMPARE(s->edit(QStringLiteral("remove node"), [](FurnitureGraph& g) { removeNode(g, g.nodes.back().id); }), QString());
+    QVERIFY(summary->text().contains(QStringLiteral("graph %1 nodes").arg(nodes - 1)));
+    QVERIFY(logged(QStringLiteral("Edit: remove node"), LogLevel::Info));
+    // A save: its message is what the status bar shows (the summary gives way to it), and logged.
+    QTemporaryDir dir;
+    QCOMPARE(w.saveModelTo(dir.filePath(QStringLiteral("logged.fgm.json")), false), QString());
+    QVERIFY(w.statusBar()->currentMessage().startsWith(QStringLiteral("Saved")));
+    QVERIFY(!summary->isVisible());
+    w.statusBar()->clearMessage();
+    QVERIFY(summary->isVisible());
+    QVERIFY(logged(QStringLiteral("logged.fgm.json"), LogLevel::Info));
+    // An error is logged as one (the file exists and may not be replaced).
+    QVERIFY(!w.saveModelTo(dir.filePath(QStringLiteral("logged.fgm.json")), false).isEmpty());
+    QVERIFY(log->entries().back().level == LogLevel::Error);
+    // Cancel: the summary is the session's again, not "Running the pipeline".
+    s->setParam(ParamGroup::Registration, "icp-voxel", 0.012);
+    QSignalSpy progress(s, &AuthorSession::progress), cancelled(s, &AuthorSession::cancelled);
+    w.pipeline()->runAllButton()->click();
+    QVERIFY(progress.wait(60000));
+    s->cancel();
+    QVERIFY(cancelled.wait(60000));
+    QVERIFY(w.statusBar()->currentMessage().startsWith(QStringLiteral("Cancelled")));
+    QVERIFY(!summary->text().contains(QStringLiteral("Running")));
+    QVERIFY(logged(QStringLiteral("Cancelled"), LogLevel::Info));
+    // Every line carries its time; the text can be copied as a whole.
+    QVERIFY(QRegularExpression(QStringLiteral("^\\d\\d:\\d\\d:\\d\\d  ")).match(log->text()).hasMatch());
   }
 
   void cancelDuringRegistrationLeavesTheSessionAsItWas() {
