@@ -111,6 +111,13 @@ std::vector<ParamSpec> DetectionParams::describe() {
             "pieces of a class) beyond verify-allowance")
       .real("verify-allowance", &DetectionParams::verify_allowance, "", 0, 1,
             "the share of a posed model's points with evidence that may be seen through at no cost")
+      .real("verify-intrusion-weight", &DetectionParams::verify_intrusion_weight, "", 0, 10,
+            "with verify: the decision score also drops by this times the share of the scene graph's points inside "
+            "the posed model's volume that no model surface explains (something solid where the model is open) "
+            "beyond verify-intrusion-allowance")
+      .real("verify-intrusion-allowance", &DetectionParams::verify_intrusion_allowance, "", 0, 1,
+            "the share of the scene points inside a posed model that may be no part of it at no cost (things under "
+            "or inside a piece, pose error)")
       .real("cost-no-match", &DetectionParams::cost_no_match, "", 0, 1,
             "with verify: the cost of a scene component of a type the subgraph has no node of (1: it rules the subgraph "
             "out, Table 6.2)")
@@ -926,6 +933,7 @@ void verifyGraphs(const Cloud& scene, const ModelLibrary& lib, const DetectionPa
                                   : 0.0f;
         mc.decision = score - p.verify_weight * std::max(0.0f, v.violatedShareMain() - p.verify_allowance) -
                       p.verify_parts_weight * std::max(0.0f, v.violatedShareParts() - p.verify_allowance) -
+                      p.verify_intrusion_weight * std::max(0.0f, v.intrudingShare() - p.verify_intrusion_allowance) -
                       p.unmatched_weight * foreign;
       }
       if (mc.decision >= p.detection_threshold &&

@@ -49,6 +49,9 @@ json verificationJson(const Verification& v) {
           {"seen_through_share", v.violatedShare()},
           {"seen_through_share_main", v.violatedShareMain()},
           {"seen_through_share_parts", v.violatedShareParts()},
+          {"inside", v.inside},
+          {"intruding", v.intruding},
+          {"intruding_share", v.intrudingShare()},
           {"hypotheses", v.hypotheses}};
 }
 

@@ -67,7 +67,38 @@ ModelShape makeModelShape(const Cloud& cloud, const FurnitureGraph& model) {
     s.main_box = main->box, s.main_height = main->features.height, s.main_height_eps = main->uncertainty.height;
   s.front = model.front;
   markMainNode(s);
+  indexShape(s);
   return s;
+}
+
+void indexShape(ModelShape& s) {
+  // A model point's surface spans its cell and the next (the model's and the scene's sampling and
+  // the pose's error are about a cell).
+  constexpr int kReach = 1;
+  ModelShape::Volume& v = s.volume;
+  v = {};
+  if (s.points.empty()) return;
+  Eigen::Vector3f lo = s.points.front(), hi = lo;
+  for (const Eigen::Vector3f& p : s.points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  lo.head<2>() -= Eigen::Vector2f::Constant(kShapeVoxel), hi.head<2>() += Eigen::Vector2f::Constant(kShapeVoxel);
+  lo.z() = 0.0f;  // the floor
+  const float inv = 1.0f / kShapeVoxel;
+  v.lo = lo;
+  v.nx = int((hi.x() - lo.x()) * inv) + 1, v.ny = int((hi.y() - lo.y()) * inv) + 1, v.nz = int((hi.z() - lo.z()) * inv) + 1;
+  if (std::size_t(v.nx) * std::size_t(v.ny) * std::size_t(v.nz) > 8000000) return;  // over 7 x 7 x 5 m: not indexed
+  v.near.assign(std::size_t(v.nx) * std::size_t(v.ny) * std::size_t(v.nz), 0);
+  v.foot.assign(std::size_t(v.nx) * std::size_t(v.ny), 0);
+  for (const Eigen::Vector3f& p : s.points) {
+    const int x = int((p.x() - lo.x()) * inv), y = int((p.y() - lo.y()) * inv), z = int((p.z() - lo.z()) * inv);
+    v.foot[std::size_t(y) * std::size_t(v.nx) + std::size_t(x)] = 1;
+    for (int dz = -kReach; dz <= kReach; ++dz)
+      for (int dy = -kReach; dy <= kReach; ++dy)
+        for (int dx = -kReach; dx <= kReach; ++dx) {
+          const int a = x + dx, b = y + dy, c = z + dz;
+          if (a < 0 || b < 0 || c < 0 || a >= v.nx || b >= v.ny || c >= v.nz) continue;
+          v.near[(std::size_t(c) * std::size_t(v.ny) + std::size_t(b)) * std::size_t(v.nx) + std::size_t(a)] = 1;
+        }
+  }
 }
 
 void markMainNode(ModelShape& s) {
@@ -375,6 +406,25 @@ std::vector<FloorPose> poseHypotheses(const OrientedBox& h, const OrientedBox& m
   return out;
 }
 
+void countIntruding(const GraphPoints& near, const ModelShape& shape, const FloorPose& pose, Verification& v) {
+  v.inside = v.intruding = 0;
+  const ModelShape::Volume& vol = shape.volume;
+  if (vol.empty()) return;
+  // Scene to model frame: the pose's inverse (a floor rotation and shift, and dz).
+  const float c = std::cos(pose.yaw), s = std::sin(pose.yaw), inv = 1.0f / kShapeVoxel;
+  const float z_lo = kFloorThreshold + kShapeVoxel;  // above the floor band and the legs' feet
+  for (const Eigen::Vector3f& q : near.points) {
+    const float x = q.x() - pose.t.x(), y = q.y() - pose.t.y(), z = q.z() - pose.dz;
+    const float mx = c * x + s * y, my = -s * x + c * y;
+    const int a = int(std::floor((mx - vol.lo.x()) * inv)), b = int(std::floor((my - vol.lo.y()) * inv)),
+              k = int(std::floor((z - vol.lo.z()) * inv));
+    if (z < z_lo || a < 0 || b < 0 || k < 0 || a >= vol.nx || b >= vol.ny || k >= vol.nz - 1) continue;  // below its top cell
+    if (!vol.foot[std::size_t(b) * std::size_t(vol.nx) + std::size_t(a)]) continue;
+    ++v.inside;
+    v.intruding += !vol.near[(std::size_t(k) * std::size_t(vol.ny) + std::size_t(b)) * std::size_t(vol.nx) + std::size_t(a)];
+  }
+}
+
 Verification verifyModel(const VisibilityBuffer& buffer, const GraphPoints& near, const Component& h,
                          const ModelShape& shape, const VerifyParams& params) {
   if (buffer.empty() || shape.empty()) return {};
@@ -401,6 +451,7 @@ Verification verifyModel(const VisibilityBuffer& buffer, const GraphPoints& near
     best = v, best_state = state;
   }
   best.hypotheses = int(hyps.size());
+  countIntruding(near, shape, best.pose, best);
   return best;
 }
 

@@ -792,8 +792,9 @@ class Detect(unittest.TestCase):
         for d in docs["1"]:
             v = d["verification"]
             self.assertIsNotNone(v, d)
-            self.assertGreater(v["explained"], 0)
+            self.assertGreater(v["visible"], 0)  # explained, or hidden from the VIEWPOINT's view (another view saw it)
             self.assertAlmostEqual(math.hypot(*d["front"]), 1.0, places=4)
+        self.assertTrue(any(d["verification"]["explained"] > 0 for d in docs["1"]), docs["1"])
         for d in docs["0"]:
             self.assertIsNone(d["verification"], d)
             self.assertIsNone(d["front"])

@@ -101,6 +101,7 @@ ModelShape shapeOf(const std::vector<Box>& boxes) {
   s.main_height = boxes.front().c.z() + 0.5f * boxes.front().size.z();  // its top, as componentOf's height
   s.main_height_eps = 0.02f;
   markMainNode(s);
+  indexShape(s);
   return s;
 }
 
@@ -236,6 +237,43 @@ TEST(Verify, HypothesesPutEachCornerOfTheModelOnTheScenePlanesCorner) {
   const Eigen::Vector3f model_corner =
       m.center + Eigen::Vector3f(-0.5f * c + 0.25f * s, -0.5f * s - 0.25f * c, 0);  // (-0.5, -0.25) in its frame
   EXPECT_NEAR((hyps[1].apply(model_corner).head<2>() - scene_corner).norm(), 0.0f, 1e-5f);
+}
+
+/// The scene's returns within `r` of `c` on the floor: a scene graph's points.
+GraphPoints pointsNear(const Cloud& scene, Eigen::Vector2f c, float r) {
+  GraphPoints g;
+  for (const Eigen::Vector3f& p : scene.points)
+    if (isFinite(p) && (p.head<2>() - c).norm() < r) g.points.push_back(p);
+  return g;
+}
+
+TEST(Verify, ASolidBoxWhereTheModelIsOpenIntrudesAndTheTrueTableDoesNot) {
+  const float yaw = 0.5f;
+  const Eigen::Vector2f at(0.3f, 2.6f);
+  const ModelShape shape = shapeOf(table());
+  ASSERT_FALSE(shape.volume.empty());
+  FloorPose truth;
+  truth.yaw = yaw, truth.t = at;
+  // The table itself: what the sensor sees of it inside its volume is its own surface.
+  Verification v;
+  countIntruding(pointsNear(render(posed(table(), yaw, at)), at, 1.0f), shape, truth, v);
+  EXPECT_GT(v.inside, 100);
+  EXPECT_LT(v.intrudingShare(), 0.1f) << v.intruding << " of " << v.inside;
+  // A solid box of the table's size: its sides stand where the table is open (under its top).
+  const std::vector<Box> box = {{{0, 0, 0.375f}, {1.0f, 0.6f, 0.75f}}};
+  Verification w;
+  countIntruding(pointsNear(render(posed(box, yaw, at)), at, 1.0f), shape, truth, w);
+  EXPECT_GT(w.inside, 100);
+  EXPECT_GT(w.intrudingShare(), 0.5f) << w.intruding << " of " << w.inside;
+  // Nothing of the scene is inside a model posed 2 m away, and an unindexed shape counts nothing.
+  FloorPose away = truth;
+  away.t.x() += 2.0f;
+  countIntruding(pointsNear(render(posed(box, yaw, at)), at, 1.0f), shape, away, w);
+  EXPECT_EQ(w.inside, 0);
+  ModelShape bare = shape;
+  bare.volume = {};
+  countIntruding(pointsNear(render(posed(box, yaw, at)), at, 1.0f), bare, truth, v);
+  EXPECT_EQ(v.inside, 0);
 }
 
 TEST(Verify, ASceneWithNoReturnsGivesNoVerification) {

@@ -43,6 +43,15 @@ struct ModelShape {
   float main_height = 0.0f;      ///< [m] the main node's height feature (its points' mean z)
   float main_height_eps = 0.0f;  ///< [m] ... and its uncertainty ε (how far a scene plane may be from it)
   Eigen::Vector2f front = Eigen::Vector2f(0, -1);  ///< the model's front (FurnitureGraph::front)
+  /// The volume the model occupies, on a grid of kShapeVoxel cells over its points' bounds (model
+  /// frame): `near` marks the cells within one cell of a model point (its surface), `foot` the
+  /// floor cells under some model point (its footprint). Empty: not indexed (indexShape).
+  struct Volume {
+    Eigen::Vector3f lo = Eigen::Vector3f::Zero();
+    int nx = 0, ny = 0, nz = 0;
+    std::vector<std::uint8_t> near, foot;
+    bool empty() const { return near.empty(); }
+  } volume;
   bool empty() const { return points.empty(); }
 };
 
@@ -53,6 +62,8 @@ constexpr float kShapeVoxel = 0.03f;
 ModelShape makeModelShape(const Cloud& cloud, const FurnitureGraph& model);
 /// Sets `on_main` from `points` and `main_box`.
 void markMainNode(ModelShape& shape);
+/// Sets `volume` from `points`.
+void indexShape(ModelShape& shape);
 
 /// A model-to-scene pose: rotate about z by `yaw`, then move by `t` on the floor and by `dz` up
 /// (both frames level; dz brings the model's main surface towards the scene plane's height, by at
@@ -108,6 +119,11 @@ struct Verification {
   int unknown = 0;         ///< ... in a direction with no return
   int explained_main = 0, violated_main = 0;  ///< of explained and violated: on the model's main node
   int hypotheses = 0;      ///< poses tried
+  /// Scene points of the graph within the posed model's volume (over its footprint, between the
+  /// floor band and its top), and of those the ones no model surface is near: something solid
+  /// where the model is open (a box's side under a "table top", a couch's base under its seat).
+  int inside = 0, intruding = 0;
+  float intrudingShare() const { return inside > 0 ? float(intruding) / float(inside) : 0.0f; }
   float explainedShare() const { return visible > 0 ? float(explained) / float(visible) : 0.0f; }
   /// Of the points with evidence, the share seen through.
   float violatedShare() const { return explained + violated > 0 ? float(violated) / float(explained + violated) : 0.0f; }
@@ -135,6 +151,10 @@ Verification verifyPose(const VisibilityBuffer& buffer, const ModelShape& shape,
 /// The pose hypotheses of a model on scene H `h`: the four ways the main node's box axes lie along
 /// the H's, each with the centres aligned and with each of the four corners aligned.
 std::vector<FloorPose> poseHypotheses(const OrientedBox& h, const OrientedBox& model_main);
+
+/// For `shape` posed by `pose`: the points of `near` inside its volume and those no model surface
+/// explains (Verification::inside, intruding).
+void countIntruding(const GraphPoints& near, const ModelShape& shape, const FloorPose& pose, Verification& v);
 
 /// The best-ranked hypothesis, refined against `near` (the scene graph's points), and its counts.
 Verification verifyModel(const VisibilityBuffer& buffer, const GraphPoints& near, const Component& h,
