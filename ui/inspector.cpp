@@ -51,6 +51,7 @@ struct InspectorWindow::Job {
   std::shared_ptr<const PreparedCloud> display;
   bool has_truth = false;
   SceneTruth truth;
+  QString truth_note;  ///< why a JSON beside the scene was not taken as its ground truth
   QString error;
   bool cancelled = false;
   double ms = 0;
@@ -424,9 +425,16 @@ void InspectorWindow::openScene(const QString& path) {
       job->display = CloudView::prepare(job->cloud);
       const QString tp = truthPathOf(path);
       if (QFileInfo::exists(tp)) {
-        job->truth = readSceneTruth(tp.toStdString());
-        markExpected(job->truth, job->cloud, EvaluationParams{});
-        job->has_truth = true;
+        // A JSON of another format beside the scene (not the simulator's ground truth) is no
+        // reason to refuse the scene: it opens without ground truth, and the window says why.
+        try {
+          job->truth = readSceneTruth(tp.toStdString());
+          markExpected(job->truth, job->cloud, EvaluationParams{});
+          job->has_truth = true;
+        } catch (const InputError& e) {
+          job->truth = SceneTruth{};
+          job->truth_note = QString::fromStdString(e.what());
+        }
       }
     } catch (const CancelledError&) {
       job->cancelled = true;
@@ -464,6 +472,7 @@ void InspectorWindow::onJobDone() {
   scene_ = job->path;
   has_truth_ = job->has_truth;
   truth_ = std::move(job->truth);
+  truth_note_ = job->truth_note;
   scene_ms_ = job->ms;
   view_->setPrepared(job->display);
   judge();
@@ -636,9 +645,12 @@ void InspectorWindow::showResult() {
                               .arg(o.recall(), 0, 'f', 3)
                               .arg(o.f1(), 0, 'f', 3));
   } else {
-    tally_label_->setText(tr("No ground truth beside this scene (the simulator writes scene_NNN.json)."));
+    tally_label_->setText(truth_note_.isEmpty()
+                              ? tr("No ground truth beside this scene (the simulator writes scene_NNN.json).")
+                              : tr("Opened without ground truth: %1").arg(truth_note_));
   }
   status_->setText(statusText());
+  if (!truth_note_.isEmpty()) statusBar()->showMessage(tr("Opened without ground truth: %1").arg(truth_note_), 10000);
 }
 
 void InspectorWindow::selectDetection(int k) {

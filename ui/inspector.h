@@ -83,6 +83,8 @@ class InspectorWindow : public QMainWindow {
   const DetectionResult& result() const { return result_; }
   const ModelLibrary& library() const { return library_; }
   bool hasTruth() const { return has_truth_; }
+  /// Why the JSON beside the scene was not taken as its ground truth ("" if there was none, or it was).
+  QString truthNote() const { return truth_note_; }
   const SceneJudgement& judgement() const { return judgement_; }
   QString scenePath() const { return scene_; }
   QStringList scenes() const { return scenes_; }
@@ -141,6 +143,7 @@ class InspectorWindow : public QMainWindow {
   QStringList scenes_;
   int index_ = -1;
   bool has_truth_ = false;
+  QString truth_note_;
   SceneTruth truth_;
   SceneJudgement judgement_;
   EvaluationTally tally_;

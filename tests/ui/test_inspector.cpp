@@ -10,9 +10,11 @@
 #include <QJsonObject>
 #include <QProcess>
 #include <QSignalSpy>
+#include <QStatusBar>
 #include <QSurfaceFormat>
 #include <QTemporaryDir>
 #include <QVTKOpenGLNativeWidget.h>
+#include <QStatusBar>
 #include <QtTest>
 
 #include "baseline.h"
@@ -216,6 +218,32 @@ class InspectorTest : public QObject {
     QVERIFY(failed.last().first().toString().contains(QStringLiteral("broken.pcd")));
     QVERIFY(w.scenePath().endsWith(QStringLiteral("scene_001.pcd")));
     QCOMPARE(w.result().detections.size(), n);
+  }
+
+  void aJsonOfAnotherFormatBesideTheSceneOpensItWithoutGroundTruth() {
+    QTemporaryDir d;
+    const QString scene = d.filePath(QStringLiteral("scene_000.pcd"));
+    QVERIFY(QFile::copy(scenes_ + QStringLiteral("/scene_000.pcd"), scene));
+    QFile other(d.filePath(QStringLiteral("scene_000.json")));
+    QVERIFY(other.open(QIODevice::WriteOnly));
+    other.write("{\"labels\": [\"chair\"], \"annotator\": \"someone\"}");
+    other.close();
+    InspectorWindow w;
+    w.setInteractive(false);
+    QCOMPARE(w.setModels(QStringLiteral(FG_MODELS_DIR)), QString());
+    QSignalSpy failed(&w, &InspectorWindow::failed);
+    w.openScene(scene);
+    QVERIFY(waitScene(w));
+    QCOMPARE(failed.size(), 0);
+    QVERIFY(!w.hasTruth());
+    QVERIFY(w.truthNote().contains(QStringLiteral("scene_000.json")));
+    QVERIFY(w.statusBar()->currentMessage().contains(QStringLiteral("without ground truth")));
+    QVERIFY(!w.result().components.empty());  // detected as any scene
+    // The simulator's own ground truth beside it is read as before.
+    w.openScene(scenes_ + QStringLiteral("/scene_001.pcd"));
+    QVERIFY(waitScene(w));
+    QVERIFY(w.hasTruth());
+    QVERIFY(w.truthNote().isEmpty());
   }
 
   void headlessInspectWritesTheScreenshotAndTheReport() {
