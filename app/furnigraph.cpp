@@ -148,6 +148,7 @@ int main(int argc, char** argv) {
   fg::ui::MainWindow window;
   const QStringList files = parser.positionalArguments();
   if (!parser.isSet(shot)) {
+    window.restoreLayout();  // the last run's window and docks (the first run: most of the screen)
     window.show();
     // A recovery file left behind: the last session did not end normally (crash, kill).
     const QString recovery = fg::ui::MainWindow::recoveryPath();

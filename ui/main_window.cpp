@@ -18,6 +18,8 @@
 #include <QDragEnterEvent>
 #include <QDropEvent>
 #include <QFileDialog>
+#include <QGuiApplication>
+#include <QScreen>
 #include <QFileInfo>
 #include <QLabel>
 #include <QMenuBar>
@@ -92,6 +94,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   session_ = new AuthorSession(this);
   buildMenus();
   buildDocks();
+  default_state_ = saveState();  // View > Reset layout
   autosave_timer_ = new QTimer(this);
   bool ok = false;
   const int every = qEnvironmentVariableIntValue("FURNIGRAPH_AUTOSAVE_MS", &ok);
@@ -175,9 +178,11 @@ void MainWindow::buildDocks() {
   plots->addTab(projections_, tr("Projection images"));
   QDockWidget* plot = addDock(this, tr("Plots"), QStringLiteral("plots_dock"), plots, Qt::RightDockWidgetArea);
   splitDockWidget(graph, plot, Qt::Vertical);
-  resizeDocks({views, pipe}, {220, 520}, Qt::Vertical);
-  resizeDocks({views, graph}, {340, 360}, Qt::Horizontal);
-  resizeDocks({comps}, {200}, Qt::Vertical);
+  // The components table shows at least 8 rows (the header, 8 rows, the frame).
+  components_view_->setMinimumHeight(components_view_->horizontalHeader()->sizeHint().height() +
+                                     8 * components_view_->verticalHeader()->defaultSectionSize() +
+                                     2 * components_view_->frameWidth());
+  defaultDockSizes();
 
   // The message log (bottom, beside the components).
   log_ = new MessageLog(this);
@@ -251,6 +256,48 @@ void MainWindow::buildDocks() {
       item->setEnabled(modeAvailable(*session_, DisplayMode(mode_box_->itemData(k).toInt())));
     }
   });
+}
+
+void MainWindow::defaultDockSizes() {
+  auto dock = [this](const char* name) { return findChild<QDockWidget*>(QString::fromLatin1(name)); };
+  QDockWidget *views = dock("views_dock"), *pipe = dock("pipeline_dock"), *graph = dock("graph_dock"),
+              *comps = dock("components_dock");
+  resizeDocks({views, pipe}, {220, 520}, Qt::Vertical);
+  resizeDocks({views, graph}, {340, 360}, Qt::Horizontal);
+  resizeDocks({comps}, {components_view_->minimumHeight() + 40}, Qt::Vertical);
+}
+
+void MainWindow::resetLayout() {
+  restoreState(default_state_);
+  for (QDockWidget* d : findChildren<QDockWidget*>()) {
+    d->setFloating(false);
+    d->show();
+  }
+  findChild<QDockWidget*>(QStringLiteral("components_dock"))->raise();
+  defaultDockSizes();
+}
+
+void MainWindow::restoreLayout() {
+  // The window's size and place and the docks' (which, where, how large) as the last run left
+  // them; the first run fills most of the screen.
+  QSettings settings;
+  const QByteArray geometry = settings.value(QStringLiteral("workbench/geometry")).toByteArray();
+  if (geometry.isEmpty() || !restoreGeometry(geometry)) {
+    if (const QScreen* screen = QGuiApplication::primaryScreen()) {
+      const QRect a = screen->availableGeometry();
+      resize(int(a.width() * 0.92), int(a.height() * 0.92));
+      move(a.center() - rect().center());
+    }
+  }
+  restoreState(settings.value(QStringLiteral("workbench/state")).toByteArray());
+  layout_restored_ = true;
+}
+
+void MainWindow::saveLayout() const {
+  if (!layout_restored_) return;  // a window the program did not lay out from the settings keeps them as they are
+  QSettings settings;
+  settings.setValue(QStringLiteral("workbench/geometry"), saveGeometry());
+  settings.setValue(QStringLiteral("workbench/state"), saveState());
 }
 
 void MainWindow::setDisplayMode(DisplayMode mode) {
@@ -638,6 +685,7 @@ void MainWindow::closeEvent(QCloseEvent* event) {
   }
   session_->cancel();
   QFile::remove(recoveryPath());  // a normal end: nothing to recover
+  saveLayout();
   event->accept();
 }
 
@@ -718,6 +766,8 @@ void MainWindow::buildMenus() {
   preset(tr("&Front"), CloudView::Preset::Front, QKeySequence(Qt::Key_1));
   preset(tr("&Side"), CloudView::Preset::Side, QKeySequence(Qt::Key_3));
   preset(tr("From the se&nsor"), CloudView::Preset::Sensor, QKeySequence(Qt::Key_0));
+  viewm->addSeparator();
+  viewm->addAction(tr("Reset &layout"), this, &MainWindow::resetLayout);
 
   QMenu* tools = menuBar()->addMenu(tr("&Tools"));
   tools->addAction(tr("Detection &inspector..."), this, [this] {

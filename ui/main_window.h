@@ -73,6 +73,12 @@ class MainWindow : public QMainWindow {
   CloudView* view() const { return view_; }
   AuthorSession* session() const { return session_; }
   MessageLog* messageLog() const { return log_; }
+  /// The window's geometry and docks from the settings (QSettings "workbench/..."), saved again on
+  /// close; without saved ones the window fills most of the screen. The program calls it; tests
+  /// and --screenshot do not, so they are laid out the same every time.
+  void restoreLayout();
+  /// View > Reset layout: every dock back where and as large as it starts.
+  void resetLayout();
   GraphEditor* graphEditor() const { return graph_; }
   PipelinePanel* pipeline() const { return pipeline_; }
   HistogramPlot* histogram() const { return histogram_; }
@@ -138,6 +144,8 @@ class MainWindow : public QMainWindow {
   void openModelDialog();
   /// With unsaved edits (interactive), asks Save / Discard / Cancel: true to go on.
   bool confirmDiscard(const QString& what);
+  void defaultDockSizes();
+  void saveLayout() const;
   /// A message: shown in the status bar for `ms` and logged (the message log).
   void note(const QString& text, LogLevel level = LogLevel::Info, int ms = 8000);
   /// The status bar's summary of the session now (stage, counts, the last run's times).
@@ -150,6 +158,8 @@ class MainWindow : public QMainWindow {
   CloudView* view_ = nullptr;
   QLabel* status_ = nullptr;
   MessageLog* log_ = nullptr;
+  QByteArray default_state_;     ///< the docks as built (View > Reset layout)
+  bool layout_restored_ = false; ///< restoreLayout ran: closing saves the layout
   QMenu* recent_ = nullptr;
   QActionGroup* color_group_ = nullptr;
   QFutureWatcher<std::shared_ptr<LoadedCloud>> watcher_;

@@ -16,6 +16,11 @@
 #include <QComboBox>
 #include <QDoubleSpinBox>
 #include <QDir>
+#include <QHeaderView>
+#include <QSettings>
+#include <QScreen>
+#include <QGuiApplication>
+#include <QDockWidget>
 #include <QElapsedTimer>
 #include <QLabel>
 #include <QMessageBox>
@@ -649,6 +654,52 @@ class WorkbenchTest : public QObject {
     QVERIFY(logged(QStringLiteral("Cancelled"), LogLevel::Info));
     // Every line carries its time; the text can be copied as a whole.
     QVERIFY(QRegularExpression(QStringLiteral("^\\d\\d:\\d\\d:\\d\\d  ")).match(log->text()).hasMatch());
+  }
+
+  void theLayoutIsRememberedAndResetAndTheComponentsShowEightRows() {
+    QTemporaryDir dir;
+    QSettings::setDefaultFormat(QSettings::IniFormat);
+    QSettings::setPath(QSettings::IniFormat, QSettings::UserScope, dir.path());  // this test's own settings
+    QSize closed;
+    {
+      MainWindow w;
+      w.setInteractive(false);
+      w.restoreLayout();  // nothing saved yet: most of the screen
+      const QRect screen = QGuiApplication::primaryScreen()->availableGeometry();
+      QVERIFY(w.width() >= screen.width() * 0.8 && w.height() >= screen.height() * 0.8);
+      w.show();
+      QVERIFY(QTest::qWaitForWindowExposed(&w));
+      auto* plots = w.findChild<QDockWidget*>(QStringLiteral("plots_dock"));
+      QVERIFY(plots && plots->isVisible());
+      plots->hide();
+      w.resize(1100, 900);
+      QTest::qWait(50);
+      closed = w.size();
+      QVERIFY(w.close());  // saves the layout
+    }
+    {
+      MainWindow w;
+      w.setInteractive(false);
+      w.restoreLayout();
+      w.show();
+      QVERIFY(QTest::qWaitForWindowExposed(&w));
+      auto* plots = w.findChild<QDockWidget*>(QStringLiteral("plots_dock"));
+      QVERIFY(!plots->isVisible());  // as the last run left it
+      QCOMPARE(w.size(), closed);
+      w.resetLayout();
+      QVERIFY(plots->isVisible());
+      // The components table has room for 8 rows whatever the layout.
+      QTableView* components = nullptr;
+      for (QTableView* t : w.findChildren<QTableView*>())
+        if (t->model() && t->model()->columnCount() > 10) components = t;  // id, label, type, height, ... the ε columns
+      QVERIFY(components);
+      const int rows = (components->height() - components->horizontalHeader()->height()) /
+                       components->verticalHeader()->defaultSectionSize();
+      QVERIFY2(rows >= 8, qPrintable(QString::number(rows)));
+      w.close();
+    }
+    QSettings::setPath(QSettings::IniFormat, QSettings::UserScope, QString());
+    QSettings::setDefaultFormat(QSettings::NativeFormat);
   }
 
   void cancelDuringRegistrationLeavesTheSessionAsItWas() {
