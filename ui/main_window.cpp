@@ -250,6 +250,7 @@ void MainWindow::buildDocks() {
     updateDisplay();
   });
   connect(session_, &AuthorSession::dirtyChanged, this, &MainWindow::updateTitle);
+  connect(session_, &AuthorSession::notice, this, [this](const QString& m) { note(m, LogLevel::Warning, 10000); });
   connect(session_, &AuthorSession::stageChanged, this, [this] {
     for (int k = 0; k < mode_box_->count(); ++k) {
       auto* item = qobject_cast<QStandardItemModel*>(mode_box_->model())->item(k);

@@ -1,6 +1,7 @@
 #include "session.h"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 
 #include <QCoreApplication>
@@ -311,6 +312,27 @@ void AuthorSession::onRunFinished() {
   emit finished(stage_);
 }
 
+namespace {
+
+/// The weights of `g` (the whole graph's and each subgraph's) differ from the area weights
+/// updateSubgraphs gives it: someone set them by hand (setNodeWeight).
+bool hasHandSetWeights(const FurnitureGraph& g) {
+  FurnitureGraph area = g;
+  updateSubgraphs(area);
+  auto differ = [](const std::vector<float>& a, const std::vector<float>& b) {
+    if (a.size() != b.size()) return true;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (std::abs(a[i] - b[i]) > 1e-5f) return true;
+    return false;
+  };
+  if (differ(g.weights, area.weights) || g.subgraphs.size() != area.subgraphs.size()) return true;
+  for (std::size_t k = 0; k < g.subgraphs.size(); ++k)
+    if (differ(g.subgraphs[k].weights, area.subgraphs[k].weights)) return true;
+  return false;
+}
+
+}  // namespace
+
 QString AuthorSession::edit(const QString& text, const std::function<void(FurnitureGraph&)>& fn, int merge_id) {
   FurnitureGraph after = graph_;
   try {
@@ -318,7 +340,13 @@ QString AuthorSession::edit(const QString& text, const std::function<void(Furnit
   } catch (const std::exception& e) {
     return QString::fromStdString(e.what());
   }
+  // A structural edit recomputes the area weights (graph_edit.h): weights set by hand before it
+  // are gone after it, and the user is told so (undo brings them back).
+  const bool reset = hasHandSetWeights(graph_) && !hasHandSetWeights(after);
   undo_.push(new GraphCommand(this, graph_, std::move(after), text, merge_id));
+  if (reset)
+    emit notice(tr("%1 recomputed the node weights from the areas: the weights set by hand are gone (Undo brings them back)")
+                    .arg(text));
   return {};
 }
 

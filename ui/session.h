@@ -136,6 +136,8 @@ class AuthorSession : public QObject {
   void cancelled();
   void graphChanged();
   void dirtyChanged(bool dirty);
+  /// Something the user should know about an edit (an edit that reset hand-set weights).
+  void notice(const QString& message);
 
  private:
   struct RunOutput;

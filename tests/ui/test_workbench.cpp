@@ -631,6 +631,16 @@ class WorkbenchTest : public QObject {
     QCOMPARE(s->edit(QStringLiteral("remove node"), [](FurnitureGraph& g) { removeNode(g, g.nodes.back().id); }), QString());
     QVERIFY(summary->text().contains(QStringLiteral("graph %1 nodes").arg(nodes - 1)));
     QVERIFY(logged(QStringLiteral("Edit: remove node"), LogLevel::Info));
+    QVERIFY(!logged(QStringLiteral("set by hand"), LogLevel::Warning));  // the weights were the areas'
+    // A weight set by hand, then a structural edit: it recomputes the weights, and says so.
+    QCOMPARE(s->edit(QStringLiteral("weight"), [](FurnitureGraph& g) { setNodeWeight(g, -1, g.nodes.front().id, 0.6f); }),
+             QString());
+    QVERIFY(!logged(QStringLiteral("set by hand"), LogLevel::Warning));
+    QCOMPARE(s->edit(QStringLiteral("remove node"), [](FurnitureGraph& g) { removeNode(g, g.nodes.back().id); }), QString());
+    QVERIFY(logged(QStringLiteral("set by hand are gone"), LogLevel::Warning));
+    QVERIFY(w.statusBar()->currentMessage().contains(QStringLiteral("set by hand")));
+    s->undoStack()->undo();  // the node and the hand-set weight back
+    QVERIFY(summary->text().contains(QStringLiteral("graph %1 nodes").arg(nodes - 1)));
     // A save: its message is what the status bar shows (the summary gives way to it), and logged.
     QTemporaryDir dir;
     QCOMPARE(w.saveModelTo(dir.filePath(QStringLiteral("logged.fgm.json")), false), QString());
