@@ -1,5 +1,9 @@
 #include "graph_editor.h"
 
+#include <QWheelEvent>
+
+#include <QAction>
+
 #include <algorithm>
 #include <cmath>
 
@@ -56,9 +60,7 @@ class NodeItem : public QGraphicsPathItem {
     auto* text = new QGraphicsSimpleTextItem(
         QStringLiteral("%1%2 %3").arg(n.id).arg(n.main ? QStringLiteral("★") : QString(), QString::fromStdString(n.label)),
         this);
-    QFont f = text->font();
-    f.setPointSizeF(8.5);
-    text->setFont(f);
+    // The UI's own font: at 100 % (GraphEditor::zoom 1) the labels read as the rest of the window.
     const QRectF br = text->boundingRect();
     // A light plate under the label so that edges do not run through it.
     auto* plate = new QGraphicsRectItem(QRectF(-br.width() / 2 - 2, path.boundingRect().bottom() + 1, br.width() + 4, br.height() + 2), this);
@@ -96,11 +98,67 @@ GraphEditor::GraphEditor(AuthorSession* session, QWidget* parent) : QGraphicsVie
   setDragMode(QGraphicsView::RubberBandDrag);
   setBackgroundBrush(QColor(250, 250, 247));
   setMinimumSize(240, 200);
+  edge_action_ = new QAction(tr("Edge between the two"), this);
+  edge_action_->setCheckable(true);
+  edge_action_->setShortcut(QKeySequence(Qt::Key_E));
+  edge_action_->setShortcutContext(Qt::WidgetShortcut);
+  opposite_action_ = new QAction(tr("Opposite sides"), this);
+  opposite_action_->setCheckable(true);
+  opposite_action_->setShortcut(QKeySequence(Qt::Key_O));
+  opposite_action_->setShortcutContext(Qt::WidgetShortcut);
+  connect(edge_action_, &QAction::triggered, this, [this] { toggleEdgeOfSelection(); });
+  connect(opposite_action_, &QAction::triggered, this, [this] { toggleOppositeOfSelection(); });
   connect(s_, &AuthorSession::graphChanged, this, &GraphEditor::rebuild);
   connect(scene_, &QGraphicsScene::selectionChanged, this, [this] {
+    updateActions();
     if (!syncing_) emit selectionChangedByUser(selectedNodes());
   });
   rebuild();
+}
+
+void GraphEditor::updateActions() {
+  // The two actions show the state of the pair selected: checked = there, so triggering removes.
+  const QList<int> s = selectedNodes();
+  const FurnitureGraph& g = s_->graph();
+  const bool two = s.size() == 2;
+  const int a = two ? s[0] : -1, b = two ? s[1] : -1;
+  const bool edge = two && std::any_of(g.edges.begin(), g.edges.end(), [&](const Edge& e) { return e.a == a && e.b == b; });
+  const bool opposite = two && std::any_of(g.opposite.begin(), g.opposite.end(), [&](const auto& p) { return p.first == a && p.second == b; });
+  const Node *na = two ? g.node(a) : nullptr, *nb = two ? g.node(b) : nullptr;
+  const bool planes = na && nb && na->type == ComponentType::Vertical && nb->type == ComponentType::Vertical;
+  edge_action_->setEnabled(two);
+  edge_action_->setChecked(edge);
+  edge_action_->setText(!two ? tr("Edge (select two nodes)") : edge ? tr("Remove edge %1–%2").arg(a).arg(b) : tr("Add edge %1–%2").arg(a).arg(b));
+  opposite_action_->setEnabled(two && (planes || opposite));
+  opposite_action_->setChecked(opposite);
+  opposite_action_->setText(!two ? tr("Opposite (select two vertical planes)")
+                            : opposite ? tr("Unmark %1–%2 as opposite").arg(a).arg(b)
+                                       : tr("Mark %1–%2 as opposite").arg(a).arg(b));
+}
+
+double GraphEditor::zoom() const { return transform().m11(); }
+
+void GraphEditor::setZoom(double z) {
+  z = std::clamp(z, 0.1, 8.0);
+  const double f = z / zoom();
+  scale(f, f);
+  fitted_ = false;
+}
+
+void GraphEditor::fitGraph() {
+  fitInView(scene_->sceneRect(), Qt::KeepAspectRatio);
+  fitted_ = true;
+}
+
+void GraphEditor::wheelEvent(QWheelEvent* event) {
+  if (!(event->modifiers() & Qt::ControlModifier)) {
+    QGraphicsView::wheelEvent(event);
+    return;
+  }
+  setTransformationAnchor(QGraphicsView::AnchorUnderMouse);
+  setZoom(zoom() * std::pow(1.15, event->angleDelta().y() / 120.0));
+  setTransformationAnchor(QGraphicsView::AnchorViewCenter);
+  event->accept();
 }
 
 GraphEditor::~GraphEditor() {
@@ -216,13 +274,14 @@ void GraphEditor::rebuild() {
   front->setBrush(QColor(120, 120, 120));
   front->setPos(bounds.center().x() - front->boundingRect().width() / 2, bounds.bottom() + 16);
   scene_->setSceneRect(scene_->itemsBoundingRect().adjusted(-30, -30, 30, 30));
-  fitInView(scene_->sceneRect(), Qt::KeepAspectRatio);
+  if (fitted_) fitGraph();
   syncing_ = false;
+  updateActions();
 }
 
 void GraphEditor::resizeEvent(QResizeEvent* event) {
   QGraphicsView::resizeEvent(event);
-  fitInView(scene_->sceneRect(), Qt::KeepAspectRatio);
+  if (fitted_) fitGraph();
 }
 
 QList<int> GraphEditor::selectedNodes() const {
@@ -298,6 +357,13 @@ void GraphEditor::keyPressEvent(QKeyEvent* event) {
   switch (event->key()) {
     case Qt::Key_E: toggleEdgeOfSelection(); return;
     case Qt::Key_O: toggleOppositeOfSelection(); return;
+    case Qt::Key_F: fitGraph(); return;
+    case Qt::Key_0:
+      if (event->modifiers() & Qt::ControlModifier) {
+        setZoom(1.0);
+        return;
+      }
+      break;
     case Qt::Key_M: setMainToSelection(); return;
     case Qt::Key_J: mergeSelection(); return;
     case Qt::Key_Delete:
@@ -317,8 +383,9 @@ void GraphEditor::contextMenuEvent(QContextMenuEvent* event) {
   const QList<int> s = selectedNodes();
   QMenu menu(this);
   const bool two = s.size() == 2, one = s.size() == 1;
-  menu.addAction(tr("Add/remove edge\tE"), this, &GraphEditor::toggleEdgeOfSelection)->setEnabled(two);
-  menu.addAction(tr("Mark/unmark opposite sides\tO"), this, &GraphEditor::toggleOppositeOfSelection)->setEnabled(two);
+  updateActions();
+  menu.addAction(edge_action_);
+  menu.addAction(opposite_action_);
   menu.addAction(tr("Merge the two nodes\tJ"), this, &GraphEditor::mergeSelection)->setEnabled(two);
   menu.addSeparator();
   menu.addAction(tr("Set as main node\tM"), this, &GraphEditor::setMainToSelection)->setEnabled(one);
@@ -332,6 +399,9 @@ void GraphEditor::contextMenuEvent(QContextMenuEvent* event) {
     });
   menu.addSeparator();
   menu.addAction(tr("Remove\tDel"), this, &GraphEditor::removeSelection)->setEnabled(!s.isEmpty());
+  menu.addSeparator();
+  menu.addAction(tr("Fit the graph\tF"), this, &GraphEditor::fitGraph);
+  menu.addAction(tr("Actual size (100 %)\tCtrl+0"), this, [this] { setZoom(1.0); });
   menu.exec(event->globalPos());
 }
 

@@ -39,6 +39,17 @@ class GraphEditor : public QGraphicsView {
   QString mergeSelection();
   QString setFrontToSelection();  ///< the front faces along the selected V plane's outward normal
 
+  /// Checkable actions on the two selected nodes (menus, the components dock's buttons): checked
+  /// when the edge (the opposite pair) is there, so the action says whether it adds or removes.
+  QAction* edgeAction() const { return edge_action_; }
+  QAction* oppositeAction() const { return opposite_action_; }
+
+  /// Zoom: 1 is 100 % (labels at the UI's font size); Ctrl+wheel zooms, F fits the graph to the
+  /// view (what it does until the user zooms), Ctrl+0 is 100 %.
+  double zoom() const;
+  void setZoom(double z);
+  void fitGraph();
+
   /// The default position of every node (before the user drags them).
   static std::map<int, QPointF> layout(const FurnitureGraph& g);
 
@@ -50,9 +61,11 @@ class GraphEditor : public QGraphicsView {
   void keyPressEvent(QKeyEvent* event) override;
   void contextMenuEvent(QContextMenuEvent* event) override;
   void resizeEvent(QResizeEvent* event) override;
+  void wheelEvent(QWheelEvent* event) override;
 
  private:
   void rebuild();
+  void updateActions();
   QString report(const QString& error);
 
   AuthorSession* s_;
@@ -60,6 +73,9 @@ class GraphEditor : public QGraphicsView {
   std::map<int, QPointF> moved_;  ///< positions the user dragged nodes to (by id; cleared when the nodes change)
   std::size_t node_count_ = 0;
   bool syncing_ = false;
+  bool fitted_ = true;  ///< the view fits the graph (until the user zooms)
+  QAction* edge_action_ = nullptr;
+  QAction* opposite_action_ = nullptr;
 };
 
 }  // namespace fg::ui

@@ -36,6 +36,7 @@
 #include <QLineEdit>
 #include <QStatusBar>
 #include <QToolBar>
+#include <QToolButton>
 #include <QtConcurrent/QtConcurrentRun>
 
 #include "cloud_view.h"
@@ -152,16 +153,27 @@ void MainWindow::buildDocks() {
   button(tr("Set main"), tr("The selected horizontal node becomes the main node (M)"), [this] { graph_->setMainToSelection(); });
   button(tr("Merge two"), tr("Merge the two selected nodes of one type (J)"), [this] { graph_->mergeSelection(); });
   button(tr("Delete"), tr("Remove the selected nodes (Del)"), [this] { graph_->removeSelection(); });
-  button(tr("Edge"), tr("Add or remove the edge between the two selected nodes (E)"), [this] { graph_->toggleEdgeOfSelection(); });
-  button(tr("Opposite"), tr("Mark or unmark the two selected V planes as opposite sides (O)"),
-         [this] { graph_->toggleOppositeOfSelection(); });
+  // Edge and Opposite show the selected pair's state (pressed: there; a click removes it).
+  auto toggle = [&](QAction* action, const QString& tip) {
+    auto* b = new QToolButton(comp);
+    b->setDefaultAction(action);
+    b->setToolButtonStyle(Qt::ToolButtonTextOnly);
+    b->setToolTip(tip);
+    buttons->addWidget(b);
+  };
   button(tr("Front here"), tr("The front faces along the selected V plane's outward normal"), [this] { graph_->setFrontToSelection(); });
-  buttons->addStretch(1);
+  QHBoxLayout* pair_buttons = buttons;  // Edge and Opposite join it once the graph editor exists
+  auto add_pair_buttons = [pair_buttons, toggle, this] {
+    toggle(graph_->edgeAction(), tr("Add or remove the edge between the two selected nodes (E)"));
+    toggle(graph_->oppositeAction(), tr("Mark or unmark the two selected V planes as opposite sides (O)"));
+    pair_buttons->addStretch(1);
+  };
   cl->addLayout(buttons);
   QDockWidget* comps = addDock(this, tr("Components"), QStringLiteral("components_dock"), comp, Qt::BottomDockWidgetArea);
 
   // Graph editor with its weight tables (right).
   graph_ = new GraphEditor(session_, this);
+  add_pair_buttons();
   subgraph_model_ = new SubgraphModel(session_, this);
   feature_model_ = new FeatureWeightsModel(session_, this);
   auto* tabs = new QTabWidget(this);

@@ -16,6 +16,9 @@
 #include <QComboBox>
 #include <QDoubleSpinBox>
 #include <QDir>
+#include <QAction>
+#include <QWheelEvent>
+#include <QGraphicsSimpleTextItem>
 #include <QHeaderView>
 #include <QSettings>
 #include <QScreen>
@@ -710,6 +713,56 @@ class WorkbenchTest : public QObject {
     }
     QSettings::setPath(QSettings::IniFormat, QSettings::UserScope, QString());
     QSettings::setDefaultFormat(QSettings::NativeFormat);
+  }
+
+  void theGraphEditorZoomsAndItsPairActionsShowTheirState() {
+    AuthorSession s;
+    s.setGraph(smallGraph());  // 0 (main H) - 1 (V), 0 - 2 (leg)
+    GraphEditor editor(&s);
+    editor.resize(400, 300);
+    editor.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&editor));
+    // Labels in the UI's font; at 100 % they read as the rest of the window.
+    int labels = 0;
+    for (QGraphicsItem* it : editor.scene()->items())
+      if (auto* t = dynamic_cast<QGraphicsSimpleTextItem*>(it)) {
+        ++labels;
+        QCOMPARE(t->font().pointSizeF(), QApplication::font().pointSizeF());
+      }
+    QVERIFY(labels >= 3);
+    editor.setZoom(1.0);
+    QCOMPARE(editor.zoom(), 1.0);
+    // Ctrl+wheel zooms in by 15 % a notch; F fits the graph again.
+    const QPointF at(200, 150);
+    QWheelEvent wheel(at, editor.mapToGlobal(at.toPoint()), QPoint(), QPoint(0, 120), Qt::NoButton, Qt::ControlModifier,
+                      Qt::NoScrollPhase, false);
+    QApplication::sendEvent(editor.viewport(), &wheel);
+    QVERIFY(std::abs(editor.zoom() - 1.15) < 1e-6);
+    editor.resize(500, 400);  // a zoomed view keeps its zoom when resized
+    QTest::qWait(20);
+    QVERIFY(std::abs(editor.zoom() - 1.15) < 1e-6);
+    editor.fitGraph();
+    QVERIFY(editor.zoom() != 1.15);
+    // The edge action says what it would do to the selected pair, and does it.
+    auto edge01 = [&s] {
+      for (const Edge& e : s.graph().edges)
+        if (e.a == 0 && e.b == 1) return true;
+      return false;
+    };
+    QAction* edge = editor.edgeAction();
+    QVERIFY(!edge->isEnabled());
+    editor.setSelectedNodes({0, 1});
+    QVERIFY(edge->isEnabled() && edge->isChecked());
+    QVERIFY(edge->text().startsWith(QStringLiteral("Remove edge")));
+    edge->trigger();
+    QVERIFY(!edge01());
+    editor.setSelectedNodes({0, 1});
+    QVERIFY(!edge->isChecked() && edge->text().startsWith(QStringLiteral("Add edge")));
+    edge->trigger();
+    QVERIFY(edge01());
+    // Opposite sides take two vertical planes: not a plane and a leg.
+    editor.setSelectedNodes({1, 2});
+    QVERIFY(!editor.oppositeAction()->isEnabled());
   }
 
   void cancelDuringRegistrationLeavesTheSessionAsItWas() {
