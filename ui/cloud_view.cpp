@@ -227,6 +227,29 @@ void CloudView::setCameraPreset(Preset preset, double zoom) {
   refresh();
 }
 
+void CloudView::frameSphere(const Eigen::Vector3f& center, float radius) {
+  vtkCamera* cam = renderer_->GetActiveCamera();
+  double pos[3], focal[3];
+  cam->GetPosition(pos);
+  cam->GetFocalPoint(focal);
+  Eigen::Vector3d dir(pos[0] - focal[0], pos[1] - focal[1], pos[2] - focal[2]);
+  if (dir.norm() < 1e-9) dir = Eigen::Vector3d(-6, -8, 6);
+  // The distance at which a sphere of `radius` fills the view angle (with a margin).
+  const double half = 0.5 * cam->GetViewAngle() * M_PI / 180.0;
+  const double dist = 2.0 * double(std::max(radius, 0.05f)) / std::sin(half);  // with its surroundings
+  const Eigen::Vector3d c = center.cast<double>(), eye = c + dir.normalized() * dist;
+  cam->SetFocalPoint(c.x(), c.y(), c.z());
+  cam->SetPosition(eye.x(), eye.y(), eye.z());
+  renderer_->ResetCameraClippingRange();
+  refresh();
+}
+
+Eigen::Vector3f CloudView::focalPoint() const {
+  double f[3];
+  renderer_->GetActiveCamera()->GetFocalPoint(f);
+  return Eigen::Vector3f(float(f[0]), float(f[1]), float(f[2]));
+}
+
 void CloudView::setCustomColors(const std::vector<std::uint32_t>& rgb) {
   src_custom_.resize(src_->index.size());
   for (std::size_t j = 0; j < src_->index.size(); ++j) {

@@ -85,6 +85,11 @@ class CloudView : public QVTKOpenGLNativeWidget {
   enum class Preset { Perspective, Top, Front, Side, Sensor };
   /// Frames the cloud from a preset direction; `zoom` > 1 comes closer than the bounding sphere.
   void setCameraPreset(Preset preset, double zoom = 1.6);
+  /// Frames a sphere (`center`, `radius` [m]): the camera looks at it from where it looks now, as
+  /// near as the sphere fills the view.
+  void frameSphere(const Eigen::Vector3f& center, float radius);
+  /// The camera's focal point (tests).
+  Eigen::Vector3f focalPoint() const;
 
   /// Renders now and returns the frame (for --screenshot and tests).
   QImage renderImage();

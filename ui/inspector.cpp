@@ -583,21 +583,38 @@ void InspectorWindow::showResult() {
   comparison_model_->setScene(s);
   comparison_model_->select(-1, -1);
   comparison_graph_->show(s, -1, -1);
-  // The best detection's comparison is shown first (Table 6.2 for it).
+  // The best detection's comparison is shown first (Table 6.2 for it); the camera stays on the scene.
+  selected_ = -1;
+  framing_ = false;
   if (!result_.detections.empty()) detections_view_->selectRow(0);
+  framing_ = true;
+  selected_ = -1;  // the scene is drawn whole until a detection is picked
   detections_view_->resizeColumnsToContents();
   similarity_view_->resizeColumnsToContents();
+  drawScene();
+  showTally();
+}
+
+void InspectorWindow::drawScene() {
 
   // The scene's components by type; H components no detection uses are drawn pale ("not detected").
   std::vector<char> used(result_.components.size(), 0);
   for (const Detection& d : result_.detections)
     for (int c : d.components)
       if (c >= 0 && std::size_t(c) < used.size()) used[std::size_t(c)] = 1;
+  // The selected detection's components are drawn at full strength, the rest of the scene dimmed.
+  std::vector<char> chosen(result_.components.size(), 0);
+  const bool selection = selected_ >= 0 && std::size_t(selected_) < result_.detections.size();
+  if (selection)
+    for (int c : result_.detections[std::size_t(selected_)].components)
+      if (c >= 0 && std::size_t(c) < chosen.size()) chosen[std::size_t(c)] = 1;
+  auto dim = [](QColor c) { return QColor((c.red() + 2 * 90) / 3, (c.green() + 2 * 93) / 3, (c.blue() + 2 * 99) / 3); };
   std::vector<std::uint32_t> colors(cloud_.size(), 0x5a5d63u);
   for (std::size_t c = 0; c < result_.components.size(); ++c) {
     const Component& k = result_.components[c];
     QColor col = result_.wall[c] ? QColor(120, 140, 125) : typeColor(k.type);
     if (k.type == ComponentType::Horizontal && !used[c] && !result_.wall[c]) col = QColor(250, 240, 200);
+    if (selection && !chosen[c]) col = dim(col);
     for (int i : k.indices)
       if (i >= 0 && std::size_t(i) < colors.size()) colors[std::size_t(i)] = packRgb(col);
   }
@@ -611,7 +628,8 @@ void InspectorWindow::showResult() {
     if (has_truth_ && k < judgement_.detections.size())
       c = judgement_.detections[k].verdict == fg::Verdict::TruePositive ? QColor(60, 220, 90)
         : judgement_.detections[k].verdict == fg::Verdict::FalsePositive ? QColor(255, 70, 60) : QColor(200, 200, 80);
-    boxes.push_back({d.box, c, 2.5f, d.verification.done ? d.verification.front : Eigen::Vector2f::Zero()});
+    if (int(k) == selected_) c = c.lighter(135);
+    boxes.push_back({d.box, c, int(k) == selected_ ? 5.0f : 2.5f, d.verification.done ? d.verification.front : Eigen::Vector2f::Zero()});
     labels.push_back({d.box.center + Eigen::Vector3f(0, 0, 0.5f * d.box.size.z() + 0.12f),
                       QStringLiteral("%1 · %2 · %3").arg(QString::fromStdString(d.cls), QString::fromStdString(d.model_name))
                           .arg(double(d.score), 0, 'f', 2),
@@ -631,7 +649,9 @@ void InspectorWindow::showResult() {
   view_->setOverlays(boxes);
   view_->setLabels(labels);
   view_->refresh();
+}
 
+void InspectorWindow::showTally() {
   if (has_truth_) {
     std::size_t tp = 0, fp = 0;
     for (const auto& j : judgement_.detections) tp += j.verdict == fg::Verdict::TruePositive, fp += j.verdict == fg::Verdict::FalsePositive;
@@ -653,6 +673,10 @@ void InspectorWindow::showResult() {
   if (!truth_note_.isEmpty()) statusBar()->showMessage(tr("Opened without ground truth: %1").arg(truth_note_), 10000);
 }
 
+void InspectorWindow::showDetection(int k) {
+  if (k >= 0 && std::size_t(k) < result_.detections.size()) detections_view_->selectRow(k);
+}
+
 void InspectorWindow::selectDetection(int k) {
   if (k < 0 || std::size_t(k) >= result_.detections.size()) return;
   const Detection& d = result_.detections[std::size_t(k)];
@@ -660,6 +684,12 @@ void InspectorWindow::selectDetection(int k) {
   comparison_model_->select(d.graph, d.model);
   comparison_view_->resizeColumnsToContents();
   comparison_graph_->show({&result_, &library_, nullptr, nullptr}, d.graph, d.model);
+  // In 3D: its box and components highlighted, the camera on it (not for the first detection a
+  // new scene selects by itself: the scene is framed whole then).
+  selected_ = k;
+  if (!framing_) return;
+  drawScene();
+  view_->frameSphere(d.box.center, 0.5f * d.box.size.norm());
 }
 
 QString InspectorWindow::statusText() const {

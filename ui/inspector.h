@@ -83,6 +83,11 @@ class InspectorWindow : public QMainWindow {
   const DetectionResult& result() const { return result_; }
   const ModelLibrary& library() const { return library_; }
   bool hasTruth() const { return has_truth_; }
+  /// Selects detection `k` in the table, as a click does: its box and components are highlighted
+  /// in 3D and the camera frames it.
+  void showDetection(int k);
+  /// The detection selected in the table (-1: none).
+  int selectedDetection() const { return selected_; }
   /// Why the JSON beside the scene was not taken as its ground truth ("" if there was none, or it was).
   QString truthNote() const { return truth_note_; }
   const SceneJudgement& judgement() const { return judgement_; }
@@ -104,6 +109,11 @@ class InspectorWindow : public QMainWindow {
   void failed(const QString& message);
 
  private:
+  void drawScene();  ///< the 3D view: components, boxes and labels, the selected detection highlighted
+  void showTally();  ///< the ground-truth panel and the status line
+  int selected_ = -1;     ///< the detection selected (its row), -1: none
+  bool framing_ = true;   ///< selecting a detection frames it (not while a new scene selects its first)
+
   struct Job;
   void onJobDone();
   void showResult();

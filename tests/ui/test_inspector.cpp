@@ -246,6 +246,28 @@ class InspectorTest : public QObject {
     QVERIFY(w.truthNote().isEmpty());
   }
 
+  void selectingADetectionHighlightsAndFramesIt() {
+    InspectorWindow w;
+    w.setInteractive(false);
+    w.resize(1400, 900);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    QCOMPARE(w.setModels(QStringLiteral(FG_MODELS_DIR)), QString());
+    w.openScene(scenes_ + QStringLiteral("/scene_000.pcd"));
+    QVERIFY(waitScene(w));
+    QVERIFY(!w.result().detections.empty());
+    QCOMPARE(w.selectedDetection(), -1);  // a new scene is drawn whole
+    const int k = int(w.result().detections.size()) - 1;
+    const Eigen::Vector3f c = w.result().detections[std::size_t(k)].box.center;
+    QVERIFY((w.view()->focalPoint() - c).norm() > 0.05f || k == 0);
+    const QImage before = w.view()->renderImage();
+    w.showDetection(k);
+    QCOMPARE(w.selectedDetection(), k);
+    QVERIFY((w.view()->focalPoint() - c).norm() < 1e-3f);  // the camera looks at it
+    const QImage after = w.view()->renderImage();
+    QVERIFY(imageDifference(before, after).first > 1.0);  // highlighted, the rest dimmed, framed
+  }
+
   void headlessInspectWritesTheScreenshotAndTheReport() {
     const QString png = dir_.filePath(QStringLiteral("inspect.png")), json = dir_.filePath(QStringLiteral("inspect.json"));
     const QStringList args = {QStringLiteral("--inspect"), scenes_ + QStringLiteral("/scene_001.pcd"), QStringLiteral("--models"),
