@@ -9,6 +9,8 @@
 
 #include <vtkActor.h>
 #include <vtkBillboardTextActor3D.h>
+#include <vtkCallbackCommand.h>
+#include <vtkCommand.h>
 #include <vtkTextProperty.h>
 #include <vtkCellData.h>
 #include <vtkPointPicker.h>
@@ -51,6 +53,12 @@ CloudView::CloudView(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   actor_->GetProperty()->SetPointSize(2.0f);
   actor_->VisibilityOff();
   renderer_->AddActor(actor_);
+  // Before every frame (a refresh, the user turning the camera, an offscreen grab): the labels
+  // laid out on the screen so that none overlaps another or runs off the view's edge.
+  auto before_render = vtkSmartPointer<vtkCallbackCommand>::New();
+  before_render->SetClientData(this);
+  before_render->SetCallback([](vtkObject*, unsigned long, void* self, void*) { static_cast<CloudView*>(self)->layoutLabels(); });
+  renderer_->AddObserver(vtkCommand::StartEvent, before_render);
   auto lines = [this](vtkSmartPointer<vtkPolyData>& poly, vtkSmartPointer<vtkActor>& actor, float width) {
     poly = vtkSmartPointer<vtkPolyData>::New();
     auto m = vtkSmartPointer<vtkPolyDataMapper>::New();
@@ -340,6 +348,7 @@ void CloudView::clearArrow() { arrow_actor_->VisibilityOff(); }
 void CloudView::setLabels(const std::vector<TextLabel>& labels) {
   for (auto& a : labels_) renderer_->RemoveViewProp(a);
   labels_.clear();
+  label_chars_.clear();
   for (const TextLabel& l : labels) {
     auto a = vtkSmartPointer<vtkBillboardTextActor3D>::New();
     const QByteArray utf8 = l.text.toUtf8();
@@ -355,8 +364,58 @@ void CloudView::setLabels(const std::vector<TextLabel>& labels) {
     a->SetPickable(false);
     renderer_->AddViewProp(a);
     labels_.push_back(a);
+    label_chars_.push_back(int(l.text.size()));
   }
   refresh();
+}
+
+QPoint CloudView::labelOffset(std::size_t k) const {
+  auto* a = k < labels_.size() ? vtkBillboardTextActor3D::SafeDownCast(labels_[k]) : nullptr;
+  if (!a) return {};
+  const int* o = a->GetDisplayOffset();
+  return QPoint(o[0], o[1]);
+}
+
+std::vector<QPoint> layoutLabelBoxes(const std::vector<LabelBox>& labels, int width, int height, double line) {
+  // From the bottom of the screen up: a label that meets one placed before goes up a line until it
+  // meets none; one whose anchor is in the view but whose text runs past its left or right edge
+  // comes back inside (one of a piece out of view stays out).
+  std::vector<std::size_t> order(labels.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return labels[a].y < labels[b].y; });
+  std::vector<LabelBox> placed;
+  std::vector<QPoint> offsets(labels.size());
+  for (std::size_t k : order) {
+    LabelBox b = labels[k];
+    if (b.x >= 0 && b.x <= width && b.y >= 0 && b.y <= height)
+      b.x = std::clamp(b.x, 0.5 * b.w + 2.0, std::max(0.5 * b.w + 2.0, double(width) - 0.5 * b.w - 2.0));
+    for (bool moved = true; moved;) {
+      moved = false;
+      for (const LabelBox& o : placed)
+        if (std::abs(o.x - b.x) < 0.5 * (o.w + b.w) && std::abs(o.y - b.y) < line) b.y = o.y + line, moved = true;
+    }
+    placed.push_back(b);
+    offsets[k] = QPoint(int(std::lround(b.x - labels[k].x)), int(std::lround(b.y - labels[k].y)));
+  }
+  return offsets;
+}
+
+void CloudView::layoutLabels() {
+  // Each label's box on the screen: 15 px bold text is about 9.3 px a character and 22 px a line.
+  const int* size = renderer_->GetSize();
+  if (labels_.empty() || !size || size[0] <= 0) return;
+  std::vector<LabelBox> boxes;
+  for (std::size_t k = 0; k < labels_.size(); ++k) {
+    double p[3];
+    vtkBillboardTextActor3D::SafeDownCast(labels_[k])->GetPosition(p);
+    renderer_->SetWorldPoint(p[0], p[1], p[2], 1.0);
+    renderer_->WorldToDisplay();
+    const double* d = renderer_->GetDisplayPoint();
+    boxes.push_back({d[0], d[1], 9.3 * double(k < label_chars_.size() ? label_chars_[k] : 10) + 10.0});
+  }
+  const std::vector<QPoint> offsets = layoutLabelBoxes(boxes, size[0], size[1], 22.0);
+  for (std::size_t k = 0; k < labels_.size(); ++k)
+    vtkBillboardTextActor3D::SafeDownCast(labels_[k])->SetDisplayOffset(offsets[k].x(), offsets[k].y());
 }
 
 void CloudView::refresh() {

@@ -31,6 +31,14 @@ struct BoxOverlay {
 };
 
 /// A text drawn in the 3D scene, facing the camera (detections' labels).
+/// A label's box on the screen: its anchor (x, y from the bottom left [px]) and width [px].
+struct LabelBox {
+  double x = 0, y = 0, w = 0;
+};
+/// Where labels go so that none overlaps another (boxes `line` px high) and none whose anchor is
+/// in the width x height view runs past its edge: each one's offset from its anchor [px].
+std::vector<QPoint> layoutLabelBoxes(const std::vector<LabelBox>& labels, int width, int height, double line);
+
 struct TextLabel {
   Eigen::Vector3f at = Eigen::Vector3f::Zero();
   QString text;
@@ -64,6 +72,10 @@ class CloudView : public QVTKOpenGLNativeWidget {
   void clearArrow();
   void setLabels(const std::vector<TextLabel>& labels);
   std::size_t labelCount() const { return labels_.size(); }
+  /// Lays the labels out on the screen (no overlaps, inside the view); runs before every frame.
+  void layoutLabels();
+  /// Label `k`'s shift on the screen from its anchor [px] (layoutLabels; tests).
+  QPoint labelOffset(std::size_t k) const;
   /// Renders on the next turn of the event loop (once for any number of calls before it).
   void refresh();
   void clear();
@@ -119,6 +131,7 @@ class CloudView : public QVTKOpenGLNativeWidget {
   vtkSmartPointer<vtkPolyData> arrow_poly_;
   vtkSmartPointer<vtkActor> arrow_actor_;
   std::vector<vtkSmartPointer<vtkProp>> labels_;
+  std::vector<int> label_chars_;  ///< each label's length in characters (its width on the screen)
   std::vector<int> shown_index_;       // per shown point, its index in the input cloud
   std::vector<std::uint32_t> custom_;  // per shown point, ColorMode::Custom
   QPoint press_pos_;

@@ -174,9 +174,19 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
       const QPointF q = at_scene[nm.component];
       auto* line = scene_->addLine(QLineF(p + QPointF(32, 0), q - QPointF(32, 0)), QPen(QColor(40, 110, 220), 1.8));
       line->setZValue(1);
-      auto* sim = scene_->addSimpleText(QString::number(double(nm.similarity.s), 'f', 2));
+      // Its similarity on a plate over the line, at a third, half or two thirds of the way
+      // (by row): lines that cross in the middle keep their labels apart and readable.
+      auto* sim = new QGraphicsSimpleTextItem(QString::number(double(nm.similarity.s), 'f', 2));
       sim->setBrush(QColor(40, 110, 220));
-      sim->setPos(0.5 * (p + q) + QPointF(-10, -18));
+      const double t = 0.35 + 0.15 * double(i % 3);
+      const QPointF at = p + QPointF(32, 0) + t * ((q - QPointF(32, 0)) - (p + QPointF(32, 0)));
+      const QRectF br = sim->boundingRect();
+      auto* plate = scene_->addRect(QRectF(at.x() - br.width() / 2 - 2, at.y() - br.height() / 2 - 1, br.width() + 4, br.height() + 2),
+                                    QPen(QColor(40, 110, 220, 90)), QBrush(QColor(252, 252, 250, 235)));
+      plate->setZValue(3);
+      plate->setData(0, QStringLiteral("similarity"));
+      sim->setParentItem(plate);
+      sim->setPos(at.x() - br.width() / 2, at.y() - br.height() / 2);
       ++lines_;
     }
     auto* score = scene_->addSimpleText(sc.rejection.empty() ? tr("graph similarity s_F = %1").arg(double(sc.score), 0, 'f', 3)
@@ -630,6 +640,7 @@ void InspectorWindow::drawScene() {
         : judgement_.detections[k].verdict == fg::Verdict::FalsePositive ? QColor(255, 70, 60) : QColor(200, 200, 80);
     if (int(k) == selected_) c = c.lighter(135);
     boxes.push_back({d.box, c, int(k) == selected_ ? 5.0f : 2.5f, d.verification.done ? d.verification.front : Eigen::Vector2f::Zero()});
+    // (CloudView lays the labels out on the screen: none over another, none off the edge.)
     labels.push_back({d.box.center + Eigen::Vector3f(0, 0, 0.5f * d.box.size.z() + 0.12f),
                       QStringLiteral("%1 · %2 · %3").arg(QString::fromStdString(d.cls), QString::fromStdString(d.model_name))
                           .arg(double(d.score), 0, 'f', 2),

@@ -5,6 +5,8 @@
 // test against a baseline.
 #include <QCheckBox>
 #include <QDir>
+#include <QGraphicsItem>
+#include <QGraphicsScene>
 #include <QJsonArray>
 #include <QJsonDocument>
 #include <QJsonObject>
@@ -266,6 +268,19 @@ class InspectorTest : public QObject {
     QVERIFY((w.view()->focalPoint() - c).norm() < 1e-3f);  // the camera looks at it
     const QImage after = w.view()->renderImage();
     QVERIFY(imageDifference(before, after).first > 1.0);  // highlighted, the rest dimmed, framed
+    // Each detection's comparison: the similarity labels sit on plates over their lines, apart.
+    int plates = 0;
+    for (int d = 0; d < int(w.result().detections.size()); ++d) {
+      w.showDetection(d);
+      QList<QRectF> rects;
+      for (QGraphicsItem* it : w.comparisonGraph()->scene()->items())
+        if (it->data(0).toString() == QStringLiteral("similarity")) rects << it->sceneBoundingRect();
+      plates += rects.size();
+      for (int i = 0; i < rects.size(); ++i)
+        for (int j = i + 1; j < rects.size(); ++j)
+          QVERIFY2(!rects[i].intersects(rects[j]), qPrintable(QStringLiteral("detection %1: labels %2 and %3 overlap").arg(d).arg(i).arg(j)));
+    }
+    QVERIFY(plates > 0);
   }
 
   void headlessInspectWritesTheScreenshotAndTheReport() {

@@ -70,6 +70,39 @@ class MainWindowTest : public QObject {
     QVERIFY2(fg::ui::nonBackgroundFraction(top) > 0.10, qPrintable(QString::number(fg::ui::nonBackgroundFraction(top))));
   }
 
+  void labelsAreLaidOutWithoutOverlapsInsideTheView() {
+    using fg::ui::LabelBox;
+    // Two labels at one anchor: the upper one goes up a line; apart, neither moves.
+    auto o = fg::ui::layoutLabelBoxes({{300, 200, 200}, {310, 205, 180}}, 900, 600, 22);
+    QCOMPARE(o[0], QPoint(0, 0));
+    QVERIFY(o[1].y() + 5 >= 22 && o[1].x() == 0);
+    o = fg::ui::layoutLabelBoxes({{100, 200, 150}, {700, 200, 150}}, 900, 600, 22);
+    QCOMPARE(o[0], QPoint(0, 0));
+    QCOMPARE(o[1], QPoint(0, 0));
+    // A label whose text would run past the left or right edge comes inside; one whose anchor is
+    // out of the view stays out.
+    o = fg::ui::layoutLabelBoxes({{20, 100, 200}, {890, 300, 200}, {-50, 100, 200}}, 900, 600, 22);
+    QCOMPARE(o[0].x(), 82);   // its left end at 2 px
+    QCOMPARE(o[1].x(), -92);  // its right end 2 px inside
+    QCOMPARE(o[2].x(), 0);
+    // Three at one place stack three lines.
+    o = fg::ui::layoutLabelBoxes({{400, 300, 100}, {400, 300, 100}, {400, 300, 100}}, 900, 600, 22);
+    QCOMPARE(o[0].y() + o[1].y() + o[2].y(), 0 + 22 + 44);
+    // In the view: the labels of a scene get their offsets when a frame is drawn.
+    MainWindow w;
+    w.setInteractive(false);
+    w.resize(900, 600);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    QVERIFY(openAndWait(w, QStringLiteral(FG_DEMO_CLOUD)));
+    const fg::CloudStats st = fg::computeStats(w.cloud());
+    const Eigen::Vector3f at = 0.5f * (st.min + st.max);
+    w.view()->setLabels({{at, QStringLiteral("chair · chair_chair2 · 0.58"), Qt::white},
+                         {at + Eigen::Vector3f(0.05f, 0, 0), QStringLiteral("couch · couch_sofa · 0.69"), Qt::white}});
+    w.view()->renderImage();
+    QVERIFY(std::abs(w.view()->labelOffset(1).y() - w.view()->labelOffset(0).y()) >= 20);
+  }
+
   void opensSeveralViewsInTheWorldFrame() {
     MainWindow w;
     w.setInteractive(false);
