@@ -30,14 +30,48 @@
 
 namespace {
 
+/// The command line's options, declared once (their help is what --help prints).
+struct Options {
+  QCommandLineOption shot{QStringLiteral("screenshot"), QStringLiteral("render, save a PNG and exit"), QStringLiteral("OUT.png")};
+  QCommandLineOption size{QStringLiteral("size"), QStringLiteral("window size for --screenshot"), QStringLiteral("WxH"),
+                          QStringLiteral("1280x800")};
+  QCommandLineOption force{QStringLiteral("force"), QStringLiteral("replace an existing --screenshot file")};
+  QCommandLineOption view_only{QStringLiteral("view-only"), QStringLiteral("--screenshot of the 3D view only")};
+  QCommandLineOption camera{QStringLiteral("camera"), QStringLiteral("camera: perspective, top, front, side, sensor"),
+                            QStringLiteral("NAME")};
+  QCommandLineOption color{QStringLiteral("color"), QStringLiteral("colour by: height, rgb"), QStringLiteral("BY")};
+  QCommandLineOption run_all{QStringLiteral("run-all"),
+                             QStringLiteral("run the authoring pipeline on the opened views (as Run all does)")};
+  QCommandLineOption model{QStringLiteral("model"), QStringLiteral("open a model file (NAME.fgm.json) for editing"),
+                           QStringLiteral("FILE")};
+  QCommandLineOption project{QStringLiteral("project"), QStringLiteral("open a project file (NAME.fgproj.json)"),
+                             QStringLiteral("FILE")};
+  QCommandLineOption recover{QStringLiteral("recover"),
+                             QStringLiteral("restore the session autosaved before an abnormal end, without asking")};
+  QCommandLineOption inspect{QStringLiteral("inspect"),
+                             QStringLiteral("open the detection inspector on a scene or a folder of scenes"),
+                             QStringLiteral("SCENE|DIR")};
+  QCommandLineOption models{QStringLiteral("models"), QStringLiteral("the inspector's model library (folder of *.fgm.json)"),
+                            QStringLiteral("DIR")};
+  QCommandLineOption report{QStringLiteral("report"),
+                            QStringLiteral("with --inspect and --screenshot: also write the JSON report"),
+                            QStringLiteral("OUT.json")};
+  QCommandLineOption verify{QStringLiteral("verify"),
+                            QStringLiteral("with --inspect: verify each detection against the sensor (pose, front)")};
+  void addTo(QCommandLineParser& p) const {
+    p.addOptions({shot, size, force, view_only, camera, color, run_all, model, project, recover, inspect, models, report, verify});
+  }
+};
+
+int fail(const QString& m) {
+  std::fprintf(stderr, "furnigraph: %s\n", qUtf8Printable(m));
+  return 2;
+}
+
 /// furnigraph --inspect SCENE|DIR --models DIR [--verify] [--screenshot OUT.png [--report OUT.json]]
-int runInspector(const QCommandLineParser& parser, const QCommandLineOption& inspect, const QCommandLineOption& models,
-                 const QCommandLineOption& shot, const QCommandLineOption& size, const QCommandLineOption& force,
-                 const QCommandLineOption& report, const QCommandLineOption& verify) {
-  auto fail = [](const QString& m) {
-    std::fprintf(stderr, "furnigraph: %s\n", qUtf8Printable(m));
-    return 2;
-  };
+int runInspector(const QCommandLineParser& parser, const Options& o) {
+  const QCommandLineOption &inspect = o.inspect, &models = o.models, &shot = o.shot, &size = o.size, &force = o.force,
+                           &report = o.report, &verify = o.verify;
   if (!parser.isSet(models)) return fail(QStringLiteral("--inspect needs --models DIR (a folder of *.fgm.json)"));
   const bool headless = parser.isSet(shot);
   // Refuse before any work: outputs are never replaced without --force.
@@ -89,105 +123,49 @@ int runInspector(const QCommandLineParser& parser, const QCommandLineOption& ins
   return QApplication::exec();
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  // Without a session (ssh, CI, xvfb-run) Qt warns about XDG_RUNTIME_DIR on stderr; give it a
-  // private one so that an error stays the only line there.
-  if (!std::getenv("XDG_RUNTIME_DIR")) {
-    const std::string dir = "/tmp/furnigraph-runtime-" + std::to_string(::getuid());
-    ::mkdir(dir.c_str(), 0700);
-    ::setenv("XDG_RUNTIME_DIR", dir.c_str(), 0);
-  }
-  fg::setImageThreads(1);  // the extraction's images are too small for a thread pool (docs/PERFORMANCE.md)
-  // Must run before the QApplication exists (VTK's OpenGL context needs it).
-  QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
-  QApplication app(argc, argv);
-  QApplication::setApplicationName(QStringLiteral("FurniGraph"));
-  QApplication::setOrganizationName(QStringLiteral("FurniGraph"));
-  QApplication::setApplicationVersion(QStringLiteral(FURNIGRAPH_VERSION));
-
-  QCommandLineParser parser;
-  parser.setApplicationDescription(QStringLiteral("FurniGraph: author and inspect graph models of furniture"));
-  parser.addHelpOption();
-  parser.addVersionOption();
-  parser.addPositionalArgument(QStringLiteral("clouds"),
-                               QStringLiteral("point clouds to open (PCD, PLY, depth PNG); several = views of one scene"));
-  QCommandLineOption shot(QStringLiteral("screenshot"), QStringLiteral("render, save a PNG and exit"),
-                          QStringLiteral("OUT.png"));
-  QCommandLineOption size(QStringLiteral("size"), QStringLiteral("window size for --screenshot"),
-                          QStringLiteral("WxH"), QStringLiteral("1280x800"));
-  QCommandLineOption force(QStringLiteral("force"), QStringLiteral("replace an existing --screenshot file"));
-  QCommandLineOption view_only(QStringLiteral("view-only"), QStringLiteral("--screenshot of the 3D view only"));
-  QCommandLineOption camera(QStringLiteral("camera"), QStringLiteral("camera: perspective, top, front, side, sensor"),
-                            QStringLiteral("NAME"));
-  QCommandLineOption color(QStringLiteral("color"), QStringLiteral("colour by: height, rgb"), QStringLiteral("BY"));
-  QCommandLineOption run_all(QStringLiteral("run-all"),
-                             QStringLiteral("run the authoring pipeline on the opened views (as Run all does)"));
-  QCommandLineOption model(QStringLiteral("model"), QStringLiteral("open a model file (NAME.fgm.json) for editing"),
-                           QStringLiteral("FILE"));
-  QCommandLineOption project(QStringLiteral("project"), QStringLiteral("open a project file (NAME.fgproj.json)"),
-                             QStringLiteral("FILE"));
-  QCommandLineOption recover(QStringLiteral("recover"),
-                             QStringLiteral("restore the session autosaved before an abnormal end, without asking"));
-  QCommandLineOption inspect(QStringLiteral("inspect"),
-                             QStringLiteral("open the detection inspector on a scene or a folder of scenes"),
-                             QStringLiteral("SCENE|DIR"));
-  QCommandLineOption models(QStringLiteral("models"), QStringLiteral("the inspector's model library (folder of *.fgm.json)"),
-                            QStringLiteral("DIR"));
-  QCommandLineOption report(QStringLiteral("report"), QStringLiteral("with --inspect and --screenshot: also write the JSON report"),
-                            QStringLiteral("OUT.json"));
-  QCommandLineOption verify(QStringLiteral("verify"),
-                            QStringLiteral("with --inspect: verify each detection against the sensor (pose, front)"));
-  parser.addOptions({shot, size, force, view_only, camera, color, run_all, model, project, recover, inspect, models, report,
-                     verify});
-  parser.process(app);
-
-  if (parser.isSet(inspect)) return runInspector(parser, inspect, models, shot, size, force, report, verify);
-
-  fg::ui::MainWindow window;
+/// The workbench, interactive: the last run's layout, a recovery offered, the files opened.
+int runWorkbench(fg::ui::MainWindow& window, const QCommandLineParser& parser, const Options& o) {
+  const QCommandLineOption &project = o.project, &model = o.model, &recover = o.recover, &run_all = o.run_all;
   const QStringList files = parser.positionalArguments();
-  if (!parser.isSet(shot)) {
-    window.restoreLayout();  // the last run's window and docks (the first run: most of the screen)
-    window.show();
-    // A recovery file left behind: the last session did not end normally (crash, kill).
-    const QString recovery = fg::ui::MainWindow::recoveryPath();
-    if (QFileInfo::exists(recovery) && files.isEmpty() && !parser.isSet(project) && !parser.isSet(model)) {
-      const QString when = QFileInfo(recovery).lastModified().toString(Qt::ISODate);
-      if (parser.isSet(recover) ||
-          QMessageBox::question(&window, QStringLiteral("FurniGraph"),
-                                QStringLiteral("FurniGraph did not close normally. Restore the session autosaved at %1?").arg(when),
-                                QMessageBox::Yes | QMessageBox::No, QMessageBox::Yes) == QMessageBox::Yes) {
-        // Restore from a copy: the running session autosaves to the same file.
-        const QString copy = recovery + QStringLiteral(".restoring.fgproj.json");
-        QFile::remove(copy);
-        QFile::copy(recovery, copy);
-        window.openProjectFrom(copy);
-      } else {
-        QFile::remove(recovery);
-      }
-    }
-    if (parser.isSet(project)) window.openProjectFrom(parser.value(project));
-    if (parser.isSet(model)) window.openModelFrom(parser.value(model));
-    if (!files.isEmpty()) {
-      window.openViews(files);
-      if (parser.isSet(run_all)) {
-        auto once = std::make_shared<QMetaObject::Connection>();
-        *once = QObject::connect(&window, &fg::ui::MainWindow::cloudLoaded, &window, [&window, once] {
-          QObject::disconnect(*once);
-          window.session()->run(fg::ui::Stage::Graphed);
-        });
-      }
-    }
-    return QApplication::exec();
-  }
-
-  // Headless-style run: open, render, save, exit. Errors: one line on stderr, exit 2.
-  window.setInteractive(false);
-  const QStringList wh = parser.value(size).split(QLatin1Char('x'));
-  if (wh.size() == 2) window.resize(wh[0].toInt(), wh[1].toInt());
+  window.restoreLayout();  // the last run's window and docks (the first run: most of the screen)
   window.show();
-  int code = 0;
+  // A recovery file left behind: the last session did not end normally (crash, kill).
+  const QString recovery = fg::ui::MainWindow::recoveryPath();
+  if (QFileInfo::exists(recovery) && files.isEmpty() && !parser.isSet(project) && !parser.isSet(model)) {
+    const QString when = QFileInfo(recovery).lastModified().toString(Qt::ISODate);
+    if (parser.isSet(recover) ||
+        QMessageBox::question(&window, QStringLiteral("FurniGraph"),
+                              QStringLiteral("FurniGraph did not close normally. Restore the session autosaved at %1?").arg(when),
+                              QMessageBox::Yes | QMessageBox::No, QMessageBox::Yes) == QMessageBox::Yes) {
+      // Restore from a copy: the running session autosaves to the same file.
+      const QString copy = recovery + QStringLiteral(".restoring.fgproj.json");
+      QFile::remove(copy);
+      QFile::copy(recovery, copy);
+      window.openProjectFrom(copy);
+    } else {
+      QFile::remove(recovery);
+    }
+  }
+  if (parser.isSet(project)) window.openProjectFrom(parser.value(project));
+  if (parser.isSet(model)) window.openModelFrom(parser.value(model));
+  if (!files.isEmpty()) {
+    window.openViews(files);
+    if (parser.isSet(run_all)) {
+      auto once = std::make_shared<QMetaObject::Connection>();
+      *once = QObject::connect(&window, &fg::ui::MainWindow::cloudLoaded, &window, [&window, once] {
+        QObject::disconnect(*once);
+        window.session()->run(fg::ui::Stage::Graphed);
+      });
+    }
+  }
+  return QApplication::exec();
+}
+
+/// --screenshot's inputs: the files, the project, the model, and --run-all's run, each waited for.
+/// Returns "" or the first error.
+QString loadForScreenshot(fg::ui::MainWindow& window, const QCommandLineParser& parser, const Options& o) {
+  const QCommandLineOption &project = o.project, &model = o.model, &run_all = o.run_all;
+  const QStringList files = parser.positionalArguments();
   QString error;
   if (!files.isEmpty()) {
     QEventLoop loop;
@@ -221,10 +199,19 @@ int main(int argc, char** argv) {
     s->run(fg::ui::Stage::Graphed);
     loop.exec();
   }
-  if (!error.isEmpty()) {
-    std::fprintf(stderr, "furnigraph: %s\n", qUtf8Printable(error));
-    return 2;
-  }
+  return error;
+}
+
+/// Headless-style run: open, render, save, exit. Errors: one line on stderr, exit 2.
+int runScreenshot(fg::ui::MainWindow& window, const QCommandLineParser& parser, const Options& o) {
+  const QCommandLineOption &shot = o.shot, &size = o.size, &force = o.force, &view_only = o.view_only, &camera = o.camera,
+                           &color = o.color;
+  window.setInteractive(false);
+  const QStringList wh = parser.value(size).split(QLatin1Char('x'));
+  if (wh.size() == 2) window.resize(wh[0].toInt(), wh[1].toInt());
+  window.show();
+  if (const QString error = loadForScreenshot(window, parser, o); !error.isEmpty()) return fail(error);
+  int code = 0;
   using Preset = fg::ui::CloudView::Preset;
   const QMap<QString, Preset> presets = {{QStringLiteral("perspective"), Preset::Perspective},
                                          {QStringLiteral("top"), Preset::Top},
@@ -259,4 +246,37 @@ int main(int argc, char** argv) {
     code = 3;
   }
   return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Without a session (ssh, CI, xvfb-run) Qt warns about XDG_RUNTIME_DIR on stderr; give it a
+  // private one so that an error stays the only line there.
+  if (!std::getenv("XDG_RUNTIME_DIR")) {
+    const std::string dir = "/tmp/furnigraph-runtime-" + std::to_string(::getuid());
+    ::mkdir(dir.c_str(), 0700);
+    ::setenv("XDG_RUNTIME_DIR", dir.c_str(), 0);
+  }
+  fg::setImageThreads(1);  // the extraction's images are too small for a thread pool (docs/PERFORMANCE.md)
+  // Must run before the QApplication exists (VTK's OpenGL context needs it).
+  QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+  QApplication app(argc, argv);
+  QApplication::setApplicationName(QStringLiteral("FurniGraph"));
+  QApplication::setOrganizationName(QStringLiteral("FurniGraph"));
+  QApplication::setApplicationVersion(QStringLiteral(FURNIGRAPH_VERSION));
+
+  QCommandLineParser parser;
+  parser.setApplicationDescription(QStringLiteral("FurniGraph: author and inspect graph models of furniture"));
+  parser.addHelpOption();
+  parser.addVersionOption();
+  parser.addPositionalArgument(QStringLiteral("clouds"),
+                               QStringLiteral("point clouds to open (PCD, PLY, depth PNG); several = views of one scene"));
+  const Options o;
+  o.addTo(parser);
+  parser.process(app);
+
+  if (parser.isSet(o.inspect)) return runInspector(parser, o);
+  fg::ui::MainWindow window;
+  return parser.isSet(o.shot) ? runScreenshot(window, parser, o) : runWorkbench(window, parser, o);
 }
