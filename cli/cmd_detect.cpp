@@ -125,9 +125,10 @@ void printDetections(const std::string& file, const DetectionResult& r) {
                 double(d.box.yaw) * 180.0 / M_PI, d.subgraph.c_str());
     if (d.verification.done)
       std::printf("  %-16s verified: decision %.3f, front (%5.2f, %5.2f), %d of %d visible points explained, %d seen "
-                  "through, %d hidden\n",
+                  "through, %d hidden; %d of %d scene points inside it intrude\n",
                   "", double(d.decision), double(d.verification.front.x()), double(d.verification.front.y()),
-                  d.verification.explained, d.verification.visible, d.verification.violated, d.verification.hidden);
+                  d.verification.explained, d.verification.visible, d.verification.violated, d.verification.hidden,
+                  d.verification.intruding, d.verification.inside);
   }
 }
 

@@ -373,7 +373,7 @@ void MainWindow::selectNodes(const QList<int>& ids) {
   syncing_selection_ = false;
 }
 
-bool MainWindow::confirmDiscard(const QString& what) {
+bool MainWindow::offerToSave(const QString& what) {
   if (!session_->dirty() || !interactive_) return true;
   const auto answer = QMessageBox::question(
       this, tr("FurniGraph"), tr("The model has unsaved changes. %1 discards them: save them first?").arg(what),
@@ -387,7 +387,7 @@ bool MainWindow::confirmDiscard(const QString& what) {
 void MainWindow::requestRun(Stage target) {
   if (session_->busy()) return;
   if (session_->stage() < Stage::Graphed && session_->hasGraph() && session_->undoStack()->count() > 0 &&
-      !confirmDiscard(tr("Re-running the pipeline")))
+      !offerToSave(tr("Re-running the pipeline")))
     return;
   QApplication::setOverrideCursor(Qt::BusyCursor);
   status_->setText(tr("Running the pipeline on %1 views…").arg(session_->viewCount()));
@@ -551,7 +551,7 @@ QString MainWindow::openModelFrom(const QString& path) {
 }
 
 void MainWindow::openModelDialog() {
-  if (!confirmDiscard(tr("Opening a model"))) return;
+  if (!offerToSave(tr("Opening a model"))) return;
   const QString path = QFileDialog::getOpenFileName(this, tr("Open model"), last_model_dir_,
                                                     tr("FurniGraph models (*.fgm.json);;All files (*)"));
   if (!path.isEmpty()) openModelFrom(path);
@@ -692,7 +692,7 @@ void MainWindow::continueProject() {
 }
 
 void MainWindow::closeEvent(QCloseEvent* event) {
-  if (!confirmDiscard(tr("Closing"))) {
+  if (!offerToSave(tr("Closing"))) {
     event->ignore();
     return;
   }
@@ -705,7 +705,7 @@ void MainWindow::closeEvent(QCloseEvent* event) {
 void MainWindow::buildMenus() {
   QMenu* file = menuBar()->addMenu(tr("&File"));
   QAction* open = file->addAction(tr("&Open cloud..."), this, [this] {
-    if (!session_->busy() && !confirmDiscard(tr("Opening other views"))) return;  // before choosing them
+    if (!session_->busy() && !offerToSave(tr("Opening other views"))) return;  // before choosing them
     const QStringList paths = QFileDialog::getOpenFileNames(
         this, tr("Open point clouds (several: views of one scene)"), QString(),
         tr("Point clouds (*.pcd *.ply *.png);;All files (*)"));
@@ -720,7 +720,7 @@ void MainWindow::buildMenus() {
       ->setShortcut(QKeySequence(Qt::CTRL | Qt::Key_P));
   file->addSeparator();
   file->addAction(tr("Open &project..."), this, [this] {
-    if (!confirmDiscard(tr("Opening a project"))) return;
+    if (!offerToSave(tr("Opening a project"))) return;
     const QString path = QFileDialog::getOpenFileName(this, tr("Open project"), QString(),
                                                       tr("FurniGraph projects (*.fgproj.json);;All files (*)"));
     if (!path.isEmpty()) openProjectFrom(path);
@@ -842,7 +842,7 @@ void MainWindow::openCloud(const QString& path) {
 }
 
 void MainWindow::openViews(const QStringList& paths) {
-  if (!session_->busy() && !confirmDiscard(tr("Opening other views"))) return;
+  if (!session_->busy() && !offerToSave(tr("Opening other views"))) return;
   loadViews(paths);
 }
 

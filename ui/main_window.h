@@ -143,7 +143,7 @@ class MainWindow : public QMainWindow {
   void saveModelDialog(bool ask_path);
   void openModelDialog();
   /// With unsaved edits (interactive), asks Save / Discard / Cancel: true to go on.
-  bool confirmDiscard(const QString& what);
+  bool offerToSave(const QString& what);
   void defaultDockSizes();
   void saveLayout() const;
   /// A message: shown in the status bar for `ms` and logged (the message log).

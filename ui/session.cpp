@@ -161,9 +161,10 @@ QString proposedModelName(const QStringList& paths) {
 
 QString proposedModelClass(const QString& name) {
   const QString n = name.toLower();
-  // Most specific first: a "dining_chair" is a chair, a "coffee_table" a centre table.
+  // Most specific first: a "dining_chair" is a chair, a "coffee_table" a centre table; a
+  // "bedside_table" is none of the six classes (no class proposed).
   const std::pair<const char*, const char*> words[] = {
-      {"chair", "chair"},       {"stool", "chair"},       {"sofa", "couch"},
+      {"bedside", ""},          {"chair", "chair"},       {"stool", "chair"},       {"sofa", "couch"},
       {"couch", "couch"},       {"drawer", "chest_of_drawers"}, {"chest", "chest_of_drawers"},
       {"dresser", "chest_of_drawers"}, {"coffee", "center_table"}, {"center", "center_table"},
       {"centre", "center_table"}, {"dining", "dining_table"}, {"bed", "bed"},

@@ -750,6 +750,11 @@ class Detect(unittest.TestCase):
                 self.assertLessEqual(d["decision"], d["score"] + 1e-6)
                 self.assertGreaterEqual(d["decision"], 0.5)
         self.assertGreater(verified, 0)
+        # The table says what the decision rests on, the intruding points too.
+        rc, text, err = run("detect", "--models", MODELS, "--verify", "true", *self.scenes)
+        self.assertEqual(rc, 0, err)
+        self.assertEqual(text.count("verified: decision"), verified, text)
+        self.assertEqual(text.count("scene points inside it intrude"), verified, text)
         # Without --verify nothing is verified, and the decision is the graph score.
         rc, text, err = run("detect", "--models", MODELS, "--json", "-", self.scenes[0])
         for d in json.loads(text)["scenes"][0]["detections"]:

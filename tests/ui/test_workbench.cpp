@@ -554,6 +554,8 @@ class WorkbenchTest : public QObject {
     QCOMPARE(proposedModelClass(QStringLiteral("Coffee-Table")), QStringLiteral("center_table"));
     QCOMPARE(proposedModelClass(QStringLiteral("dining_chair")), QStringLiteral("chair"));
     QCOMPARE(proposedModelClass(QStringLiteral("views")), QString());
+    QCOMPARE(proposedModelClass(QStringLiteral("bedside_table")), QString());
+    QCOMPARE(proposedModelClass(QStringLiteral("bed_140")), QStringLiteral("bed"));
     QCOMPARE(proposedModelName({QStringLiteral("/a/my chair/v1.pcd"), QStringLiteral("/a/my chair/v2.pcd")}),
              QStringLiteral("my_chair"));
     QCOMPARE(proposedModelName({QStringLiteral("/a/b/bed 3.ply")}), QStringLiteral("bed_3"));
