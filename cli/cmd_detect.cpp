@@ -105,9 +105,15 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
       std::snprintf(head, sizeof head, "%s %.4f", m.name.c_str(), double(mc.main.s));
       std::string verdict = mc.best >= 0 ? std::to_string(mc.score).substr(0, 6) : "X: " + mc.rejection;
       if (mc.verification.done) {  // the decision score and what the sensor said (docs/DETECTION.md "Verification")
-        char v[96];
-        std::snprintf(v, sizeof v, "  decision %.3f (seen through: main %.0f %%, parts %.0f %%)", double(mc.decision),
-                      100.0 * double(mc.verification.violatedShareMain()), 100.0 * double(mc.verification.violatedShareParts()));
+        char v[128];
+        const Verification& w = mc.verification;
+        if (w.sensor)
+          std::snprintf(v, sizeof v, "  decision %.3f (seen through: main %.0f %%, parts %.0f %%; intruding %.0f %%)",
+                        double(mc.decision), 100.0 * double(w.violatedShareMain()), 100.0 * double(w.violatedShareParts()),
+                        100.0 * double(w.intrudingShare()));
+        else
+          std::snprintf(v, sizeof v, "  decision %.3f (fitted, no sensor known; intruding %.0f %%)", double(mc.decision),
+                        100.0 * double(w.intrudingShare()));
         verdict += v;
       }
       std::printf("  H%-5d %-22s %-9.9s %-40s %s\n", r.graphs[gi].main, head, s ? s->name.c_str() : "-",
@@ -123,12 +129,17 @@ void printDetections(const std::string& file, const DetectionResult& r) {
                 d.cls.c_str(), d.model_name.c_str(), double(d.score), double(d.box.center.x()), double(d.box.center.y()),
                 double(d.box.center.z()), double(d.box.size.x()), double(d.box.size.y()), double(d.box.size.z()),
                 double(d.box.yaw) * 180.0 / M_PI, d.subgraph.c_str());
-    if (d.verification.done)
+    const Verification& v = d.verification;
+    if (v.done && v.sensor)
       std::printf("  %-16s verified: decision %.3f, front (%5.2f, %5.2f), %d of %d visible points explained, %d seen "
                   "through, %d hidden; %d of %d scene points inside it intrude\n",
-                  "", double(d.decision), double(d.verification.front.x()), double(d.verification.front.y()),
-                  d.verification.explained, d.verification.visible, d.verification.violated, d.verification.hidden,
-                  d.verification.intruding, d.verification.inside);
+                  "", double(d.decision), double(v.front.x()), double(v.front.y()), v.explained, v.visible, v.violated,
+                  v.hidden, v.intruding, v.inside);
+    else if (v.done)  // a world-frame cloud: no sensor, the model fitted to the scene's points
+      std::printf("  %-16s fitted (no sensor known): decision %.3f, front (%5.2f, %5.2f), %d of %d model points on "
+                  "the scene's; %d of %d scene points inside it intrude\n",
+                  "", double(d.decision), double(v.front.x()), double(v.front.y()), v.explained, v.visible, v.intruding,
+                  v.inside);
   }
 }
 

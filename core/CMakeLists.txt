@@ -53,11 +53,6 @@ add_library(furnigraph_core SHARED
   src/verify.cpp
   src/detect_report.cpp
   src/evaluate.cpp
-  src/sim/mesh.cpp
-  src/sim/furniture.cpp
-  src/sim/sensor.cpp
-  src/sim/generate.cpp
-  src/sim/corpus.cpp
 )
 add_library(FurniGraph::core ALIAS furnigraph_core)
 # GCC 12 reports false -Warray-bounds / -Wuse-after-free inside Eigen (umeyama, LM) as PCL's ICP
@@ -76,16 +71,34 @@ target_include_directories(furnigraph_core PUBLIC
 target_link_libraries(furnigraph_core
   PUBLIC Eigen3::Eigen
   PRIVATE pcl_common pcl_filters pcl_features pcl_sample_consensus pcl_segmentation pcl_search pcl_kdtree pcl_registration
-          ${OpenCV_LIBS} PNG::PNG liblzf::liblzf embree assimp::assimp PkgConfig::MINIZIP nlohmann_json::nlohmann_json)
+          ${OpenCV_LIBS} PNG::PNG liblzf::liblzf nlohmann_json::nlohmann_json)
 # Never ${PCL_LIBRARIES}: PCL's config appends every VTK target to it.
 target_include_directories(furnigraph_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 target_link_options(furnigraph_core PRIVATE -Wl,--as-needed)
 furnigraph_warnings(furnigraph_core)
 
+# furnigraph_sim: the simulator (meshes, furniture, the RGB-D sensor, scenes, the corpus;
+# docs/SIMULATOR.md) over core. Its own library so that Embree, assimp and minizip are no
+# dependencies of the core a robot links.
+add_library(furnigraph_sim SHARED
+  src/sim/mesh.cpp
+  src/sim/furniture.cpp
+  src/sim/sensor.cpp
+  src/sim/generate.cpp
+  src/sim/corpus.cpp
+)
+add_library(FurniGraph::sim ALIAS furnigraph_sim)
+set_target_properties(furnigraph_sim PROPERTIES OUTPUT_NAME furnigraph_sim EXPORT_NAME sim
+                      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+target_link_libraries(furnigraph_sim PUBLIC furnigraph_core
+                      PRIVATE embree assimp::assimp PkgConfig::MINIZIP nlohmann_json::nlohmann_json)
+target_link_options(furnigraph_sim PRIVATE -Wl,--as-needed)
+furnigraph_warnings(furnigraph_sim)
+
 # Installation: library, headers and an exported CMake package (find_package(FurniGraph)).
 include(CMakePackageConfigHelpers)
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-install(TARGETS furnigraph_core EXPORT FurniGraphTargets
+install(TARGETS furnigraph_core furnigraph_sim EXPORT FurniGraphTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -16,6 +16,11 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME repository_no_worklog_refs
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/repo/check_worklog_refs.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(repository_no_worklog_refs PROPERTIES LABELS repo TIMEOUT 60)
+# No function over 120 lines beyond those listed in scripts/long-functions.txt (which only shrinks).
+add_test(NAME repository_function_lengths
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/function-lengths --check
+                 ${PROJECT_SOURCE_DIR}/scripts/long-functions.txt)
+set_tests_properties(repository_function_lengths PROPERTIES LABELS repo TIMEOUT 60)
 
 # Fuzz targets (docs/RELIABILITY.md "Fuzzing"): their own project, built with clang (libFuzzer, ASan,
 # UBSan) as part of this build; each runs for about a minute over its committed corpus in the tests.

@@ -118,6 +118,10 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .real("verify-intrusion-allowance", &DetectionParams::verify_intrusion_allowance, "", 0, 1,
             "the share of the scene points inside a posed model that may be no part of it at no cost (things under "
             "or inside a piece, pose error)")
+      .boolean("verify-without-sensor", &DetectionParams::verify_without_sensor,
+               "with verify, a cloud whose sensor is unknown (a world frame): pose each model by fitting it to the "
+               "scene's points and count what intrudes into it (no ray, so nothing is seen through); false: such a "
+               "cloud's models keep their graph score less the rules' costs")
       .real("cost-no-match", &DetectionParams::cost_no_match, "", 0, 1,
             "with verify: the cost of a scene component of a type the subgraph has no node of (1: it rules the subgraph "
             "out, Table 6.2)")
@@ -889,8 +893,8 @@ void verifyGraphs(const Cloud& scene, const ModelLibrary& lib, const DetectionPa
   // several views is buffered from its VIEWPOINT's view: the least range per direction is the
   // first surface any view saw along that ray, and that view saw every surface in its own frame,
   // so space is called free wrongly only behind it, where no view saw the nearer surface. An
-  // unorganized cloud without a sensor (a world frame) is not verified: its models keep their
-  // score less the rules' costs.
+  // unorganized cloud without a sensor (a world frame) has no rays: its models are fitted to its
+  // points (fitModel), and what intrudes into them is all the verification says.
   VisibilityBuffer buffer;
   bool built = false;  // made when the first model is verified: a scene with no candidate needs none
   for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
@@ -918,23 +922,27 @@ void verifyGraphs(const Cloud& scene, const ModelLibrary& lib, const DetectionPa
         buffer.build(scene, p.verification);
         built = true;
       }
-      if (m < lib.shapes.size() && !lib.shapes[m].empty() && !buffer.empty()) {
+      if (m < lib.shapes.size() && !lib.shapes[m].empty() &&
+          (!buffer.empty() || (!scene.sensorKnown() && p.verify_without_sensor))) {
         if (!near.tree) {
           std::vector<int> members = {g.main};
           for (const auto* list : {&g.components, &g.occluders, &g.occluder_parts})
             members.insert(members.end(), list->begin(), list->end());
           near = graphPoints(scene, r.components, members);
         }
-        mc.verification = verifyModel(buffer, near, r.components[std::size_t(g.main)], lib.shapes[m], p.verification);
+        const Component& h = r.components[std::size_t(g.main)];
+        mc.verification = scene.sensorKnown() ? verifyModel(buffer, near, h, lib.shapes[m], p.verification)
+                                              : fitModel(near, h, lib.shapes[m], p.verification);
         const Verification& v = mc.verification;
-        const float foreign = p.unmatched_weight > 0
+        const float foreign = p.unmatched_weight > 0 && v.done
                                   ? unmatchedInside(scene, r.components, g, mc.subgraphs[std::size_t(mc.best)].unmatched,
                                                     lib.shapes[m], mc.verification.pose)
                                   : 0.0f;
-        mc.decision = score - p.verify_weight * std::max(0.0f, v.violatedShareMain() - p.verify_allowance) -
-                      p.verify_parts_weight * std::max(0.0f, v.violatedShareParts() - p.verify_allowance) -
-                      p.verify_intrusion_weight * std::max(0.0f, v.intrudingShare() - p.verify_intrusion_allowance) -
-                      p.unmatched_weight * foreign;
+        if (v.done)
+          mc.decision = score - p.verify_weight * std::max(0.0f, v.violatedShareMain() - p.verify_allowance) -
+                        p.verify_parts_weight * std::max(0.0f, v.violatedShareParts() - p.verify_allowance) -
+                        p.verify_intrusion_weight * std::max(0.0f, v.intrudingShare() - p.verify_intrusion_allowance) -
+                        p.unmatched_weight * foreign;
       }
       if (mc.decision >= p.detection_threshold &&
           (best < 0 || mc.decision > r.comparisons[gi][std::size_t(best)].decision))

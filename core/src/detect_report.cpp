@@ -37,7 +37,8 @@ json matchesJson(const std::vector<NodeMatch>& nodes, const FurnitureGraph& mode
 
 json verificationJson(const Verification& v) {
   if (!v.done) return nullptr;
-  return {{"yaw", v.pose.yaw},
+  return {{"sensor", v.sensor},
+          {"yaw", v.pose.yaw},
           {"shift", {v.pose.t.x(), v.pose.t.y(), v.pose.dz}},
           {"front", {v.front.x(), v.front.y()}},
           {"visible", v.visible},

@@ -327,6 +327,32 @@ Verification classify(const VisibilityBuffer& buf, const ModelShape& shape, cons
   return v;
 }
 
+/// classify without a sensor: every `stride`-th posed point is visible, explained when a point of
+/// `near` is within `surface_tol` of it, else counted as no return; all stay candidates for the
+/// alignment (state kHidden), as no ray says which of them the scan saw.
+Verification classifyByFit(const GraphPoints& near, const ModelShape& shape, const FloorPose& pose,
+                           const VerifyParams& params, std::vector<std::uint8_t>& state, std::size_t stride = 1) {
+  Verification v;
+  v.done = true, v.sensor = false;
+  v.pose = pose;
+  const float c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  v.front = Eigen::Vector2f(c * shape.front.x() - s * shape.front.y(), s * shape.front.x() + c * shape.front.y());
+  state.assign(shape.points.size(), kOut);
+  const float tol2 = params.surface_tol * params.surface_tol;
+  for (std::size_t i = 0; i < shape.points.size(); i += stride) {
+    const Eigen::Vector3f a = pose.apply(shape.points[i]);
+    ++v.visible;
+    float d2 = 0;
+    if (near.tree->nearestWithin(a.data(), tol2, d2) >= 0) {
+      state[i] = kExplained, ++v.explained;
+      v.explained_main += !shape.on_main.empty() && shape.on_main[i];
+    } else {
+      state[i] = kHidden, ++v.unknown;
+    }
+  }
+  return v;
+}
+
 float rank(const Verification& v, const VerifyParams& p) {
   return float(v.explained) - p.violation_weight * float(v.violated);
 }
@@ -425,9 +451,14 @@ void countIntruding(const GraphPoints& near, const ModelShape& shape, const Floo
   }
 }
 
-Verification verifyModel(const VisibilityBuffer& buffer, const GraphPoints& near, const Component& h,
-                         const ModelShape& shape, const VerifyParams& params) {
-  if (buffer.empty() || shape.empty()) return {};
+namespace {
+
+/// The pose search shared by verifyModel and fitModel: the hypotheses ranked by `count` on every
+/// fourth point, the best counted on all and refined against `near` while its rank improves, and
+/// what intrudes into it.
+template <class Count>
+Verification bestPose(const GraphPoints& near, const Component& h, const ModelShape& shape, const VerifyParams& params,
+                      Count count) {
   std::vector<FloorPose> hyps = poseHypotheses(h.box, shape.main_box);
   // The main surfaces brought together in height, by at most the main node's uncertainty ε: the
   // model says its main surface may be that far off (a piece of another design, the sensor's
@@ -437,22 +468,38 @@ Verification verifyModel(const VisibilityBuffer& buffer, const GraphPoints& near
   for (FloorPose& pose : hyps) pose.dz = std::clamp(h.height - shape.main_height, -eps, eps);
   std::vector<std::uint8_t> state, best_state;
   Verification best;
-  // The hypotheses are ranked on every fourth point, the best one counted on all.
   for (const FloorPose& pose : hyps) {
-    Verification v = classify(buffer, shape, pose, params, state, 4);
+    Verification v = count(pose, state, 4);
     if (!best.done || rank(v, params) > rank(best, params)) best = v;
   }
-  best = classify(buffer, shape, best.pose, params, best_state);
+  best = count(best.pose, best_state, 1);
   for (int it = 0; it < params.refine_iterations && near.tree && !near.tree->empty(); ++it) {
     FloorPose pose = best.pose;
     if (!alignStep(near, shape, best_state, params, pose)) break;
-    Verification v = classify(buffer, shape, pose, params, state);
+    Verification v = count(pose, state, 1);
     if (rank(v, params) <= rank(best, params)) break;
     best = v, best_state = state;
   }
   best.hypotheses = int(hyps.size());
   countIntruding(near, shape, best.pose, best);
   return best;
+}
+
+}  // namespace
+
+Verification verifyModel(const VisibilityBuffer& buffer, const GraphPoints& near, const Component& h,
+                         const ModelShape& shape, const VerifyParams& params) {
+  if (buffer.empty() || shape.empty()) return {};
+  return bestPose(near, h, shape, params, [&](const FloorPose& pose, std::vector<std::uint8_t>& state, std::size_t stride) {
+    return classify(buffer, shape, pose, params, state, stride);
+  });
+}
+
+Verification fitModel(const GraphPoints& near, const Component& h, const ModelShape& shape, const VerifyParams& params) {
+  if (shape.empty() || !near.tree || near.tree->empty()) return {};
+  return bestPose(near, h, shape, params, [&](const FloorPose& pose, std::vector<std::uint8_t>& state, std::size_t stride) {
+    return classifyByFit(near, shape, pose, params, state, stride);
+  });
 }
 
 }  // namespace fg

@@ -781,7 +781,8 @@ class Detect(unittest.TestCase):
 
     def test_a_fused_scan_with_a_viewpoint_is_verified_from_it(self):
         # A room scan fused from several views, unorganized: with its VIEWPOINT its sensor is known and
-        # its detections are verified (and get a front); the same scan in a world frame is not.
+        # its detections are verified (and get a front); the same scan in a world frame has no rays to
+        # verify with: its models are fitted to its points (a pose, a front, what intrudes).
         docs = {}
         for vp in ("1", "0"):
             d = os.path.join(self.tmp, "fused" + vp)
@@ -800,9 +801,21 @@ class Detect(unittest.TestCase):
             self.assertGreater(v["visible"], 0)  # explained, or hidden from the VIEWPOINT's view (another view saw it)
             self.assertAlmostEqual(math.hypot(*d["front"]), 1.0, places=4)
         self.assertTrue(any(d["verification"]["explained"] > 0 for d in docs["1"]), docs["1"])
+        for d in docs["1"]:
+            self.assertTrue(d["verification"]["sensor"], d)
         for d in docs["0"]:
-            self.assertIsNone(d["verification"], d)
-            self.assertIsNone(d["front"])
+            v = d["verification"]
+            self.assertFalse(v["sensor"], d)
+            self.assertEqual(v["seen_through"] + v["hidden"], 0, d)  # no ray is known
+            self.assertGreater(v["explained"], 0, d)
+            self.assertAlmostEqual(math.hypot(*d["front"]), 1.0, places=4)
+        # The same scan, the same pieces: the fit finds the fronts the verification found.
+        fronts = {(d["model"], d["main_component"]): d["front"] for d in docs["1"]}
+        for d in docs["0"]:
+            f = fronts.get((d["model"], d["main_component"]))
+            if f:
+                self.assertGreater(f[0] * d["front"][0] + f[1] * d["front"][1], math.cos(math.radians(20)), d)
+        self.assertTrue(any((d["model"], d["main_component"]) in fronts for d in docs["0"]))
 
     def test_bad_scenes_and_libraries_exit_2_and_leave_nothing(self):
         d = os.path.join(self.tmp, "bad")

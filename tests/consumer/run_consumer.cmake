@@ -1,5 +1,6 @@
 # Installs FurniGraph into a temporary prefix, builds tests/consumer/project against it with
-# find_package(FurniGraph), runs it, and checks that it does not pull in Qt or VTK.
+# find_package(FurniGraph), runs it, and checks that it does not pull in Qt or VTK, and that the
+# core does not link the simulator's Embree and assimp.
 # cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... -DCLOUD=... -P run_consumer.cmake
 file(REMOVE_RECURSE ${WORK_DIR})
 function(run)
@@ -28,5 +29,15 @@ if(LAST_OUTPUT MATCHES "libvtk|libQt5")
 endif()
 if(NOT LAST_OUTPUT MATCHES "${WORK_DIR}/prefix/lib/libfurnigraph_core")
   message(FATAL_ERROR "the consumer does not use the installed core:\n${LAST_OUTPUT}")
+endif()
+# The core a robot links has none of the simulator's dependencies (furnigraph_sim has them).
+file(GLOB core_lib ${WORK_DIR}/prefix/lib/libfurnigraph_core.so)
+run(ldd ${core_lib})
+if(LAST_OUTPUT MATCHES "libembree|libassimp")
+  message(FATAL_ERROR "libfurnigraph_core.so links the simulator's dependencies:\n${LAST_OUTPUT}")
+endif()
+file(GLOB sim_lib ${WORK_DIR}/prefix/lib/libfurnigraph_sim.so)
+if(NOT sim_lib)
+  message(FATAL_ERROR "libfurnigraph_sim.so is not installed")
 endif()
 file(REMOVE_RECURSE ${WORK_DIR})

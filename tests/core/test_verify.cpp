@@ -276,6 +276,52 @@ TEST(Verify, ASolidBoxWhereTheModelIsOpenIntrudesAndTheTrueTableDoesNot) {
   EXPECT_EQ(v.inside, 0);
 }
 
+/// A world-frame scan of `boxes`: their surfaces sampled every 1.5 cm (every side seen), no sensor.
+Cloud scanned(const std::vector<Box>& boxes) {
+  Cloud c;
+  c.points = shapeOf(boxes).points;
+  c.width = std::uint32_t(c.points.size()), c.height = 1;
+  return c;
+}
+
+TEST(Verify, WithoutASensorTheModelIsFittedToTheScansPointsAndWhatIntrudesIsFound) {
+  for (float yaw : {0.3f, 1.9f, -2.4f}) {
+    const Eigen::Vector2f at(-0.2f, 2.2f);
+    const std::vector<Box> boxes = posed(chair(), yaw, at);
+    const Cloud scene = scanned(boxes);
+    ASSERT_FALSE(scene.sensorKnown());
+    Component seat = componentOf(scene, boxes[0]);
+    seat.box.yaw = yaw + float(M_PI / 2);  // the extraction's box: axes in any order, a few cm off
+    std::swap(seat.box.size.x(), seat.box.size.y());
+    seat.box.center += Eigen::Vector3f(0.03f, -0.02f, 0);
+    const std::vector<Component> comps = {seat, componentOf(scene, boxes[1])};
+    const GraphPoints near = graphPoints(scene, comps, {0, 1});
+    ModelShape shape = shapeOf(chair());
+    shape.front = Eigen::Vector2f(0, -1);
+    const Verification v = fitModel(near, seat, shape, {});
+    ASSERT_TRUE(v.done);
+    EXPECT_FALSE(v.sensor);
+    EXPECT_EQ(v.violated + v.hidden, 0);  // no ray is known
+    EXPECT_LT(angleBetween(v.front, Eigen::Vector2f(std::sin(yaw), -std::cos(yaw))), 10.0f) << "yaw " << yaw;
+    EXPECT_LT((v.pose.t - at).norm(), 0.05f) << "yaw " << yaw;
+    // The seat and backrest are the graph's points: the model's legs have none near (they are
+    // not in the graph), its seat and back have.
+    EXPECT_GT(v.explained_main, 0.8 * std::count(shape.on_main.begin(), shape.on_main.end(), 1));
+  }
+  // A solid box of a table's size scanned in a world frame: the table model fitted on its top has
+  // the box's sides inside it, where it is open.
+  const float yaw = 0.5f;
+  const Eigen::Vector2f at(0.3f, 2.6f);
+  const std::vector<Box> box = posed({{{0, 0, 0.375f}, {1.0f, 0.6f, 0.75f}}}, yaw, at);
+  const Cloud scene = scanned(box);
+  Component top = componentOf(scene, {box[0].c + Eigen::Vector3f(0, 0, 0.36f), {1.0f, 0.6f, 0.03f}, yaw});
+  const GraphPoints g = graphPoints(scene, {top, componentOf(scene, box[0])}, {0, 1});
+  const Verification w = fitModel(g, top, shapeOf(table()), {});
+  ASSERT_TRUE(w.done);
+  EXPECT_GT(w.intrudingShare(), 0.5f) << w.intruding << " of " << w.inside;
+  EXPECT_FALSE(fitModel(GraphPoints{}, top, shapeOf(table()), {}).done);  // no scene points: nothing to fit to
+}
+
 TEST(Verify, ASceneWithNoReturnsGivesNoVerification) {
   Cloud empty;
   empty.width = 4, empty.height = 2;

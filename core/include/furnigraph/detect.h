@@ -75,6 +75,7 @@ struct DetectionParams {
   float verify_allowance = 0.15f;    ///< ... the seen-through share a true piece shows (pose error, thin parts)
   float verify_intrusion_weight = 0.5f;     ///< ... - this x (the intruding share of the scene points inside the posed model - the next)+
   float verify_intrusion_allowance = 0.25f;  ///< ... the share a true piece shows (things under it, pose error)
+  bool verify_without_sensor = true;  ///< a world-frame cloud (no sensor): fit the models to its points, count what intrudes
   /// With verify: a subgraph a rule rules out still counts, its score less the rule's cost (1: a
   /// veto), one per RuleBit in its order. Fitted on the tune split; 0 where the ablation on the
   /// validation split found that the rule does not earn its place (docs/DETECTION.md).

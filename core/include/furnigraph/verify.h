@@ -109,7 +109,11 @@ class VisibilityBuffer {
 
 /// What the sensor says about a posed model.
 struct Verification {
-  bool done = false;       ///< false: no shape, or no buffer (the scene's sensor is unknown)
+  bool done = false;       ///< false: no shape
+  /// false: the scene's sensor is unknown (a world-frame cloud): the model was fitted to the
+  /// scene's points (fitModel): visible = its points, explained = those with a scene point within
+  /// the tolerance; nothing is seen through or hidden, as no ray is known.
+  bool sensor = true;
   FloorPose pose;          ///< model to scene
   Eigen::Vector2f front = Eigen::Vector2f(0, -1);  ///< the model's front in the scene (unit)
   int visible = 0;         ///< model points the sensor would see from where it stood, in its view
@@ -159,5 +163,9 @@ void countIntruding(const GraphPoints& near, const ModelShape& shape, const Floo
 /// The best-ranked hypothesis, refined against `near` (the scene graph's points), and its counts.
 Verification verifyModel(const VisibilityBuffer& buffer, const GraphPoints& near, const Component& h,
                          const ModelShape& shape, const VerifyParams& params);
+
+/// Without a sensor (a cloud in a world frame): the hypothesis whose posed points have the most
+/// scene points of `near` within `surface_tol`, refined the same way, and what intrudes into it.
+Verification fitModel(const GraphPoints& near, const Component& h, const ModelShape& shape, const VerifyParams& params);
 
 }  // namespace fg
