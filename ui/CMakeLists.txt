@@ -10,10 +10,12 @@ add_library(furnigraph_ui STATIC
   inspector.cpp inspector.h
   inspector_models.cpp inspector_models.h
   item_models.cpp item_models.h
+  job_runner.cpp job_runner.h
   main_window.cpp main_window.h
   message_log.cpp message_log.h
   pipeline_panel.cpp pipeline_panel.h
   plots.cpp plots.h
+  project.cpp project.h
   session.cpp session.h
   widgets.h
   screenshot.cpp screenshot.h)

@@ -214,9 +214,10 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
   poll_ = new QTimer(this);
   poll_->setInterval(50);
   connect(poll_, &QTimer::timeout, this, [this] {
-    if (!flag_) return;
-    progress_->setValue(int(1000 * flag_->fraction()));
-    progress_->setFormat(flag_->stage() + QStringLiteral(" %p%"));
+    const CancelFlag* f = jobs_.progress();
+    if (!f) return;
+    progress_->setValue(int(1000 * f->fraction()));
+    progress_->setFormat(f->stage() + QStringLiteral(" %p%"));
   });
 
   detections_model_ = new DetectionsModel(this);
@@ -227,6 +228,14 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
   similarity_view_->setSelectionBehavior(QAbstractItemView::SelectItems);
   comparison_view_ = table(comparison_model_, this);
 
+  QWidget* controls = buildControls();
+  buildDocks(controls);
+  buildMenus();
+  status_->setText(tr("Choose a model library and open a scene"));
+  resize(1500, 950);
+}
+
+QWidget* InspectorWindow::buildControls() {
   // Thresholds (re-run the matching only) and the running precision / recall.
   auto* controls = new QWidget(this);
   auto* cl = new QVBoxLayout(controls);
@@ -270,6 +279,10 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
       setThresholds(float(candidate_->value()) / 100.0f, float(detection_->value()) / 100.0f);
     });
 
+  return controls;
+}
+
+void InspectorWindow::buildDocks(QWidget* controls) {
   QDockWidget* dets = addDock(this, tr("Detections"), QStringLiteral("detections_dock"), detections_view_, Qt::LeftDockWidgetArea);
   QDockWidget* ctl = addDock(this, tr("Thresholds and ground truth"), QStringLiteral("controls_dock"), controls, Qt::LeftDockWidgetArea);
   splitDockWidget(dets, ctl, Qt::Vertical);
@@ -295,6 +308,9 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
     comparison_graph_->show({&result_, &library_, nullptr, nullptr}, i.row(), i.column());
   });
 
+}
+
+void InspectorWindow::buildMenus() {
   QMenu* file = menuBar()->addMenu(tr("&File"));
   file->addAction(tr("Open &scene..."), this, [this] {
     const QString p = QFileDialog::getOpenFileName(this, tr("Open scene"), QString(), tr("Point clouds (*.pcd *.ply *.png)"));
@@ -308,31 +324,7 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
     const QString d = QFileDialog::getExistingDirectory(this, tr("Model library (a folder of *.fgm.json)"), models_dir_);
     if (!d.isEmpty()) setModels(d);
   });
-  file->addAction(tr("Depth image &intrinsics..."), this, [this] {
-    QDialog d(this);
-    d.setWindowTitle(tr("Depth image intrinsics"));
-    auto* form = new QFormLayout(&d);
-    auto field = [&](const QString& name, double v, double lo, double hi, int dec) {
-      auto* b = new QDoubleSpinBox(&d);
-      b->setRange(lo, hi);
-      b->setDecimals(dec);
-      b->setValue(v);
-      form->addRow(name, b);
-      return b;
-    };
-    QDoubleSpinBox* fx = field(tr("fx [px]"), intrinsics_.fx, 1, 10000, 2);
-    QDoubleSpinBox* fy = field(tr("fy [px]"), intrinsics_.fy, 1, 10000, 2);
-    QDoubleSpinBox* cx = field(tr("cx [px]"), intrinsics_.cx, 0, 10000, 2);
-    QDoubleSpinBox* cy = field(tr("cy [px]"), intrinsics_.cy, 0, 10000, 2);
-    QDoubleSpinBox* scale = field(tr("depth units per metre"), intrinsics_.depth_scale, 1, 100000, 1);
-    QDoubleSpinBox* far = field(tr("max depth [m]"), intrinsics_.max_depth, 0.1, 100, 2);
-    auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, &d);
-    form->addRow(buttons);
-    connect(buttons, &QDialogButtonBox::accepted, &d, &QDialog::accept);
-    connect(buttons, &QDialogButtonBox::rejected, &d, &QDialog::reject);
-    if (d.exec() != QDialog::Accepted) return;
-    intrinsics_ = {fx->value(), fy->value(), cx->value(), cy->value(), scale->value(), far->value()};
-  });
+  file->addAction(tr("Depth image &intrinsics..."), this, &InspectorWindow::askIntrinsics);
   file->addSeparator();
   file->addAction(tr("Export &report (JSON)..."), this, [this] {
     const QString p = QFileDialog::getSaveFileName(this, tr("Export report"), QStringLiteral("detections.json"), tr("JSON (*.json)"));
@@ -355,14 +347,36 @@ InspectorWindow::InspectorWindow(QWidget* parent) : QMainWindow(parent) {
   bar->addAction(tr("Next ▶"), this, &InspectorWindow::next)->setShortcut(QKeySequence(Qt::Key_PageDown));
   bar->addAction(tr("Cancel"), this, &InspectorWindow::cancel)->setShortcut(QKeySequence(Qt::Key_Escape));
 
-  connect(&watcher_, &QFutureWatcher<std::shared_ptr<Job>>::finished, this, &InspectorWindow::onJobDone);
-  status_->setText(tr("Choose a model library and open a scene"));
-  resize(1500, 950);
+}
+
+void InspectorWindow::askIntrinsics() {
+  QDialog d(this);
+  d.setWindowTitle(tr("Depth image intrinsics"));
+  auto* form = new QFormLayout(&d);
+  auto field = [&](const QString& name, double v, double lo, double hi, int dec) {
+    auto* b = new QDoubleSpinBox(&d);
+    b->setRange(lo, hi);
+    b->setDecimals(dec);
+    b->setValue(v);
+    form->addRow(name, b);
+    return b;
+  };
+  QDoubleSpinBox* fx = field(tr("fx [px]"), intrinsics_.fx, 1, 10000, 2);
+  QDoubleSpinBox* fy = field(tr("fy [px]"), intrinsics_.fy, 1, 10000, 2);
+  QDoubleSpinBox* cx = field(tr("cx [px]"), intrinsics_.cx, 0, 10000, 2);
+  QDoubleSpinBox* cy = field(tr("cy [px]"), intrinsics_.cy, 0, 10000, 2);
+  QDoubleSpinBox* scale = field(tr("depth units per metre"), intrinsics_.depth_scale, 1, 100000, 1);
+  QDoubleSpinBox* far = field(tr("max depth [m]"), intrinsics_.max_depth, 0.1, 100, 2);
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, &d);
+  form->addRow(buttons);
+  connect(buttons, &QDialogButtonBox::accepted, &d, &QDialog::accept);
+  connect(buttons, &QDialogButtonBox::rejected, &d, &QDialog::reject);
+  if (d.exec() != QDialog::Accepted) return;
+  intrinsics_ = {fx->value(), fy->value(), cx->value(), cy->value(), scale->value(), far->value()};
 }
 
 InspectorWindow::~InspectorWindow() {
-  cancel();
-  watcher_.waitForFinished();
+  jobs_.stop();
   // The item models point into result_ and library_, which die before the child widgets: the
   // widgets are hidden (and ask the models for headers) only after this class's members are gone.
   detections_model_->setScene({});
@@ -401,18 +415,14 @@ QString InspectorWindow::setModels(const QString& dir) {
 }
 
 void InspectorWindow::openScene(const QString& path) {
-  if (busy()) {
-    showError(tr("Still working on %1; cancel it first (Esc).").arg(QFileInfo(scene_).fileName()));
-    return;
-  }
   if (library_.models.empty()) {
     const QString m = tr("%1: choose a model library first (File > Choose model library)").arg(path);
     showError(m);
     emit failed(m);
     return;
   }
-  flag_ = std::make_shared<CancelFlag>();
-  auto flag = flag_;
+  // A scene still loading is superseded: its job is cancelled and its result dropped (the newest
+  // scene asked for is the one shown).
   const ModelLibrary* lib = &library_;  // not changed while a job runs (setModels is refused then)
   const DetectionParams params = params_;
   const ExtractionParams extraction = extraction_;
@@ -421,8 +431,8 @@ void InspectorWindow::openScene(const QString& path) {
   progress_->setVisible(true);
   poll_->start();
   status_->setText(tr("Detecting in %1…").arg(QFileInfo(path).fileName()));
-  QApplication::setOverrideCursor(Qt::BusyCursor);
-  watcher_.setFuture(QtConcurrent::run([=] {
+  if (!busy()) QApplication::setOverrideCursor(Qt::BusyCursor);  // once for a run of superseding jobs
+  jobs_.start<std::shared_ptr<Job>>([=](CancelFlag& flag) {
     auto job = std::make_shared<Job>();
     job->path = path;
     const auto t0 = std::chrono::steady_clock::now();
@@ -430,8 +440,8 @@ void InspectorWindow::openScene(const QString& path) {
       job->cloud = loadCloud(path.toStdString(), LoadOptions{}, intrinsics);
       requireUsableGeometry(job->cloud, path.toStdString());
       // As `furnigraph-cli detect` does: level (VIEWPOINT, floor at z = 0), then detect.
-      job->level = levelCloud(job->cloud, LevelParams{}, path.toStdString(), flag.get());
-      job->result = detectFurniture(job->cloud, *lib, params, extraction, flag.get());
+      job->level = levelCloud(job->cloud, LevelParams{}, path.toStdString(), &flag);
+      job->result = detectFurniture(job->cloud, *lib, params, extraction, &flag);
       job->display = CloudView::prepare(job->cloud);
       const QString tp = truthPathOf(path);
       if (QFileInfo::exists(tp)) {
@@ -453,19 +463,17 @@ void InspectorWindow::openScene(const QString& path) {
     }
     job->ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return job;
-  }));
+  }, [this](std::shared_ptr<Job>& job) { onJobDone(std::move(job)); });
 }
 
-void InspectorWindow::cancel() {
-  if (flag_) flag_->cancel();
-}
+void InspectorWindow::cancel() { jobs_.cancel(); }
 
-void InspectorWindow::onJobDone() {
+void InspectorWindow::waitForJobs() { jobs_.wait(); }
+
+void InspectorWindow::onJobDone(std::shared_ptr<Job> job) {
   QApplication::restoreOverrideCursor();
   poll_->stop();
   progress_->setVisible(false);
-  std::shared_ptr<Job> job = watcher_.result();
-  flag_.reset();
   if (job->cancelled) {
     status_->setText(statusText() + tr("  ·  cancelled"));
     return;
@@ -515,13 +523,13 @@ QString InspectorWindow::openFolder(const QString& dir) {
   return {};
 }
 
-void InspectorWindow::next() {
-  if (scenes_.isEmpty() || busy() || index_ + 1 >= scenes_.size()) return;
+void InspectorWindow::next() {  // while a scene loads: the next one supersedes it
+  if (scenes_.isEmpty() || index_ + 1 >= scenes_.size()) return;
   openScene(scenes_[++index_]);
 }
 
 void InspectorWindow::previous() {
-  if (scenes_.isEmpty() || busy() || index_ <= 0) return;
+  if (scenes_.isEmpty() || index_ <= 0) return;
   openScene(scenes_[--index_]);
 }
 

@@ -6,7 +6,6 @@
 
 #include <memory>
 
-#include <QFutureWatcher>
 #include <QGraphicsView>
 #include <QMainWindow>
 #include <QStringList>
@@ -17,6 +16,7 @@
 #include "furnigraph/io.h"
 #include "furnigraph/level.h"
 #include "inspector_models.h"
+#include "job_runner.h"
 #include "session.h"
 
 class QCheckBox;
@@ -102,7 +102,9 @@ class InspectorWindow : public QMainWindow {
   ComparisonGraphView* comparisonGraph() const { return comparison_graph_; }
   CloudView* view() const { return view_; }
   QString statusText() const;
-  bool busy() const { return watcher_.isRunning(); }
+  bool busy() const { return jobs_.busy(); }
+  /// Blocks until the scene being loaded is shown (tests).
+  void waitForJobs();
 
  signals:
   void sceneDone(const QString& path);
@@ -115,7 +117,13 @@ class InspectorWindow : public QMainWindow {
   bool framing_ = true;   ///< selecting a detection frames it (not while a new scene selects its first)
 
   struct Job;
-  void onJobDone();
+  void onJobDone(std::shared_ptr<Job> job);
+  /// The thresholds, the verify switch, the tally and the library's problems (a dock's widget).
+  QWidget* buildControls();
+  void buildDocks(QWidget* controls);
+  void buildMenus();
+  /// File > Depth image intrinsics: a dialog for intrinsics_.
+  void askIntrinsics();
   void showResult();
   void judge();
   void showError(const QString& m);
@@ -158,8 +166,7 @@ class InspectorWindow : public QMainWindow {
   SceneJudgement judgement_;
   EvaluationTally tally_;
   QStringList tallied_;  ///< scenes already in tally_
-  std::shared_ptr<CancelFlag> flag_;
-  QFutureWatcher<std::shared_ptr<Job>> watcher_;
+  JobRunner jobs_;
   bool interactive_ = true;
   double scene_ms_ = 0;
 };

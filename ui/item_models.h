@@ -1,5 +1,5 @@
 // The workbench's Qt item models over AuthorSession (issue 7): they live apart from the widgets and
-// are tested without a window (tests/ui/test_item_models.cpp, QAbstractItemModelTester). Edits go
+// are tested without a window (tests/ui/test_workbench.cpp, QAbstractItemModelTester). Edits go
 // through AuthorSession::edit, so every change is undoable.
 #pragma once
 

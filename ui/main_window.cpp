@@ -28,16 +28,12 @@
 #include <QSettings>
 #include <QStandardPaths>
 #include <QTimer>
-#include <QJsonArray>
-#include <QJsonDocument>
-#include <QJsonObject>
 #include <QStandardItemModel>
 #include <QDir>
 #include <QLineEdit>
 #include <QStatusBar>
 #include <QToolBar>
 #include <QToolButton>
-#include <QtConcurrent/QtConcurrentRun>
 
 #include "cloud_view.h"
 #include "furnigraph/text.h"
@@ -48,6 +44,7 @@
 #include "item_models.h"
 #include "pipeline_panel.h"
 #include "plots.h"
+#include "project.h"
 #include "widgets.h"
 #include "furnigraph/io.h"
 #include "screenshot.h"
@@ -104,13 +101,16 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
     if (session_->viewCount() > 0 && !session_->busy() && !pending_) autosave();
   });
   autosave_timer_->start();
-  connect(&watcher_, &QFutureWatcher<std::shared_ptr<LoadedCloud>>::finished, this, &MainWindow::finishJob);
+  // A project whose views were still loading when another file was opened is not restored.
+  connect(&loads_, &JobRunner::superseded, this, [this](int generation) {
+    if (pending_ && pending_->load == generation) pending_.reset();
+  });
   status_->setText(tr("Open a point cloud (File > Open, or drop a file here)"));
   resize(1280, 800);
 }
 
 MainWindow::~MainWindow() {
-  watcher_.waitForFinished();
+  loads_.stop();
   session_->cancel();  // the session's destructor waits for the run to stop
 }
 
@@ -205,7 +205,11 @@ void MainWindow::buildDocks() {
   QMenu* panels = menuBar()->addMenu(tr("&Panels"));
   for (QDockWidget* d : {views, pipe, comps, graph, plot, messages}) panels->addAction(d->toggleViewAction());
 
-  // Wiring: runs, the display, the shared selection, refusals, the dirty marker.
+  connectSession();
+}
+
+void MainWindow::connectSession() {
+  // Runs, the display, the shared selection, refusals, the dirty marker.
   connect(pipeline_, &PipelinePanel::runRequested, this, &MainWindow::requestRun);
   connect(session_, &AuthorSession::finished, this, &MainWindow::onRunFinished);
   connect(session_, &AuthorSession::failed, this, [this](const QString& m) {
@@ -231,7 +235,7 @@ void MainWindow::buildDocks() {
     selected_ = keep;
     graph_->setSelectedNodes(selected_);
     if (mode_ == DisplayMode::ComponentsByType || mode_ == DisplayMode::ComponentsEach) updateDisplay();
-    if (!session_->busy() && !watcher_.isRunning()) status_->setText(sessionSummary());  // counts after an edit
+    if (!session_->busy() && !loads_.busy()) status_->setText(sessionSummary());  // counts after an edit
   });
   connect(session_->undoStack(), &QUndoStack::indexChanged, this, [this] {
     const QUndoStack* u = session_->undoStack();
@@ -580,34 +584,17 @@ QString MainWindow::autosave() {
 
 QString MainWindow::saveProjectTo(const QString& path, bool overwrite, bool quiet) {
   try {
-    if (session_->viewCount() == 0) throw InputError(path.toStdString(), "no views to save in a project (open views first)");
-    if (!overwrite && QFileInfo::exists(path)) throw InputError(path.toStdString(), "already exists (use --force to replace it)");
-    const QDir dir = QFileInfo(path).absoluteDir();
-    QJsonArray views;
-    for (const QString& v : session_->viewPaths()) views.append(dir.relativeFilePath(QFileInfo(v).absoluteFilePath()));
-    QJsonObject o;
-    o[QStringLiteral("format")] = QStringLiteral("furnigraph-project");
-    o[QStringLiteral("version")] = 1;
-    o[QStringLiteral("views")] = views;
-    o[QStringLiteral("parameters")] = QJsonDocument::fromJson(QByteArray::fromStdString(authorParamsJson(session_->params()))).object();
-    o[QStringLiteral("stage")] = int(session_->stage());
-    o[QStringLiteral("name")] = session_->modelName();
-    o[QStringLiteral("class")] = session_->modelClass();
-    o[QStringLiteral("model_file")] = session_->modelPath().isEmpty() ? QString() : dir.relativeFilePath(session_->modelPath());
-    o[QStringLiteral("unsaved_edits")] = session_->dirty();
-    if (session_->hasGraph()) {
-      FurnitureModelFile m;
-      m.name = session_->modelName().toStdString();
-      m.cls = session_->modelClass().toStdString();
-      m.graph = session_->graph();
-      m.tool = "furnigraph project";
-      m.date = isoNow();
-      o[QStringLiteral("graph")] = QJsonDocument::fromJson(QByteArray::fromStdString(modelToJson(m))).object();
-    }
-    // Atomic: a temporary file beside it, then rename (a failed save leaves the old project). Core's
-    // writer, not QSaveFile: Qt 5.15's QSaveFile commits a file cut short when the disk fills up.
-    const QByteArray text = QJsonDocument(o).toJson();
-    writeFileAtomically(path.toStdString(), overwrite, [&](std::ostream& os) { os.write(text.constData(), text.size()); });
+    Project p;
+    p.views = session_->viewPaths();
+    p.params = session_->params();
+    p.stage = session_->stage();
+    p.name = session_->modelName();
+    p.cls = session_->modelClass();
+    p.model_path = session_->modelPath();
+    p.dirty = session_->dirty();
+    p.has_graph = session_->hasGraph();
+    if (p.has_graph) p.graph = session_->graph();
+    writeProject(p, path, overwrite);
   } catch (const std::exception& e) {
     const QString m = QString::fromStdString(e.what());
     if (!quiet) showError(m);
@@ -618,60 +605,33 @@ QString MainWindow::saveProjectTo(const QString& path, bool overwrite, bool quie
 }
 
 QString MainWindow::openProjectFrom(const QString& path) {
-  auto fail = [&](const std::string& problem) {
-    const QString m = QString::fromStdString(InputError(path.toStdString(), problem).what());
+  auto fail = [&](const QString& m) {
     showError(m);
     emit loadFailed(m);
     return m;
   };
-  if (session_->busy() || watcher_.isRunning()) return fail("still working; try again when the current run is done");
-  QFile f(path);
-  if (!f.open(QIODevice::ReadOnly)) return fail("cannot be read: " + f.errorString().toStdString());
-  QJsonParseError err{};
-  const QJsonDocument doc = QJsonDocument::fromJson(f.readAll(), &err);
-  if (doc.isNull() || !doc.isObject()) return fail("is not a project file: " + err.errorString().toStdString());
-  const QJsonObject o = doc.object();
-  if (o.value(QStringLiteral("format")).toString() != QStringLiteral("furnigraph-project"))
-    return fail("format: expected \"furnigraph-project\"");
-  if (o.value(QStringLiteral("version")).toInt() != 1) return fail("version: only version 1 is known");
+  if (session_->busy() || loads_.busy())
+    return fail(QString::fromStdString(InputError(path.toStdString(), "still working; try again when the current run is done").what()));
   auto p = std::make_unique<PendingProject>();
-  p->path = path;
-  const QDir dir = QFileInfo(path).absoluteDir();
-  QStringList views;
-  for (const QJsonValue& v : o.value(QStringLiteral("views")).toArray()) views << QDir::cleanPath(dir.absoluteFilePath(v.toString()));
-  if (views.isEmpty()) return fail("views: expected at least one view");
   try {
-    p->params = AuthorParams{};
-    authorParamsFromJson(QJsonDocument(o.value(QStringLiteral("parameters")).toObject()).toJson().toStdString(), p->params,
-                         path.toStdString());
-    if (o.contains(QStringLiteral("graph"))) {
-      const FurnitureModelFile m = parseModel(QJsonDocument(o.value(QStringLiteral("graph")).toObject()).toJson().toStdString(),
-                                              path.toStdString() + " graph");
-      p->graph = m.graph;
-      p->has_graph = true;
-    }
+    p->project = readProject(path);
   } catch (const std::exception& e) {
-    const QString m = QString::fromStdString(e.what());
-    showError(m);
-    emit loadFailed(m);
-    return m;
+    return fail(QString::fromStdString(e.what()));
   }
-  p->stage = Stage(std::clamp(o.value(QStringLiteral("stage")).toInt(1), 1, 4));
-  p->name = o.value(QStringLiteral("name")).toString(QStringLiteral("model"));
-  p->cls = o.value(QStringLiteral("class")).toString(QStringLiteral("chair"));
-  const QString mf = o.value(QStringLiteral("model_file")).toString();
-  p->model_path = mf.isEmpty() ? QString() : dir.absoluteFilePath(mf);
-  p->dirty = o.value(QStringLiteral("unsaved_edits")).toBool(true);
+  p->path = path;
+  const QStringList views = p->project.views;
   pending_ = std::move(p);
   loadViews(views);  // asked before (Open project); continues in finishJob -> continueProject
+  if (pending_) pending_->load = loads_.generation();
   return {};
 }
 
 void MainWindow::continueProject() {
   if (!pending_) return;
-  PendingProject& p = *pending_;
-  if (!p.started) {  // the views are loaded: set the parameters and run to the saved stage
-    p.started = true;
+  PendingProject& pending = *pending_;
+  const Project& p = pending.project;
+  if (!pending.started) {  // the views are loaded: set the parameters and run to the saved stage
+    pending.started = true;
     session_->setParams(p.params);
     session_->setModelName(p.name, p.cls);
     if (p.stage > Stage::Loaded) {
@@ -683,7 +643,7 @@ void MainWindow::continueProject() {
     session_->restoreGraph(p.graph, p.model_path, p.dirty);
     updateDisplay();
   }
-  const QString path = p.path;
+  const QString path = pending.path;
   pending_.reset();
   updateTitle();
   status_->setText(tr("Project %1 restored · %2").arg(QFileInfo(path).fileName(), stageName(session_->stage())));
@@ -818,7 +778,7 @@ void MainWindow::buildMenus() {
   bar->addAction(by_view);
 }
 
-bool MainWindow::busy() const { return watcher_.isRunning(); }
+bool MainWindow::busy() const { return loads_.busy(); }
 
 void MainWindow::setColorMode(ColorMode mode) {
   view_->setColorMode(mode);  // falls back to height when the cloud has no colour
@@ -827,14 +787,12 @@ void MainWindow::setColorMode(ColorMode mode) {
 }
 
 void MainWindow::startJob(std::function<LoadedCloud()> job) {
-  // The result travels as a pointer: QFuture::result() copies, and 8 views are 80 MB.
-  if (watcher_.isRunning()) {
-    showError(tr("Still working on the previous file; try again when it is done."));
-    return;
-  }
+  // A file still loading is superseded: the newest one asked for is the one opened. The result
+  // travels as a pointer (8 views are 80 MB).
   status_->setText(tr("Working..."));
-  QApplication::setOverrideCursor(Qt::BusyCursor);
-  watcher_.setFuture(QtConcurrent::run([job = std::move(job)] { return std::make_shared<LoadedCloud>(job()); }));
+  if (!loads_.busy()) QApplication::setOverrideCursor(Qt::BusyCursor);  // once for a run of superseding loads
+  loads_.start<std::shared_ptr<LoadedCloud>>([job = std::move(job)](CancelFlag&) { return std::make_shared<LoadedCloud>(job()); },
+                                             [this](std::shared_ptr<LoadedCloud>& r) { finishJob(*r); });
 }
 
 void MainWindow::openCloud(const QString& path) {
@@ -921,11 +879,8 @@ void MainWindow::levelCurrent() {
   });
 }
 
-void MainWindow::finishJob() {
+void MainWindow::finishJob(LoadedCloud& r) {
   QApplication::restoreOverrideCursor();
-  const std::shared_ptr<LoadedCloud> result = watcher_.result();
-  // (Its clouds are moved out below; what the future keeps afterwards is empty.)
-  LoadedCloud& r = *result;
   if (!r.error.isEmpty()) {
     pending_.reset();  // a project whose views cannot be read is not restored
     status_->setText(statusText());

@@ -1,7 +1,6 @@
 // The FurniGraph main window: thin; each tool lives in its own class (issue 7 adds the panels).
 #pragma once
 
-#include <QFutureWatcher>
 #include <QMainWindow>
 #include <QString>
 
@@ -12,6 +11,7 @@
 #include "furnigraph/level.h"
 #include "display.h"
 #include "message_log.h"
+#include "project.h"
 #include "session.h"
 
 class QLabel;
@@ -129,13 +129,15 @@ class MainWindow : public QMainWindow {
  private:
   void buildMenus();
   void startJob(std::function<LoadedCloud()> job);
-  void finishJob();
+  void finishJob(LoadedCloud& r);
   void showError(const QString& message);
   void addRecent(const QString& path);
   void updateRecentMenu();
   void saveScreenshotDialog();
   void saveCloudDialog();
   void buildDocks();
+  /// The window follows the session: runs, refusals, the selection shared by the views, the title.
+  void connectSession();
   void updateDisplay(bool reset_camera = false);
   void requestRun(Stage target);
   void onRunFinished(Stage reached);
@@ -162,7 +164,7 @@ class MainWindow : public QMainWindow {
   bool layout_restored_ = false; ///< restoreLayout ran: closing saves the layout
   QMenu* recent_ = nullptr;
   QActionGroup* color_group_ = nullptr;
-  QFutureWatcher<std::shared_ptr<LoadedCloud>> watcher_;
+  JobRunner loads_;  ///< file loads (views, clouds, a project's views)
   Cloud cloud_;
   std::shared_ptr<const PreparedCloud> cloud_display_;  ///< cloud_ as the 3D view draws it
   QString file_;
@@ -191,13 +193,9 @@ class MainWindow : public QMainWindow {
   QString last_model_dir_;
   struct PendingProject {
     QString path;
-    AuthorParams params;
-    Stage stage = Stage::Loaded;
-    QString name, cls, model_path;
-    bool has_graph = false;
-    FurnitureGraph graph;
-    bool dirty = false;
+    Project project;
     bool started = false;  ///< the pipeline run was started
+    int load = -1;         ///< the generation of the load of its views (loads_)
   };
   std::unique_ptr<PendingProject> pending_;  ///< a project being restored (views loading, pipeline running)
   void continueProject();

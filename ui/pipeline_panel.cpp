@@ -15,6 +15,8 @@
 #include <QToolBox>
 #include <QVBoxLayout>
 
+#include "furnigraph/error.h"
+
 namespace fg::ui {
 namespace {
 
@@ -90,58 +92,14 @@ PipelinePanel::PipelinePanel(AuthorSession* session, QWidget* parent) : QWidget(
     auto* form = new QFormLayout(page);
     form->setFieldGrowthPolicy(QFormLayout::AllNonFixedFieldsGrow);
     for (const ParamSpec& spec : paramSpecs(g)) {
-      QWidget* w = nullptr;
       const QString tip = paramTip(spec, spec.get(paramsOf(defaults, g)));
-      const std::string name = spec.name;
-      switch (spec.kind) {
-        case ParamSpec::Kind::Real: {
-          auto* box = new QDoubleSpinBox;
-          box->setDecimals(decimalsFor(spec));  // before the range: setDecimals rounds it
-          box->setRange(spec.min_value, spec.max_value);
-          box->setSingleStep(stepFor(spec, box->decimals()));
-          if (!spec.unit.empty()) box->setSuffix(QStringLiteral(" ") + QString::fromStdString(spec.unit));
-          box->setKeyboardTracking(false);
-          connect(box, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this, g, name](double v) {
-            if (!loading_) s_->setParam(g, name, v);
-          });
-          w = box;
-          break;
-        }
-        case ParamSpec::Kind::Integer: {
-          auto* box = new QSpinBox;
-          box->setRange(int(std::max(-2e9, spec.min_value)), int(std::min(2e9, spec.max_value)));
-          if (!spec.unit.empty()) box->setSuffix(QStringLiteral(" ") + QString::fromStdString(spec.unit));
-          box->setKeyboardTracking(false);
-          connect(box, qOverload<int>(&QSpinBox::valueChanged), this, [this, g, name](int v) {
-            if (!loading_) s_->setParam(g, name, v);
-          });
-          w = box;
-          break;
-        }
-        case ParamSpec::Kind::Bool: {
-          auto* box = new QCheckBox;
-          connect(box, &QCheckBox::toggled, this, [this, g, name](bool v) {
-            if (!loading_) s_->setParam(g, name, v ? 1 : 0);
-          });
-          w = box;
-          break;
-        }
-        case ParamSpec::Kind::Choice: {
-          auto* box = new QComboBox;
-          for (const std::string& c : spec.choices) box->addItem(QString::fromStdString(c));
-          connect(box, qOverload<int>(&QComboBox::currentIndexChanged), this, [this, g, name](int v) {
-            if (!loading_) s_->setParam(g, name, v);
-          });
-          w = box;
-          break;
-        }
-      }
+      QWidget* w = makeField(g, spec);
       w->setToolTip(tip);
-      w->setObjectName(QString::fromStdString(name));
-      auto* label = new QLabel(QString::fromStdString(name));
+      w->setObjectName(QString::fromStdString(spec.name));
+      auto* label = new QLabel(QString::fromStdString(spec.name));
       label->setToolTip(tip);
       form->addRow(label, w);
-      fields_.emplace_back(g, name, w);
+      fields_.emplace_back(g, spec.name, w);
     }
     auto* scroll = new QScrollArea;
     scroll->setWidget(page);
@@ -150,7 +108,66 @@ PipelinePanel::PipelinePanel(AuthorSession* session, QWidget* parent) : QWidget(
     groups_->addItem(scroll, paramGroupName(g));
   }
   layout->addWidget(groups_, 1);
+  layout->addLayout(makeRunButtons());
+  bar_ = new QProgressBar;
+  bar_->setRange(0, 1000);
+  bar_->setTextVisible(true);
+  layout->addWidget(bar_);
+  state_ = new QLabel;
+  state_->setWordWrap(true);
+  layout->addWidget(state_);
+  followSession();
+  loadValues();
+  updateState();
+}
 
+QWidget* PipelinePanel::makeField(ParamGroup g, const ParamSpec& spec) {
+  const std::string name = spec.name;
+  switch (spec.kind) {
+    case ParamSpec::Kind::Real: {
+      auto* box = new QDoubleSpinBox;
+      box->setDecimals(decimalsFor(spec));  // before the range: setDecimals rounds it
+      box->setRange(spec.min_value, spec.max_value);
+      box->setSingleStep(stepFor(spec, box->decimals()));
+      if (!spec.unit.empty()) box->setSuffix(QStringLiteral(" ") + QString::fromStdString(spec.unit));
+      box->setKeyboardTracking(false);
+      connect(box, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this, g, name](double v) { set(g, name, v); });
+      return box;
+    }
+    case ParamSpec::Kind::Integer: {
+      auto* box = new QSpinBox;
+      box->setRange(int(std::max(-2e9, spec.min_value)), int(std::min(2e9, spec.max_value)));
+      if (!spec.unit.empty()) box->setSuffix(QStringLiteral(" ") + QString::fromStdString(spec.unit));
+      box->setKeyboardTracking(false);
+      connect(box, qOverload<int>(&QSpinBox::valueChanged), this, [this, g, name](int v) { set(g, name, v); });
+      return box;
+    }
+    case ParamSpec::Kind::Bool: {
+      auto* box = new QCheckBox;
+      connect(box, &QCheckBox::toggled, this, [this, g, name](bool v) { set(g, name, v ? 1 : 0); });
+      return box;
+    }
+    case ParamSpec::Kind::Choice: {
+      auto* box = new QComboBox;
+      for (const std::string& c : spec.choices) box->addItem(QString::fromStdString(c));
+      connect(box, qOverload<int>(&QComboBox::currentIndexChanged), this, [this, g, name](int v) { set(g, name, v); });
+      return box;
+    }
+  }
+  return new QWidget;
+}
+
+void PipelinePanel::set(ParamGroup g, const std::string& name, double value) {
+  if (loading_) return;
+  try {
+    s_->setParam(g, name, value);
+  } catch (const InputError& e) {  // refused (a run in progress): the field shows the value kept
+    state_->setText(QString::fromStdString(e.what()));
+    loadValues();
+  }
+}
+
+QGridLayout* PipelinePanel::makeRunButtons() {
   auto* runs = new QGridLayout;
   run_register_ = new QPushButton(tr("1 Register views"));
   run_register_->setToolTip(tr("Level every view, segment the object, register the views with ICP and merge them"));
@@ -172,21 +189,22 @@ PipelinePanel::PipelinePanel(AuthorSession* session, QWidget* parent) : QWidget(
   runs->addWidget(run_all_, 1, 1);
   runs->addWidget(reset_, 2, 0);
   runs->addWidget(cancel_, 2, 1);
-  layout->addLayout(runs);
-  bar_ = new QProgressBar;
-  bar_->setRange(0, 1000);
-  bar_->setTextVisible(true);
-  layout->addWidget(bar_);
-  state_ = new QLabel;
-  state_->setWordWrap(true);
-  layout->addWidget(state_);
-
   connect(run_register_, &QPushButton::clicked, this, [this] { emit runRequested(Stage::Registered); });
   connect(run_extract_, &QPushButton::clicked, this, [this] { emit runRequested(Stage::Extracted); });
   connect(run_graph_, &QPushButton::clicked, this, [this] { emit runRequested(Stage::Graphed); });
   connect(run_all_, &QPushButton::clicked, this, [this] { emit runRequested(Stage::Graphed); });
   connect(cancel_, &QPushButton::clicked, s_, &AuthorSession::cancel);
-  connect(reset_, &QPushButton::clicked, this, [this] { s_->setParams(AuthorParams{}); });
+  connect(reset_, &QPushButton::clicked, this, [this] {
+    try {
+      s_->setParams(AuthorParams{});
+    } catch (const InputError& e) {
+      state_->setText(QString::fromStdString(e.what()));
+    }
+  });
+  return runs;
+}
+
+void PipelinePanel::followSession() {
   connect(s_, &AuthorSession::progress, this, [this](double f, const QString& stage) {
     bar_->setValue(int(1000 * f));
     bar_->setFormat(QStringLiteral("%1 — %p%").arg(stage));
@@ -210,8 +228,6 @@ PipelinePanel::PipelinePanel(AuthorSession* session, QWidget* parent) : QWidget(
     updateState();
   });
   connect(s_, &AuthorSession::paramsChanged, this, &PipelinePanel::loadValues);
-  loadValues();
-  updateState();
 }
 
 QWidget* PipelinePanel::field(ParamGroup g, const std::string& name) const {

@@ -8,6 +8,7 @@
 
 #include "session.h"
 
+class QGridLayout;
 class QLabel;
 class QProgressBar;
 class QPushButton;
@@ -29,6 +30,13 @@ class PipelinePanel : public QWidget {
   void runRequested(fg::ui::Stage target);
 
  private:
+  /// The editor of one parameter, wired to set().
+  QWidget* makeField(ParamGroup g, const ParamSpec& spec);
+  /// Sets a parameter from its field; a refusal (a run in progress) is shown and the field reset.
+  void set(ParamGroup g, const std::string& name, double value);
+  QGridLayout* makeRunButtons();
+  /// Follows the session's runs (progress bar, state line) and parameter changes.
+  void followSession();
   void updateState();
   void loadValues();
 

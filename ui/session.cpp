@@ -8,7 +8,6 @@
 #include <QDir>
 #include <QFileInfo>
 #include <QTimer>
-#include <QtConcurrent/QtConcurrentRun>
 
 #include "furnigraph/text.h"
 #include "furnigraph/error.h"
@@ -76,17 +75,6 @@ Stage stageOf(ParamGroup g) {
   return Stage::Registered;
 }
 
-void CancelFlag::update(double fraction, std::string_view stage) {
-  fraction_ = fraction;
-  std::lock_guard<std::mutex> lock(mutex_);
-  stage_.assign(stage);
-}
-
-QString CancelFlag::stage() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return QString::fromStdString(stage_);
-}
-
 namespace {
 
 /// One undoable graph edit: the graphs before and after (a model graph is a few kB).
@@ -131,19 +119,15 @@ struct AuthorSession::RunOutput {
 
 AuthorSession::AuthorSession(QObject* parent) : QObject(parent) {
   qRegisterMetaType<fg::ui::Stage>();
-  connect(&watcher_, &QFutureWatcher<std::shared_ptr<RunOutput>>::finished, this, &AuthorSession::onRunFinished);
   poll_ = new QTimer(this);
   poll_->setInterval(50);
   connect(poll_, &QTimer::timeout, this, [this] {
-    if (flag_) emit progress(flag_->fraction(), flag_->stage());
+    if (const CancelFlag* f = jobs_.progress()) emit progress(f->fraction(), f->stage());
   });
   connect(&undo_, &QUndoStack::cleanChanged, this, [this](bool clean) { setDirty(!clean || model_path_.isEmpty()); });
 }
 
-AuthorSession::~AuthorSession() {
-  if (flag_) flag_->cancel();
-  watcher_.waitForFinished();
-}
+AuthorSession::~AuthorSession() { jobs_.stop(); }
 
 QString proposedModelName(const QStringList& paths) {
   if (paths.isEmpty()) return QStringLiteral("model");
@@ -196,6 +180,7 @@ void AuthorSession::setViews(const QStringList& paths, std::vector<Cloud> clouds
 }
 
 void AuthorSession::setParam(ParamGroup g, const std::string& name, double value) {
+  if (busy()) throw InputError("parameters", "a run is in progress: cancel it (Esc) or wait for it before changing " + name);
   for (const ParamSpec& s : paramSpecs(g)) {
     if (s.name != name) continue;
     void* p = paramsOf(params_, g);
@@ -211,6 +196,7 @@ void AuthorSession::setParam(ParamGroup g, const std::string& name, double value
 }
 
 void AuthorSession::setParams(const AuthorParams& p) {
+  if (busy()) throw InputError("parameters", "a run is in progress: cancel it (Esc) or wait for it before changing the parameters");
   params_ = p;
   if (stage_ > Stage::Loaded) stage_ = Stage::Loaded;
   emit paramsChanged();
@@ -222,7 +208,6 @@ void AuthorSession::run(Stage target) {
     if (!busy() && target <= stage_) emit finished(stage_);
     return;
   }
-  flag_ = std::make_shared<CancelFlag>();
   // The job works on copies: the session's state is untouched until it succeeds (a cancel or an
   // error leaves everything as it was).
   const Stage from = stage_;
@@ -232,8 +217,7 @@ void AuthorSession::run(Stage target) {
   // openModel refuse while busy): the worker copies them itself, the GUI thread copies nothing.
   const std::vector<Cloud>* src_views = from < Stage::Registered ? &raw_ : &levelled_;
   const AuthorResult* src_result = from >= Stage::Registered ? &result_ : nullptr;
-  auto flag = flag_;
-  watcher_.setFuture(QtConcurrent::run([=]() {
+  jobs_.start<std::shared_ptr<RunOutput>>([=](CancelFlag& flag) {
     std::vector<Cloud> inputs = *src_views;
     AuthorResult base = src_result ? *src_result : AuthorResult{};
     auto out = std::make_shared<RunOutput>();
@@ -241,15 +225,15 @@ void AuthorSession::run(Stage target) {
     out->reached = from;
     try {
       if (from < Stage::Registered) {
-        base = registerViewsOf(inputs, view_names, params, nullptr, flag.get());
+        base = registerViewsOf(inputs, view_names, params, nullptr, &flag);
         out->reached = Stage::Registered;
       }
       if (target >= Stage::Extracted && from < Stage::Extracted) {
-        extractModelComponents(base, params, flag.get());
+        extractModelComponents(base, params, &flag);
         out->reached = Stage::Extracted;
       }
       if (target >= Stage::Graphed && from < Stage::Graphed) {
-        buildModelGraph(base, inputs, params, flag.get());
+        buildModelGraph(base, inputs, params, &flag);
         out->reached = Stage::Graphed;
       }
     } catch (const CancelledError&) {
@@ -261,23 +245,17 @@ void AuthorSession::run(Stage target) {
     out->levelled = std::move(inputs);
     out->ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return out;
-  }));
+  }, [this](std::shared_ptr<RunOutput>& out) { onRunFinished(*out); });
   poll_->start();
 }
 
-void AuthorSession::cancel() {
-  if (flag_) flag_->cancel();
-}
+void AuthorSession::cancel() { jobs_.cancel(); }
 
-void AuthorSession::waitForRun() {
-  watcher_.waitForFinished();
-  QCoreApplication::processEvents();
-}
+void AuthorSession::waitForRun() { jobs_.wait(); }
 
-void AuthorSession::onRunFinished() {
+void AuthorSession::onRunFinished(RunOutput& run) {
   poll_->stop();
-  std::shared_ptr<RunOutput> out = watcher_.result();
-  flag_.reset();
+  RunOutput* out = &run;
   last_run_ms_ = out->ms;
   if (out->cancelled) {
     emit cancelled();
@@ -335,6 +313,7 @@ bool hasHandSetWeights(const FurnitureGraph& g) {
 }  // namespace
 
 QString AuthorSession::edit(const QString& text, const std::function<void(FurnitureGraph&)>& fn, int merge_id) {
+  if (busy()) return tr("a run is in progress: cancel it (Esc) or wait for it before editing the graph");
   FurnitureGraph after = graph_;
   try {
     fn(after);

@@ -4,11 +4,8 @@
 // session only runs it off the GUI thread and keeps what does not depend on a changed parameter.
 #pragma once
 
-#include <atomic>
 #include <memory>
-#include <mutex>
 
-#include <QFutureWatcher>
 #include <QObject>
 #include <QStringList>
 #include <QUndoStack>
@@ -19,6 +16,7 @@ class QTimer;
 #include "furnigraph/cloud.h"
 #include "furnigraph/graph.h"
 #include "furnigraph/model.h"
+#include "job_runner.h"
 
 namespace fg::ui {
 
@@ -40,23 +38,6 @@ std::vector<ParamSpec> paramSpecs(ParamGroup g);
 void* paramsOf(AuthorParams& p, ParamGroup g);
 /// The first stage a change in `g` invalidates (its results and all later ones are stale).
 Stage stageOf(ParamGroup g);
-
-/// Thread-safe core::Progress whose cancel flag the GUI sets.
-class CancelFlag : public Progress {
- public:
-  void update(double fraction, std::string_view stage) override;
-  bool cancelled() const override { return cancel_.load(); }
-  void cancel() { cancel_ = true; }
-  /// Latest report (read from the GUI thread).
-  double fraction() const { return fraction_.load(); }
-  QString stage() const;
-
- private:
-  std::atomic<bool> cancel_{false};
-  std::atomic<double> fraction_{0.0};
-  mutable std::mutex mutex_;
-  std::string stage_;
-};
 
 /// The model name new views propose: the views' folder (several views of one folder) or the
 /// view's file name, made a plain name ("model" when nothing is left).
@@ -83,8 +64,10 @@ class AuthorSession : public QObject {
   // --- parameters ---
   const AuthorParams& params() const { return params_; }
   /// Sets one parameter; the stages it feeds become stale (results stay shown until re-run).
+  /// Throws InputError while a run is in progress (the run reads its own copy: the change would
+  /// be lost when it ends) or for an unknown name.
   void setParam(ParamGroup g, const std::string& name, double value);
-  void setParams(const AuthorParams& p);
+  void setParams(const AuthorParams& p);  ///< the same refusal while a run is in progress
 
   // --- pipeline ---
   Stage stage() const { return stage_; }
@@ -96,7 +79,7 @@ class AuthorSession : public QObject {
   /// changes only when a run succeeds.
   void run(Stage target);
   void cancel();
-  bool busy() const { return watcher_.isRunning(); }
+  bool busy() const { return jobs_.busy(); }
   /// Blocks until a run ends (tests, closing).
   void waitForRun();
   double lastRunMs() const { return last_run_ms_; }
@@ -106,7 +89,8 @@ class AuthorSession : public QObject {
   bool hasGraph() const { return !graph_.nodes.empty(); }
   QUndoStack* undoStack() { return &undo_; }
   /// Applies an edit (a function of core's graph_edit.h) as one undoable command. Returns "" or
-  /// the edit's refusal (the graph is then unchanged). `merge_id` >= 0 merges consecutive commands
+  /// the edit's refusal (the graph is then unchanged; also while a run is in progress, which may
+  /// replace the graph when it ends). `merge_id` >= 0 merges consecutive commands
   /// of that id (a spin box stepping one value).
   QString edit(const QString& text, const std::function<void(FurnitureGraph&)>& fn, int merge_id = -1);
   /// Replaces the graph without undo (used by the undo commands).
@@ -141,7 +125,7 @@ class AuthorSession : public QObject {
 
  private:
   struct RunOutput;
-  void onRunFinished();
+  void onRunFinished(RunOutput& out);
   void setDirty(bool d);
 
   QStringList paths_;
@@ -157,8 +141,7 @@ class AuthorSession : public QObject {
   QString model_path_;
   FurnitureModelFile opened_;  ///< the model file the graph came from (openModel), else empty
   bool dirty_ = false;
-  std::shared_ptr<CancelFlag> flag_;
-  QFutureWatcher<std::shared_ptr<RunOutput>> watcher_;
+  JobRunner jobs_;
   QTimer* poll_ = nullptr;
   double last_run_ms_ = 0;
 };

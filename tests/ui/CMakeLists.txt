@@ -14,6 +14,20 @@ add_test(NAME ui_main_window COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_display.sh
 set_tests_properties(ui_main_window PROPERTIES LABELS ui TIMEOUT ${fg_ui_timeout}
                      ENVIRONMENT "QT_LOGGING_RULES=qt.qpa.*=false")
 
+# The ui job runner: no window, no display needed.
+add_executable(furnigraph_jobs_tests test_job_runner.cpp)
+set_target_properties(furnigraph_jobs_tests PROPERTIES AUTOMOC ON)
+target_link_libraries(furnigraph_jobs_tests PRIVATE furnigraph_ui Qt5::Test)
+add_test(NAME ui_job_runner COMMAND $<TARGET_FILE:furnigraph_jobs_tests>)
+set_tests_properties(ui_job_runner PROPERTIES LABELS ui TIMEOUT ${fg_ui_timeout})
+
+# The workbench's project file: no window.
+add_executable(furnigraph_project_tests test_project.cpp)
+set_target_properties(furnigraph_project_tests PROPERTIES AUTOMOC ON)
+target_link_libraries(furnigraph_project_tests PRIVATE furnigraph_ui Qt5::Test)
+add_test(NAME ui_project_file COMMAND $<TARGET_FILE:furnigraph_project_tests>)
+set_tests_properties(ui_project_file PROPERTIES LABELS ui TIMEOUT ${fg_ui_timeout})
+
 add_executable(furnigraph_workbench_tests test_workbench.cpp)
 set_target_properties(furnigraph_workbench_tests PROPERTIES AUTOMOC ON)
 target_link_libraries(furnigraph_workbench_tests PRIVATE furnigraph_ui Qt5::Test)

@@ -222,6 +222,25 @@ class InspectorTest : public QObject {
     QCOMPARE(w.result().detections.size(), n);
   }
 
+  void aSceneAskedForWhileOneLoadsSupersedesIt() {
+    // Next pressed twice quickly: the second scene is the one shown; the first one's load is
+    // cancelled and its result dropped (sceneDone once, for the second).
+    InspectorWindow w;
+    w.setInteractive(false);
+    QCOMPARE(w.setModels(QStringLiteral(FG_MODELS_DIR)), QString());
+    QSignalSpy done(&w, &InspectorWindow::sceneDone), failed(&w, &InspectorWindow::failed);
+    w.openScene(scenes_ + QStringLiteral("/scene_000.pcd"));
+    QVERIFY(w.busy());
+    w.openScene(scenes_ + QStringLiteral("/scene_001.pcd"));
+    w.waitForJobs();
+    QCOMPARE(failed.size(), 0);
+    QCOMPARE(done.size(), 1);
+    QVERIFY(done.first().first().toString().endsWith(QStringLiteral("scene_001.pcd")));
+    QVERIFY(w.scenePath().endsWith(QStringLiteral("scene_001.pcd")));
+    QVERIFY(!w.busy());
+    QVERIFY(!w.statusBar()->currentMessage().contains(QStringLiteral("cancelled")));
+  }
+
   void aJsonOfAnotherFormatBesideTheSceneOpensItWithoutGroundTruth() {
     QTemporaryDir d;
     const QString scene = d.filePath(QStringLiteral("scene_000.pcd"));

@@ -70,6 +70,24 @@ class MainWindowTest : public QObject {
     QVERIFY2(fg::ui::nonBackgroundFraction(top) > 0.10, qPrintable(QString::number(fg::ui::nonBackgroundFraction(top))));
   }
 
+  void aFileOpenedWhileAnotherLoadsSupersedesIt() {
+    MainWindow w;
+    w.setInteractive(false);
+    w.show();
+    QSignalSpy ok(&w, &MainWindow::cloudLoaded), bad(&w, &MainWindow::loadFailed);
+    w.openCloud(QStringLiteral(FG_DEMO_CLOUD));
+    QVERIFY(w.busy());
+    const QString second = data("real/office1.pcd");
+    w.openCloud(second);
+    for (int i = 0; i < 3000 && (w.busy() || ok.isEmpty()) && bad.isEmpty(); ++i) QTest::qWait(20);
+    QTest::qWait(50);
+    QCOMPARE(bad.size(), 0);
+    QCOMPARE(ok.size(), 1);  // the first load's result was dropped
+    QCOMPARE(ok.first().first().toString(), second);
+    QCOMPARE(w.currentFile(), second);
+    QVERIFY(QApplication::overrideCursor() == nullptr);  // the busy cursor went with the last load
+  }
+
   void labelsAreLaidOutWithoutOverlapsInsideTheView() {
     using fg::ui::LabelBox;
     // Two labels at one anchor: the upper one goes up a line; apart, neither moves.

@@ -39,6 +39,7 @@
 #include <QtTest>
 
 #include "baseline.h"
+#include "furnigraph/error.h"
 #include "furnigraph/graph_edit.h"
 #include "furnigraph/model.h"
 #include "graph_editor.h"
@@ -777,6 +778,17 @@ class WorkbenchTest : public QObject {
     QSignalSpy progress(s, &AuthorSession::progress);
     s->run(Stage::Graphed);
     QVERIFY(progress.wait(60000));  // it is under way
+    // While it runs, parameters and graph edits are refused: the run works on its own copy, and
+    // its end replaces the results and the graph.
+    const ParamSpec spec = paramSpecs(ParamGroup::Extraction).front();
+    AuthorParams was = s->params();
+    const double value = spec.get(paramsOf(was, ParamGroup::Extraction));
+    QVERIFY_EXCEPTION_THROWN(s->setParam(ParamGroup::Extraction, spec.name, spec.max_value), InputError);
+    QVERIFY_EXCEPTION_THROWN(s->setParams(AuthorParams{}), InputError);
+    QVERIFY(!s->edit(QStringLiteral("nothing"), [](FurnitureGraph&) {}).isEmpty());
+    QVERIFY(!s->undoStack()->canUndo());
+    AuthorParams now = s->params();
+    QCOMPARE(spec.get(paramsOf(now, ParamGroup::Extraction)), value);
     QVERIFY(w.pipeline()->cancelButton()->isEnabled());
     QTest::mouseClick(w.pipeline()->cancelButton(), Qt::LeftButton);
     QVERIFY(cancelled.wait(60000));
