@@ -1,3 +1,5 @@
 #include "cli.h"
 
-int main(int argc, char** argv) { return fg::cli::run(argc, argv); }
+int main(int argc, char** argv) {
+  return fg::cli::run(argc, argv);
+}

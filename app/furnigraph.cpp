@@ -8,31 +8,32 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <QVTKOpenGLNativeWidget.h>
 #include <QApplication>
 #include <QCommandLineParser>
+#include <QDateTime>
 #include <QEventLoop>
 #include <QFile>
 #include <QFileInfo>
-#include <QDateTime>
-#include <QMessageBox>
 #include <QMap>
+#include <QMessageBox>
 #include <QSurfaceFormat>
 #include <QTimer>
-#include <QVTKOpenGLNativeWidget.h>
 
+#include "cloud_view.h"
 #include "furnigraph/components.h"
 #include "furnigraph/error.h"
 #include "furnigraph/version.h"
 #include "inspector.h"
 #include "main_window.h"
 #include "screenshot.h"
-#include "cloud_view.h"
 
 namespace {
 
 /// The command line's options, declared once (their help is what --help prints).
 struct Options {
-  QCommandLineOption shot{QStringLiteral("screenshot"), QStringLiteral("render, save a PNG and exit"), QStringLiteral("OUT.png")};
+  QCommandLineOption shot{QStringLiteral("screenshot"), QStringLiteral("render, save a PNG and exit"),
+                          QStringLiteral("OUT.png")};
   QCommandLineOption size{QStringLiteral("size"), QStringLiteral("window size for --screenshot"), QStringLiteral("WxH"),
                           QStringLiteral("1280x800")};
   QCommandLineOption force{QStringLiteral("force"), QStringLiteral("replace an existing --screenshot file")};
@@ -51,7 +52,8 @@ struct Options {
   QCommandLineOption inspect{QStringLiteral("inspect"),
                              QStringLiteral("open the detection inspector on a scene or a folder of scenes"),
                              QStringLiteral("SCENE|DIR")};
-  QCommandLineOption models{QStringLiteral("models"), QStringLiteral("the inspector's model library (folder of *.fgm.json)"),
+  QCommandLineOption models{QStringLiteral("models"),
+                            QStringLiteral("the inspector's model library (folder of *.fgm.json)"),
                             QStringLiteral("DIR")};
   QCommandLineOption report{QStringLiteral("report"),
                             QStringLiteral("with --inspect and --screenshot: also write the JSON report"),
@@ -59,7 +61,8 @@ struct Options {
   QCommandLineOption verify{QStringLiteral("verify"),
                             QStringLiteral("with --inspect: verify each detection against the sensor (pose, front)")};
   void addTo(QCommandLineParser& p) const {
-    p.addOptions({shot, size, force, view_only, camera, color, run_all, model, project, recover, inspect, models, report, verify});
+    p.addOptions({shot, size, force, view_only, camera, color, run_all, model, project, recover, inspect, models,
+                  report, verify});
   }
 };
 
@@ -99,9 +102,12 @@ int runInspector(const QCommandLineParser& parser, const Options& o) {
         error = m;
         loop.quit();
       });
-      if (QFileInfo(target).isDir()) error = w.openFolder(target);
-      else if (!QFileInfo::exists(target)) error = QStringLiteral("%1: no such file").arg(target);
-      else w.openScene(target);
+      if (QFileInfo(target).isDir())
+        error = w.openFolder(target);
+      else if (!QFileInfo::exists(target))
+        error = QStringLiteral("%1: no such file").arg(target);
+      else
+        w.openScene(target);
       if (error.isEmpty() && w.busy()) loop.exec();
       if (!error.isEmpty()) return fail(error);
       QApplication::processEvents();
@@ -117,8 +123,10 @@ int runInspector(const QCommandLineParser& parser, const Options& o) {
       }
       return 0;
     }
-    if (QFileInfo(target).isDir()) w.openFolder(target);
-    else w.openScene(target);
+    if (QFileInfo(target).isDir())
+      w.openFolder(target);
+    else
+      w.openScene(target);
   }
   return QApplication::exec();
 }
@@ -134,9 +142,10 @@ int runWorkbench(fg::ui::MainWindow& window, const QCommandLineParser& parser, c
   if (QFileInfo::exists(recovery) && files.isEmpty() && !parser.isSet(project) && !parser.isSet(model)) {
     const QString when = QFileInfo(recovery).lastModified().toString(Qt::ISODate);
     if (parser.isSet(recover) ||
-        QMessageBox::question(&window, QStringLiteral("FurniGraph"),
-                              QStringLiteral("FurniGraph did not close normally. Restore the session autosaved at %1?").arg(when),
-                              QMessageBox::Yes | QMessageBox::No, QMessageBox::Yes) == QMessageBox::Yes) {
+        QMessageBox::question(
+            &window, QStringLiteral("FurniGraph"),
+            QStringLiteral("FurniGraph did not close normally. Restore the session autosaved at %1?").arg(when),
+            QMessageBox::Yes | QMessageBox::No, QMessageBox::Yes) == QMessageBox::Yes) {
       // Restore from a copy: the running session autosaves to the same file.
       const QString copy = recovery + QStringLiteral(".restoring.fgproj.json");
       QFile::remove(copy);
@@ -204,8 +213,8 @@ QString loadForScreenshot(fg::ui::MainWindow& window, const QCommandLineParser& 
 
 /// Headless-style run: open, render, save, exit. Errors: one line on stderr, exit 2.
 int runScreenshot(fg::ui::MainWindow& window, const QCommandLineParser& parser, const Options& o) {
-  const QCommandLineOption &shot = o.shot, &size = o.size, &force = o.force, &view_only = o.view_only, &camera = o.camera,
-                           &color = o.color;
+  const QCommandLineOption &shot = o.shot, &size = o.size, &force = o.force, &view_only = o.view_only,
+                           &camera = o.camera, &color = o.color;
   window.setInteractive(false);
   const QStringList wh = parser.value(size).split(QLatin1Char('x'));
   if (wh.size() == 2) window.resize(wh[0].toInt(), wh[1].toInt());
@@ -270,8 +279,9 @@ int main(int argc, char** argv) {
   parser.setApplicationDescription(QStringLiteral("FurniGraph: author and inspect graph models of furniture"));
   parser.addHelpOption();
   parser.addVersionOption();
-  parser.addPositionalArgument(QStringLiteral("clouds"),
-                               QStringLiteral("point clouds to open (PCD, PLY, depth PNG); several = views of one scene"));
+  parser.addPositionalArgument(
+      QStringLiteral("clouds"),
+      QStringLiteral("point clouds to open (PCD, PLY, depth PNG); several = views of one scene"));
   const Options o;
   o.addTo(parser);
   parser.process(app);

@@ -96,10 +96,10 @@ int runAuthorBenchmark(const Options& opt) {
     const auto eq = kv.find('=');
     const std::string name = kv.substr(0, eq);
     bool found = false;
-    for (auto [specs, target] : {std::pair<std::vector<fg::ParamSpec>, void*>{fg::RegistrationParams::describe(),
-                                                                             &ours.registration},
-                                 {fg::SegmentParams::describe(), &ours.segment},
-                                 {fg::AuthorParams::describe(), &ours}})
+    for (auto [specs, target] :
+         {std::pair<std::vector<fg::ParamSpec>, void*>{fg::RegistrationParams::describe(), &ours.registration},
+          {fg::SegmentParams::describe(), &ours.segment},
+          {fg::AuthorParams::describe(), &ours}})
       for (const fg::ParamSpec& s : specs)
         if (s.name == name && eq != std::string::npos) {
           const std::string v = kv.substr(eq + 1);
@@ -118,8 +118,10 @@ int runAuthorBenchmark(const Options& opt) {
           found = true;
         }
     if (!found) {
-      std::fprintf(stderr, "furnigraph-bench author: --param %s: expected NAME=VALUE with a registration, segment or "
-                   "author parameter's NAME\n", kv.c_str());
+      std::fprintf(stderr,
+                   "furnigraph-bench author: --param %s: expected NAME=VALUE with a registration, segment or "
+                   "author parameter's NAME\n",
+                   kv.c_str());
       return 2;
     }
     std::printf("ours with %s\n", kv.c_str());
@@ -135,8 +137,9 @@ int runAuthorBenchmark(const Options& opt) {
   fg::sim::SensorParams noise_free;
   noise_free.noise = false;
   Run a, b, fixed;
-  std::printf("furnigraph-bench author: 8 views x 640x480 per class, pose error 2 cm / 1.5 deg, %d set(s), %d repeat(s)\n",
-              opt.sets, opt.repeat);
+  std::printf(
+      "furnigraph-bench author: 8 views x 640x480 per class, pose error 2 cm / 1.5 deg, %d set(s), %d repeat(s)\n",
+      opt.sets, opt.repeat);
   std::printf("  %-18s %8s %8s  %-28s %-28s %s\n", "class", "ours", "plain", "worst view: ours", "plain",
               "fixed point (noise-free, true start)");
   for (int c = 0; c < 6; ++c) {
@@ -176,19 +179,22 @@ int runAuthorBenchmark(const Options& opt) {
     }
   }
   auto row = [](const char* name, const Run& r, double ref_ms) {
-    std::printf("| %-34s | %7.0f ms | %7.0f ms | %5.2fx | %6.1f mm | %6.1f mm | %5.2f deg | %5.2f deg | %zu/%zu | %zu/%zu |\n",
-                name, median(r.total_ms), median(r.register_ms), median(r.total_ms) / ref_ms, median(r.err_mm),
-                percentile(r.err_mm, 0.95), median(r.err_deg), percentile(r.err_deg, 0.95), r.accepted, r.views,
-                r.withinGoal(), r.err_mm.size());
+    std::printf(
+        "| %-34s | %7.0f ms | %7.0f ms | %5.2fx | %6.1f mm | %6.1f mm | %5.2f deg | %5.2f deg | %zu/%zu | %zu/%zu |\n",
+        name, median(r.total_ms), median(r.register_ms), median(r.total_ms) / ref_ms, median(r.err_mm),
+        percentile(r.err_mm, 0.95), median(r.err_deg), percentile(r.err_deg, 0.95), r.accepted, r.views, r.withinGoal(),
+        r.err_mm.size());
   };
-  std::printf("\n| registration | end to end (median) | registration | vs ours | error at the object (median) | p95 | "
-              "rotation (median) | p95 | views accepted | views within %.0f mm / %.1f deg |\n"
-              "|---|---|---|---|---|---|---|---|---|---|\n",
-              kGoalMm, kGoalDeg);
+  std::printf(
+      "\n| registration | end to end (median) | registration | vs ours | error at the object (median) | p95 | "
+      "rotation (median) | p95 | views accepted | views within %.0f mm / %.1f deg |\n"
+      "|---|---|---|---|---|---|---|---|---|---|\n",
+      kGoalMm, kGoalDeg);
   row("ours: point-to-plane, x/y/yaw", a, median(a.total_ms));
   if (!opt.ours_only) row("PCL point-to-point ICP (6 DOF)", b, median(a.total_ms));
   row("ours, fixed point (no noise/error)", fixed, median(a.total_ms));
-  std::printf("\ngoal: <= 3000 ms end to end for 8 views; ours %s\n", median(a.total_ms) <= 3000 ? "meets it" : "misses it");
+  std::printf("\ngoal: <= 3000 ms end to end for 8 views; ours %s\n",
+              median(a.total_ms) <= 3000 ? "meets it" : "misses it");
   std::printf("goal: every view within %.0f mm / %.1f deg; ours %s (%zu of %zu views; %zu of %zu accepted)\n", kGoalMm,
               kGoalDeg, a.withinGoal() == a.err_mm.size() && a.accepted == a.views ? "meets it" : "misses it",
               a.withinGoal(), a.err_mm.size(), a.accepted, a.views);

@@ -57,7 +57,8 @@ fg::ModelLibrary pick(const fg::ModelLibrary& base, const std::vector<std::strin
 int runDetectBenchmark(const Options& opt) {
   const std::string dir = opt.source_dir + "/models";
   const fg::ModelLibrary shipped = fg::loadModelLibrary(dir, true);
-  const fg::ModelLibrary typical = pick(shipped, {"dining_table", "chair", "couch", "center_table", "bed", "chest_of_drawers"});
+  const fg::ModelLibrary typical =
+      pick(shipped, {"dining_table", "chair", "couch", "center_table", "bed", "chest_of_drawers"});
   std::vector<fg::Cloud> frames;
   for (int k = 0; k < opt.scenes; ++k) {
     const auto s = fg::sim::simulateScene(fg::sim::ScenesParams{}, fg::sim::SensorParams{}, 1000 + std::uint64_t(k),
@@ -68,8 +69,9 @@ int runDetectBenchmark(const Options& opt) {
   }
   std::printf("furnigraph-bench detect: %d simulated 640x480 scenes, %d repeat(s), single thread\n\n", opt.scenes,
               opt.repeat);
-  std::printf("| library | decision | per frame (median) | p95 | extraction | graphs | matching | of it verification | "
-              "detections per frame |\n|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| library | decision | per frame (median) | p95 | extraction | graphs | matching | of it verification | "
+      "detections per frame |\n|---|---|---|---|---|---|---|---|---|\n");
   const std::string shipped_name = std::to_string(shipped.models.size()) + " models (shipped)";
   const std::pair<std::string, fg::ModelLibrary> libs[] = {{"6 models (typical pieces)", typical},
                                                            {shipped_name, shipped},

@@ -12,13 +12,13 @@
 #include <string>
 #include <vector>
 
+#include <pcl/console/print.h>
 #include <pcl/features/integral_image_normal.h>
 #include <pcl/filters/extract_indices.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/segmentation/organized_multi_plane_segmentation.h>
 #include <pcl/segmentation/sac_segmentation.h>
-#include <pcl/console/print.h>
 
 #include "bench_common.h"
 #include "furnigraph/components.h"
@@ -212,8 +212,8 @@ int runExtractBenchmark(const Options& opt) {
     addTruth(f, s.room);
     frames.push_back(std::move(f));
   }
-  for (const char* name : {"office1.pcd", "region_growing_rgb_tutorial.pcd", "capture0001.pcd", "five_people.pcd",
-                           "tum/TUM_depth.png"}) {
+  for (const char* name :
+       {"office1.pcd", "region_growing_rgb_tutorial.pcd", "capture0001.pcd", "five_people.pcd", "tum/TUM_depth.png"}) {
     Frame f;
     f.name = name;
     f.cloud = fg::loadCloud(opt.source_dir + "/tests/data/real/" + name);
@@ -229,8 +229,9 @@ int runExtractBenchmark(const Options& opt) {
   std::vector<Method> methods = {{"ours (height histogram)", ours, {}, {}},
                                  {"PCL SACSegmentation, sequential (thesis Table 4.1)", ransacPlanes, {}, {}},
                                  {"PCL OrganizedMultiPlaneSegmentation + integral normals", organizedPlanes, {}, {}}};
-  std::printf("extraction benchmark: %zu frames (%d simulated scenes with ground truth, %zu real), %d repetitions of ours\n",
-              frames.size(), opt.scenes, frames.size() - std::size_t(opt.scenes), opt.repeat);
+  std::printf(
+      "extraction benchmark: %zu frames (%d simulated scenes with ground truth, %zu real), %d repetitions of ours\n",
+      frames.size(), opt.scenes, frames.size() - std::size_t(opt.scenes), opt.repeat);
   for (Method& m : methods) {
     if (opt.ours_only && &m != &methods[0]) continue;
     for (const Frame& f : frames) {
@@ -249,7 +250,8 @@ int runExtractBenchmark(const Options& opt) {
       scorePlanes(f, planes, m.q);
     }
   }
-  std::printf("\n%-56s %10s %10s %8s %8s %9s %9s\n", "method", "median ms", "p95 ms", "x ours", "planes", "purity", "recall");
+  std::printf("\n%-56s %10s %10s %8s %8s %9s %9s\n", "method", "median ms", "p95 ms", "x ours", "planes", "purity",
+              "recall");
   const double ours_median = median(methods[0].ms);
   for (const Method& m : methods) {
     if (m.ms.empty()) continue;
@@ -258,20 +260,24 @@ int runExtractBenchmark(const Options& opt) {
                 med / ours_median, m.q.planes, 100.0 * m.q.purity_num / std::max(1.0, m.q.purity_den),
                 100.0 * m.q.recall_sum / double(std::max<std::size_t>(1, m.q.recall_n)));
   }
-  std::printf("\n(ms: per 640x480 frame, single-threaded; for ours each frame's median of %d runs; purity: share of a\n"
-              " plane's points from its majority object; recall: share of each furniture main surface's points in\n"
-              " its best plane; both on the simulated scenes. PCL's planes are all planes, ours the H components.)\n",
-              opt.repeat);
+  std::printf(
+      "\n(ms: per 640x480 frame, single-threaded; for ours each frame's median of %d runs; purity: share of a\n"
+      " plane's points from its majority object; recall: share of each furniture main surface's points in\n"
+      " its best plane; both on the simulated scenes. PCL's planes are all planes, ours the H components.)\n",
+      opt.repeat);
   const double n = double(std::max(1, g_stage_n));
-  std::printf("\nours, mean per stage (ms): histogram %.2f, peaks %.2f, horizontal %.2f (round 2 %.2f), vertical %.2f, features %.2f, total "
-              "%.2f\n",
-              g_stage_sum.histogram_ms / n, g_stage_sum.peaks_ms / n, g_stage_sum.horizontal_ms / n, g_stage_sum.residual_ms / n,
-              g_stage_sum.vertical_ms / n, g_stage_sum.features_ms / n, g_stage_sum.total_ms / n);
+  std::printf(
+      "\nours, mean per stage (ms): histogram %.2f, peaks %.2f, horizontal %.2f (round 2 %.2f), vertical %.2f, "
+      "features %.2f, total "
+      "%.2f\n",
+      g_stage_sum.histogram_ms / n, g_stage_sum.peaks_ms / n, g_stage_sum.horizontal_ms / n,
+      g_stage_sum.residual_ms / n, g_stage_sum.vertical_ms / n, g_stage_sum.features_ms / n, g_stage_sum.total_ms / n);
   // The stages of the frames around the median: the median is what the goal is about, and the
   // large real frames dominate the means above.
   std::vector<std::size_t> order(methods[0].ms.size());
   std::iota(order.begin(), order.end(), std::size_t(0));
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return methods[0].ms[a] < methods[0].ms[b]; });
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return methods[0].ms[a] < methods[0].ms[b]; });
   if (order.size() >= 5) {
     fg::ExtractionTimings mid;
     double reps = 0;
@@ -279,10 +285,11 @@ int runExtractBenchmark(const Options& opt) {
       addTimings(mid, frame_stages[order[k]].sum);
       reps += double(frame_stages[order[k]].runs);
     }
-    std::printf("ours, mean per stage of the 5 frames around the median (ms): histogram %.2f, peaks %.2f, horizontal %.2f "
-                "(round 2 %.2f), vertical %.2f, features %.2f\n",
-                mid.histogram_ms / reps, mid.peaks_ms / reps, mid.horizontal_ms / reps, mid.residual_ms / reps,
-                mid.vertical_ms / reps, mid.features_ms / reps);
+    std::printf(
+        "ours, mean per stage of the 5 frames around the median (ms): histogram %.2f, peaks %.2f, horizontal %.2f "
+        "(round 2 %.2f), vertical %.2f, features %.2f\n",
+        mid.histogram_ms / reps, mid.peaks_ms / reps, mid.horizontal_ms / reps, mid.residual_ms / reps,
+        mid.vertical_ms / reps, mid.features_ms / reps);
   }
   std::printf("\nper frame (ms; for ours also its stages: histogram, peaks, horizontal, vertical, features):\n");
   for (std::size_t i = 0; i < frames.size(); ++i) {

@@ -37,9 +37,12 @@ int main(int argc, char** argv) {
   if (what == "extract" || what == "all") {
     fgbench::Options o;
     for (int i = 2; i < argc; ++i) {
-      if (!std::strcmp(argv[i], "--scenes") && i + 1 < argc) o.scenes = std::atoi(argv[++i]);
-      else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) o.repeat = std::atoi(argv[++i]);
-      else if (!std::strcmp(argv[i], "--ours-only")) o.ours_only = true;
+      if (!std::strcmp(argv[i], "--scenes") && i + 1 < argc)
+        o.scenes = std::atoi(argv[++i]);
+      else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc)
+        o.repeat = std::atoi(argv[++i]);
+      else if (!std::strcmp(argv[i], "--ours-only"))
+        o.ours_only = true;
     }
     const int rc = fgbench::runExtractBenchmark(o);
     if (what == "extract" || rc) return rc;
@@ -48,12 +51,18 @@ int main(int argc, char** argv) {
     fgbench::Options o;
     o.repeat = 1;
     for (int i = 2; i < argc; ++i) {
-      if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) o.repeat = std::atoi(argv[++i]);
-      else if (!std::strcmp(argv[i], "--sets") && i + 1 < argc) o.sets = std::max(1, std::atoi(argv[++i]));
-      else if (!std::strcmp(argv[i], "--ours-only")) o.ours_only = true;
-      else if (!std::strcmp(argv[i], "--misses")) o.misses = true;
-      else if (!std::strcmp(argv[i], "--param") && i + 1 < argc) o.params.push_back(argv[++i]);
-      else if (!std::strcmp(argv[i], "--class") && i + 1 < argc) o.classes.push_back(argv[++i]);
+      if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc)
+        o.repeat = std::atoi(argv[++i]);
+      else if (!std::strcmp(argv[i], "--sets") && i + 1 < argc)
+        o.sets = std::max(1, std::atoi(argv[++i]));
+      else if (!std::strcmp(argv[i], "--ours-only"))
+        o.ours_only = true;
+      else if (!std::strcmp(argv[i], "--misses"))
+        o.misses = true;
+      else if (!std::strcmp(argv[i], "--param") && i + 1 < argc)
+        o.params.push_back(argv[++i]);
+      else if (!std::strcmp(argv[i], "--class") && i + 1 < argc)
+        o.classes.push_back(argv[++i]);
     }
     return fgbench::runAuthorBenchmark(o);
   }
@@ -61,8 +70,10 @@ int main(int argc, char** argv) {
     fgbench::Options o;
     o.repeat = 3;
     for (int i = 2; i < argc; ++i) {
-      if (!std::strcmp(argv[i], "--scenes") && i + 1 < argc) o.scenes = std::atoi(argv[++i]);
-      else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) o.repeat = std::atoi(argv[++i]);
+      if (!std::strcmp(argv[i], "--scenes") && i + 1 < argc)
+        o.scenes = std::atoi(argv[++i]);
+      else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc)
+        o.repeat = std::atoi(argv[++i]);
     }
     return fgbench::runDetectBenchmark(o);
   }

@@ -13,7 +13,7 @@ struct SixPieces {
   Eigen::Isometry3f pose;
   SixPieces() {
     room = makeRoom(Eigen::Vector2f(-3.5f, -3.5f), Eigen::Vector2f(3.5f, 3.5f));
-    const Eigen::Vector3f at[6] = {{-1.6f, 1.2f, 0}, {0.0f, 1.6f, 0}, {1.6f, 1.2f, 0},
+    const Eigen::Vector3f at[6] = {{-1.6f, 1.2f, 0},  {0.0f, 1.6f, 0}, {1.6f, 1.2f, 0},
                                    {-1.2f, -0.2f, 0}, {0.2f, 0.0f, 0}, {1.6f, -0.4f, 0}};
     for (int k = 0; k < 6; ++k) {
       PlacedObject o;
@@ -42,15 +42,25 @@ void renderFrame(benchmark::State& state, bool noise) {
     benchmark::DoNotOptimize(r.cloud.points.data());
   }
   state.counters["returns"] = double(returns);
-  state.counters["rays/s"] = benchmark::Counter(double(p.width * p.height) * double(state.iterations()),
-                                                benchmark::Counter::kIsRate);
+  state.counters["rays/s"] =
+      benchmark::Counter(double(p.width * p.height) * double(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-void BM_SimRenderKinectFrameSixPieces(benchmark::State& s) { renderFrame(s, true); }
-void BM_SimRenderNoiseFreeFrameSixPieces(benchmark::State& s) { renderFrame(s, false); }
-BENCHMARK(BM_SimRenderKinectFrameSixPieces)->Unit(benchmark::kMillisecond)->MinTime(2.0)->Repetitions(5)
+void BM_SimRenderKinectFrameSixPieces(benchmark::State& s) {
+  renderFrame(s, true);
+}
+void BM_SimRenderNoiseFreeFrameSixPieces(benchmark::State& s) {
+  renderFrame(s, false);
+}
+BENCHMARK(BM_SimRenderKinectFrameSixPieces)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->Repetitions(5)
     ->ReportAggregatesOnly(true);
-BENCHMARK(BM_SimRenderNoiseFreeFrameSixPieces)->Unit(benchmark::kMillisecond)->MinTime(2.0)->Repetitions(5)
+BENCHMARK(BM_SimRenderNoiseFreeFrameSixPieces)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 
 }  // namespace

@@ -57,8 +57,7 @@ int run(int argc, char** argv) {
   handleSignalsByCleaningUp();
   setImageThreads(1);  // the image steps are too small for a thread pool (docs/PERFORMANCE.md)
   GlobalOptions g;
-  CLI::App app{"furnigraph-cli: author and check graph models of furniture from RGB-D point clouds",
-               "furnigraph-cli"};
+  CLI::App app{"furnigraph-cli: author and check graph models of furniture from RGB-D point clouds", "furnigraph-cli"};
   app.set_version_flag("--version", std::string("furnigraph-cli ") + FURNIGRAPH_VERSION);
   app.add_flag("--quiet,-q", g.quiet, "print nothing but errors");
   app.add_flag("--progress", g.progress, "show the progress line even when stderr is not a terminal");

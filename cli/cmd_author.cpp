@@ -43,7 +43,9 @@ void addOptions(CLI::App* c, AuthorArgs& a) {
   addParamOptions(c, RegistrationParams::describe(), &a.params.registration, "Registration");
 }
 
-nlohmann::json registrationJson(const ViewRegistration& r) { return nlohmann::json::parse(viewRegistrationJson(r)); }
+nlohmann::json registrationJson(const ViewRegistration& r) {
+  return nlohmann::json::parse(viewRegistrationJson(r));
+}
 
 nlohmann::json reportJson(const AuthorResult& r) {
   nlohmann::json views = nlohmann::json::array();
@@ -189,7 +191,8 @@ void addAuthorCommands(CLI::App& app, const GlobalOptions& g) {
 
   auto aa = std::make_shared<AuthorArgs>();
   CLI::App* author = app.add_subcommand(
-      "author", "Make a model from partial views: level, segment, register, extract, graph, write NAME.fgm.json + NAME.pcd");
+      "author",
+      "Make a model from partial views: level, segment, register, extract, graph, write NAME.fgm.json + NAME.pcd");
   author->add_option("--name", aa->name, "model name (NAME.pcd is written beside the model)")->required();
   author->add_option("--class", aa->cls, "furniture class (dining_table, chair, ...)")->required();
   author->add_option("--out,-o", aa->out, "output model file NAME.fgm.json")->required();

@@ -81,7 +81,8 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
   std::printf("\n");
   for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
     std::printf("  H%-5d", r.graphs[gi].main);
-    for (const ModelComparison& mc : r.comparisons[gi]) std::printf(" %13.4f%s", double(mc.main.s), mc.candidate ? "*" : " ");
+    for (const ModelComparison& mc : r.comparisons[gi])
+      std::printf(" %13.4f%s", double(mc.main.s), mc.candidate ? "*" : " ");
     std::printf("\n");
   }
   std::printf("  Graph comparison (Table 6.2):\n  %-6s %-22s %-9s %-40s %s\n", "main", "model (main sim.)", "subgraph",
@@ -90,15 +91,16 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
     for (const ModelComparison& mc : r.comparisons[gi]) {
       if (!mc.candidate) continue;
       const FurnitureModelFile& m = lib.models[std::size_t(mc.model)];
-      const SubgraphScore* s = mc.best >= 0 ? &mc.subgraphs[std::size_t(mc.best)] : (mc.subgraphs.empty() ? nullptr : &mc.subgraphs.front());
+      const SubgraphScore* s =
+          mc.best >= 0 ? &mc.subgraphs[std::size_t(mc.best)] : (mc.subgraphs.empty() ? nullptr : &mc.subgraphs.front());
       std::string adj;
       if (s)
         for (std::size_t k = 1; k < s->nodes.size(); ++k) {
           const NodeMatch& nm = s->nodes[k];
           if (nm.component < 0) continue;
           char buf[96];
-          std::snprintf(buf, sizeof buf, "%s->%s %.3f ", tag(nm.component).c_str(), m.graph.node(nm.node)->label.c_str(),
-                        double(nm.similarity.s));
+          std::snprintf(buf, sizeof buf, "%s->%s %.3f ", tag(nm.component).c_str(),
+                        m.graph.node(nm.node)->label.c_str(), double(nm.similarity.s));
           adj += buf;
         }
       char head[64];
@@ -109,11 +111,11 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
         const Verification& w = mc.verification;
         if (w.sensor)
           std::snprintf(v, sizeof v, "  decision %.3f (seen through: main %.0f %%, parts %.0f %%; intruding %.0f %%)",
-                        double(mc.decision), 100.0 * double(w.violatedShareMain()), 100.0 * double(w.violatedShareParts()),
-                        100.0 * double(w.intrudingShare()));
+                        double(mc.decision), 100.0 * double(w.violatedShareMain()),
+                        100.0 * double(w.violatedShareParts()), 100.0 * double(w.intrudingShare()));
         else
-          std::snprintf(v, sizeof v, "  decision %.3f (fitted, no sensor known; intruding %.0f %%)", double(mc.decision),
-                        100.0 * double(w.intrudingShare()));
+          std::snprintf(v, sizeof v, "  decision %.3f (fitted, no sensor known; intruding %.0f %%)",
+                        double(mc.decision), 100.0 * double(w.intrudingShare()));
         verdict += v;
       }
       std::printf("  H%-5d %-22s %-9.9s %-40s %s\n", r.graphs[gi].main, head, s ? s->name.c_str() : "-",
@@ -122,24 +124,26 @@ void printExplanation(const DetectionResult& r, const ModelLibrary& lib) {
 }
 
 void printDetections(const std::string& file, const DetectionResult& r) {
-  std::printf("%s: %zu components, %zu scene graphs, %zu detections in %.0f ms\n", file.c_str(),
-              r.components.size(), r.graphs.size(), r.detections.size(), r.timings.total_ms);
+  std::printf("%s: %zu components, %zu scene graphs, %zu detections in %.0f ms\n", file.c_str(), r.components.size(),
+              r.graphs.size(), r.detections.size(), r.timings.total_ms);
   for (const Detection& d : r.detections) {
     std::printf("  %-16s %-20s score %.3f  at (%5.2f, %5.2f, %4.2f)  size (%4.2f, %4.2f, %4.2f)  yaw %6.1f deg  [%s]\n",
-                d.cls.c_str(), d.model_name.c_str(), double(d.score), double(d.box.center.x()), double(d.box.center.y()),
-                double(d.box.center.z()), double(d.box.size.x()), double(d.box.size.y()), double(d.box.size.z()),
-                double(d.box.yaw) * 180.0 / M_PI, d.subgraph.c_str());
+                d.cls.c_str(), d.model_name.c_str(), double(d.score), double(d.box.center.x()),
+                double(d.box.center.y()), double(d.box.center.z()), double(d.box.size.x()), double(d.box.size.y()),
+                double(d.box.size.z()), double(d.box.yaw) * 180.0 / M_PI, d.subgraph.c_str());
     const Verification& v = d.verification;
     if (v.done && v.sensor)
-      std::printf("  %-16s verified: decision %.3f, front (%5.2f, %5.2f), %d of %d visible points explained, %d seen "
-                  "through, %d hidden; %d of %d scene points inside it intrude\n",
-                  "", double(d.decision), double(v.front.x()), double(v.front.y()), v.explained, v.visible, v.violated,
-                  v.hidden, v.intruding, v.inside);
+      std::printf(
+          "  %-16s verified: decision %.3f, front (%5.2f, %5.2f), %d of %d visible points explained, %d seen "
+          "through, %d hidden; %d of %d scene points inside it intrude\n",
+          "", double(d.decision), double(v.front.x()), double(v.front.y()), v.explained, v.visible, v.violated,
+          v.hidden, v.intruding, v.inside);
     else if (v.done)  // a world-frame cloud: no sensor, the model fitted to the scene's points
-      std::printf("  %-16s fitted (no sensor known): decision %.3f, front (%5.2f, %5.2f), %d of %d model points on "
-                  "the scene's; %d of %d scene points inside it intrude\n",
-                  "", double(d.decision), double(v.front.x()), double(v.front.y()), v.explained, v.visible, v.intruding,
-                  v.inside);
+      std::printf(
+          "  %-16s fitted (no sensor known): decision %.3f, front (%5.2f, %5.2f), %d of %d model points on "
+          "the scene's; %d of %d scene points inside it intrude\n",
+          "", double(d.decision), double(v.front.x()), double(v.front.y()), v.explained, v.visible, v.intruding,
+          v.inside);
   }
 }
 
@@ -183,7 +187,8 @@ std::vector<std::string> sceneTruths(const std::string& dir) {
   std::vector<std::string> truths;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string n = e.path().filename().string();
-    if (n.size() > 5 && n.compare(n.size() - 5, 5, ".json") == 0 && n.rfind("scene_", 0) == 0) truths.push_back(e.path().string());
+    if (n.size() > 5 && n.compare(n.size() - 5, 5, ".json") == 0 && n.rfind("scene_", 0) == 0)
+      truths.push_back(e.path().string());
   }
   if (ec) throw InputError(dir, "cannot read the folder: " + ec.message());
   std::sort(truths.begin(), truths.end());
@@ -201,10 +206,73 @@ struct SplitTally {
   std::size_t scenes = 0;
   std::size_t level_failed = 0;  ///< scenes the levelling found no floor in (nothing detected)
   std::array<std::size_t, kShareBins> share_expected{}, share_found{};
-  std::vector<PoseError> pose;  ///< of the true positives
+  std::vector<PoseError> pose;   ///< of the true positives
   std::vector<float> front_deg;  ///< verified true positives of the classes with a front: the front's error [deg]
   std::map<std::string, std::size_t> miss_kinds;  ///< misses by MissReason::kind
 };
+
+/// One judged detection's entry in the evaluate JSON; a true positive's pose error (and, verified,
+/// its front's) is added to `t`.
+nlohmann::json detectionEntry(const Detection& d, const JudgedDetection& jd, const SceneTruth& truth, SplitTally& t) {
+  nlohmann::json e = {{"class", d.cls},
+                      {"model", d.model_name},
+                      {"score", d.score},
+                      {"center", toJson(d.box.center)},
+                      {"verdict", verdictName(jd.verdict)},
+                      {"truth", jd.truth >= 0 ? nlohmann::json(truth.objects[std::size_t(jd.truth)].instance)
+                                              : nlohmann::json(nullptr)},
+                      {"truth_class", jd.truth_class}};
+  if (d.verification.done)
+    e["verification"] = {{"decision", d.decision},
+                         {"visible", d.verification.visible},
+                         {"explained", d.verification.explained},
+                         {"seen_through", d.verification.violated},
+                         {"hidden", d.verification.hidden},
+                         {"front", toJson(Eigen::Vector3f(d.verification.front.x(), d.verification.front.y(), 0))}};
+  if (jd.verdict == Verdict::TruePositive) {
+    const OrientedBox& tb = truth.objects[std::size_t(jd.truth)].box;
+    const PoseError pe = poseError(d.box, tb);
+    t.pose.push_back(pe);
+    e["pose_error"] = {{"center", pe.center},
+                       {"side_long", pe.side_long},
+                       {"side_short", pe.side_short},
+                       {"height", pe.height},
+                       {"axis_deg", pe.axis_deg}};
+    // The front the verified pose gives against the piece's (sin yaw, -cos yaw): for the classes
+    // whose shape has a front (a table's turned half round is the same table).
+    static const std::vector<std::string> kFronted = {"chair", "couch", "bed", "chest_of_drawers"};
+    if (d.verification.done && std::find(kFronted.begin(), kFronted.end(), d.cls) != kFronted.end()) {
+      const Eigen::Vector2f f(std::sin(tb.yaw), -std::cos(tb.yaw));
+      const float deg =
+          std::acos(std::clamp(f.dot(d.verification.front.normalized()), -1.0f, 1.0f)) * float(180 / M_PI);
+      t.front_deg.push_back(deg);
+      e["pose_error"]["front_deg"] = deg;
+    }
+  }
+  return e;
+}
+
+/// The scene's line (and its false detections and misses) on the terminal.
+void printScene(const std::string& file, const SceneTruth& truth, const DetectionResult& r, const SceneJudgement& j,
+                const std::string& level_failure, const nlohmann::json& why) {
+  std::size_t tps = 0, fps = 0;
+  for (const auto& jd : j.detections)
+    tps += jd.verdict == Verdict::TruePositive, fps += jd.verdict == Verdict::FalsePositive;
+  std::printf("  %-16s %-10s %2zu detections: %zu true, %zu false, %zu missed  %5.0f ms\n",
+              fs::path(file).filename().c_str(), truth.split().c_str(), r.detections.size(), tps, fps, j.missed.size(),
+              r.timings.total_ms);
+  if (!level_failure.empty()) std::printf("      not levelled, nothing detected: %s\n", level_failure.c_str());
+  for (std::size_t k = 0; k < r.detections.size(); ++k)
+    if (j.detections[k].verdict == Verdict::FalsePositive)
+      std::printf(
+          "      false: %s %.3f on %s\n", r.detections[k].cls.c_str(), double(r.detections[k].score),
+          j.detections[k].truth >= 0 ? truth.objects[std::size_t(j.detections[k].truth)].instance.c_str() : "nothing");
+  for (std::size_t k = 0; k < j.missed.size(); ++k) {
+    const TruthObject& o = truth.objects[std::size_t(j.missed[k])];
+    std::printf("      missed: %s (%zu returns, %zu on its top: %.0f %% of it): %s\n", o.instance.c_str(), o.pixels,
+                o.main_pixels, 100.0 * double(o.main_share), why[k]["why"].get<std::string>().c_str());
+  }
+}
 
 /// One scene (`truth`, read from `truth_path`): levelled (a world-frame cloud by its own up
 /// axis), detected, judged, added to `t`.
@@ -243,44 +311,14 @@ nlohmann::json evaluateScene(const DetectArgs& a, const ModelLibrary& lib, const
     t.share_found[b] += !missed(k);
   }
   nlohmann::json dets = nlohmann::json::array();
-  for (std::size_t k = 0; k < r.detections.size(); ++k) {
-    const JudgedDetection& jd = j.detections[k];
-    const Detection& d = r.detections[k];
-    nlohmann::json e = {{"class", d.cls}, {"model", d.model_name}, {"score", d.score}, {"center", toJson(d.box.center)},
-                        {"verdict", verdictName(jd.verdict)},
-                        {"truth", jd.truth >= 0 ? nlohmann::json(truth.objects[std::size_t(jd.truth)].instance) : nlohmann::json(nullptr)},
-                        {"truth_class", jd.truth_class}};
-    if (d.verification.done)
-      e["verification"] = {{"decision", d.decision},
-                           {"visible", d.verification.visible},
-                           {"explained", d.verification.explained},
-                           {"seen_through", d.verification.violated},
-                           {"hidden", d.verification.hidden},
-                           {"front", toJson(Eigen::Vector3f(d.verification.front.x(), d.verification.front.y(), 0))}};
-    if (jd.verdict == Verdict::TruePositive) {
-      const OrientedBox& tb = truth.objects[std::size_t(jd.truth)].box;
-      const PoseError pe = poseError(d.box, tb);
-      t.pose.push_back(pe);
-      e["pose_error"] = {{"center", pe.center}, {"side_long", pe.side_long}, {"side_short", pe.side_short},
-                         {"height", pe.height}, {"axis_deg", pe.axis_deg}};
-      // The front the verified pose gives against the piece's (sin yaw, -cos yaw): for the classes
-      // whose shape has a front (a table's turned half round is the same table).
-      static const std::vector<std::string> kFronted = {"chair", "couch", "bed", "chest_of_drawers"};
-      if (d.verification.done && std::find(kFronted.begin(), kFronted.end(), d.cls) != kFronted.end()) {
-        const Eigen::Vector2f f(std::sin(tb.yaw), -std::cos(tb.yaw));
-        const float deg = std::acos(std::clamp(f.dot(d.verification.front.normalized()), -1.0f, 1.0f)) * float(180 / M_PI);
-        t.front_deg.push_back(deg);
-        e["pose_error"]["front_deg"] = deg;
-      }
-    }
-    dets.push_back(e);
-  }
+  for (std::size_t k = 0; k < r.detections.size(); ++k)
+    dets.push_back(detectionEntry(r.detections[k], j.detections[k], truth, t));
   nlohmann::json miss = nlohmann::json::array(), pieces = nlohmann::json::array(), why = nlohmann::json::array();
   for (int m : j.missed) {
     const TruthObject& o = truth.objects[std::size_t(m)];
     miss.push_back(o.cls + " (" + o.instance + ")");
     const MissReason w = level_failure.empty() ? whyMissed(r, lib, o, a.evaluation, a.detection)
-                                                : MissReason{"not_levelled", "the scene was not levelled"};
+                                               : MissReason{"not_levelled", "the scene was not levelled"};
     why.push_back({{"piece", o.cls + " (" + o.instance + ")"}, {"kind", w.kind}, {"why", w.text}});
     ++t.miss_kinds[w.kind];
   }
@@ -289,27 +327,20 @@ nlohmann::json evaluateScene(const DetectArgs& a, const ModelLibrary& lib, const
     if (o.kind != "furniture") continue;
     not_expected += !o.expected;
     // "id" names the piece when two share an instance name (two parametric couches).
-    pieces.push_back({{"id", o.id}, {"instance", o.instance}, {"class", o.cls}, {"split", o.split}, {"expected", o.expected},
-                      {"missed", missed(k)}, {"returns", o.pixels}, {"top_returns", o.main_pixels}, {"top_share", o.main_share}});
+    pieces.push_back({{"id", o.id},
+                      {"instance", o.instance},
+                      {"class", o.cls},
+                      {"split", o.split},
+                      {"expected", o.expected},
+                      {"missed", missed(k)},
+                      {"returns", o.pixels},
+                      {"top_returns", o.main_pixels},
+                      {"top_share", o.main_share}});
   }
-  if (!g.quiet && a.json != "-") {
-    std::size_t tps = 0, fps = 0;
-    for (const auto& jd : j.detections) tps += jd.verdict == Verdict::TruePositive, fps += jd.verdict == Verdict::FalsePositive;
-    std::printf("  %-16s %-10s %2zu detections: %zu true, %zu false, %zu missed  %5.0f ms\n", fs::path(file).filename().c_str(),
-                truth.split().c_str(), r.detections.size(), tps, fps, j.missed.size(), r.timings.total_ms);
-    if (!level_failure.empty()) std::printf("      not levelled, nothing detected: %s\n", level_failure.c_str());
-    for (std::size_t k = 0; k < r.detections.size(); ++k)
-      if (j.detections[k].verdict == Verdict::FalsePositive)
-        std::printf("      false: %s %.3f on %s\n", r.detections[k].cls.c_str(), double(r.detections[k].score),
-                    j.detections[k].truth >= 0 ? truth.objects[std::size_t(j.detections[k].truth)].instance.c_str() : "nothing");
-    for (std::size_t k = 0; k < j.missed.size(); ++k) {
-      const TruthObject& o = truth.objects[std::size_t(j.missed[k])];
-      std::printf("      missed: %s (%zu returns, %zu on its top: %.0f %% of it): %s\n", o.instance.c_str(), o.pixels,
-                  o.main_pixels, 100.0 * double(o.main_share), why[k]["why"].get<std::string>().c_str());
-    }
-  }
-  nlohmann::json out = {{"file", file}, {"split", truth.split()}, {"time_ms", r.timings.total_ms}, {"detections", dets},
-                        {"missed", miss}, {"why_missed", why}, {"furniture", pieces}};
+  if (!g.quiet && a.json != "-") printScene(file, truth, r, j, level_failure, why);
+  nlohmann::json out = {{"file", file},       {"split", truth.split()}, {"time_ms", r.timings.total_ms},
+                        {"detections", dets}, {"missed", miss},         {"why_missed", why},
+                        {"furniture", pieces}};
   if (!level_failure.empty()) out["level_failed"] = level_failure;
   t.level_failed += !level_failure.empty();
   return out;
@@ -320,12 +351,14 @@ nlohmann::json evaluateScene(const DetectArgs& a, const ModelLibrary& lib, const
 nlohmann::json frontJson(const std::vector<float>& deg) {
   if (deg.empty()) return "not given: the detections were not verified (--verify true gives the front)";
   std::vector<double> v(deg.begin(), deg.end());
-  const double within = double(std::count_if(v.begin(), v.end(), [](double d) { return d <= 20.0; })) / double(v.size());
+  const double within =
+      double(std::count_if(v.begin(), v.end(), [](double d) { return d <= 20.0; })) / double(v.size());
   return {{"verified", v.size()}, {"median_deg", percentile(v, 0.5)}, {"within_20_deg", within}};
 }
 
 nlohmann::json countsJson(const ClassCounts& k) {
-  return {{"tp", k.tp}, {"fp", k.fp}, {"fn", k.fn}, {"precision", k.precision()}, {"recall", k.recall()}, {"f1", k.f1()}};
+  return {{"tp", k.tp},           {"fp", k.fp},  {"fn", k.fn}, {"precision", k.precision()},
+          {"recall", k.recall()}, {"f1", k.f1()}};
 }
 
 /// Medians of the true positives' pose errors; the front's error where the detections were verified.
@@ -335,9 +368,13 @@ nlohmann::json poseJson(const std::vector<PoseError>& pose, const std::vector<fl
     for (const PoseError& e : pose) v.push_back(double(e.*f));
     return v.empty() ? nlohmann::json(nullptr) : nlohmann::json(percentile(v, 0.5));
   };
-  return {{"true_positives", pose.size()}, {"center_m", med(&PoseError::center)}, {"side_long_m", med(&PoseError::side_long)},
-          {"side_short_m", med(&PoseError::side_short)}, {"height_m", med(&PoseError::height)},
-          {"axis_deg", med(&PoseError::axis_deg)}, {"front", frontJson(front_deg)}};
+  return {{"true_positives", pose.size()},
+          {"center_m", med(&PoseError::center)},
+          {"side_long_m", med(&PoseError::side_long)},
+          {"side_short_m", med(&PoseError::side_short)},
+          {"height_m", med(&PoseError::height)},
+          {"axis_deg", med(&PoseError::axis_deg)},
+          {"front", frontJson(front_deg)}};
 }
 
 nlohmann::json splitJson(const SplitTally& t) {
@@ -345,18 +382,27 @@ nlohmann::json splitJson(const SplitTally& t) {
   for (const auto& [c, k] : t.tally.per_class) cls[c] = countsJson(k);
   nlohmann::json by_share = nlohmann::json::array();
   for (std::size_t b = 0; b < kShareBins; ++b)
-    by_share.push_back({{"from", kShareEdges[b]}, {"to", kShareEdges[b + 1]}, {"expected", t.share_expected[b]},
-                        {"found", t.share_found[b]},
-                        {"recall", t.share_expected[b] ? double(t.share_found[b]) / double(t.share_expected[b]) : 0.0}});
-  return {{"scenes", t.scenes}, {"level_failed", t.level_failed}, {"classes", cls}, {"overall", countsJson(t.tally.overall)}, {"confusion", t.tally.confusion},
-          {"recall_by_top_share", by_share}, {"pose_error_median", poseJson(t.pose, t.front_deg)},
+    by_share.push_back(
+        {{"from", kShareEdges[b]},
+         {"to", kShareEdges[b + 1]},
+         {"expected", t.share_expected[b]},
+         {"found", t.share_found[b]},
+         {"recall", t.share_expected[b] ? double(t.share_found[b]) / double(t.share_expected[b]) : 0.0}});
+  return {{"scenes", t.scenes},
+          {"level_failed", t.level_failed},
+          {"classes", cls},
+          {"overall", countsJson(t.tally.overall)},
+          {"confusion", t.tally.confusion},
+          {"recall_by_top_share", by_share},
+          {"pose_error_median", poseJson(t.pose, t.front_deg)},
           {"misses_by_kind", t.miss_kinds}};
 }
 
 /// Per class: precision, recall, F1 of each split that has scenes, and tune F1 - validation F1.
 void printSplitTable(const std::map<std::string, SplitTally>& splits, const std::vector<std::string>& classes) {
   std::printf("\n  %-18s", "class");
-  for (const auto& [name, t] : splits) std::printf(" | %-10.10s %4s %4s %4s %6s %6s %6s", name.c_str(), "TP", "FP", "FN", "P", "R", "F1");
+  for (const auto& [name, t] : splits)
+    std::printf(" | %-10.10s %4s %4s %4s %6s %6s %6s", name.c_str(), "TP", "FP", "FN", "P", "R", "F1");
   const bool both = splits.size() == 2;
   if (both) std::printf(" | gap F1");
   std::printf("\n");
@@ -381,15 +427,19 @@ void printSplitTable(const std::map<std::string, SplitTally>& splits, const std:
 }
 
 void printSplitDetails(const std::string& name, const SplitTally& t, const std::vector<std::string>& classes) {
-  std::printf("\n%s: %zu scenes (%zu not levelled: no floor found). Recall by how much of its top an expected piece showed:", name.c_str(), t.scenes, t.level_failed);
+  std::printf(
+      "\n%s: %zu scenes (%zu not levelled: no floor found). Recall by how much of its top an expected piece showed:",
+      name.c_str(), t.scenes, t.level_failed);
   for (std::size_t b = 0; b < kShareBins; ++b)
-    std::printf("%s %.0f-%.0f %%: %zu of %zu", b ? "," : "", 100 * kShareEdges[b], 100 * kShareEdges[b + 1], t.share_found[b],
-                t.share_expected[b]);
+    std::printf("%s %.0f-%.0f %%: %zu of %zu", b ? "," : "", 100 * kShareEdges[b], 100 * kShareEdges[b + 1],
+                t.share_found[b], t.share_expected[b]);
   const nlohmann::json pose = poseJson(t.pose, t.front_deg);
   if (!t.pose.empty())
-    std::printf("\n  true positives' pose error (median): centre %.3f m, sides %.3f / %.3f m, height %.3f m, long axis %.1f deg",
-                pose["center_m"].get<double>(), pose["side_long_m"].get<double>(), pose["side_short_m"].get<double>(),
-                pose["height_m"].get<double>(), pose["axis_deg"].get<double>());
+    std::printf(
+        "\n  true positives' pose error (median): centre %.3f m, sides %.3f / %.3f m, height %.3f m, long axis %.1f "
+        "deg",
+        pose["center_m"].get<double>(), pose["side_long_m"].get<double>(), pose["side_short_m"].get<double>(),
+        pose["height_m"].get<double>(), pose["axis_deg"].get<double>());
   if (!t.front_deg.empty())
     std::printf("; front %.1f deg, %.0f %% within 20 deg", pose["front"]["median_deg"].get<double>(),
                 100 * pose["front"]["within_20_deg"].get<double>());
@@ -402,7 +452,8 @@ void printSplitDetails(const std::string& name, const SplitTally& t, const std::
     const char* sep = " ";
     for (const auto& [kind, n] : t.miss_kinds) std::printf("%s%s %zu", sep, kind.c_str(), n), sep = ", ";
   }
-  std::printf("\n  Confusion (rows: what a detection hit, or the class missed; columns: detected class)\n    %-18s", "");
+  std::printf("\n  Confusion (rows: what a detection hit, or the class missed; columns: detected class)\n    %-18s",
+              "");
   for (const auto& c : cols) std::printf(" %8.8s", c.c_str());
   std::printf("\n");
   for (const auto& [row, m] : t.tally.confusion) {
@@ -444,10 +495,12 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
       ClassCounts& x = all.tally.per_class[c];
       x.tp += k.tp, x.fp += k.fp, x.fn += k.fn;
     }
-    all.tally.overall.tp += t.tally.overall.tp, all.tally.overall.fp += t.tally.overall.fp, all.tally.overall.fn += t.tally.overall.fn;
+    all.tally.overall.tp += t.tally.overall.tp, all.tally.overall.fp += t.tally.overall.fp,
+        all.tally.overall.fn += t.tally.overall.fn;
     for (const auto& [row, m] : t.tally.confusion)
       for (const auto& [col, n] : m) all.tally.confusion[row][col] += n;
-    for (std::size_t b = 0; b < kShareBins; ++b) all.share_expected[b] += t.share_expected[b], all.share_found[b] += t.share_found[b];
+    for (std::size_t b = 0; b < kShareBins; ++b)
+      all.share_expected[b] += t.share_expected[b], all.share_found[b] += t.share_found[b];
     all.pose.insert(all.pose.end(), t.pose.begin(), t.pose.end());
     all.front_deg.insert(all.front_deg.end(), t.front_deg.begin(), t.front_deg.end());
     for (const auto& [kind, n] : t.miss_kinds) all.miss_kinds[kind] += n;
@@ -459,7 +512,8 @@ void runEvaluate(const DetectArgs& a, const GlobalOptions& g) {
   for (const auto& [name, t] : splits) doc["splits"][name] = splitJson(t);
   if (splits.size() == 2) {
     nlohmann::json gap = nlohmann::json::object();
-    for (const auto& c : classes) gap[c] = splits["tune"].tally.per_class[c].f1() - splits["validation"].tally.per_class[c].f1();
+    for (const auto& c : classes)
+      gap[c] = splits["tune"].tally.per_class[c].f1() - splits["validation"].tally.per_class[c].f1();
     gap["overall"] = splits["tune"].tally.overall.f1() - splits["validation"].tally.overall.f1();
     doc["f1_gap"] = gap;
   }
@@ -487,8 +541,10 @@ void addDetectCommands(CLI::App& app, const GlobalOptions& g) {
   }
   {
     auto a = std::make_shared<DetectArgs>();
-    CLI::App* c = app.add_subcommand("evaluate", "Detection on simulated scenes against their ground truth: precision, recall, F1");
-    c->add_option("SCENES_DIR", a->scenes_dir, "folder made by 'simulate scenes' (scene_*.pcd + scene_*.json)")->required();
+    CLI::App* c = app.add_subcommand("evaluate",
+                                     "Detection on simulated scenes against their ground truth: precision, recall, F1");
+    c->add_option("SCENES_DIR", a->scenes_dir, "folder made by 'simulate scenes' (scene_*.pcd + scene_*.json)")
+        ->required();
     c->add_option("--json", a->json, "write the per-scene verdicts and the totals as JSON (- = stdout)");
     c->add_flag("--keep-going", a->keep_going,
                 "a scene whose floor cannot be found counts as one where nothing is detected (else: exit 2)");

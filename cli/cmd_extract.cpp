@@ -77,13 +77,13 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
   j["file"] = a.cloud;
   j["level"] = lr.summary;
   j["time_ms"] = r.timings.total_ms;
-  j["timings_ms"] = {{"histogram", r.timings.histogram_ms}, {"peaks", r.timings.peaks_ms},
+  j["timings_ms"] = {{"histogram", r.timings.histogram_ms},   {"peaks", r.timings.peaks_ms},
                      {"horizontal", r.timings.horizontal_ms}, {"residual", r.timings.residual_ms},
-                     {"vertical", r.timings.vertical_ms},
-                     {"features", r.timings.features_ms}};
-  j["counts"] = {{"input", r.input_points}, {"finite", r.finite_points}, {"floor", r.floor_points},
-                 {"above_floor", r.above_points}, {"horizontal", r.horizontal_points},
-                 {"vertical_and_legs", r.vertical_points}, {"unassigned", r.unassigned_points}};
+                     {"vertical", r.timings.vertical_ms},     {"features", r.timings.features_ms}};
+  j["counts"] = {{"input", r.input_points},           {"finite", r.finite_points},
+                 {"floor", r.floor_points},           {"above_floor", r.above_points},
+                 {"horizontal", r.horizontal_points}, {"vertical_and_legs", r.vertical_points},
+                 {"unassigned", r.unassigned_points}};
   j["sampling"] = {{"point_spacing", r.point_spacing}, {"grid_scale", r.grid_scale}};
   j["histogram"] = {{"z0", r.histogram_z0},
                     {"bin_size", r.bin_size},
@@ -92,7 +92,11 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
                     {"residual_counts", r.residual_histogram}};
   nlohmann::json peaks = nlohmann::json::array();
   for (const auto& pk : r.peaks)
-    peaks.push_back({{"z_lo", pk.z_lo}, {"z_hi", pk.z_hi}, {"z_max", pk.z_max}, {"points", pk.points}, {"kept", pk.kept},
+    peaks.push_back({{"z_lo", pk.z_lo},
+                     {"z_hi", pk.z_hi},
+                     {"z_max", pk.z_max},
+                     {"points", pk.points},
+                     {"kept", pk.kept},
                      {"round", pk.round}});
   j["peaks"] = peaks;
   j["components"] = nlohmann::json::array();
@@ -105,7 +109,8 @@ void runExtract(const ExtractArgs& a, const GlobalOptions& g) {
   std::printf("%zu components in %.2f ms (%zu points above the floor, %zu peaks)\n", r.components.size(),
               r.timings.total_ms, r.above_points, r.peaks.size());
   if (r.grid_scale > 1.0f)
-    std::printf("points %.1f cm apart: the grids scaled by %.2f\n", double(r.point_spacing) * 100, double(r.grid_scale));
+    std::printf("points %.1f cm apart: the grids scaled by %.2f\n", double(r.point_spacing) * 100,
+                double(r.grid_scale));
   std::printf("  id  type        points  height  h.std    area   center (x, y, z)          size (x, y, z)\n");
   for (const Component& c : r.components)
     std::printf("  %2d  %-10s %7zu  %6.3f  %5.3f  %6.3f   (%6.2f, %6.2f, %5.2f)   (%4.2f, %4.2f, %4.2f)\n", c.id,

@@ -48,7 +48,8 @@ void runInfo(const InfoArgs& a, const GlobalOptions& g) {
   if (!a.json.empty()) writeJson(j, a.json, a.force);
   if (a.json == "-" || g.quiet) return;
   std::printf("file        %s\n", a.cloud.c_str());
-  std::printf("points      %zu (%zu finite, %.1f %%)\n", st.points, st.finite, 100.0 * double(st.finite) / double(st.points));
+  std::printf("points      %zu (%zu finite, %.1f %%)\n", st.points, st.finite,
+              100.0 * double(st.finite) / double(st.points));
   if (cloud.organized())
     std::printf("organized   yes, %u x %u\n", cloud.width, cloud.height);
   else
@@ -67,7 +68,8 @@ void runInfo(const InfoArgs& a, const GlobalOptions& g) {
                 double(aa.axis().y()), double(aa.axis().z()));
   }
   if (lc.marked)
-    std::printf("level       yes (no floor at z = 0, but marked level by the file: an object cloud without its floor)\n");
+    std::printf(
+        "level       yes (no floor at z = 0, but marked level by the file: an object cloud without its floor)\n");
   else if (lc.level)
     std::printf("level       yes (floor %.1f cm from z = 0, tilt %.2f deg)\n", double(lc.floor_height * 100.0f),
                 double(lc.tilt_deg));
@@ -82,7 +84,8 @@ void runInfo(const InfoArgs& a, const GlobalOptions& g) {
 
 void addInfoCommand(CLI::App& app, const GlobalOptions& g) {
   auto a = std::make_shared<InfoArgs>();
-  CLI::App* sub = app.add_subcommand("info", "Describe a cloud: points, organization, fields, bounds, viewpoint, level");
+  CLI::App* sub =
+      app.add_subcommand("info", "Describe a cloud: points, organization, fields, bounds, viewpoint, level");
   sub->add_option("CLOUD", a->cloud, "PCD, PLY or 16-bit depth PNG")->required();
   sub->add_option("--json", a->json, "also write the description as JSON to this file (- = stdout only)");
   sub->add_flag("--force", a->force, "replace the --json file if it exists");

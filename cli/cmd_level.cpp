@@ -18,8 +18,10 @@ struct LevelArgs {
 void runLevel(const LevelArgs& a, const GlobalOptions& g) {
   SaveOptions so;
   so.overwrite = a.force;
-  if (a.encoding == "ascii") so.pcd_encoding = PcdEncoding::Ascii;
-  else if (a.encoding == "binary_compressed") so.pcd_encoding = PcdEncoding::BinaryCompressed;
+  if (a.encoding == "ascii")
+    so.pcd_encoding = PcdEncoding::Ascii;
+  else if (a.encoding == "binary_compressed")
+    so.pcd_encoding = PcdEncoding::BinaryCompressed;
   // Refuse an output that cannot be written before doing any work.
   protectInput(a.cloud);
   checkOutputs({a.out, a.json}, a.force);

@@ -124,7 +124,8 @@ void addModelCommand(CLI::App& app, const GlobalOptions& g) {
   CLI::App* model = app.add_subcommand("model", "Read, validate and build furniture model files (.fgm.json)");
   model->require_subcommand(1);
   auto sa = std::make_shared<ShowArgs>();
-  CLI::App* show = model->add_subcommand("show", "Print a model readably; validates it (exit 2 with the first problem)");
+  CLI::App* show =
+      model->add_subcommand("show", "Print a model readably; validates it (exit 2 with the first problem)");
   show->add_option("FILE", sa->file, "model file (.fgm.json)")->required();
   show->add_flag("--json", sa->json, "print the (normalised) JSON instead");
   show->callback([sa, &g] { runShow(*sa, g); });

@@ -19,7 +19,7 @@ namespace {
 struct SimArgs {
   std::string out;
   std::string meshes;
-  std::string corpus;    ///< folder of the corpus table (resources/corpus)
+  std::string corpus;  ///< folder of the corpus table (resources/corpus)
   std::string catalogs = sim::kDefaultCatalogDir;
   std::string profile = "kinect1";
   CLI::App* app = nullptr;  ///< the subcommand, to tell which sensor options were given
@@ -45,7 +45,7 @@ struct ScenesArgs : SimArgs {
 SaveOptions saveOptions(const SimArgs& a) {
   SaveOptions so;
   so.overwrite = a.force;
-  so.pcd_encoding = a.encoding == "binary" ? PcdEncoding::Binary
+  so.pcd_encoding = a.encoding == "binary"  ? PcdEncoding::Binary
                     : a.encoding == "ascii" ? PcdEncoding::Ascii
                                             : PcdEncoding::BinaryCompressed;
   return so;
@@ -107,10 +107,9 @@ void runViews(const ViewsArgs& a, const GlobalOptions& g) {
   auto progress = makeProgress(g);
   reportProgress(progress.get(), 0.0, "rendering views");
   const sim::ViewSet set =
-      a.piece.empty()
-          ? sim::simulateViews(cls, a.views, sensorOf(a), a.seed, dataDir(a.meshes, "meshes"))
-          : sim::simulateViewsOf(sim::loadCorpusFurniture(a.catalogs, findPiece(corpusTable(a), a.piece)), a.views,
-                                 sensorOf(a), a.seed);
+      a.piece.empty() ? sim::simulateViews(cls, a.views, sensorOf(a), a.seed, dataDir(a.meshes, "meshes"))
+                      : sim::simulateViewsOf(sim::loadCorpusFurniture(a.catalogs, findPiece(corpusTable(a), a.piece)),
+                                             a.views, sensorOf(a), a.seed);
   OutputFolder folder(a.out);  // every file or none, and no folder left when none
   OutputSet files;
   SaveOptions so = saveOptions(a);
@@ -136,8 +135,7 @@ void runViews(const ViewsArgs& a, const GlobalOptions& g) {
 }
 
 void runScenes(const ScenesArgs& a, const GlobalOptions& g) {
-  if (a.scenes.min_objects > a.scenes.max_objects)
-    throw InputError("--min-objects", "is larger than --max-objects");
+  if (a.scenes.min_objects > a.scenes.max_objects) throw InputError("--min-objects", "is larger than --max-objects");
   if (a.scenes.room_min > a.scenes.room_max) throw InputError("--room-min", "is larger than --room-max");
   std::vector<std::string> names;
   for (int k = 0; k < a.count; ++k) {
@@ -160,7 +158,8 @@ void runScenes(const ScenesArgs& a, const GlobalOptions& g) {
     }
     for (const auto& p : table) {
       if (p.split != a.split) continue;
-      if (p.cls == "distractor") source->distractors.push_back(p);
+      if (p.cls == "distractor")
+        source->distractors.push_back(p);
       else if (a.pieces.empty() || std::find(a.pieces.begin(), a.pieces.end(), p.id()) != a.pieces.end())
         source->furniture.push_back(p);
     }
@@ -198,10 +197,12 @@ void addCommon(CLI::App* sub, SimArgs& a) {
   sub->add_option("--out,-o", a.out, "output folder (created)")->required();
   sub->add_option("--seed", a.seed, "random seed: the same seed gives the same files")->capture_default_str();
   sub->add_option("--meshes", a.meshes, "folder of the catalog meshes (default: the installed or bundled ones)");
-  sub->add_option("--corpus", a.corpus, "folder of the corpus table pieces.tsv (default: the installed or bundled one)");
+  sub->add_option("--corpus", a.corpus,
+                  "folder of the corpus table pieces.tsv (default: the installed or bundled one)");
   sub->add_option("--catalogs", a.catalogs, "folder of the Sweet Home 3D catalogs (*.sh3f) the corpus reads")
       ->capture_default_str();
-  sub->add_option("--profile", a.profile, "sensor profile: kinect1, or tof (like Kinect v2); sensor options given here override its values")
+  sub->add_option("--profile", a.profile,
+                  "sensor profile: kinect1, or tof (like Kinect v2); sensor options given here override its values")
       ->check(CLI::IsMember(sim::sensorProfileNames()))
       ->capture_default_str();
   sub->add_option("--encoding", a.encoding, "PCD encoding")
@@ -218,12 +219,16 @@ void addSimulateCommand(CLI::App& app, const GlobalOptions& g) {
   sim->require_subcommand(1);
   auto va = std::make_shared<ViewsArgs>();
   CLI::App* views = sim->add_subcommand("views", "Partial views on a circle around one piece of furniture");
-  views->add_option("--furniture,-f", va->furniture, "class: dining_table, chair, couch, center_table, bed, chest_of_drawers");
-  views->add_option("--piece", va->piece, "a corpus entry CATALOG#INDEX (resources/corpus/pieces.tsv) instead of a class")
+  views->add_option("--furniture,-f", va->furniture,
+                    "class: dining_table, chair, couch, center_table, bed, chest_of_drawers");
+  views
+      ->add_option("--piece", va->piece,
+                   "a corpus entry CATALOG#INDEX (resources/corpus/pieces.tsv) instead of a class")
       ->excludes("--furniture");
   addCommon(views, *va);
   addParamOptions(views, sim::ViewsParams::describe(), &va->views, "Views");
-  views->add_option("--mesh", va->views.mesh, "with --parametric false: this catalog mesh (e.g. sofa2), not the class's first");
+  views->add_option("--mesh", va->views.mesh,
+                    "with --parametric false: this catalog mesh (e.g. sofa2), not the class's first");
   views->callback([va, &g] { runViews(*va, g); });
 
   auto sa = std::make_shared<ScenesArgs>();
@@ -233,7 +238,8 @@ void addSimulateCommand(CLI::App& app, const GlobalOptions& g) {
   addParamOptions(scenes, sim::ScenesParams::describe(), &sa->scenes, "Scenes");
   scenes->add_option("--split", sa->split, "draw the pieces from the corpus entries of this split (tune or validation)")
       ->check(CLI::IsMember({"tune", "validation"}));
-  scenes->add_option("--pieces", sa->pieces, "with --split: only these corpus entries (CATALOG#INDEX,...)")->delimiter(',');
+  scenes->add_option("--pieces", sa->pieces, "with --split: only these corpus entries (CATALOG#INDEX,...)")
+      ->delimiter(',');
   scenes->callback([sa, &g] { runScenes(*sa, g); });
 }
 

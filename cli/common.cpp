@@ -74,9 +74,12 @@ void addParamOptions(CLI::App* app, const std::vector<ParamSpec>& specs, void* p
                if (it == spec.choices.end()) throw InputError("--" + spec.name, "unknown value '" + text + "'");
                v = double(it - spec.choices.begin());
              } else if (spec.kind == ParamSpec::Kind::Bool) {
-               if (text == "true" || text == "1" || text == "on") v = 1;
-               else if (text == "false" || text == "0" || text == "off") v = 0;
-               else throw InputError("--" + spec.name, "expected true or false, got '" + text + "'");
+               if (text == "true" || text == "1" || text == "on")
+                 v = 1;
+               else if (text == "false" || text == "0" || text == "off")
+                 v = 0;
+               else
+                 throw InputError("--" + spec.name, "expected true or false, got '" + text + "'");
              } else {
                std::size_t used = 0;
                try {
@@ -185,11 +188,15 @@ void writeJson(const nlohmann::json& doc, const std::string& path, bool overwrit
   const std::string text = dumpJson(doc);
   if (path == "-") return writeStdout(text);
   auto write = [&](std::ostream& os) { os << text; };
-  if (set) set->add(path, overwrite, write);
-  else writeFileAtomically(path, overwrite, write);
+  if (set)
+    set->add(path, overwrite, write);
+  else
+    writeFileAtomically(path, overwrite, write);
 }
 
-nlohmann::json toJson(const Eigen::Vector3f& v) { return {v.x(), v.y(), v.z()}; }
+nlohmann::json toJson(const Eigen::Vector3f& v) {
+  return {v.x(), v.y(), v.z()};
+}
 
 nlohmann::json toJson(const Eigen::Isometry3f& m) {
   nlohmann::json rows = nlohmann::json::array();
@@ -205,9 +212,12 @@ nlohmann::json paramsJson(const std::vector<ParamSpec>& specs, const void* param
   nlohmann::json j = nlohmann::json::object();
   for (const ParamSpec& s : specs) {
     const double v = s.get(params);
-    if (s.kind == ParamSpec::Kind::Choice) j[s.name] = s.choices[std::size_t(v)];
-    else if (s.kind == ParamSpec::Kind::Bool) j[s.name] = v != 0;
-    else j[s.name] = v;
+    if (s.kind == ParamSpec::Kind::Choice)
+      j[s.name] = s.choices[std::size_t(v)];
+    else if (s.kind == ParamSpec::Kind::Bool)
+      j[s.name] = v != 0;
+    else
+      j[s.name] = v;
   }
   return j;
 }

@@ -16,7 +16,7 @@
 namespace fg {
 struct FurnitureModelFile;
 struct LevelResult;
-}
+}  // namespace fg
 
 namespace fg::cli {
 

@@ -21,6 +21,19 @@ add_test(NAME repository_function_lengths
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/function-lengths --check
                  ${PROJECT_SOURCE_DIR}/scripts/long-functions.txt)
 set_tests_properties(repository_function_lengths PROPERTIES LABELS repo TIMEOUT 60)
+# Every C++ file formatted as .clang-format says (clang-format 14: another version formats
+# differently, so the test fails rather than judge with one).
+find_program(FG_CLANG_FORMAT NAMES clang-format-14)
+if(FG_CLANG_FORMAT)
+  add_test(NAME repository_clang_format
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/repo/check_format.py ${FG_CLANG_FORMAT}
+                   ${PROJECT_SOURCE_DIR})
+else()
+  add_test(NAME repository_clang_format COMMAND ${CMAKE_COMMAND} -E echo
+           "clang-format-14 not found: scripts/setup installs it (scripts/packages.txt)")
+  set_tests_properties(repository_clang_format PROPERTIES WILL_FAIL TRUE)
+endif()
+set_tests_properties(repository_clang_format PROPERTIES LABELS repo TIMEOUT 120)
 
 # Fuzz targets (docs/RELIABILITY.md "Fuzzing"): their own project, built with clang (libFuzzer, ASan,
 # UBSan) as part of this build; each runs for about a minute over its committed corpus in the tests.

@@ -3,33 +3,33 @@
 #include <algorithm>
 #include <cmath>
 
-#include <QMouseEvent>
 #include <QElapsedTimer>
+#include <QMouseEvent>
 #include <QTimer>
 
 #include <vtkActor.h>
 #include <vtkBillboardTextActor3D.h>
 #include <vtkCallbackCommand.h>
-#include <vtkCommand.h>
-#include <vtkTextProperty.h>
-#include <vtkCellData.h>
-#include <vtkPointPicker.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
+#include <vtkCellData.h>
+#include <vtkCommand.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkPointData.h>
+#include <vtkPointPicker.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
 #include <vtkRenderer.h>
+#include <vtkTextProperty.h>
 #include <vtkUnsignedCharArray.h>
 
 namespace fg::ui {
 
 void heightColor(float t, unsigned char rgb[3]) {
   // A short viridis-like ramp, linearly interpolated.
-  static const float kStops[6][3] = {{68, 1, 84},    {59, 82, 139},  {33, 145, 140},
+  static const float kStops[6][3] = {{68, 1, 84},   {59, 82, 139},  {33, 145, 140},
                                      {94, 201, 98}, {190, 223, 38}, {253, 231, 37}};
   t = std::clamp(t, 0.0f, 1.0f) * 5.0f;
   const int i = std::min(4, int(t));
@@ -57,7 +57,8 @@ CloudView::CloudView(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   // laid out on the screen so that none overlaps another or runs off the view's edge.
   auto before_render = vtkSmartPointer<vtkCallbackCommand>::New();
   before_render->SetClientData(this);
-  before_render->SetCallback([](vtkObject*, unsigned long, void* self, void*) { static_cast<CloudView*>(self)->layoutLabels(); });
+  before_render->SetCallback(
+      [](vtkObject*, unsigned long, void* self, void*) { static_cast<CloudView*>(self)->layoutLabels(); });
   renderer_->AddObserver(vtkCommand::StartEvent, before_render);
   auto lines = [this](vtkSmartPointer<vtkPolyData>& poly, vtkSmartPointer<vtkActor>& actor, float width) {
     poly = vtkSmartPointer<vtkPolyData>::New();
@@ -97,7 +98,9 @@ std::shared_ptr<const PreparedCloud> CloudView::prepare(const Cloud& cloud) {
   return out;
 }
 
-void CloudView::setCloud(const Cloud& cloud) { setPrepared(prepare(cloud)); }
+void CloudView::setCloud(const Cloud& cloud) {
+  setPrepared(prepare(cloud));
+}
 
 void CloudView::setPrepared(std::shared_ptr<const PreparedCloud> cloud) {
   src_ = cloud ? std::move(cloud) : std::make_shared<const PreparedCloud>();
@@ -157,7 +160,9 @@ void CloudView::clear() {
 }
 
 void CloudView::setColorMode(ColorMode mode) {
-  mode_ = ((mode == ColorMode::Rgb && rgb_.empty()) || (mode == ColorMode::Custom && custom_.empty())) ? ColorMode::Height : mode;
+  mode_ = ((mode == ColorMode::Rgb && rgb_.empty()) || (mode == ColorMode::Custom && custom_.empty()))
+              ? ColorMode::Height
+              : mode;
   updateColors();
   refresh();
 }
@@ -343,7 +348,9 @@ void CloudView::setArrow(const Eigen::Vector3f& from, const Eigen::Vector3f& to,
   arrow_actor_->VisibilityOn();
 }
 
-void CloudView::clearArrow() { arrow_actor_->VisibilityOff(); }
+void CloudView::clearArrow() {
+  arrow_actor_->VisibilityOff();
+}
 
 void CloudView::setLabels(const std::vector<TextLabel>& labels) {
   for (auto& a : labels_) renderer_->RemoveViewProp(a);

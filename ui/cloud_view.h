@@ -3,11 +3,11 @@
 
 #include <memory>
 
+#include <QVTKOpenGLNativeWidget.h>
+#include <vtkSmartPointer.h>
 #include <QColor>
 #include <QImage>
 #include <QPoint>
-#include <QVTKOpenGLNativeWidget.h>
-#include <vtkSmartPointer.h>
 
 #include "furnigraph/cloud.h"
 #include "furnigraph/components.h"
@@ -131,7 +131,7 @@ class CloudView : public QVTKOpenGLNativeWidget {
   vtkSmartPointer<vtkPolyData> arrow_poly_;
   vtkSmartPointer<vtkActor> arrow_actor_;
   std::vector<vtkSmartPointer<vtkProp>> labels_;
-  std::vector<int> label_chars_;  ///< each label's length in characters (its width on the screen)
+  std::vector<int> label_chars_;       ///< each label's length in characters (its width on the screen)
   std::vector<int> shown_index_;       // per shown point, its index in the input cloud
   std::vector<std::uint32_t> custom_;  // per shown point, ColorMode::Custom
   QPoint press_pos_;
@@ -140,11 +140,11 @@ class CloudView : public QVTKOpenGLNativeWidget {
   std::size_t finite_ = 0;
   std::size_t budget_ = 40000;  // a software renderer draws this in ~50 ms at 1600x1000; a GPU doubles it every frame
   double last_frame_ms_ = 0;
-  std::size_t stride_ = 1;                   // every stride_-th finite point is drawn
+  std::size_t stride_ = 1;  // every stride_-th finite point is drawn
   std::shared_ptr<const PreparedCloud> src_ = std::make_shared<const PreparedCloud>();  // what setCloud gave
-  std::vector<std::uint32_t> src_custom_;    // per point of src_, ColorMode::Custom
-  std::vector<float> z_;               // per shown point, for height colouring
-  std::vector<std::uint32_t> rgb_;     // per shown point, empty without colour
+  std::vector<std::uint32_t> src_custom_;  // per point of src_, ColorMode::Custom
+  std::vector<float> z_;                   // per shown point, for height colouring
+  std::vector<std::uint32_t> rgb_;         // per shown point, empty without colour
   ColorMode mode_ = ColorMode::Height;
   std::size_t shown_ = 0;
   Eigen::Vector3f lo_ = Eigen::Vector3f::Zero(), hi_ = Eigen::Vector3f::Ones();

@@ -8,7 +8,9 @@
 namespace fg::ui {
 namespace {
 
-QColor lighter(const QColor& c) { return c.lighter(150); }
+QColor lighter(const QColor& c) {
+  return c.lighter(150);
+}
 constexpr std::uint32_t kGrey = 0x6c6f75u, kDim = 0x3d4046u;
 
 void append(Display& d, const Cloud& c, const Eigen::Isometry3f& t, std::uint32_t color, const std::vector<int>* only,
@@ -26,18 +28,26 @@ void append(Display& d, const Cloud& c, const Eigen::Isometry3f& t, std::uint32_
   }
 }
 
-QColor componentColor(int k) { return QColor::fromHsv((k * 47) % 360, 200, 235); }
+QColor componentColor(int k) {
+  return QColor::fromHsv((k * 47) % 360, 200, 235);
+}
 
 }  // namespace
 
 QString displayModeName(DisplayMode m) {
   switch (m) {
-    case DisplayMode::ViewsLoaded: return QObject::tr("Views as loaded");
-    case DisplayMode::ViewsRegistered: return QObject::tr("Views registered");
-    case DisplayMode::Segmentation: return QObject::tr("Object vs removed");
-    case DisplayMode::Merged: return QObject::tr("Merged cloud");
-    case DisplayMode::ComponentsByType: return QObject::tr("Components by type");
-    case DisplayMode::ComponentsEach: return QObject::tr("Components, one colour each");
+    case DisplayMode::ViewsLoaded:
+      return QObject::tr("Views as loaded");
+    case DisplayMode::ViewsRegistered:
+      return QObject::tr("Views registered");
+    case DisplayMode::Segmentation:
+      return QObject::tr("Object vs removed");
+    case DisplayMode::Merged:
+      return QObject::tr("Merged cloud");
+    case DisplayMode::ComponentsByType:
+      return QObject::tr("Components by type");
+    case DisplayMode::ComponentsEach:
+      return QObject::tr("Components, one colour each");
   }
   return {};
 }
@@ -47,12 +57,16 @@ bool modeAvailable(const AuthorSession& s, DisplayMode mode) {
   const bool reg = s.shownStage() >= Stage::Registered && !s.levelledViews().empty();
   const bool merged = !s.result().registration.merged.empty();
   switch (mode) {
-    case DisplayMode::ViewsLoaded: return views;
+    case DisplayMode::ViewsLoaded:
+      return views;
     case DisplayMode::ViewsRegistered:
-    case DisplayMode::Segmentation: return reg;
-    case DisplayMode::Merged: return merged;
+    case DisplayMode::Segmentation:
+      return reg;
+    case DisplayMode::Merged:
+      return merged;
     case DisplayMode::ComponentsByType:
-    case DisplayMode::ComponentsEach: return merged && (s.hasGraph() || !s.result().extraction.components.empty());
+    case DisplayMode::ComponentsEach:
+      return merged && (s.hasGraph() || !s.result().extraction.components.empty());
   }
   return false;
 }
@@ -84,9 +98,11 @@ Display buildDisplay(const AuthorSession& s, const ViewsModel* views, DisplayMod
       for (int k = 0; k < s.viewCount() && std::size_t(k) < s.levelledViews().size(); ++k) {
         if (!visible(k)) continue;
         const bool seg = mode == DisplayMode::Segmentation;
-        const Eigen::Isometry3f t = std::size_t(k) < r.registration.views.size() ? r.registration.views[std::size_t(k)].correction
-                                                                                 : Eigen::Isometry3f::Identity();
-        const std::vector<int>* obj = seg && std::size_t(k) < r.views.size() ? &r.views[std::size_t(k)].segment.object : nullptr;
+        const Eigen::Isometry3f t = std::size_t(k) < r.registration.views.size()
+                                        ? r.registration.views[std::size_t(k)].correction
+                                        : Eigen::Isometry3f::Identity();
+        const std::vector<int>* obj =
+            seg && std::size_t(k) < r.views.size() ? &r.views[std::size_t(k)].segment.object : nullptr;
         append(d, s.levelledViews()[std::size_t(k)], t, packRgb(ViewsModel::paletteColor(k)), obj, seg ? kGrey : 0);
       }
       break;
@@ -107,7 +123,8 @@ Display buildDisplay(const AuthorSession& s, const ViewsModel* views, DisplayMod
           if (sel) c = lighter(c);
           if (n.indices)
             for (int i : *n.indices)
-              if (i >= 0 && std::size_t(i) < d.cloud.size()) d.colors[std::size_t(i)] = packRgb(c), d.node_of_point[std::size_t(i)] = n.id;
+              if (i >= 0 && std::size_t(i) < d.cloud.size())
+                d.colors[std::size_t(i)] = packRgb(c), d.node_of_point[std::size_t(i)] = n.id;
           if (sel || selected.isEmpty())
             d.boxes.push_back({n.box, sel ? QColor(Qt::white) : typeColor(n.type).darker(120), sel ? 2.5f : 1.0f});
         }
@@ -129,7 +146,8 @@ Display buildDisplay(const AuthorSession& s, const ViewsModel* views, DisplayMod
       break;
     }
   }
-  if (highlight && (mode == DisplayMode::Merged || mode == DisplayMode::ComponentsByType || mode == DisplayMode::ComponentsEach)) {
+  if (highlight &&
+      (mode == DisplayMode::Merged || mode == DisplayMode::ComponentsByType || mode == DisplayMode::ComponentsEach)) {
     if (d.colors.empty()) d.colors.assign(d.cloud.size(), kGrey);
     for (int i : *highlight)
       if (i >= 0 && std::size_t(i) < d.colors.size()) d.colors[std::size_t(i)] = 0xffffffu;

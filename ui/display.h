@@ -16,12 +16,12 @@ namespace fg::ui {
 class ViewsModel;
 
 enum class DisplayMode {
-  ViewsLoaded,      ///< every view as its VIEWPOINT puts it, one colour per view
-  ViewsRegistered,  ///< the levelled views after the ICP corrections, one colour per view
-  Segmentation,     ///< the object of every view in its view's colour, the removed parts grey
-  Merged,           ///< the merged object cloud, coloured by height
-  ComponentsByType, ///< the model's components: horizontal yellow, vertical green, legs red
-  ComponentsEach,   ///< one colour per component
+  ViewsLoaded,       ///< every view as its VIEWPOINT puts it, one colour per view
+  ViewsRegistered,   ///< the levelled views after the ICP corrections, one colour per view
+  Segmentation,      ///< the object of every view in its view's colour, the removed parts grey
+  Merged,            ///< the merged object cloud, coloured by height
+  ComponentsByType,  ///< the model's components: horizontal yellow, vertical green, legs red
+  ComponentsEach,    ///< one colour per component
 };
 QString displayModeName(DisplayMode m);
 

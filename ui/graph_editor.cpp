@@ -35,9 +35,15 @@ class NodeItem : public QGraphicsPathItem {
   NodeItem(const Node& n, std::function<void()> moved) : moved_(std::move(moved)) {
     QPainterPath path;
     switch (n.type) {
-      case ComponentType::Horizontal: path.addRoundedRect(-34, -12, 68, 24, 4, 4); break;
-      case ComponentType::Vertical: path.addRoundedRect(-13, -30, 26, 60, 4, 4); break;
-      case ComponentType::Leg: path.addEllipse(-15, -15, 30, 30); break;
+      case ComponentType::Horizontal:
+        path.addRoundedRect(-34, -12, 68, 24, 4, 4);
+        break;
+      case ComponentType::Vertical:
+        path.addRoundedRect(-13, -30, 26, 60, 4, 4);
+        break;
+      case ComponentType::Leg:
+        path.addEllipse(-15, -15, 30, 30);
+        break;
     }
     if (n.main) {
       QPainterPath outer;
@@ -57,13 +63,15 @@ class NodeItem : public QGraphicsPathItem {
                    .arg(QString::fromStdString(n.label), typeName(n.type))
                    .arg(n.features.height, 0, 'f', 3)
                    .arg(n.features.area, 0, 'f', 3));
-    auto* text = new QGraphicsSimpleTextItem(
-        QStringLiteral("%1%2 %3").arg(n.id).arg(n.main ? QStringLiteral("★") : QString(), QString::fromStdString(n.label)),
-        this);
+    auto* text =
+        new QGraphicsSimpleTextItem(QStringLiteral("%1%2 %3").arg(n.id).arg(n.main ? QStringLiteral("★") : QString(),
+                                                                            QString::fromStdString(n.label)),
+                                    this);
     // The UI's own font: at 100 % (GraphEditor::zoom 1) the labels read as the rest of the window.
     const QRectF br = text->boundingRect();
     // A light plate under the label so that edges do not run through it.
-    auto* plate = new QGraphicsRectItem(QRectF(-br.width() / 2 - 2, path.boundingRect().bottom() + 1, br.width() + 4, br.height() + 2), this);
+    auto* plate = new QGraphicsRectItem(
+        QRectF(-br.width() / 2 - 2, path.boundingRect().bottom() + 1, br.width() + 4, br.height() + 2), this);
     plate->setBrush(QColor(250, 250, 247, 225));
     plate->setPen(Qt::NoPen);
     text->setParentItem(plate);
@@ -122,21 +130,27 @@ void GraphEditor::updateActions() {
   const FurnitureGraph& g = s_->graph();
   const bool two = s.size() == 2;
   const int a = two ? s[0] : -1, b = two ? s[1] : -1;
-  const bool edge = two && std::any_of(g.edges.begin(), g.edges.end(), [&](const Edge& e) { return e.a == a && e.b == b; });
-  const bool opposite = two && std::any_of(g.opposite.begin(), g.opposite.end(), [&](const auto& p) { return p.first == a && p.second == b; });
+  const bool edge =
+      two && std::any_of(g.edges.begin(), g.edges.end(), [&](const Edge& e) { return e.a == a && e.b == b; });
+  const bool opposite = two && std::any_of(g.opposite.begin(), g.opposite.end(),
+                                           [&](const auto& p) { return p.first == a && p.second == b; });
   const Node *na = two ? g.node(a) : nullptr, *nb = two ? g.node(b) : nullptr;
   const bool planes = na && nb && na->type == ComponentType::Vertical && nb->type == ComponentType::Vertical;
   edge_action_->setEnabled(two);
   edge_action_->setChecked(edge);
-  edge_action_->setText(!two ? tr("Edge (select two nodes)") : edge ? tr("Remove edge %1–%2").arg(a).arg(b) : tr("Add edge %1–%2").arg(a).arg(b));
+  edge_action_->setText(!two   ? tr("Edge (select two nodes)")
+                        : edge ? tr("Remove edge %1–%2").arg(a).arg(b)
+                               : tr("Add edge %1–%2").arg(a).arg(b));
   opposite_action_->setEnabled(two && (planes || opposite));
   opposite_action_->setChecked(opposite);
-  opposite_action_->setText(!two ? tr("Opposite (select two vertical planes)")
+  opposite_action_->setText(!two       ? tr("Opposite (select two vertical planes)")
                             : opposite ? tr("Unmark %1–%2 as opposite").arg(a).arg(b)
                                        : tr("Mark %1–%2 as opposite").arg(a).arg(b));
 }
 
-double GraphEditor::zoom() const { return transform().m11(); }
+double GraphEditor::zoom() const {
+  return transform().m11();
+}
 
 void GraphEditor::setZoom(double z) {
   z = std::clamp(z, 0.1, 8.0);
@@ -342,33 +356,48 @@ QString GraphEditor::removeSelection() {
 QString GraphEditor::mergeSelection() {
   const QList<int> s = selectedNodes();
   if (s.size() != 2) return report(tr("select two nodes of one type to merge them"));
-  return report(s_->edit(tr("Merge nodes %1 and %2").arg(s[0]).arg(s[1]), [&](FurnitureGraph& g) { mergeNodes(g, s[0], s[1]); }));
+  return report(
+      s_->edit(tr("Merge nodes %1 and %2").arg(s[0]).arg(s[1]), [&](FurnitureGraph& g) { mergeNodes(g, s[0], s[1]); }));
 }
 
 QString GraphEditor::setFrontToSelection() {
   const QList<int> s = selectedNodes();
   const Node* n = s.size() == 1 ? s_->graph().node(s[0]) : nullptr;
-  if (!n || n->type != ComponentType::Vertical) return report(tr("select one vertical plane: the front faces along its outward normal"));
+  if (!n || n->type != ComponentType::Vertical)
+    return report(tr("select one vertical plane: the front faces along its outward normal"));
   const Eigen::Vector2f f = n->normal.head<2>();
   return report(s_->edit(tr("Front along node %1").arg(s[0]), [&](FurnitureGraph& g) { setFront(g, f); }));
 }
 
 void GraphEditor::keyPressEvent(QKeyEvent* event) {
   switch (event->key()) {
-    case Qt::Key_E: toggleEdgeOfSelection(); return;
-    case Qt::Key_O: toggleOppositeOfSelection(); return;
-    case Qt::Key_F: fitGraph(); return;
+    case Qt::Key_E:
+      toggleEdgeOfSelection();
+      return;
+    case Qt::Key_O:
+      toggleOppositeOfSelection();
+      return;
+    case Qt::Key_F:
+      fitGraph();
+      return;
     case Qt::Key_0:
       if (event->modifiers() & Qt::ControlModifier) {
         setZoom(1.0);
         return;
       }
       break;
-    case Qt::Key_M: setMainToSelection(); return;
-    case Qt::Key_J: mergeSelection(); return;
+    case Qt::Key_M:
+      setMainToSelection();
+      return;
+    case Qt::Key_J:
+      mergeSelection();
+      return;
     case Qt::Key_Delete:
-    case Qt::Key_Backspace: removeSelection(); return;
-    default: QGraphicsView::keyPressEvent(event);
+    case Qt::Key_Backspace:
+      removeSelection();
+      return;
+    default:
+      QGraphicsView::keyPressEvent(event);
   }
 }
 

@@ -4,35 +4,35 @@
 #include <filesystem>
 
 #include <QApplication>
+#include <QCheckBox>
+#include <QDialog>
+#include <QDialogButtonBox>
 #include <QDir>
 #include <QDockWidget>
+#include <QDoubleSpinBox>
 #include <QFileDialog>
 #include <QFileInfo>
+#include <QFormLayout>
+#include <QGraphicsScene>
+#include <QGraphicsSimpleTextItem>
 #include <QHBoxLayout>
 #include <QHeaderView>
 #include <QLabel>
 #include <QListWidget>
 #include <QMenuBar>
 #include <QMessageBox>
-#include <QSlider>
-#include <QDialog>
-#include <QCheckBox>
-#include <QDialogButtonBox>
-#include <QDoubleSpinBox>
-#include <QFormLayout>
-#include <QProgressBar>
-#include <QTimer>
-#include <QSplitter>
-#include <QGraphicsScene>
-#include <QGraphicsSimpleTextItem>
 #include <QPainterPath>
-#include <set>
-#include <map>
+#include <QProgressBar>
+#include <QSlider>
+#include <QSplitter>
 #include <QStatusBar>
 #include <QTableView>
+#include <QTimer>
 #include <QToolBar>
 #include <QVBoxLayout>
 #include <QtConcurrent/QtConcurrentRun>
+#include <map>
+#include <set>
 
 #include "furnigraph/error.h"
 #include "furnigraph/io.h"
@@ -87,6 +87,43 @@ void ComparisonGraphView::resizeEvent(QResizeEvent* event) {
   fitInView(scene_->sceneRect(), Qt::KeepAspectRatio);
 }
 
+void ComparisonGraphView::addNode(ComponentType t, const QPointF& at, const QString& text, bool dim) {
+  QPainterPath path;
+  if (t == ComponentType::Horizontal)
+    path.addRoundedRect(-30, -10, 60, 20, 4, 4);
+  else if (t == ComponentType::Vertical)
+    path.addRoundedRect(-11, -22, 22, 44, 4, 4);
+  else
+    path.addEllipse(-13, -13, 26, 26);
+  auto* item = scene_->addPath(path, QPen(Qt::black, 1.2), dim ? QColor(215, 215, 215) : typeColor(t));
+  item->setPos(at);
+  item->setZValue(2);
+  auto* label = scene_->addSimpleText(text);
+  const QRectF b = label->boundingRect();
+  label->setPos(at + QPointF(-b.width() / 2, path.boundingRect().bottom() + 1));
+  label->setZValue(3);
+}
+
+void ComparisonGraphView::addMatch(const QPointF& p, const QPointF& q, int i, float similarity) {
+  auto* line = scene_->addLine(QLineF(p + QPointF(32, 0), q - QPointF(32, 0)), QPen(QColor(40, 110, 220), 1.8));
+  line->setZValue(1);
+  // Its similarity on a plate over the line, at a third, half or two thirds of the way (by row):
+  // lines that cross in the middle keep their labels apart and readable.
+  auto* sim = new QGraphicsSimpleTextItem(QString::number(double(similarity), 'f', 2));
+  sim->setBrush(QColor(40, 110, 220));
+  const double t = 0.35 + 0.15 * double(i % 3);
+  const QPointF at = p + QPointF(32, 0) + t * ((q - QPointF(32, 0)) - (p + QPointF(32, 0)));
+  const QRectF br = sim->boundingRect();
+  auto* plate = scene_->addRect(
+      QRectF(at.x() - br.width() / 2 - 2, at.y() - br.height() / 2 - 1, br.width() + 4, br.height() + 2),
+      QPen(QColor(40, 110, 220, 90)), QBrush(QColor(252, 252, 250, 235)));
+  plate->setZValue(3);
+  plate->setData(0, QStringLiteral("similarity"));
+  sim->setParentItem(plate);
+  sim->setPos(at.x() - br.width() / 2, at.y() - br.height() / 2);
+  ++lines_;
+}
+
 void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, int subgraph) {
   scene_->clear();
   lines_ = 0;
@@ -99,22 +136,12 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
   const FurnitureModelFile& m = s.library->models[std::size_t(model)];
   const SceneGraph& sg = s.result->graphs[std::size_t(graph)];
   const int k = subgraph >= 0 ? subgraph : mc.best >= 0 ? mc.best : (mc.subgraphs.empty() ? -1 : 0);
-  auto shape = [&](ComponentType t, const QPointF& at, const QString& text, bool dim) {
-    QPainterPath path;
-    if (t == ComponentType::Horizontal) path.addRoundedRect(-30, -10, 60, 20, 4, 4);
-    else if (t == ComponentType::Vertical) path.addRoundedRect(-11, -22, 22, 44, 4, 4);
-    else path.addEllipse(-13, -13, 26, 26);
-    auto* item = scene_->addPath(path, QPen(Qt::black, 1.2), dim ? QColor(215, 215, 215) : typeColor(t));
-    item->setPos(at);
-    item->setZValue(2);
-    auto* label = scene_->addSimpleText(text);
-    const QRectF b = label->boundingRect();
-    label->setPos(at + QPointF(-b.width() / 2, path.boundingRect().bottom() + 1));
-    label->setZValue(3);
-  };
+  auto shape = [this](ComponentType t, const QPointF& at, const QString& text, bool dim) { addNode(t, at, text, dim); };
   const double row = 70, right = 230;
-  auto* title_m = scene_->addSimpleText(tr("model %1\n%2").arg(QString::fromStdString(m.name),
-                                                              k >= 0 ? QString::fromStdString(mc.subgraphs[std::size_t(k)].name) : tr("not a candidate")));
+  auto* title_m = scene_->addSimpleText(
+      tr("model %1\n%2")
+          .arg(QString::fromStdString(m.name),
+               k >= 0 ? QString::fromStdString(mc.subgraphs[std::size_t(k)].name) : tr("not a candidate")));
   title_m->setPos(-title_m->boundingRect().width() / 2, -70);
   auto* title_s = scene_->addSimpleText(tr("scene graph\nof H%1").arg(sg.main));
   title_s->setPos(right - title_s->boundingRect().width() / 2, -70);
@@ -134,7 +161,12 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
     const Component& c = s.result->components[std::size_t(comps[i])];
     const QPointF p(right, row * double(i));
     at_scene[comps[i]] = p;
-    shape(c.type, p, QStringLiteral("%1%2 · %3 m · %4 m²").arg(letter(c)).arg(comps[i]).arg(c.height, 0, 'f', 2).arg(c.area, 0, 'f', 2),
+    shape(c.type, p,
+          QStringLiteral("%1%2 · %3 m · %4 m²")
+              .arg(letter(c))
+              .arg(comps[i])
+              .arg(c.height, 0, 'f', 2)
+              .arg(c.area, 0, 'f', 2),
           k >= 0 && !matched.count(comps[i]));
   }
   // Occluders (not adjacent, hiding the H's edge): optional, grey unless a node took them.
@@ -168,29 +200,19 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
       const fg::Node* n = m.graph.node(nm.node);
       if (!n) continue;
       const QPointF p(0, row * double(i));
-      shape(n->type, p, QStringLiteral("%1 %2 · w %3 %").arg(nm.node).arg(QString::fromStdString(n->label)).arg(100.0 * double(nm.weight), 0, 'f', 0),
+      shape(n->type, p,
+            QStringLiteral("%1 %2 · w %3 %")
+                .arg(nm.node)
+                .arg(QString::fromStdString(n->label))
+                .arg(100.0 * double(nm.weight), 0, 'f', 0),
             nm.component < 0);
       if (nm.component < 0 || !at_scene.count(nm.component)) continue;
       const QPointF q = at_scene[nm.component];
-      auto* line = scene_->addLine(QLineF(p + QPointF(32, 0), q - QPointF(32, 0)), QPen(QColor(40, 110, 220), 1.8));
-      line->setZValue(1);
-      // Its similarity on a plate over the line, at a third, half or two thirds of the way
-      // (by row): lines that cross in the middle keep their labels apart and readable.
-      auto* sim = new QGraphicsSimpleTextItem(QString::number(double(nm.similarity.s), 'f', 2));
-      sim->setBrush(QColor(40, 110, 220));
-      const double t = 0.35 + 0.15 * double(i % 3);
-      const QPointF at = p + QPointF(32, 0) + t * ((q - QPointF(32, 0)) - (p + QPointF(32, 0)));
-      const QRectF br = sim->boundingRect();
-      auto* plate = scene_->addRect(QRectF(at.x() - br.width() / 2 - 2, at.y() - br.height() / 2 - 1, br.width() + 4, br.height() + 2),
-                                    QPen(QColor(40, 110, 220, 90)), QBrush(QColor(252, 252, 250, 235)));
-      plate->setZValue(3);
-      plate->setData(0, QStringLiteral("similarity"));
-      sim->setParentItem(plate);
-      sim->setPos(at.x() - br.width() / 2, at.y() - br.height() / 2);
-      ++lines_;
+      addMatch(p, q, int(i), nm.similarity.s);
     }
-    auto* score = scene_->addSimpleText(sc.rejection.empty() ? tr("graph similarity s_F = %1").arg(double(sc.score), 0, 'f', 3)
-                                                               : tr("ruled out: %1").arg(QString::fromStdString(sc.rejection)));
+    auto* score =
+        scene_->addSimpleText(sc.rejection.empty() ? tr("graph similarity s_F = %1").arg(double(sc.score), 0, 'f', 3)
+                                                   : tr("ruled out: %1").arg(QString::fromStdString(sc.rejection)));
     score->setBrush(sc.rejection.empty() ? QColor(30, 120, 30) : QColor(190, 30, 30));
     score->setPos(right / 2 - score->boundingRect().width() / 2,
                   row * double(std::max(sc.nodes.size(), shown + sg.resting.size())) - 10);
@@ -255,8 +277,9 @@ QWidget* InspectorWindow::buildControls() {
   slider(tr("Detection threshold (eq. 5.11)"), params_.detection_threshold, detection_, detection_label_);
   verify_ = new QCheckBox(tr("Verify against the sensor"));
   verify_->setObjectName(QStringLiteral("verify"));
-  verify_->setToolTip(tr("Pose each model on its scene plane, verify it against the sensor (what the sensor sees "
-                         "through where the posed model says there is something) and give each detection's front"));
+  verify_->setToolTip(
+      tr("Pose each model on its scene plane, verify it against the sensor (what the sensor sees "
+         "through where the posed model says there is something) and give each detection's front"));
   verify_->setChecked(params_.verify);
   cl->addWidget(verify_);
   connect(verify_, &QCheckBox::toggled, this, &InspectorWindow::setVerify);
@@ -283,19 +306,21 @@ QWidget* InspectorWindow::buildControls() {
 }
 
 void InspectorWindow::buildDocks(QWidget* controls) {
-  QDockWidget* dets = addDock(this, tr("Detections"), QStringLiteral("detections_dock"), detections_view_, Qt::LeftDockWidgetArea);
-  QDockWidget* ctl = addDock(this, tr("Thresholds and ground truth"), QStringLiteral("controls_dock"), controls, Qt::LeftDockWidgetArea);
+  QDockWidget* dets =
+      addDock(this, tr("Detections"), QStringLiteral("detections_dock"), detections_view_, Qt::LeftDockWidgetArea);
+  QDockWidget* ctl = addDock(this, tr("Thresholds and ground truth"), QStringLiteral("controls_dock"), controls,
+                             Qt::LeftDockWidgetArea);
   splitDockWidget(dets, ctl, Qt::Vertical);
-  QDockWidget* sim = addDock(this, tr("Main-node similarity (Table 6.1)"), QStringLiteral("similarity_dock"), similarity_view_,
-                          Qt::BottomDockWidgetArea);
+  QDockWidget* sim = addDock(this, tr("Main-node similarity (Table 6.1)"), QStringLiteral("similarity_dock"),
+                             similarity_view_, Qt::BottomDockWidgetArea);
   comparison_graph_ = new ComparisonGraphView(this);
   auto* cmp_split = new QSplitter(Qt::Vertical, this);
   cmp_split->addWidget(comparison_view_);
   cmp_split->addWidget(comparison_graph_);
   cmp_split->setSizes({300, 400});
   comparison_view_->horizontalHeader()->setMaximumSectionSize(170);
-  QDockWidget* cmp = addDock(this, tr("Graph comparison (Table 6.2, Fig. 6.3)"), QStringLiteral("comparison_dock"), cmp_split,
-                          Qt::RightDockWidgetArea);
+  QDockWidget* cmp = addDock(this, tr("Graph comparison (Table 6.2, Fig. 6.3)"), QStringLiteral("comparison_dock"),
+                             cmp_split, Qt::RightDockWidgetArea);
   resizeDocks({dets, cmp}, {430, 430}, Qt::Horizontal);
   resizeDocks({sim}, {190}, Qt::Vertical);
 
@@ -307,31 +332,36 @@ void InspectorWindow::buildDocks(QWidget* controls) {
     comparison_view_->resizeColumnsToContents();
     comparison_graph_->show({&result_, &library_, nullptr, nullptr}, i.row(), i.column());
   });
-
 }
 
 void InspectorWindow::buildMenus() {
   QMenu* file = menuBar()->addMenu(tr("&File"));
-  file->addAction(tr("Open &scene..."), this, [this] {
-    const QString p = QFileDialog::getOpenFileName(this, tr("Open scene"), QString(), tr("Point clouds (*.pcd *.ply *.png)"));
-    if (!p.isEmpty()) openScene(p);
-  })->setShortcut(QKeySequence::Open);
+  file->addAction(tr("Open &scene..."), this,
+                  [this] {
+                    const QString p = QFileDialog::getOpenFileName(this, tr("Open scene"), QString(),
+                                                                   tr("Point clouds (*.pcd *.ply *.png)"));
+                    if (!p.isEmpty()) openScene(p);
+                  })
+      ->setShortcut(QKeySequence::Open);
   file->addAction(tr("Open scene &folder..."), this, [this] {
     const QString d = QFileDialog::getExistingDirectory(this, tr("Open a folder of scenes"));
     if (!d.isEmpty()) openFolder(d);
   });
   file->addAction(tr("Choose &model library..."), this, [this] {
-    const QString d = QFileDialog::getExistingDirectory(this, tr("Model library (a folder of *.fgm.json)"), models_dir_);
+    const QString d =
+        QFileDialog::getExistingDirectory(this, tr("Model library (a folder of *.fgm.json)"), models_dir_);
     if (!d.isEmpty()) setModels(d);
   });
   file->addAction(tr("Depth image &intrinsics..."), this, &InspectorWindow::askIntrinsics);
   file->addSeparator();
   file->addAction(tr("Export &report (JSON)..."), this, [this] {
-    const QString p = QFileDialog::getSaveFileName(this, tr("Export report"), QStringLiteral("detections.json"), tr("JSON (*.json)"));
+    const QString p =
+        QFileDialog::getSaveFileName(this, tr("Export report"), QStringLiteral("detections.json"), tr("JSON (*.json)"));
     if (!p.isEmpty()) exportReport(p, true);  // the dialog asked before replacing
   });
   file->addAction(tr("Save s&creenshot..."), this, [this] {
-    const QString p = QFileDialog::getSaveFileName(this, tr("Save screenshot"), QStringLiteral("inspector.png"), tr("PNG (*.png)"));
+    const QString p =
+        QFileDialog::getSaveFileName(this, tr("Save screenshot"), QStringLiteral("inspector.png"), tr("PNG (*.png)"));
     if (p.isEmpty()) return;
     try {
       saveImage(grab().toImage(), p, true);
@@ -346,7 +376,6 @@ void InspectorWindow::buildMenus() {
   bar->addAction(tr("◀ Previous"), this, &InspectorWindow::previous)->setShortcut(QKeySequence(Qt::Key_PageUp));
   bar->addAction(tr("Next ▶"), this, &InspectorWindow::next)->setShortcut(QKeySequence(Qt::Key_PageDown));
   bar->addAction(tr("Cancel"), this, &InspectorWindow::cancel)->setShortcut(QKeySequence(Qt::Key_Escape));
-
 }
 
 void InspectorWindow::askIntrinsics() {
@@ -410,7 +439,8 @@ QString InspectorWindow::setModels(const QString& dir) {
   tally_ = EvaluationTally{};
   tallied_.clear();
   // A new library: the scene shown is matched again (its extraction stays).
-  if (!result_.extraction.components.empty() || !scene_.isEmpty()) setThresholds(params_.candidate_threshold, params_.detection_threshold);
+  if (!result_.extraction.components.empty() || !scene_.isEmpty())
+    setThresholds(params_.candidate_threshold, params_.detection_threshold);
   return {};
 }
 
@@ -432,43 +462,49 @@ void InspectorWindow::openScene(const QString& path) {
   poll_->start();
   status_->setText(tr("Detecting in %1…").arg(QFileInfo(path).fileName()));
   if (!busy()) QApplication::setOverrideCursor(Qt::BusyCursor);  // once for a run of superseding jobs
-  jobs_.start<std::shared_ptr<Job>>([=](CancelFlag& flag) {
-    auto job = std::make_shared<Job>();
-    job->path = path;
-    const auto t0 = std::chrono::steady_clock::now();
-    try {
-      job->cloud = loadCloud(path.toStdString(), LoadOptions{}, intrinsics);
-      requireUsableGeometry(job->cloud, path.toStdString());
-      // As `furnigraph-cli detect` does: level (VIEWPOINT, floor at z = 0), then detect.
-      job->level = levelCloud(job->cloud, LevelParams{}, path.toStdString(), &flag);
-      job->result = detectFurniture(job->cloud, *lib, params, extraction, &flag);
-      job->display = CloudView::prepare(job->cloud);
-      const QString tp = truthPathOf(path);
-      if (QFileInfo::exists(tp)) {
-        // A JSON of another format beside the scene (not the simulator's ground truth) is no
-        // reason to refuse the scene: it opens without ground truth, and the window says why.
+  jobs_.start<std::shared_ptr<Job>>(
+      [=](CancelFlag& flag) {
+        auto job = std::make_shared<Job>();
+        job->path = path;
+        const auto t0 = std::chrono::steady_clock::now();
         try {
-          job->truth = readSceneTruth(tp.toStdString());
-          markExpected(job->truth, job->cloud, EvaluationParams{});
-          job->has_truth = true;
-        } catch (const InputError& e) {
-          job->truth = SceneTruth{};
-          job->truth_note = QString::fromStdString(e.what());
+          job->cloud = loadCloud(path.toStdString(), LoadOptions{}, intrinsics);
+          requireUsableGeometry(job->cloud, path.toStdString());
+          // As `furnigraph-cli detect` does: level (VIEWPOINT, floor at z = 0), then detect.
+          job->level = levelCloud(job->cloud, LevelParams{}, path.toStdString(), &flag);
+          job->result = detectFurniture(job->cloud, *lib, params, extraction, &flag);
+          job->display = CloudView::prepare(job->cloud);
+          const QString tp = truthPathOf(path);
+          if (QFileInfo::exists(tp)) {
+            // A JSON of another format beside the scene (not the simulator's ground truth) is no
+            // reason to refuse the scene: it opens without ground truth, and the window says why.
+            try {
+              job->truth = readSceneTruth(tp.toStdString());
+              markExpected(job->truth, job->cloud, EvaluationParams{});
+              job->has_truth = true;
+            } catch (const InputError& e) {
+              job->truth = SceneTruth{};
+              job->truth_note = QString::fromStdString(e.what());
+            }
+          }
+        } catch (const CancelledError&) {
+          job->cancelled = true;
+        } catch (const std::exception& e) {
+          job->error = QString::fromStdString(e.what());
         }
-      }
-    } catch (const CancelledError&) {
-      job->cancelled = true;
-    } catch (const std::exception& e) {
-      job->error = QString::fromStdString(e.what());
-    }
-    job->ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    return job;
-  }, [this](std::shared_ptr<Job>& job) { onJobDone(std::move(job)); });
+        job->ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        return job;
+      },
+      [this](std::shared_ptr<Job>& job) { onJobDone(std::move(job)); });
 }
 
-void InspectorWindow::cancel() { jobs_.cancel(); }
+void InspectorWindow::cancel() {
+  jobs_.cancel();
+}
 
-void InspectorWindow::waitForJobs() { jobs_.wait(); }
+void InspectorWindow::waitForJobs() {
+  jobs_.wait();
+}
 
 void InspectorWindow::onJobDone(std::shared_ptr<Job> job) {
   QApplication::restoreOverrideCursor();
@@ -508,7 +544,8 @@ QString InspectorWindow::openFolder(const QString& dir) {
     return m;
   }
   QStringList list;
-  for (const QFileInfo& f : d.entryInfoList({QStringLiteral("*.pcd"), QStringLiteral("*.ply")}, QDir::Files, QDir::Name))
+  for (const QFileInfo& f :
+       d.entryInfoList({QStringLiteral("*.pcd"), QStringLiteral("*.ply")}, QDir::Files, QDir::Name))
     list << f.absoluteFilePath();
   if (list.isEmpty()) {
     const QString m = tr("%1: holds no scenes (*.pcd, *.ply)").arg(dir);
@@ -614,7 +651,6 @@ void InspectorWindow::showResult() {
 }
 
 void InspectorWindow::drawScene() {
-
   // The scene's components by type; H components no detection uses are drawn pale ("not detected").
   std::vector<char> used(result_.components.size(), 0);
   for (const Detection& d : result_.detections)
@@ -644,13 +680,16 @@ void InspectorWindow::drawScene() {
     const Detection& d = result_.detections[k];
     QColor c(80, 170, 255);
     if (has_truth_ && k < judgement_.detections.size())
-      c = judgement_.detections[k].verdict == fg::Verdict::TruePositive ? QColor(60, 220, 90)
-        : judgement_.detections[k].verdict == fg::Verdict::FalsePositive ? QColor(255, 70, 60) : QColor(200, 200, 80);
+      c = judgement_.detections[k].verdict == fg::Verdict::TruePositive    ? QColor(60, 220, 90)
+          : judgement_.detections[k].verdict == fg::Verdict::FalsePositive ? QColor(255, 70, 60)
+                                                                           : QColor(200, 200, 80);
     if (int(k) == selected_) c = c.lighter(135);
-    boxes.push_back({d.box, c, int(k) == selected_ ? 5.0f : 2.5f, d.verification.done ? d.verification.front : Eigen::Vector2f::Zero()});
+    boxes.push_back({d.box, c, int(k) == selected_ ? 5.0f : 2.5f,
+                     d.verification.done ? d.verification.front : Eigen::Vector2f::Zero()});
     // (CloudView lays the labels out on the screen: none over another, none off the edge.)
     labels.push_back({d.box.center + Eigen::Vector3f(0, 0, 0.5f * d.box.size.z() + 0.12f),
-                      QStringLiteral("%1 · %2 · %3").arg(QString::fromStdString(d.cls), QString::fromStdString(d.model_name))
+                      QStringLiteral("%1 · %2 · %3")
+                          .arg(QString::fromStdString(d.cls), QString::fromStdString(d.model_name))
                           .arg(double(d.score), 0, 'f', 2),
                       c});
   }
@@ -659,7 +698,8 @@ void InspectorWindow::drawScene() {
     for (std::size_t t = 0; t < truth_.objects.size(); ++t) {
       const TruthObject& o = truth_.objects[t];
       if (o.kind != "furniture" || !o.expected) continue;
-      const bool missed = std::find(judgement_.missed.begin(), judgement_.missed.end(), int(t)) != judgement_.missed.end();
+      const bool missed =
+          std::find(judgement_.missed.begin(), judgement_.missed.end(), int(t)) != judgement_.missed.end();
       boxes.push_back({o.box, missed ? QColor(255, 160, 40) : QColor(235, 235, 235), missed ? 2.0f : 1.0f});
       if (missed)
         labels.push_back({o.box.center + Eigen::Vector3f(0, 0, 0.5f * o.box.size.z() + 0.12f),
@@ -673,16 +713,18 @@ void InspectorWindow::drawScene() {
 void InspectorWindow::showTally() {
   if (has_truth_) {
     std::size_t tp = 0, fp = 0;
-    for (const auto& j : judgement_.detections) tp += j.verdict == fg::Verdict::TruePositive, fp += j.verdict == fg::Verdict::FalsePositive;
+    for (const auto& j : judgement_.detections)
+      tp += j.verdict == fg::Verdict::TruePositive, fp += j.verdict == fg::Verdict::FalsePositive;
     const ClassCounts& o = tally_.overall;
-    tally_label_->setText(tr("This scene: %1 true, %2 false, %3 missed.\nOver %4 scenes: precision %5, recall %6, F1 %7")
-                              .arg(tp)
-                              .arg(fp)
-                              .arg(judgement_.missed.size())
-                              .arg(tallied_.size())
-                              .arg(o.precision(), 0, 'f', 3)
-                              .arg(o.recall(), 0, 'f', 3)
-                              .arg(o.f1(), 0, 'f', 3));
+    tally_label_->setText(
+        tr("This scene: %1 true, %2 false, %3 missed.\nOver %4 scenes: precision %5, recall %6, F1 %7")
+            .arg(tp)
+            .arg(fp)
+            .arg(judgement_.missed.size())
+            .arg(tallied_.size())
+            .arg(o.precision(), 0, 'f', 3)
+            .arg(o.recall(), 0, 'f', 3)
+            .arg(o.f1(), 0, 'f', 3));
   } else {
     tally_label_->setText(truth_note_.isEmpty()
                               ? tr("No ground truth beside this scene (the simulator writes scene_NNN.json).")
@@ -735,11 +777,13 @@ QString InspectorWindow::reportJson() const {
 QString InspectorWindow::exportReport(const QString& path, bool overwrite) {
   try {
     if (scene_.isEmpty()) throw InputError(path.toStdString(), "no scene to report on yet");
-    if (!overwrite && QFileInfo::exists(path)) throw InputError(path.toStdString(), "already exists (use --force to replace it)");
+    if (!overwrite && QFileInfo::exists(path))
+      throw InputError(path.toStdString(), "already exists (use --force to replace it)");
     // Core's atomic writer, not QSaveFile: Qt 5.15's QSaveFile commits a file cut short when the disk
     // fills up (a short write is not reported), core checks every write (docs/RELIABILITY.md).
     const QByteArray text = reportJson().toUtf8();
-    writeFileAtomically(path.toStdString(), overwrite, [&](std::ostream& os) { os.write(text.constData(), text.size()); });
+    writeFileAtomically(path.toStdString(), overwrite,
+                        [&](std::ostream& os) { os.write(text.constData(), text.size()); });
   } catch (const std::exception& e) {
     const QString m = QString::fromStdString(e.what());
     showError(m);

@@ -43,6 +43,10 @@ class ComparisonGraphView : public QGraphicsView {
   void resizeEvent(QResizeEvent* event) override;
 
  private:
+  /// A node (model) or component (scene) of type `t` at `at`, labelled, grey when `dim`.
+  void addNode(ComponentType t, const QPointF& at, const QString& text, bool dim);
+  /// The assignment line from model node `p` to scene component `q` and its similarity's plate.
+  void addMatch(const QPointF& p, const QPointF& q, int i, float similarity);
   QGraphicsScene* scene_;
   int lines_ = 0;
 };
@@ -111,10 +115,10 @@ class InspectorWindow : public QMainWindow {
   void failed(const QString& message);
 
  private:
-  void drawScene();  ///< the 3D view: components, boxes and labels, the selected detection highlighted
-  void showTally();  ///< the ground-truth panel and the status line
-  int selected_ = -1;     ///< the detection selected (its row), -1: none
-  bool framing_ = true;   ///< selecting a detection frames it (not while a new scene selects its first)
+  void drawScene();      ///< the 3D view: components, boxes and labels, the selected detection highlighted
+  void showTally();      ///< the ground-truth panel and the status line
+  int selected_ = -1;    ///< the detection selected (its row), -1: none
+  bool framing_ = true;  ///< selecting a detection frames it (not while a new scene selects its first)
 
   struct Job;
   void onJobDone(std::shared_ptr<Job> job);

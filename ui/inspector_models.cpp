@@ -9,16 +9,21 @@ namespace fg::ui {
 
 QString verdictText(fg::Verdict v) {
   switch (v) {
-    case fg::Verdict::TruePositive: return QObject::tr("true positive");
-    case fg::Verdict::FalsePositive: return QObject::tr("false positive");
-    case fg::Verdict::Ignored: return QObject::tr("ignored (not expected)");
+    case fg::Verdict::TruePositive:
+      return QObject::tr("true positive");
+    case fg::Verdict::FalsePositive:
+      return QObject::tr("false positive");
+    case fg::Verdict::Ignored:
+      return QObject::tr("ignored (not expected)");
   }
   return {};
 }
 
 namespace {
 
-QString num(double v, int d) { return QString::number(v, 'f', d); }
+QString num(double v, int d) {
+  return QString::number(v, 'f', d);
+}
 
 QString termsTip(const ComponentSimilarity& s) {
   const char* names[3] = {"height", "height std", "area"};
@@ -44,15 +49,18 @@ void DetectionsModel::setScene(const InspectedScene& s) {
 int DetectionsModel::rowCount(const QModelIndex& parent) const {
   return parent.isValid() || !s_.result ? 0 : int(s_.result->detections.size());
 }
-int DetectionsModel::columnCount(const QModelIndex& parent) const { return parent.isValid() ? 0 : ColumnCount; }
+int DetectionsModel::columnCount(const QModelIndex& parent) const {
+  return parent.isValid() ? 0 : ColumnCount;
+}
 
 QVariant DetectionsModel::data(const QModelIndex& index, int role) const {
   if (!index.isValid() || index.row() >= rowCount()) return {};
   const Detection& d = s_.result->detections[std::size_t(index.row())];
   const bool judged = s_.judgement && std::size_t(index.row()) < s_.judgement->detections.size();
   if (role == Qt::ForegroundRole && index.column() == Judged && judged)
-    return s_.judgement->detections[std::size_t(index.row())].verdict == fg::Verdict::TruePositive ? QColor(30, 130, 30)
-                                                                                                    : QColor(190, 30, 30);
+    return s_.judgement->detections[std::size_t(index.row())].verdict == fg::Verdict::TruePositive
+               ? QColor(30, 130, 30)
+               : QColor(190, 30, 30);
   if (role == Qt::UserRole) return index.row();
   if (role == Qt::EditRole && index.column() == Score) return double(d.score);
   if (role == Qt::ToolTipRole && index.column() == Score && d.verification.done && d.verification.sensor)
@@ -73,21 +81,31 @@ QVariant DetectionsModel::data(const QModelIndex& index, int role) const {
         .arg(d.verification.inside);
   if (role != Qt::DisplayRole) return {};
   switch (index.column()) {
-    case Class: return QString::fromStdString(d.cls);
-    case Model: return QString::fromStdString(d.model_name);
-    case Score: return num(d.score, 3);
-    case Subgraph: return QString::fromStdString(d.subgraph);
-    case Center: return QStringLiteral("%1, %2, %3").arg(num(d.box.center.x(), 2), num(d.box.center.y(), 2), num(d.box.center.z(), 2));
-    case Size: return QStringLiteral("%1 × %2 × %3").arg(num(d.box.size.x(), 2), num(d.box.size.y(), 2), num(d.box.size.z(), 2));
+    case Class:
+      return QString::fromStdString(d.cls);
+    case Model:
+      return QString::fromStdString(d.model_name);
+    case Score:
+      return num(d.score, 3);
+    case Subgraph:
+      return QString::fromStdString(d.subgraph);
+    case Center:
+      return QStringLiteral("%1, %2, %3")
+          .arg(num(d.box.center.x(), 2), num(d.box.center.y(), 2), num(d.box.center.z(), 2));
+    case Size:
+      return QStringLiteral("%1 × %2 × %3").arg(num(d.box.size.x(), 2), num(d.box.size.y(), 2), num(d.box.size.z(), 2));
     case Judged: {
       if (!judged) return QString();
       const JudgedDetection& j = s_.judgement->detections[std::size_t(index.row())];
       QString t = verdictText(j.verdict);
-      if (j.truth >= 0 && s_.truth) t += QStringLiteral(" (%1)").arg(QString::fromStdString(s_.truth->objects[std::size_t(j.truth)].instance));
-      else if (j.verdict == fg::Verdict::FalsePositive) t += tr(" (on %1)").arg(QString::fromStdString(j.truth_class));
+      if (j.truth >= 0 && s_.truth)
+        t += QStringLiteral(" (%1)").arg(QString::fromStdString(s_.truth->objects[std::size_t(j.truth)].instance));
+      else if (j.verdict == fg::Verdict::FalsePositive)
+        t += tr(" (on %1)").arg(QString::fromStdString(j.truth_class));
       return t;
     }
-    default: return {};
+    default:
+      return {};
   }
 }
 
@@ -117,15 +135,19 @@ QVariant SimilarityModel::data(const QModelIndex& index, int role) const {
   if (std::size_t(index.column()) >= row.size()) return {};
   const ModelComparison& mc = row[std::size_t(index.column())];
   switch (role) {
-    case Qt::DisplayRole: return num(mc.main.s, 3);
-    case Qt::EditRole: return double(mc.main.s);
+    case Qt::DisplayRole:
+      return num(mc.main.s, 3);
+    case Qt::EditRole:
+      return double(mc.main.s);
     case Qt::ToolTipRole: {
       QString t = termsTip(mc.main);
-      if (mc.candidate) t += mc.best >= 0 ? tr("\ncandidate: graph score %1").arg(num(mc.score, 3))
-                                          : tr("\ncandidate, ruled out: %1").arg(QString::fromStdString(mc.rejection));
+      if (mc.candidate)
+        t += mc.best >= 0 ? tr("\ncandidate: graph score %1").arg(num(mc.score, 3))
+                          : tr("\ncandidate, ruled out: %1").arg(QString::fromStdString(mc.rejection));
       return t;
     }
-    case Qt::BackgroundRole: return mc.candidate ? QVariant(QColor(200, 235, 200)) : QVariant();
+    case Qt::BackgroundRole:
+      return mc.candidate ? QVariant(QColor(200, 235, 200)) : QVariant();
     case Qt::FontRole:
       if (mc.candidate) {
         QFont f;
@@ -133,9 +155,12 @@ QVariant SimilarityModel::data(const QModelIndex& index, int role) const {
         return f;
       }
       return {};
-    case Qt::TextAlignmentRole: return int(Qt::AlignRight | Qt::AlignVCenter);
-    case Qt::UserRole: return mc.candidate;
-    default: return {};
+    case Qt::TextAlignmentRole:
+      return int(Qt::AlignRight | Qt::AlignVCenter);
+    case Qt::UserRole:
+      return mc.candidate;
+    default:
+      return {};
   }
 }
 
@@ -183,8 +208,12 @@ void ComparisonModel::rebuild() {
   endResetModel();
 }
 
-int ComparisonModel::rowCount(const QModelIndex& parent) const { return parent.isValid() ? 0 : int(rows_.size()); }
-int ComparisonModel::columnCount(const QModelIndex& parent) const { return parent.isValid() ? 0 : ColumnCount; }
+int ComparisonModel::rowCount(const QModelIndex& parent) const {
+  return parent.isValid() ? 0 : int(rows_.size());
+}
+int ComparisonModel::columnCount(const QModelIndex& parent) const {
+  return parent.isValid() ? 0 : ColumnCount;
+}
 
 QVariant ComparisonModel::data(const QModelIndex& index, int role) const {
   const ModelComparison* mc = comparison();
@@ -209,38 +238,50 @@ QVariant ComparisonModel::data(const QModelIndex& index, int role) const {
     if (role != Qt::DisplayRole) return {};
     const fg::Node* n = model.node(m.node);
     switch (index.column()) {
-      case Node: return n ? QStringLiteral("%1 %2").arg(m.node).arg(QString::fromStdString(n->label)) : QString::number(m.node);
+      case Node:
+        return n ? QStringLiteral("%1 %2").arg(m.node).arg(QString::fromStdString(n->label)) : QString::number(m.node);
       case Component: {
         if (m.component < 0) return tr("— none");
         const fg::Component& c = s_.result->components[std::size_t(m.component)];
         const char t = c.type == ComponentType::Horizontal ? 'H' : c.type == ComponentType::Vertical ? 'V' : 'L';
         return QStringLiteral("%1%2 (%3 m)").arg(QLatin1Char(t)).arg(m.component).arg(num(c.height, 2));
       }
-      case Weight: return num(100.0 * double(m.weight), 1) + QStringLiteral(" %");
-      case Similarity: return m.component < 0 ? QString() : num(m.similarity.s, 3);
-      default: return {};
+      case Weight:
+        return num(100.0 * double(m.weight), 1) + QStringLiteral(" %");
+      case Similarity:
+        return m.component < 0 ? QString() : num(m.similarity.s, 3);
+      default:
+        return {};
     }
   }
   if (role == Qt::EditRole && index.column() == Score) return double(s.score);
   if (role != Qt::DisplayRole) return {};
   switch (index.column()) {
-    case Subgraph: return QString::fromStdString(s.name);
-    case Score: return num(s.score, 3);
+    case Subgraph:
+      return QString::fromStdString(s.name);
+    case Score:
+      return num(s.score, 3);
     case Note: {
       QString t;
-      if (!s.rejection.empty()) t = tr("ruled out: %1").arg(QString::fromStdString(s.rejection));
-      else if (best) t = tr("best subgraph");
-      t += tr("%1area shown %2 %").arg(t.isEmpty() ? QString() : QStringLiteral("; ")).arg(num(100.0 * double(s.area_share), 0));
+      if (!s.rejection.empty())
+        t = tr("ruled out: %1").arg(QString::fromStdString(s.rejection));
+      else if (best)
+        t = tr("best subgraph");
+      t += tr("%1area shown %2 %")
+               .arg(t.isEmpty() ? QString() : QStringLiteral("; "))
+               .arg(num(100.0 * double(s.area_share), 0));
       if (!s.unmatched.empty()) t += tr("; %1 scene components unmatched").arg(s.unmatched.size());
       return t;
     }
-    default: return {};
+    default:
+      return {};
   }
 }
 
 QVariant ComparisonModel::headerData(int section, Qt::Orientation o, int role) const {
   if (o != Qt::Horizontal || role != Qt::DisplayRole) return {};
-  static const char* names[] = {"Subgraph", "Score s_F", "Model node", "Scene component", "Weight w", "Similarity s", "Note"};
+  static const char* names[] = {"Subgraph", "Score s_F",    "Model node", "Scene component",
+                                "Weight w", "Similarity s", "Note"};
   return section >= 0 && section < ColumnCount ? tr(names[section]) : QVariant();
 }
 

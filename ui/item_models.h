@@ -45,8 +45,22 @@ class ViewsModel : public QAbstractTableModel {
 class ComponentsModel : public QAbstractTableModel {
   Q_OBJECT
  public:
-  enum Column { Id, Label, Type, Height, HeightStd, Area, Center, Eigenvalues, Points, Weight, EpsHeight, EpsStd,
-                EpsArea, ColumnCount };
+  enum Column {
+    Id,
+    Label,
+    Type,
+    Height,
+    HeightStd,
+    Area,
+    Center,
+    Eigenvalues,
+    Points,
+    Weight,
+    EpsHeight,
+    EpsStd,
+    EpsArea,
+    ColumnCount
+  };
   explicit ComponentsModel(AuthorSession* session, QObject* parent = nullptr);
   int rowCount(const QModelIndex& parent = {}) const override;
   int columnCount(const QModelIndex& parent = {}) const override;

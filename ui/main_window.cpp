@@ -7,47 +7,47 @@
 #include <QApplication>
 #include <QCloseEvent>
 #include <QComboBox>
+#include <QDir>
 #include <QDockWidget>
-#include <QHBoxLayout>
-#include <QHeaderView>
-#include <QInputDialog>
-#include <QPushButton>
-#include <QTableView>
-#include <QTabWidget>
-#include <QVBoxLayout>
 #include <QDragEnterEvent>
 #include <QDropEvent>
 #include <QFileDialog>
-#include <QGuiApplication>
-#include <QScreen>
 #include <QFileInfo>
+#include <QGuiApplication>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QInputDialog>
 #include <QLabel>
+#include <QLineEdit>
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QMimeData>
+#include <QPushButton>
+#include <QScreen>
 #include <QSettings>
-#include <QStandardPaths>
-#include <QTimer>
 #include <QStandardItemModel>
-#include <QDir>
-#include <QLineEdit>
+#include <QStandardPaths>
 #include <QStatusBar>
+#include <QTabWidget>
+#include <QTableView>
+#include <QTimer>
 #include <QToolBar>
 #include <QToolButton>
+#include <QVBoxLayout>
 
 #include "cloud_view.h"
-#include "furnigraph/text.h"
 #include "furnigraph/error.h"
+#include "furnigraph/io.h"
 #include "furnigraph/model.h"
+#include "furnigraph/text.h"
 #include "graph_editor.h"
 #include "inspector.h"
 #include "item_models.h"
 #include "pipeline_panel.h"
 #include "plots.h"
 #include "project.h"
-#include "widgets.h"
-#include "furnigraph/io.h"
 #include "screenshot.h"
+#include "widgets.h"
 
 namespace fg::ui {
 namespace {
@@ -119,7 +119,8 @@ namespace {
 QTableView* editableTable(QAbstractItemModel* model, QWidget* parent) {
   QTableView* t = makeTable(model, parent);
   t->verticalHeader()->hide();
-  t->setEditTriggers(QAbstractItemView::DoubleClicked | QAbstractItemView::EditKeyPressed | QAbstractItemView::AnyKeyPressed);
+  t->setEditTriggers(QAbstractItemView::DoubleClicked | QAbstractItemView::EditKeyPressed |
+                     QAbstractItemView::AnyKeyPressed);
   return t;
 }
 
@@ -150,7 +151,8 @@ void MainWindow::buildDocks() {
     connect(b, &QPushButton::clicked, this, fn);
     buttons->addWidget(b);
   };
-  button(tr("Set main"), tr("The selected horizontal node becomes the main node (M)"), [this] { graph_->setMainToSelection(); });
+  button(tr("Set main"), tr("The selected horizontal node becomes the main node (M)"),
+         [this] { graph_->setMainToSelection(); });
   button(tr("Merge two"), tr("Merge the two selected nodes of one type (J)"), [this] { graph_->mergeSelection(); });
   button(tr("Delete"), tr("Remove the selected nodes (Del)"), [this] { graph_->removeSelection(); });
   // Edge and Opposite show the selected pair's state (pressed: there; a click removes it).
@@ -161,7 +163,8 @@ void MainWindow::buildDocks() {
     b->setToolTip(tip);
     buttons->addWidget(b);
   };
-  button(tr("Front here"), tr("The front faces along the selected V plane's outward normal"), [this] { graph_->setFrontToSelection(); });
+  button(tr("Front here"), tr("The front faces along the selected V plane's outward normal"),
+         [this] { graph_->setFrontToSelection(); });
   QHBoxLayout* pair_buttons = buttons;  // Edge and Opposite join it once the graph editor exists
   auto add_pair_buttons = [pair_buttons, toggle, this] {
     toggle(graph_->edgeAction(), tr("Add or remove the edge between the two selected nodes (E)"));
@@ -169,7 +172,8 @@ void MainWindow::buildDocks() {
     pair_buttons->addStretch(1);
   };
   cl->addLayout(buttons);
-  QDockWidget* comps = addDock(this, tr("Components"), QStringLiteral("components_dock"), comp, Qt::BottomDockWidgetArea);
+  QDockWidget* comps =
+      addDock(this, tr("Components"), QStringLiteral("components_dock"), comp, Qt::BottomDockWidgetArea);
 
   // Graph editor with its weight tables (right).
   graph_ = new GraphEditor(session_, this);
@@ -198,7 +202,8 @@ void MainWindow::buildDocks() {
 
   // The message log (bottom, beside the components).
   log_ = new MessageLog(this);
-  QDockWidget* messages = addDock(this, tr("Messages"), QStringLiteral("messages_dock"), log_, Qt::BottomDockWidgetArea);
+  QDockWidget* messages =
+      addDock(this, tr("Messages"), QStringLiteral("messages_dock"), log_, Qt::BottomDockWidgetArea);
   tabifyDockWidget(comps, messages);
   comps->raise();
 
@@ -239,7 +244,8 @@ void MainWindow::connectSession() {
   });
   connect(session_->undoStack(), &QUndoStack::indexChanged, this, [this] {
     const QUndoStack* u = session_->undoStack();
-    if (u->index() > 0 && u->index() == u->count()) log_->add(LogLevel::Info, tr("Edit: %1").arg(u->text(u->index() - 1)));
+    if (u->index() > 0 && u->index() == u->count())
+      log_->add(LogLevel::Info, tr("Edit: %1").arg(u->text(u->index() - 1)));
   });
   connect(views_model_, &ViewsModel::visibilityChanged, this, [this] { updateDisplay(); });
   connect(graph_, &GraphEditor::selectionChangedByUser, this, &MainWindow::selectNodes);
@@ -248,7 +254,8 @@ void MainWindow::connectSession() {
   connect(components_view_->selectionModel(), &QItemSelectionModel::selectionChanged, this, [this] {
     if (syncing_selection_) return;
     QList<int> ids;
-    for (const QModelIndex& i : components_view_->selectionModel()->selectedRows()) ids.push_back(i.data(Qt::UserRole).toInt());
+    for (const QModelIndex& i : components_view_->selectionModel()->selectedRows())
+      ids.push_back(i.data(Qt::UserRole).toInt());
     std::sort(ids.begin(), ids.end());
     selectNodes(ids);
   });
@@ -262,7 +269,9 @@ void MainWindow::connectSession() {
   connect(histogram_, &HistogramPlot::peakHovered, this, [this](int k) {
     const auto& peaks = session_->result().extraction.peak_point_indices;
     highlight_ = k >= 0 && std::size_t(k) < peaks.size() ? peaks[std::size_t(k)] : std::vector<int>{};
-    if (mode_ == DisplayMode::ViewsLoaded || mode_ == DisplayMode::ViewsRegistered || mode_ == DisplayMode::Segmentation) return;
+    if (mode_ == DisplayMode::ViewsLoaded || mode_ == DisplayMode::ViewsRegistered ||
+        mode_ == DisplayMode::Segmentation)
+      return;
     updateDisplay();
   });
   connect(session_, &AuthorSession::dirtyChanged, this, &MainWindow::updateTitle);
@@ -333,8 +342,10 @@ void MainWindow::updateDisplay(bool reset_camera) {
     for (int k = 0; k < session_->viewCount(); ++k) all = all && views_model_->visible(k);
     display_ = Display{};
     if (all || cloud_.label.size() != cloud_.size()) {
-      if (cloud_display_) view_->setPrepared(cloud_display_);
-      else view_->setCloud(cloud_);
+      if (cloud_display_)
+        view_->setPrepared(cloud_display_);
+      else
+        view_->setCloud(cloud_);
     } else {
       Cloud shown;
       for (std::size_t i = 0; i < cloud_.size(); ++i)
@@ -351,15 +362,21 @@ void MainWindow::updateDisplay(bool reset_camera) {
   } else {
     display_ = buildDisplay(*session_, views_model_, mode_, selected_, highlight_.empty() ? nullptr : &highlight_);
     view_->setCloud(display_.cloud);
-    if (!display_.colors.empty()) view_->setCustomColors(display_.colors);
-    else view_->setColorMode(ColorMode::Height);
+    if (!display_.colors.empty())
+      view_->setCustomColors(display_.colors);
+    else
+      view_->setColorMode(ColorMode::Height);
     view_->setOverlays(display_.boxes);
-    if (display_.arrow) view_->setArrow(display_.arrow_from, display_.arrow_to, QColor(80, 160, 255));
-    else view_->clearArrow();
+    if (display_.arrow)
+      view_->setArrow(display_.arrow_from, display_.arrow_to, QColor(80, 160, 255));
+    else
+      view_->clearArrow();
   }
   // One piece of furniture: the whole of it in view (a room is framed closer, see finishJob).
-  if (reset_camera) view_->setCameraPreset(CloudView::Preset::Perspective, mode_ == DisplayMode::ViewsLoaded ? 1.6 : 1.05);
-  else view_->refresh();
+  if (reset_camera)
+    view_->setCameraPreset(CloudView::Preset::Perspective, mode_ == DisplayMode::ViewsLoaded ? 1.6 : 1.05);
+  else
+    view_->refresh();
 }
 
 void MainWindow::selectNodes(const QList<int>& ids) {
@@ -444,9 +461,11 @@ void MainWindow::logRun(Stage reached) {
   if (reached < Stage::Registered) return;
   for (const AuthorView& v : r.views) {
     for (const std::string& w : v.level.warnings)
-      log_->add(LogLevel::Warning, QStringLiteral("%1: %2").arg(QString::fromStdString(v.name), QString::fromStdString(w)));
+      log_->add(LogLevel::Warning,
+                QStringLiteral("%1: %2").arg(QString::fromStdString(v.name), QString::fromStdString(w)));
     if (!v.problem.empty())
-      log_->add(LogLevel::Warning, QStringLiteral("%1: %2").arg(QString::fromStdString(v.name), QString::fromStdString(v.problem)));
+      log_->add(LogLevel::Warning,
+                QStringLiteral("%1: %2").arg(QString::fromStdString(v.name), QString::fromStdString(v.problem)));
   }
   for (const ViewRegistration& v : r.registration.views) {
     const QString name = QString::fromStdString(v.name);
@@ -504,8 +523,9 @@ void MainWindow::saveModelDialog(bool ask_path) {
                     .arg(QString::fromStdString(printable(name.toStdString())), QString::fromStdString(why)));
       return;
     }
-    const QStringList classes = {QStringLiteral("dining_table"), QStringLiteral("chair"), QStringLiteral("couch"),
-                                 QStringLiteral("center_table"), QStringLiteral("bed"), QStringLiteral("chest_of_drawers")};
+    const QStringList classes = {QStringLiteral("dining_table"), QStringLiteral("chair"),
+                                 QStringLiteral("couch"),        QStringLiteral("center_table"),
+                                 QStringLiteral("bed"),          QStringLiteral("chest_of_drawers")};
     // A choice of the six classes, not editable: Enter accepts the class shown.
     const QString cls = QInputDialog::getItem(this, tr("Save model"), tr("Furniture class:"), classes,
                                               std::max(0, int(classes.indexOf(session_->modelClass()))), false, &ok);
@@ -524,7 +544,8 @@ void MainWindow::saveModelDialog(bool ask_path) {
   const QString base = file.endsWith(QStringLiteral(".fgm.json")) ? file.chopped(9) : file;
   const QString cloud = QFileInfo(path).dir().filePath(base + QStringLiteral(".pcd"));
   if (!QFileInfo::exists(path) && QFileInfo::exists(cloud) &&
-      QMessageBox::question(this, tr("Save model"), tr("%1 exists and is no model's cloud here. Replace it?").arg(cloud),
+      QMessageBox::question(this, tr("Save model"),
+                            tr("%1 exists and is no model's cloud here. Replace it?").arg(cloud),
                             QMessageBox::Yes | QMessageBox::No, QMessageBox::No) != QMessageBox::Yes)
     return;
   saveModelTo(path, true);
@@ -543,12 +564,17 @@ QString MainWindow::openModelFrom(const QString& path) {
   histogram_->setExtraction(nullptr);
   projections_->setExtraction(nullptr);
   mode_ = naturalMode(*session_);
-  if (modeAvailable(*session_, DisplayMode::ComponentsByType)) mode_ = DisplayMode::ComponentsByType;
-  else if (modeAvailable(*session_, DisplayMode::Merged)) mode_ = DisplayMode::Merged;
+  if (modeAvailable(*session_, DisplayMode::ComponentsByType))
+    mode_ = DisplayMode::ComponentsByType;
+  else if (modeAvailable(*session_, DisplayMode::Merged))
+    mode_ = DisplayMode::Merged;
   const int k = mode_box_->findData(int(mode_));
   if (k >= 0) mode_box_->setCurrentIndex(k);
   if (mode_ != DisplayMode::ViewsLoaded) updateDisplay(true);
-  status_->setText(tr("Model %1: %2 nodes, %3 edges").arg(path).arg(session_->graph().nodes.size()).arg(session_->graph().edges.size()));
+  status_->setText(tr("Model %1: %2 nodes, %3 edges")
+                       .arg(path)
+                       .arg(session_->graph().nodes.size())
+                       .arg(session_->graph().edges.size()));
   log_->add(LogLevel::Info, tr("Opened model %1").arg(path));
   updateTitle();
   return {};
@@ -563,22 +589,27 @@ void MainWindow::openModelDialog() {
 
 void MainWindow::setInteractive(bool on) {
   interactive_ = on;
-  if (on) autosave_timer_->start();
-  else autosave_timer_->stop();
+  if (on)
+    autosave_timer_->start();
+  else
+    autosave_timer_->stop();
 }
 
 QString MainWindow::recoveryPath() {
   const QByteArray env = qgetenv("FURNIGRAPH_RECOVERY_FILE");
   if (!env.isEmpty()) return QString::fromLocal8Bit(env);
-  return QDir(QStandardPaths::writableLocation(QStandardPaths::AppDataLocation)).filePath(QStringLiteral("recovery.fgproj.json"));
+  return QDir(QStandardPaths::writableLocation(QStandardPaths::AppDataLocation))
+      .filePath(QStringLiteral("recovery.fgproj.json"));
 }
 
 QString MainWindow::autosave() {
   if (session_->viewCount() == 0) return tr("nothing to save: no views");
   QDir().mkpath(QFileInfo(recoveryPath()).absolutePath());
   const QString err = saveProjectTo(recoveryPath(), true, true);
-  if (err.isEmpty()) statusBar()->showMessage(tr("Session autosaved for recovery"), 3000);  // not logged: every minute
-  else note(tr("Autosave failed: %1").arg(err), LogLevel::Warning, 10000);
+  if (err.isEmpty())
+    statusBar()->showMessage(tr("Session autosaved for recovery"), 3000);  // not logged: every minute
+  else
+    note(tr("Autosave failed: %1").arg(err), LogLevel::Warning, 10000);
   return err;
 }
 
@@ -611,7 +642,8 @@ QString MainWindow::openProjectFrom(const QString& path) {
     return m;
   };
   if (session_->busy() || loads_.busy())
-    return fail(QString::fromStdString(InputError(path.toStdString(), "still working; try again when the current run is done").what()));
+    return fail(QString::fromStdString(
+        InputError(path.toStdString(), "still working; try again when the current run is done").what()));
   auto p = std::make_unique<PendingProject>();
   try {
     p->project = readProject(path);
@@ -666,9 +698,9 @@ void MainWindow::buildMenus() {
   QMenu* file = menuBar()->addMenu(tr("&File"));
   QAction* open = file->addAction(tr("&Open cloud..."), this, [this] {
     if (!session_->busy() && !offerToSave(tr("Opening other views"))) return;  // before choosing them
-    const QStringList paths = QFileDialog::getOpenFileNames(
-        this, tr("Open point clouds (several: views of one scene)"), QString(),
-        tr("Point clouds (*.pcd *.ply *.png);;All files (*)"));
+    const QStringList paths =
+        QFileDialog::getOpenFileNames(this, tr("Open point clouds (several: views of one scene)"), QString(),
+                                      tr("Point clouds (*.pcd *.ply *.png);;All files (*)"));
     if (!paths.isEmpty()) loadViews(paths);
   });
   open->setShortcut(QKeySequence::Open);
@@ -709,6 +741,33 @@ void MainWindow::buildMenus() {
   edit->addAction(undo);
   edit->addAction(redo);
 
+  const QList<QAction*> colours = buildViewMenu();  // by height, by RGB, by view
+
+  QMenu* tools = menuBar()->addMenu(tr("&Tools"));
+  tools->addAction(tr("Detection &inspector..."), this, &MainWindow::openInspector)
+      ->setShortcut(QKeySequence(Qt::CTRL | Qt::Key_I));
+  tools->addAction(tr("&Level cloud (z up, floor at z = 0)"), this, &MainWindow::levelCurrent)
+      ->setShortcut(QKeySequence(Qt::CTRL | Qt::Key_L));
+
+  QToolBar* bar = addToolBar(tr("Main"));
+  bar->setObjectName(QStringLiteral("main_toolbar"));
+  bar->addAction(open);
+  bar->addSeparator();
+  bar->addAction(undo);
+  bar->addAction(redo);
+  bar->addSeparator();
+  mode_box_ = new QComboBox(this);
+  mode_box_->setToolTip(tr("What the 3D view shows"));
+  for (DisplayMode m : {DisplayMode::ViewsLoaded, DisplayMode::ViewsRegistered, DisplayMode::Segmentation,
+                        DisplayMode::Merged, DisplayMode::ComponentsByType, DisplayMode::ComponentsEach})
+    mode_box_->addItem(displayModeName(m), int(m));
+  connect(mode_box_, qOverload<int>(&QComboBox::activated), this,
+          [this](int k) { setDisplayMode(DisplayMode(mode_box_->itemData(k).toInt())); });
+  bar->addWidget(mode_box_);
+  for (QAction* a : colours) bar->addAction(a);
+}
+
+QList<QAction*> MainWindow::buildViewMenu() {
   QMenu* viewm = menuBar()->addMenu(tr("&View"));
   color_group_ = new QActionGroup(this);
   QAction* by_height = viewm->addAction(tr("Colour by &height"), this, [this] { setColorMode(ColorMode::Height); });
@@ -732,7 +791,10 @@ void MainWindow::buildMenus() {
   by_rgb->setShortcut(QKeySequence(Qt::Key_C));
   viewm->addSeparator();
   auto preset = [this, viewm](const QString& name, CloudView::Preset p, const QKeySequence& key) {
-    viewm->addAction(name, this, [this, p] { view_->setCameraPreset(p, mode_ == DisplayMode::ViewsLoaded ? 1.6 : 1.05); })->setShortcut(key);
+    viewm
+        ->addAction(name, this,
+                    [this, p] { view_->setCameraPreset(p, mode_ == DisplayMode::ViewsLoaded ? 1.6 : 1.05); })
+        ->setShortcut(key);
   };
   preset(tr("&Reset view"), CloudView::Preset::Perspective, QKeySequence(Qt::Key_R));
   preset(tr("&Top"), CloudView::Preset::Top, QKeySequence(Qt::Key_7));
@@ -741,44 +803,25 @@ void MainWindow::buildMenus() {
   preset(tr("From the se&nsor"), CloudView::Preset::Sensor, QKeySequence(Qt::Key_0));
   viewm->addSeparator();
   viewm->addAction(tr("Reset &layout"), this, &MainWindow::resetLayout);
-
-  QMenu* tools = menuBar()->addMenu(tr("&Tools"));
-  tools->addAction(tr("Detection &inspector..."), this, [this] {
-    auto* w = new InspectorWindow;  // its own window; deleted when closed
-    w->setAttribute(Qt::WA_DeleteOnClose);
-    // The shipped models: installed beside the binary (share/furnigraph/models) or in the source tree.
-    const QDir bin(QCoreApplication::applicationDirPath());
-    for (const QString& rel : {QStringLiteral("../share/furnigraph/models"), QStringLiteral("../../models")})
-      if (QFileInfo(bin.filePath(rel)).isDir()) {
-        w->setModels(QDir::cleanPath(bin.filePath(rel)));
-        break;
-      }
-    w->show();
-  })->setShortcut(QKeySequence(Qt::CTRL | Qt::Key_I));
-  tools->addAction(tr("&Level cloud (z up, floor at z = 0)"), this, &MainWindow::levelCurrent)
-      ->setShortcut(QKeySequence(Qt::CTRL | Qt::Key_L));
-
-  QToolBar* bar = addToolBar(tr("Main"));
-  bar->setObjectName(QStringLiteral("main_toolbar"));
-  bar->addAction(open);
-  bar->addSeparator();
-  bar->addAction(undo);
-  bar->addAction(redo);
-  bar->addSeparator();
-  mode_box_ = new QComboBox(this);
-  mode_box_->setToolTip(tr("What the 3D view shows"));
-  for (DisplayMode m : {DisplayMode::ViewsLoaded, DisplayMode::ViewsRegistered, DisplayMode::Segmentation,
-                        DisplayMode::Merged, DisplayMode::ComponentsByType, DisplayMode::ComponentsEach})
-    mode_box_->addItem(displayModeName(m), int(m));
-  connect(mode_box_, qOverload<int>(&QComboBox::activated), this,
-          [this](int k) { setDisplayMode(DisplayMode(mode_box_->itemData(k).toInt())); });
-  bar->addWidget(mode_box_);
-  bar->addAction(by_height);
-  bar->addAction(by_rgb);
-  bar->addAction(by_view);
+  return {by_height, by_rgb, by_view};
 }
 
-bool MainWindow::busy() const { return loads_.busy(); }
+void MainWindow::openInspector() {
+  auto* w = new InspectorWindow;  // its own window; deleted when closed
+  w->setAttribute(Qt::WA_DeleteOnClose);
+  // The shipped models: installed beside the binary (share/furnigraph/models) or in the source tree.
+  const QDir bin(QCoreApplication::applicationDirPath());
+  for (const QString& rel : {QStringLiteral("../share/furnigraph/models"), QStringLiteral("../../models")})
+    if (QFileInfo(bin.filePath(rel)).isDir()) {
+      w->setModels(QDir::cleanPath(bin.filePath(rel)));
+      break;
+    }
+  w->show();
+}
+
+bool MainWindow::busy() const {
+  return loads_.busy();
+}
 
 void MainWindow::setColorMode(ColorMode mode) {
   view_->setColorMode(mode);  // falls back to height when the cloud has no colour
@@ -791,8 +834,9 @@ void MainWindow::startJob(std::function<LoadedCloud()> job) {
   // travels as a pointer (8 views are 80 MB).
   status_->setText(tr("Working..."));
   if (!loads_.busy()) QApplication::setOverrideCursor(Qt::BusyCursor);  // once for a run of superseding loads
-  loads_.start<std::shared_ptr<LoadedCloud>>([job = std::move(job)](CancelFlag&) { return std::make_shared<LoadedCloud>(job()); },
-                                             [this](std::shared_ptr<LoadedCloud>& r) { finishJob(*r); });
+  loads_.start<std::shared_ptr<LoadedCloud>>(
+      [job = std::move(job)](CancelFlag&) { return std::make_shared<LoadedCloud>(job()); },
+      [this](std::shared_ptr<LoadedCloud>& r) { finishJob(*r); });
 }
 
 void MainWindow::openCloud(const QString& path) {
@@ -913,7 +957,8 @@ void MainWindow::finishJob(LoadedCloud& r) {
   setWindowTitle(QStringLiteral("FurniGraph — %1").arg(QFileInfo(file_).fileName()));
   status_->setText(statusText() + QStringLiteral("  ·  %1 ms").arg(r.ms, 0, 'f', 0));
   log_->add(LogLevel::Info, tr("Opened %1 in %2 ms").arg(statusText()).arg(r.ms, 0, 'f', 0));
-  if (!level_.level) log_->add(LogLevel::Warning, tr("%1 is not level (Tools > Level)").arg(QFileInfo(file_).fileName()));
+  if (!level_.level)
+    log_->add(LogLevel::Warning, tr("%1 is not level (Tools > Level)").arg(QFileInfo(file_).fileName()));
   if (!same_file) addRecent(file_);
   emit cloudLoaded(file_);
   if (pending_) continueProject();
@@ -922,10 +967,8 @@ void MainWindow::finishJob(LoadedCloud& r) {
 QString MainWindow::statusText() const {
   if (file_.isEmpty()) return tr("No cloud");
   std::size_t finite = view_->finitePoints();
-  QString s = QStringLiteral("%1  ·  %2 points (%3 finite)")
-                  .arg(QFileInfo(file_).fileName())
-                  .arg(cloud_.size())
-                  .arg(finite);
+  QString s =
+      QStringLiteral("%1  ·  %2 points (%3 finite)").arg(QFileInfo(file_).fileName()).arg(cloud_.size()).arg(finite);
   if (cloud_.organized()) s += QStringLiteral("  ·  %1 x %2").arg(cloud_.width).arg(cloud_.height);
   s += level_.level ? tr("  ·  level") : tr("  ·  not level (Tools > Level)");
   if (!note_.isEmpty()) s += QStringLiteral("  ·  ") + note_;
@@ -980,7 +1023,8 @@ void MainWindow::saveScreenshotDialog() {
 
 void MainWindow::saveCloudDialog() {
   if (cloud_.empty()) return;
-  const QString path = QFileDialog::getSaveFileName(this, tr("Save cloud"), QString(), tr("Point clouds (*.pcd *.ply)"));
+  const QString path =
+      QFileDialog::getSaveFileName(this, tr("Save cloud"), QString(), tr("Point clouds (*.pcd *.ply)"));
   if (path.isEmpty()) return;
   try {
     SaveOptions so;

@@ -6,10 +6,10 @@
 
 #include <memory>
 
-#include "furnigraph/cloud.h"
 #include "cloud_view.h"
-#include "furnigraph/level.h"
 #include "display.h"
+#include "furnigraph/cloud.h"
+#include "furnigraph/level.h"
 #include "message_log.h"
 #include "project.h"
 #include "session.h"
@@ -24,7 +24,6 @@ class QTabWidget;
 
 namespace fg::ui {
 
-
 /// What a background load produces.
 struct LoadedCloud {
   QString path;
@@ -34,8 +33,8 @@ struct LoadedCloud {
   QString note;   ///< what was done (e.g. "levelled on the floor ...")
   Pose sensor;    ///< the VIEWPOINT the file had (the points are shown in the world frame)
   double ms = 0;
-  QStringList view_paths;   ///< the files of a load (not of levelling)
-  std::vector<Cloud> views; ///< each as loaded (sensor frame, VIEWPOINT): the authoring session's views
+  QStringList view_paths;    ///< the files of a load (not of levelling)
+  std::vector<Cloud> views;  ///< each as loaded (sensor frame, VIEWPOINT): the authoring session's views
   std::shared_ptr<const PreparedCloud> display;  ///< `cloud` prepared for the 3D view (off the GUI thread)
 };
 
@@ -135,6 +134,10 @@ class MainWindow : public QMainWindow {
   void updateRecentMenu();
   void saveScreenshotDialog();
   void saveCloudDialog();
+  /// The View menu; returns its colour actions (by height, RGB, view) for the toolbar.
+  QList<QAction*> buildViewMenu();
+  /// Tools > Detection inspector: a window of its own with the shipped models.
+  void openInspector();
   void buildDocks();
   /// The window follows the session: runs, refusals, the selection shared by the views, the title.
   void connectSession();
@@ -160,8 +163,8 @@ class MainWindow : public QMainWindow {
   CloudView* view_ = nullptr;
   QLabel* status_ = nullptr;
   MessageLog* log_ = nullptr;
-  QByteArray default_state_;     ///< the docks as built (View > Reset layout)
-  bool layout_restored_ = false; ///< restoreLayout ran: closing saves the layout
+  QByteArray default_state_;      ///< the docks as built (View > Reset layout)
+  bool layout_restored_ = false;  ///< restoreLayout ran: closing saves the layout
   QMenu* recent_ = nullptr;
   QActionGroup* color_group_ = nullptr;
   JobRunner loads_;  ///< file loads (views, clouds, a project's views)

@@ -1,10 +1,10 @@
 #include "message_log.h"
 
-#include <QContextMenuEvent>
-#include <QMenu>
 #include <QApplication>
 #include <QClipboard>
+#include <QContextMenuEvent>
 #include <QFontDatabase>
+#include <QMenu>
 #include <QScrollBar>
 
 namespace fg::ui {
@@ -35,7 +35,9 @@ void MessageLog::add(LogLevel level, const QString& text) {
   const QDateTime now = QDateTime::currentDateTime();
   entries_.push_back({now, level, text});
   const QString stamp = now.toString(QStringLiteral("HH:mm:ss"));
-  const QString tag = level == LogLevel::Error ? tr("error: ") : level == LogLevel::Warning ? tr("warning: ") : QString();
+  const QString tag = level == LogLevel::Error     ? tr("error: ")
+                      : level == LogLevel::Warning ? tr("warning: ")
+                                                   : QString();
   const QStringList lines = text.split(QLatin1Char('\n'));
   for (int k = 0; k < lines.size(); ++k)
     appendPlainText((k == 0 ? stamp + QStringLiteral("  ") + tag : QStringLiteral("          ")) + lines[k]);

@@ -27,7 +27,8 @@ constexpr ParamGroup kGroups[] = {ParamGroup::Level,      ParamGroup::Segment, P
 int decimalsOf(double v, int cap) {
   v = std::abs(v);
   int d = 0;
-  while (d < cap && std::abs(v * std::pow(10.0, d) - std::round(v * std::pow(10.0, d))) > 1e-6 * std::max(1.0, v * std::pow(10.0, d)))
+  while (d < cap && std::abs(v * std::pow(10.0, d) - std::round(v * std::pow(10.0, d))) >
+                        1e-6 * std::max(1.0, v * std::pow(10.0, d)))
     ++d;
   return d;
 }
@@ -131,7 +132,8 @@ QWidget* PipelinePanel::makeField(ParamGroup g, const ParamSpec& spec) {
       box->setSingleStep(stepFor(spec, box->decimals()));
       if (!spec.unit.empty()) box->setSuffix(QStringLiteral(" ") + QString::fromStdString(spec.unit));
       box->setKeyboardTracking(false);
-      connect(box, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this, g, name](double v) { set(g, name, v); });
+      connect(box, qOverload<double>(&QDoubleSpinBox::valueChanged), this,
+              [this, g, name](double v) { set(g, name, v); });
       return box;
     }
     case ParamSpec::Kind::Integer: {
@@ -210,7 +212,8 @@ void PipelinePanel::followSession() {
     bar_->setFormat(QStringLiteral("%1 — %p%").arg(stage));
     updateState();
   });
-  for (auto sig : {&AuthorSession::stageChanged, &AuthorSession::viewsChanged}) connect(s_, sig, this, &PipelinePanel::updateState);
+  for (auto sig : {&AuthorSession::stageChanged, &AuthorSession::viewsChanged})
+    connect(s_, sig, this, &PipelinePanel::updateState);
   connect(s_, &AuthorSession::finished, this, [this] {
     bar_->setValue(1000);
     bar_->setFormat(tr("done in %1 s").arg(s_->lastRunMs() / 1000.0, 0, 'f', 1));
@@ -244,10 +247,14 @@ void PipelinePanel::loadValues() {
       if (spec.name != name) continue;
       const double v = spec.get(paramsOf(p, g));
       const bool changed = std::abs(v - spec.get(paramsOf(defaults, g))) > 1e-9;
-      if (auto* d = qobject_cast<QDoubleSpinBox*>(w)) d->setValue(v);
-      else if (auto* i = qobject_cast<QSpinBox*>(w)) i->setValue(int(std::lround(v)));
-      else if (auto* c = qobject_cast<QCheckBox*>(w)) c->setChecked(v != 0);
-      else if (auto* b = qobject_cast<QComboBox*>(w)) b->setCurrentIndex(int(v));
+      if (auto* d = qobject_cast<QDoubleSpinBox*>(w))
+        d->setValue(v);
+      else if (auto* i = qobject_cast<QSpinBox*>(w))
+        i->setValue(int(std::lround(v)));
+      else if (auto* c = qobject_cast<QCheckBox*>(w))
+        c->setChecked(v != 0);
+      else if (auto* b = qobject_cast<QComboBox*>(w))
+        b->setCurrentIndex(int(v));
       QFont f = w->font();
       f.setBold(changed);  // changed from the default: bold
       w->setFont(f);

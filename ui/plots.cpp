@@ -11,8 +11,8 @@
 #include <QLineSeries>
 #include <QPainter>
 #include <QScatterSeries>
-#include <QValueAxis>
 #include <QVBoxLayout>
+#include <QValueAxis>
 
 #include "item_models.h"
 
@@ -39,7 +39,9 @@ HistogramPlot::HistogramPlot(QWidget* parent) : QWidget(parent) {
   setExtraction(nullptr);
 }
 
-int HistogramPlot::seriesCount() const { return chart_->series().size(); }
+int HistogramPlot::seriesCount() const {
+  return chart_->series().size();
+}
 
 void HistogramPlot::setExtraction(const ExtractionResult* r) {
   chart_->removeAllSeries();
@@ -77,7 +79,8 @@ void HistogramPlot::setExtraction(const ExtractionResult* r) {
     attach(band);
     if (k > 0)
       for (QLegendMarker* m : chart_->legend()->markers(band)) m->setVisible(false);
-    connect(band, &QAreaSeries::hovered, this, [this, k](const QPointF&, bool state) { emit peakHovered(state ? k : -1); });
+    connect(band, &QAreaSeries::hovered, this,
+            [this, k](const QPointF&, bool state) { emit peakHovered(state ? k : -1); });
   }
   auto* all = new QLineSeries;
   all->setName(tr("all points"));
@@ -105,7 +108,8 @@ void HistogramPlot::setExtraction(const ExtractionResult* r) {
   attachPolyline(tr("Douglas–Peucker"), QColor(30, 100, 220), r->polyline);
   // Round 2 (docs/EXTRACTION.md): the histogram without round 1's planes and its simplification,
   // drawn when it gave a peak of its own.
-  const bool round2 = std::any_of(r->peaks.begin(), r->peaks.end(), [](const HistogramPeak& p) { return p.round == 2 && p.kept; });
+  const bool round2 =
+      std::any_of(r->peaks.begin(), r->peaks.end(), [](const HistogramPeak& p) { return p.round == 2 && p.kept; });
   if (round2 && r->residual_histogram.size() == r->histogram.size()) {
     auto* res = new QLineSeries;
     res->setName(tr("residual (round 2)"));
@@ -189,12 +193,15 @@ QImage ProjectionView::render(const ProjectionImage& p, int scale) {
 void ProjectionView::showImage(int k) {
   image_ = QImage();
   if (r_ && k >= 0) {
-    const ProjectionImage* p = std::size_t(k) < r_->peak_images.size() ? &r_->peak_images[std::size_t(k)] : &r_->vertical_image;
+    const ProjectionImage* p =
+        std::size_t(k) < r_->peak_images.size() ? &r_->peak_images[std::size_t(k)] : &r_->vertical_image;
     const int scale = std::max(1, std::min(6, 600 / std::max(1, std::max(p->width, p->height))));
     image_ = render(*p, scale);
   }
-  if (image_.isNull()) label_->setText(tr("No projection images yet: extract the components."));
-  else label_->setPixmap(QPixmap::fromImage(image_).scaled(label_->size(), Qt::KeepAspectRatio, Qt::SmoothTransformation));
+  if (image_.isNull())
+    label_->setText(tr("No projection images yet: extract the components."));
+  else
+    label_->setPixmap(QPixmap::fromImage(image_).scaled(label_->size(), Qt::KeepAspectRatio, Qt::SmoothTransformation));
 }
 
 }  // namespace fg::ui

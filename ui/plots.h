@@ -13,7 +13,7 @@ class QLabel;
 namespace QtCharts {
 class QChartView;
 class QChart;
-}
+}  // namespace QtCharts
 
 namespace fg::ui {
 

@@ -23,7 +23,8 @@ QByteArray projectJson(const Project& p, const QString& path) {
   o[QStringLiteral("format")] = QStringLiteral("furnigraph-project");
   o[QStringLiteral("version")] = 1;
   o[QStringLiteral("views")] = views;
-  o[QStringLiteral("parameters")] = QJsonDocument::fromJson(QByteArray::fromStdString(authorParamsJson(p.params))).object();
+  o[QStringLiteral("parameters")] =
+      QJsonDocument::fromJson(QByteArray::fromStdString(authorParamsJson(p.params))).object();
   o[QStringLiteral("stage")] = int(p.stage);
   o[QStringLiteral("name")] = p.name;
   o[QStringLiteral("class")] = p.cls;
@@ -43,11 +44,13 @@ QByteArray projectJson(const Project& p, const QString& path) {
 
 void writeProject(const Project& p, const QString& path, bool overwrite) {
   if (p.views.isEmpty()) throw InputError(path.toStdString(), "no views to save in a project (open views first)");
-  if (!overwrite && QFileInfo::exists(path)) throw InputError(path.toStdString(), "already exists (use --force to replace it)");
+  if (!overwrite && QFileInfo::exists(path))
+    throw InputError(path.toStdString(), "already exists (use --force to replace it)");
   const QByteArray text = projectJson(p, path);
   // Atomic: a temporary file beside it, then rename. Core's writer, not QSaveFile: Qt 5.15's
   // QSaveFile commits a file cut short when the disk fills up.
-  writeFileAtomically(path.toStdString(), overwrite, [&](std::ostream& os) { os.write(text.constData(), text.size()); });
+  writeFileAtomically(path.toStdString(), overwrite,
+                      [&](std::ostream& os) { os.write(text.constData(), text.size()); });
 }
 
 Project readProject(const QString& path) {
@@ -63,7 +66,8 @@ Project readProject(const QString& path) {
   if (o.value(QStringLiteral("version")).toInt() != 1) throw fail("version: only version 1 is known");
   Project p;
   const QDir dir = QFileInfo(path).absoluteDir();
-  for (const QJsonValue& v : o.value(QStringLiteral("views")).toArray()) p.views << QDir::cleanPath(dir.absoluteFilePath(v.toString()));
+  for (const QJsonValue& v : o.value(QStringLiteral("views")).toArray())
+    p.views << QDir::cleanPath(dir.absoluteFilePath(v.toString()));
   if (p.views.isEmpty()) throw fail("views: expected at least one view");
   authorParamsFromJson(QJsonDocument(o.value(QStringLiteral("parameters")).toObject()).toJson().toStdString(), p.params,
                        path.toStdString());

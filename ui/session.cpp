@@ -9,56 +9,79 @@
 #include <QFileInfo>
 #include <QTimer>
 
-#include "furnigraph/text.h"
 #include "furnigraph/error.h"
 #include "furnigraph/graph_edit.h"
 #include "furnigraph/io.h"
+#include "furnigraph/text.h"
 
 namespace fg::ui {
 
 QString stageName(Stage s) {
   switch (s) {
-    case Stage::Empty: return QObject::tr("no views");
-    case Stage::Loaded: return QObject::tr("views loaded");
-    case Stage::Registered: return QObject::tr("registered");
-    case Stage::Extracted: return QObject::tr("components extracted");
-    case Stage::Graphed: return QObject::tr("graph built");
+    case Stage::Empty:
+      return QObject::tr("no views");
+    case Stage::Loaded:
+      return QObject::tr("views loaded");
+    case Stage::Registered:
+      return QObject::tr("registered");
+    case Stage::Extracted:
+      return QObject::tr("components extracted");
+    case Stage::Graphed:
+      return QObject::tr("graph built");
   }
   return {};
 }
 
 QString paramGroupName(ParamGroup g) {
   switch (g) {
-    case ParamGroup::Level: return QObject::tr("Levelling");
-    case ParamGroup::Segment: return QObject::tr("Segmentation");
-    case ParamGroup::Registration: return QObject::tr("Registration (ICP)");
-    case ParamGroup::Extraction: return QObject::tr("Components");
-    case ParamGroup::Graph: return QObject::tr("Graph");
-    case ParamGroup::Author: return QObject::tr("Model");
+    case ParamGroup::Level:
+      return QObject::tr("Levelling");
+    case ParamGroup::Segment:
+      return QObject::tr("Segmentation");
+    case ParamGroup::Registration:
+      return QObject::tr("Registration (ICP)");
+    case ParamGroup::Extraction:
+      return QObject::tr("Components");
+    case ParamGroup::Graph:
+      return QObject::tr("Graph");
+    case ParamGroup::Author:
+      return QObject::tr("Model");
   }
   return {};
 }
 
 std::vector<ParamSpec> paramSpecs(ParamGroup g) {
   switch (g) {
-    case ParamGroup::Level: return LevelParams::describe();
-    case ParamGroup::Segment: return SegmentParams::describe();
-    case ParamGroup::Registration: return RegistrationParams::describe();
-    case ParamGroup::Extraction: return ExtractionParams::describe();
-    case ParamGroup::Graph: return GraphParams::describe();
-    case ParamGroup::Author: return AuthorParams::describe();
+    case ParamGroup::Level:
+      return LevelParams::describe();
+    case ParamGroup::Segment:
+      return SegmentParams::describe();
+    case ParamGroup::Registration:
+      return RegistrationParams::describe();
+    case ParamGroup::Extraction:
+      return ExtractionParams::describe();
+    case ParamGroup::Graph:
+      return GraphParams::describe();
+    case ParamGroup::Author:
+      return AuthorParams::describe();
   }
   return {};
 }
 
 void* paramsOf(AuthorParams& p, ParamGroup g) {
   switch (g) {
-    case ParamGroup::Level: return &p.level;
-    case ParamGroup::Segment: return &p.segment;
-    case ParamGroup::Registration: return &p.registration;
-    case ParamGroup::Extraction: return &p.extraction;
-    case ParamGroup::Graph: return &p.graph;
-    case ParamGroup::Author: return &p;
+    case ParamGroup::Level:
+      return &p.level;
+    case ParamGroup::Segment:
+      return &p.segment;
+    case ParamGroup::Registration:
+      return &p.registration;
+    case ParamGroup::Extraction:
+      return &p.extraction;
+    case ParamGroup::Graph:
+      return &p.graph;
+    case ParamGroup::Author:
+      return &p;
   }
   return nullptr;
 }
@@ -67,10 +90,13 @@ Stage stageOf(ParamGroup g) {
   switch (g) {
     case ParamGroup::Level:
     case ParamGroup::Segment:
-    case ParamGroup::Registration: return Stage::Registered;
-    case ParamGroup::Extraction: return Stage::Extracted;
+    case ParamGroup::Registration:
+      return Stage::Registered;
+    case ParamGroup::Extraction:
+      return Stage::Extracted;
     case ParamGroup::Graph:
-    case ParamGroup::Author: return Stage::Graphed;
+    case ParamGroup::Author:
+      return Stage::Graphed;
   }
   return Stage::Registered;
 }
@@ -127,7 +153,9 @@ AuthorSession::AuthorSession(QObject* parent) : QObject(parent) {
   connect(&undo_, &QUndoStack::cleanChanged, this, [this](bool clean) { setDirty(!clean || model_path_.isEmpty()); });
 }
 
-AuthorSession::~AuthorSession() { jobs_.stop(); }
+AuthorSession::~AuthorSession() {
+  jobs_.stop();
+}
 
 QString proposedModelName(const QStringList& paths) {
   if (paths.isEmpty()) return QStringLiteral("model");
@@ -138,7 +166,8 @@ QString proposedModelName(const QStringList& paths) {
   for (const QString& p : paths) one_folder = one_folder && QFileInfo(p).absolutePath() == first.absolutePath();
   QString name = one_folder ? first.absoluteDir().dirName() : first.completeBaseName();
   for (QChar& c : name)
-    if (!(c.isLetterOrNumber() && c.unicode() < 128) && c != QLatin1Char('_') && c != QLatin1Char('-')) c = QLatin1Char('_');
+    if (!(c.isLetterOrNumber() && c.unicode() < 128) && c != QLatin1Char('_') && c != QLatin1Char('-'))
+      c = QLatin1Char('_');
   if (name.isEmpty() || !plainNameProblem(name.toStdString()).empty()) return QStringLiteral("model");
   return name;
 }
@@ -147,12 +176,20 @@ QString proposedModelClass(const QString& name) {
   const QString n = name.toLower();
   // Most specific first: a "dining_chair" is a chair, a "coffee_table" a centre table; a
   // "bedside_table" is none of the six classes (no class proposed).
-  const std::pair<const char*, const char*> words[] = {
-      {"bedside", ""},          {"chair", "chair"},       {"stool", "chair"},       {"sofa", "couch"},
-      {"couch", "couch"},       {"drawer", "chest_of_drawers"}, {"chest", "chest_of_drawers"},
-      {"dresser", "chest_of_drawers"}, {"coffee", "center_table"}, {"center", "center_table"},
-      {"centre", "center_table"}, {"dining", "dining_table"}, {"bed", "bed"},
-      {"table", "dining_table"}};
+  const std::pair<const char*, const char*> words[] = {{"bedside", ""},
+                                                       {"chair", "chair"},
+                                                       {"stool", "chair"},
+                                                       {"sofa", "couch"},
+                                                       {"couch", "couch"},
+                                                       {"drawer", "chest_of_drawers"},
+                                                       {"chest", "chest_of_drawers"},
+                                                       {"dresser", "chest_of_drawers"},
+                                                       {"coffee", "center_table"},
+                                                       {"center", "center_table"},
+                                                       {"centre", "center_table"},
+                                                       {"dining", "dining_table"},
+                                                       {"bed", "bed"},
+                                                       {"table", "dining_table"}};
   for (const auto& [w, cls] : words)
     if (n.contains(QLatin1String(w))) return QLatin1String(cls);
   return {};
@@ -180,7 +217,8 @@ void AuthorSession::setViews(const QStringList& paths, std::vector<Cloud> clouds
 }
 
 void AuthorSession::setParam(ParamGroup g, const std::string& name, double value) {
-  if (busy()) throw InputError("parameters", "a run is in progress: cancel it (Esc) or wait for it before changing " + name);
+  if (busy())
+    throw InputError("parameters", "a run is in progress: cancel it (Esc) or wait for it before changing " + name);
   for (const ParamSpec& s : paramSpecs(g)) {
     if (s.name != name) continue;
     void* p = paramsOf(params_, g);
@@ -196,7 +234,9 @@ void AuthorSession::setParam(ParamGroup g, const std::string& name, double value
 }
 
 void AuthorSession::setParams(const AuthorParams& p) {
-  if (busy()) throw InputError("parameters", "a run is in progress: cancel it (Esc) or wait for it before changing the parameters");
+  if (busy())
+    throw InputError("parameters",
+                     "a run is in progress: cancel it (Esc) or wait for it before changing the parameters");
   params_ = p;
   if (stage_ > Stage::Loaded) stage_ = Stage::Loaded;
   emit paramsChanged();
@@ -217,41 +257,47 @@ void AuthorSession::run(Stage target) {
   // openModel refuse while busy): the worker copies them itself, the GUI thread copies nothing.
   const std::vector<Cloud>* src_views = from < Stage::Registered ? &raw_ : &levelled_;
   const AuthorResult* src_result = from >= Stage::Registered ? &result_ : nullptr;
-  jobs_.start<std::shared_ptr<RunOutput>>([=](CancelFlag& flag) {
-    std::vector<Cloud> inputs = *src_views;
-    AuthorResult base = src_result ? *src_result : AuthorResult{};
-    auto out = std::make_shared<RunOutput>();
-    const auto t0 = std::chrono::steady_clock::now();
-    out->reached = from;
-    try {
-      if (from < Stage::Registered) {
-        base = registerViewsOf(inputs, view_names, params, nullptr, &flag);
-        out->reached = Stage::Registered;
-      }
-      if (target >= Stage::Extracted && from < Stage::Extracted) {
-        extractModelComponents(base, params, &flag);
-        out->reached = Stage::Extracted;
-      }
-      if (target >= Stage::Graphed && from < Stage::Graphed) {
-        buildModelGraph(base, inputs, params, &flag);
-        out->reached = Stage::Graphed;
-      }
-    } catch (const CancelledError&) {
-      out->cancelled = true;
-    } catch (const std::exception& e) {
-      out->error = QString::fromStdString(e.what());
-    }
-    out->result = std::move(base);
-    out->levelled = std::move(inputs);
-    out->ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    return out;
-  }, [this](std::shared_ptr<RunOutput>& out) { onRunFinished(*out); });
+  jobs_.start<std::shared_ptr<RunOutput>>(
+      [=](CancelFlag& flag) {
+        std::vector<Cloud> inputs = *src_views;
+        AuthorResult base = src_result ? *src_result : AuthorResult{};
+        auto out = std::make_shared<RunOutput>();
+        const auto t0 = std::chrono::steady_clock::now();
+        out->reached = from;
+        try {
+          if (from < Stage::Registered) {
+            base = registerViewsOf(inputs, view_names, params, nullptr, &flag);
+            out->reached = Stage::Registered;
+          }
+          if (target >= Stage::Extracted && from < Stage::Extracted) {
+            extractModelComponents(base, params, &flag);
+            out->reached = Stage::Extracted;
+          }
+          if (target >= Stage::Graphed && from < Stage::Graphed) {
+            buildModelGraph(base, inputs, params, &flag);
+            out->reached = Stage::Graphed;
+          }
+        } catch (const CancelledError&) {
+          out->cancelled = true;
+        } catch (const std::exception& e) {
+          out->error = QString::fromStdString(e.what());
+        }
+        out->result = std::move(base);
+        out->levelled = std::move(inputs);
+        out->ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        return out;
+      },
+      [this](std::shared_ptr<RunOutput>& out) { onRunFinished(*out); });
   poll_->start();
 }
 
-void AuthorSession::cancel() { jobs_.cancel(); }
+void AuthorSession::cancel() {
+  jobs_.cancel();
+}
 
-void AuthorSession::waitForRun() { jobs_.wait(); }
+void AuthorSession::waitForRun() {
+  jobs_.wait();
+}
 
 void AuthorSession::onRunFinished(RunOutput& run) {
   poll_->stop();
@@ -325,8 +371,9 @@ QString AuthorSession::edit(const QString& text, const std::function<void(Furnit
   const bool reset = hasHandSetWeights(graph_) && !hasHandSetWeights(after);
   undo_.push(new GraphCommand(this, graph_, std::move(after), text, merge_id));
   if (reset)
-    emit notice(tr("%1 recomputed the node weights from the areas: the weights set by hand are gone (Undo brings them back)")
-                    .arg(text));
+    emit notice(
+        tr("%1 recomputed the node weights from the areas: the weights set by hand are gone (Undo brings them back)")
+            .arg(text));
   return {};
 }
 
@@ -428,8 +475,10 @@ void AuthorSession::saveModel(const QString& path, bool overwrite) {
     cloud = &result_.registration.merged;
   }
   if (cloud && cloud->empty()) m.cloud.clear(), cloud = nullptr;
-  if (cloud) writeModelAndCloud(m, *cloud, path.toStdString(), overwrite);
-  else writeModel(m, path.toStdString(), overwrite);
+  if (cloud)
+    writeModelAndCloud(m, *cloud, path.toStdString(), overwrite);
+  else
+    writeModel(m, path.toStdString(), overwrite);
   checkSaved(m, cloud, path);
   if (!opened_.name.empty()) opened_.sources = m.sources;  // now relative to where it was saved
   model_path_ = path;

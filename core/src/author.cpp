@@ -18,14 +18,17 @@ std::vector<ParamSpec> AuthorParams::describe() {
       .real("min-node-share", &AuthorParams::min_node_share, "", 0, 0.5,
             "components with a smaller share of the merged components' points make no node (merge slivers)")
       .boolean("join-clusters", &AuthorParams::join_clusters,
-               "a view's clusters inside the box where the other views see the object join its object (a bed seen from behind its headboard)");
+               "a view's clusters inside the box where the other views see the object join its object (a bed seen from "
+               "behind its headboard)");
   return t.specs();
 }
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 /// Progress of one stage mapped into [lo, hi] of the whole pipeline.
 class SubProgress : public Progress {
@@ -60,7 +63,8 @@ AuthorResult run(std::vector<Cloud>& views, const std::vector<std::string>& name
 
 }  // namespace
 
-std::vector<NodeUncertainty> measureUncertainty(FurnitureGraph& graph, const std::vector<std::vector<Component>>& per_view,
+std::vector<NodeUncertainty> measureUncertainty(FurnitureGraph& graph,
+                                                const std::vector<std::vector<Component>>& per_view,
                                                 const AuthorParams& p) {
   std::vector<NodeUncertainty> out;
   const GraphParams& g = p.graph;
@@ -173,7 +177,8 @@ AuthorResult run(std::vector<Cloud>& views, const std::vector<std::string>& name
       if (!r.views[k].has_object) continue;
       Eigen::AlignedBox2f b;
       for (int i : r.views[k].segment.object) b.extend(views[k].points[std::size_t(i)].head<2>());
-      lo_x.push_back(b.min().x()), lo_y.push_back(b.min().y()), hi_x.push_back(b.max().x()), hi_y.push_back(b.max().y());
+      lo_x.push_back(b.min().x()), lo_y.push_back(b.min().y()), hi_x.push_back(b.max().x()),
+          hi_y.push_back(b.max().y());
     }
     if (lo_x.size() >= 3) {
       auto mid = [](std::vector<float> v) {
@@ -241,8 +246,9 @@ void buildModelGraph(AuthorResult& r, const std::vector<Cloud>& views, const Aut
   Eigen::Vector3f center = Eigen::Vector3f::Zero();
   for (const auto& q : merged.points) center += q;
   center /= float(std::max<std::size_t>(merged.size(), 1));
-  const Eigen::Vector2f toward_first = r.views.empty() ? Eigen::Vector2f(0, -1)
-      : Eigen::Vector2f((r.views[0].level.transform.translation() - center).head<2>());
+  const Eigen::Vector2f toward_first =
+      r.views.empty() ? Eigen::Vector2f(0, -1)
+                      : Eigen::Vector2f((r.views[0].level.transform.translation() - center).head<2>());
   Eigen::Vector2f front = p.front.value_or(toward_first);
   if (front.norm() < 1e-6f) front = Eigen::Vector2f(0, -1);
   // Slivers of the merge (a corner's edge split off as a "leg" of 135 of 280,000 points) are no

@@ -21,9 +21,12 @@ json paramsObject(const std::vector<ParamSpec>& specs, const void* params) {
   json j = json::object();
   for (const ParamSpec& s : specs) {
     const double v = s.get(params);
-    if (s.kind == ParamSpec::Kind::Choice) j[s.name] = s.choices[std::size_t(v)];
-    else if (s.kind == ParamSpec::Kind::Bool) j[s.name] = v != 0;
-    else j[s.name] = v;
+    if (s.kind == ParamSpec::Kind::Choice)
+      j[s.name] = s.choices[std::size_t(v)];
+    else if (s.kind == ParamSpec::Kind::Bool)
+      j[s.name] = v != 0;
+    else
+      j[s.name] = v;
   }
   return j;
 }
@@ -41,7 +44,8 @@ void readParamsObject(const json& j, const std::vector<ParamSpec>& specs, void* 
       if (!it->is_string()) throw InputError(source, group + "." + it.key() + ": expected a name");
       const auto& c = spec->choices;
       const auto pos = std::find(c.begin(), c.end(), it->get<std::string>());
-      if (pos == c.end()) throw InputError(source, group + "." + it.key() + ": unknown choice '" + it->get<std::string>() + "'");
+      if (pos == c.end())
+        throw InputError(source, group + "." + it.key() + ": unknown choice '" + it->get<std::string>() + "'");
       v = double(pos - c.begin());
     } else if (spec->kind == ParamSpec::Kind::Bool) {
       if (!it->is_boolean()) throw InputError(source, group + "." + it.key() + ": expected true or false");
@@ -90,13 +94,20 @@ void authorParamsFromJson(const std::string& text, AuthorParams& p, const std::s
   AuthorParams out = p;
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string& g = it.key();
-    if (g == "level") readParamsObject(*it, LevelParams::describe(), &out.level, source, g);
-    else if (g == "segment") readParamsObject(*it, SegmentParams::describe(), &out.segment, source, g);
-    else if (g == "registration") readParamsObject(*it, RegistrationParams::describe(), &out.registration, source, g);
-    else if (g == "extraction") readParamsObject(*it, ExtractionParams::describe(), &out.extraction, source, g);
-    else if (g == "graph") readParamsObject(*it, GraphParams::describe(), &out.graph, source, g);
-    else if (g == "author") readParamsObject(*it, AuthorParams::describe(), &out, source, g);
-    else throw InputError(source, "parameters." + g + ": unknown group");
+    if (g == "level")
+      readParamsObject(*it, LevelParams::describe(), &out.level, source, g);
+    else if (g == "segment")
+      readParamsObject(*it, SegmentParams::describe(), &out.segment, source, g);
+    else if (g == "registration")
+      readParamsObject(*it, RegistrationParams::describe(), &out.registration, source, g);
+    else if (g == "extraction")
+      readParamsObject(*it, ExtractionParams::describe(), &out.extraction, source, g);
+    else if (g == "graph")
+      readParamsObject(*it, GraphParams::describe(), &out.graph, source, g);
+    else if (g == "author")
+      readParamsObject(*it, AuthorParams::describe(), &out, source, g);
+    else
+      throw InputError(source, "parameters." + g + ": unknown group");
   }
   p = out;
 }

@@ -157,8 +157,8 @@ std::string geometryProblem(const Cloud& cloud) {
            " units across, where a room spans a few metres: FurniGraph works in metres (millimetres? scale by 0.001)";
   }
   if (spot > kOutlier)
-    return "point " + std::to_string(far_index) + " lies " + metres(spot) + " from the centre of the rest (which span " +
-           metres(bulk) + "): far outliers; crop the cloud";
+    return "point " + std::to_string(far_index) + " lies " + metres(spot) +
+           " from the centre of the rest (which span " + metres(bulk) + "): far outliers; crop the cloud";
   return {};
 }
 

@@ -3,10 +3,10 @@
 #include "furnigraph/components.h"
 
 #include <algorithm>
-#include <limits>
+#include <array>
 #include <chrono>
 #include <cmath>
-#include <array>
+#include <limits>
 #include <memory>
 #include <numeric>
 #include <tuple>
@@ -19,14 +19,16 @@
 
 #include "furnigraph/error.h"
 #include "nn.h"
-#include "voxel.h"
 #include "select.h"
+#include "voxel.h"
 
 namespace fg {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+double msSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
 
 /// xy bounds and grid geometry of a set of points.
 struct Grid {
@@ -95,7 +97,8 @@ std::pair<float, float> robustRange(const std::vector<float>& v) {
   constexpr int kBins = 512;
   std::array<std::uint32_t, kBins> h{};
   const float scale = float(kBins) / (hi - lo);
-  if (!std::isfinite(hi - lo) || !std::isfinite(scale) || !(scale > 0)) return {lo, hi};  // no float scale holds the spread
+  if (!std::isfinite(hi - lo) || !std::isfinite(scale) || !(scale > 0))
+    return {lo, hi};  // no float scale holds the spread
   for (float x : v) ++h[std::size_t(std::min(kBins - 1, int((x - lo) * scale)))];
   const std::size_t cut = v.size() / 100;
   std::size_t acc = 0;
@@ -230,7 +233,8 @@ std::vector<ParamSpec> ExtractionParams::describe() {
       .real("bin-size", &ExtractionParams::bin_size, "m", 0.002, 0.2, "height-histogram bin (thesis Fig. 4.3)")
       .real("rdp-epsilon", &ExtractionParams::rdp_epsilon, "", 0.001, 0.5,
             "Douglas-Peucker tolerance, share of the highest histogram count")
-      .integer("min-peak-points", &ExtractionParams::min_peak_points, "", 1, 10000000, "peaks with fewer points are dropped")
+      .integer("min-peak-points", &ExtractionParams::min_peak_points, "", 1, 10000000,
+               "peaks with fewer points are dropped")
       .boolean("residual-peaks", &ExtractionParams::residual_peaks,
                "search the histogram again without the planes found (a small seat beside a large table top)")
       .real("local-tile", &ExtractionParams::local_tile, "m", 0, 20,
@@ -252,14 +256,18 @@ std::vector<ParamSpec> ExtractionParams::describe() {
       .real("planar-fraction", &ExtractionParams::planar_fraction, "", 0, 1,
             "share of a cell's points that must lie in the peak's band (a wall's cells hold a few %)")
       .real("vertical-cell", &ExtractionParams::vertical_cell, "m", 0.002, 0.2, "cell of the 2D floor histogram")
-      .integer("vertical-min-count", &ExtractionParams::vertical_min_count, "", 1, 100000, "points a cell needs to be lit")
-      .real("vertical-min-span", &ExtractionParams::vertical_min_span, "m", 0, 3, "height span of a vertical cell's points")
+      .integer("vertical-min-count", &ExtractionParams::vertical_min_count, "", 1, 100000,
+               "points a cell needs to be lit")
+      .real("vertical-min-span", &ExtractionParams::vertical_min_span, "m", 0, 3,
+            "height span of a vertical cell's points")
       .real("line-width", &ExtractionParams::line_width, "m", 0.01, 2, "a cluster thinner than this is one line")
       .integer("max-lines", &ExtractionParams::max_lines, "", 1, 16, "lines a cluster is split into, at most")
       .real("vertical-gap", &ExtractionParams::vertical_gap, "m", 0.005, 3,
             "a V/L candidate is split where its heights have a gap this large")
-      .integer("min-component-points", &ExtractionParams::min_component_points, "", 3, 10000000, "smaller candidates are dropped")
-      .real("min-vertical-height", &ExtractionParams::min_vertical_height, "m", 0, 3, "V/L candidates span this height at least")
+      .integer("min-component-points", &ExtractionParams::min_component_points, "", 3, 10000000,
+               "smaller candidates are dropped")
+      .real("min-vertical-height", &ExtractionParams::min_vertical_height, "m", 0, 3,
+            "V/L candidates span this height at least")
       .real("wall-cell", &ExtractionParams::wall_cell, "m", 0.01, 1,
             "cell of the floor grid that finds tall vertical structure for the peak histogram")
       .real("wall-cell-std", &ExtractionParams::wall_cell_std, "m", 0, 5,
@@ -476,7 +484,9 @@ void featuresOf(const std::vector<Eigen::Vector3f>& points, std::vector<Eigen::V
 
 }  // namespace
 
-void setImageThreads(int threads) { cv::setNumThreads(threads < 0 ? -1 : threads); }
+void setImageThreads(int threads) {
+  cv::setNumThreads(threads < 0 ? -1 : threads);
+}
 
 void computeFeatures(const Cloud& cloud, Component& c, float area_cell) {
   std::vector<Eigen::Vector3f> pts;
@@ -636,8 +646,7 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
   const int nbins = std::max(1, int(std::ceil((p.max_height - p.floor_threshold) / p.bin_size)));
   r.histogram.assign(std::size_t(nbins), 0);
   Buffers& buffers = threadBuffers();  // per-thread per-point buffers, reused between calls
-  Scratch<int>&above = buffers.above, &bin_of = buffers.bin_of, &by_bin = buffers.by_bin,
-               &cell_of = buffers.wall_cell;
+  Scratch<int>&above = buffers.above, &bin_of = buffers.bin_of, &by_bin = buffers.by_bin, &cell_of = buffers.wall_cell;
   // The vertical stage's per-point arrays take the storage of three the peaks and horizontal stages
   // are done with (the peak memory of a 4-million-point cloud stays within docs/RELIABILITY.md's
   // budget).
@@ -757,7 +766,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
     if (plane_cells.empty()) {  // made when round 2 first needs it
       plane_cells = cv::Mat::zeros(hg.h, hg.w, CV_8U);
       for (std::size_t k = 0; k < by_bin.size(); ++k)
-        if (in_plane[std::size_t(by_bin[k])]) plane_cells.at<unsigned char>(bin_cz[k].cell >> 16, bin_cz[k].cell & 0xFFFF) = 1;
+        if (in_plane[std::size_t(by_bin[k])])
+          plane_cells.at<unsigned char>(bin_cz[k].cell >> 16, bin_cz[k].cell & 0xFFFF) = 1;
       cv::dilate(plane_cells, plane_cells,
                  cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * kFootprintGrow + 1, 2 * kFootprintGrow + 1)));
     }
@@ -781,7 +791,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
     if (top == 0) return;
     std::vector<Eigen::Vector2f> norm(static_cast<std::size_t>(nbins));
     for (int b = 0; b < nbins; ++b)
-      norm[std::size_t(b)] = Eigen::Vector2f((float(b) + 0.5f) / float(nbins), float(hist[std::size_t(b)]) / float(top));
+      norm[std::size_t(b)] =
+          Eigen::Vector2f((float(b) + 0.5f) / float(nbins), float(hist[std::size_t(b)]) / float(top));
     const std::vector<int> keep = simplifyPolyline(norm, p.rdp_epsilon);
     for (int k : keep)
       polyline.emplace_back(p.floor_threshold + (float(k) + 0.5f) * p.bin_size, float(hist[std::size_t(k)]));
@@ -812,7 +823,7 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
         pk.bin_lo = lo, pk.bin_hi = hi;
       }
       if (tile && (*taken)[std::size_t(pk.bin_max)]) continue;  // round 3: a band examined (by an earlier tile too)
-      if (taken) {  // round 2: what round 1 examined is not examined again
+      if (taken) {                                              // round 2: what round 1 examined is not examined again
         // Nor its shoulders: the bins beside a plane's band hold its edges and its spread
         // (a table top's rim), not another plane.
         bool near = false;
@@ -879,7 +890,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
     const HistogramPeak& pk = r.peaks[pi];
     if (!pk.kept) return;
     reportProgress(progress, 0.1 + 0.4 * double(pi) / double(r.peaks.size()), "horizontal planes");
-    const std::size_t b0 = std::size_t(start[std::size_t(pk.bin_lo)]), b1 = std::size_t(start[std::size_t(pk.bin_hi) + 1]);
+    const std::size_t b0 = std::size_t(start[std::size_t(pk.bin_lo)]),
+                      b1 = std::size_t(start[std::size_t(pk.bin_hi) + 1]);
     std::vector<std::uint32_t> sel;  // with a window: the band's sorted positions inside it
     if (window)
       for (std::size_t k = b0; k < b1; ++k)
@@ -1004,7 +1016,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
             cv::morphologyEx(sparse, wider, cv::MORPH_CLOSE, closeKernel(rad));
             for (int v = 0; v < sub.height; ++v)
               for (int u = 0; u < sub.width; ++u)
-                if (radius.at<std::uint8_t>(v, u) == rad) closed_sub.at<std::uint8_t>(v, u) = wider.at<std::uint8_t>(v, u);
+                if (radius.at<std::uint8_t>(v, u) == rad)
+                  closed_sub.at<std::uint8_t>(v, u) = wider.at<std::uint8_t>(v, u);
           }
         }
       }
@@ -1020,11 +1033,13 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
       for (int v = 0; v < roi.height; ++v)
         for (int u = 0; u < roi.width; ++u)
           if (closed.at<std::uint8_t>(v, u))
-            cell_label[std::size_t(v + roi.y) * std::size_t(g.w) + std::size_t(u + roi.x)] = grown.at<std::uint16_t>(v, u);
+            cell_label[std::size_t(v + roi.y) * std::size_t(g.w) + std::size_t(u + roi.x)] =
+                grown.at<std::uint16_t>(v, u);
     }
     std::vector<int> label_cells(std::size_t(max_label) + 1, 0);
     for (int v = roi.y; v < roi.y + roi.height; ++v)
-      for (int u = roi.x; u < roi.x + roi.width; ++u) ++label_cells[std::size_t(cell_label[std::size_t(v) * std::size_t(g.w) + std::size_t(u)])];
+      for (int u = roi.x; u < roi.x + roi.width; ++u)
+        ++label_cells[std::size_t(cell_label[std::size_t(v) * std::size_t(g.w) + std::size_t(u)])];
     std::vector<int> comp_of_label(std::size_t(max_label) + 1, -1);
     for (int l = 1; l <= max_label; ++l) {
       if (float(label_cells[std::size_t(l)]) * g.cell * g.cell < p.min_plane_area) continue;
@@ -1064,7 +1079,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
       cv::Mat m(b[3] - b[1] + 3, b[2] - b[0] + 3, CV_8U, cv::Scalar(0));
       for (int v = b[1]; v <= b[3]; ++v)
         for (int u = b[0]; u <= b[2]; ++u)
-          if (cell_label[std::size_t(v) * std::size_t(g.w) + std::size_t(u)] == l) m.at<std::uint8_t>(v - b[1] + 1, u - b[0] + 1) = 255;
+          if (cell_label[std::size_t(v) * std::size_t(g.w) + std::size_t(u)] == l)
+            m.at<std::uint8_t>(v - b[1] + 1, u - b[0] + 1) = 255;
       Grid sub = g;
       sub.origin = g.origin + Eigen::Vector2f(float(b[0] - 1) * g.cell, float(b[1] - 1) * g.cell);
       img.contours.push_back(contourOf(m, sub));
@@ -1093,7 +1109,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
   auto reserveCells = [&](std::size_t from) {
     std::size_t n = r.peak_point_cells.size();
     for (std::size_t pi = from; pi < r.peaks.size(); ++pi)
-      if (r.peaks[pi].kept) n += std::size_t(start[std::size_t(r.peaks[pi].bin_hi) + 1] - start[std::size_t(r.peaks[pi].bin_lo)]);
+      if (r.peaks[pi].kept)
+        n += std::size_t(start[std::size_t(r.peaks[pi].bin_hi) + 1] - start[std::size_t(r.peaks[pi].bin_lo)]);
     r.peak_point_cells.reserve(n);
   };
   reserveCells(0);
@@ -1116,7 +1133,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
       for (int b = pk.bin_lo; b <= pk.bin_hi; ++b) {
         taken[std::size_t(b)] = 1;
         std::uint32_t planar = 0;
-        for (int k = start[std::size_t(b)]; k < start[std::size_t(b) + 1]; ++k) planar += in_plane[std::size_t(by_bin[std::size_t(k)])];
+        for (int k = start[std::size_t(b)]; k < start[std::size_t(b) + 1]; ++k)
+          planar += in_plane[std::size_t(by_bin[std::size_t(k)])];
         auto& n = r.residual_histogram[std::size_t(b)];
         n = n > planar ? n - planar : 0;
       }
@@ -1166,7 +1184,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
         for (int v = 0; v < hg.h; ++v)
           for (int u = 0; u < hg.w; ++u) {
             const Eigen::Vector2f c = hg.centre(u, v);
-            near_tall[std::size_t(v) * std::size_t(hg.w) + std::size_t(u)] = grown[std::size_t(wg.cellOf(Eigen::Vector3f(c.x(), c.y(), 0)))];
+            near_tall[std::size_t(v) * std::size_t(hg.w) + std::size_t(u)] =
+                grown[std::size_t(wg.cellOf(Eigen::Vector3f(c.x(), c.y(), 0)))];
           }
       }
       std::vector<std::uint32_t> square(std::size_t(tw) * std::size_t(th) * std::size_t(nbins), 0);
@@ -1175,7 +1194,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
           if (in_plane[std::size_t(by_bin[std::size_t(k)])]) continue;
           const int cell = bin_cz[std::size_t(k)].cell, u = cell & 0xFFFF, v = cell >> 16;
           if (!near_tall.empty() && near_tall[std::size_t(v) * std::size_t(hg.w) + std::size_t(u)]) continue;
-          ++square[(std::size_t(v / stride) * std::size_t(tw) + std::size_t(u / stride)) * std::size_t(nbins) + std::size_t(b)];
+          ++square[(std::size_t(v / stride) * std::size_t(tw) + std::size_t(u / stride)) * std::size_t(nbins) +
+                   std::size_t(b)];
         }
       std::vector<std::uint32_t> hist(static_cast<std::size_t>(nbins));
       std::vector<Eigen::Vector2f> unused;
@@ -1190,13 +1210,15 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
           std::uint64_t total = 0;
           for (int dj = 0; dj < 2 && jv + dj < th; ++dj)
             for (int di = 0; di < 2 && iu + di < tw; ++di) {
-              const std::uint32_t* h0 = square.data() + (std::size_t(jv + dj) * std::size_t(tw) + std::size_t(iu + di)) * std::size_t(nbins);
+              const std::uint32_t* h0 =
+                  square.data() + (std::size_t(jv + dj) * std::size_t(tw) + std::size_t(iu + di)) * std::size_t(nbins);
               for (int b = 0; b < nbins; ++b) hist[std::size_t(b)] += h0[b], total += h0[b];
             }
           if (total < std::uint64_t(p.min_peak_points)) continue;
           const cv::Rect tile(iu * stride, jv * stride, 2 * stride, 2 * stride);
           const int grow = kWindowSquares * stride;
-          const cv::Rect window = cv::Rect(tile.x - grow, tile.y - grow, tile.width + 2 * grow, tile.height + 2 * grow) & whole;
+          const cv::Rect window =
+              cv::Rect(tile.x - grow, tile.y - grow, tile.width + 2 * grow, tile.height + 2 * grow) & whole;
           taken = taken12;
           for (std::size_t q = 0; q < windows.size(); ++q)
             if ((windows[q] & window).area() > 0)
@@ -1321,7 +1343,9 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
     vcell.resize(n_rest);
   }
   auto rp = [&](std::size_t k) -> const Eigen::Vector3f& { return cloud.points[std::size_t(rest[k])]; };
-  auto binOf = [&](float z) { return std::size_t(std::min(nbins - 1, std::max(0, int((z - p.floor_threshold) * inv_bin)))); };
+  auto binOf = [&](float z) {
+    return std::size_t(std::min(nbins - 1, std::max(0, int((z - p.floor_threshold) * inv_bin))));
+  };
   if (!rest.empty()) {
     const Grid g = gridOver(rest_lo, rest_hi, p.vertical_cell);
     const bool shared = try_shared && g.origin == hg.origin && g.cell == hg.cell && g.w == hg.w && g.h == hg.h;
@@ -1344,7 +1368,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
     }
     cv::Mat lit(g.h, g.w, CV_8U);
     for (std::size_t c = 0; c < ncell; ++c)
-      lit.data[c] = (r.vertical_image.counts[c] >= p.vertical_min_count && zhi[c] - zlo[c] >= p.vertical_min_span) ? 255 : 0;
+      lit.data[c] =
+          (r.vertical_image.counts[c] >= p.vertical_min_count && zhi[c] - zlo[c] >= p.vertical_min_span) ? 255 : 0;
     cv::morphologyEx(lit, lit, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
     cv::Mat labels;
     const int nl = cv::connectedComponents(lit, labels, 8, CV_32S);
@@ -1413,7 +1438,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
           const Eigen::Vector2f nrm = Eigen::Vector2f(-d.y(), d.x()).normalized();
           const Eigen::Vector3f line(nrm.x(), nrm.y(), -nrm.dot(a));
           std::size_t n = 0;
-          for (std::size_t k = 0; k < sx.size(); ++k) n += std::abs(line.x() * sx[k] + line.y() * sy[k] + line.z()) <= band;
+          for (std::size_t k = 0; k < sx.size(); ++k)
+            n += std::abs(line.x() * sx[k] + line.y() * sy[k] + line.z()) <= band;
           if (n > best_n) best_n = n, best = line;
         }
         std::size_t all = 0;
@@ -1443,8 +1469,10 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
         std::vector<int> keep;
         for (int c : remaining) {
           const float x = float(c % g.w), y = float(c / g.w);
-          if (std::abs(best.x() * x + best.y() * y + best.z()) <= split_tol) in.emplace_back(x, y);
-          else keep.push_back(c);
+          if (std::abs(best.x() * x + best.y() * y + best.z()) <= split_tol)
+            in.emplace_back(x, y);
+          else
+            keep.push_back(c);
         }
         cv::Vec4f fl;
         cv::fitLine(in, fl, cv::DIST_L2, 0, 0.01, 0.01);
@@ -1650,7 +1678,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
         if (pts.size() < std::size_t(p.min_component_points)) continue;
         if (!z_ok[gi]) boxOf(gi, true);
         for (const auto& [hz, fb] : planes) {
-          const Eigen::AlignedBox2f grown(fb.min() - Eigen::Vector2f::Constant(0.05f), fb.max() + Eigen::Vector2f::Constant(0.05f));
+          const Eigen::AlignedBox2f grown(fb.min() - Eigen::Vector2f::Constant(0.05f),
+                                          fb.max() + Eigen::Vector2f::Constant(0.05f));
           if (hz < group_box[gi].min().z() + 0.1f || hz > group_box[gi].max().z() - 0.1f) continue;
           if (!xy_ok[gi]) boxOf(gi, false);
           const Eigen::AlignedBox3f& bb = group_box[gi];
@@ -1724,7 +1753,7 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
       Component comp;
       comp.indices = std::move(pts);
       for (int& i : comp.indices) i = rest[std::size_t(i)];  // stage index -> cloud index
-      comp.type = ComponentType::Vertical;  // leg or plane is decided on its features below
+      comp.type = ComponentType::Vertical;                   // leg or plane is decided on its features below
       comp_of_group[gi] = int(r.components.size());
       r.components.push_back(std::move(comp));
     }
@@ -1753,7 +1782,8 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
     // H regions must cover min_plane_area by the area feature itself (fine grid), not only by cells.
     if (c.type == ComponentType::Horizontal && c.area < p.min_plane_area) c.indices.clear();
     // Leg or vertical plane (§5.3.2): a leg has a small horizontal cross-section both ways.
-    if (c.type != ComponentType::Horizontal && isLegLike(pts, p.leg_max_extent, &footprint)) c.type = ComponentType::Leg;
+    if (c.type != ComponentType::Horizontal && isLegLike(pts, p.leg_max_extent, &footprint))
+      c.type = ComponentType::Leg;
     // A leg stands on the floor: a thin upright that ends higher is something else (a column of
     // drawer handles, a lamp's stem) and is no component (docs/EXTRACTION.md).
     if (c.type == ComponentType::Leg) {
@@ -1769,15 +1799,16 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
           const Eigen::Vector2f d = mid.head<2>() - h.box.center.head<2>();
           const float cy = std::cos(h.box.yaw), sy = std::sin(h.box.yaw);
           const float u = d.x() * cy + d.y() * sy, v = -d.x() * sy + d.y() * cy;
-          post = std::abs(u) <= 0.5f * h.box.size.x() + p.post_foot && std::abs(v) <= 0.5f * h.box.size.y() + p.post_foot;
+          post =
+              std::abs(u) <= 0.5f * h.box.size.x() + p.post_foot && std::abs(v) <= 0.5f * h.box.size.y() + p.post_foot;
         }
       }
       if (lowest > p.leg_max_bottom && !post) c.indices.clear();
     }
   }
-  r.components.erase(std::remove_if(r.components.begin(), r.components.end(),
-                                    [](const Component& c) { return c.indices.size() < 3; }),
-                     r.components.end());
+  r.components.erase(
+      std::remove_if(r.components.begin(), r.components.end(), [](const Component& c) { return c.indices.size() < 3; }),
+      r.components.end());
   std::stable_sort(r.components.begin(), r.components.end(),
                    [](const Component& a, const Component& b) { return int(a.type) < int(b.type); });
   std::vector<int> old_to_new(r.components.empty() ? 0 : std::size_t(r.components.back().id) + 1, -1);
@@ -1790,8 +1821,7 @@ ExtractionResult extractInFrame(const Cloud& cloud, const ExtractionParams& give
   }
   // The region maps name components by their final ids.
   auto remap = [&](ProjectionImage& img) {
-    for (auto& v : img.regions)
-      v = (v < 0 || std::size_t(v) >= old_to_new.size()) ? -1 : old_to_new[std::size_t(v)];
+    for (auto& v : img.regions) v = (v < 0 || std::size_t(v) >= old_to_new.size()) ? -1 : old_to_new[std::size_t(v)];
   };
   for (auto& img : r.peak_images) {
     remap(img);

@@ -1,7 +1,7 @@
 // Depth image + intrinsics -> organized cloud in the camera's optical frame (x right, y down,
 // z forward), TUM RGB-D convention: 16-bit PNG, depth = value / depth_scale metres, 0 = no return.
-#include <csetjmp>
 #include <cmath>
+#include <csetjmp>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -9,8 +9,8 @@
 #include <utility>
 #include <vector>
 
-#include <opencv2/imgcodecs.hpp>
 #include <png.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "furnigraph/error.h"
 #include "furnigraph/io.h"
@@ -45,16 +45,19 @@ struct PngHeader {
 PngHeader checkPng(const std::string& bytes, const std::string& path) {
   const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
   const std::size_t n = bytes.size();
-  if (n < 8 || bytes.compare(0, 8, kPngSignature, 8) != 0) throw InputError(path, "cannot decode the image (not a PNG)");
+  if (n < 8 || bytes.compare(0, 8, kPngSignature, 8) != 0)
+    throw InputError(path, "cannot decode the image (not a PNG)");
   std::size_t pos = 8;
   bool first = true;
   PngHeader h;
   while (true) {
     if (pos + 12 > n) throw InputError(path, "cannot decode the image (truncated PNG: no IEND chunk)");
     const std::uint32_t len = be32(b + pos);
-    if (len > n - pos - 12) throw InputError(path, "cannot decode the image (truncated PNG: a chunk runs past the end)");
+    if (len > n - pos - 12)
+      throw InputError(path, "cannot decode the image (truncated PNG: a chunk runs past the end)");
     const std::string type(bytes, pos + 4, 4);
-    if (first && (type != "IHDR" || len != 13)) throw InputError(path, "cannot decode the image (corrupt PNG: no IHDR first)");
+    if (first && (type != "IHDR" || len != 13))
+      throw InputError(path, "cannot decode the image (corrupt PNG: no IHDR first)");
 #ifdef FURNIGRAPH_FUZZING
     constexpr bool kCheckCrc = false;  // a fuzzer cannot guess CRCs: it skips them to reach the decoder
 #else
@@ -146,14 +149,16 @@ bool decodePng(PngInput& in, bool rgb, unsigned char* out, std::size_t row_bytes
 }
 
 /// The pixels of a checked PNG (see decodePng), or InputError naming the file and libpng's reason.
-std::vector<unsigned char> decodePngOrThrow(const std::string& bytes, const PngHeader& h, bool rgb, const std::string& path) {
+std::vector<unsigned char> decodePngOrThrow(const std::string& bytes, const PngHeader& h, bool rgb,
+                                            const std::string& path) {
   const std::size_t row_bytes = std::size_t(h.width) * (rgb ? 3u : 2u);
   std::vector<unsigned char> pixels(row_bytes * h.height);
   PngInput in;
   in.data = reinterpret_cast<const unsigned char*>(bytes.data());
   in.size = bytes.size();
   if (!decodePng(in, rgb, pixels.data(), row_bytes, h.height))
-    throw InputError(path, std::string("cannot decode the image (corrupt PNG: ") + (in.error[0] ? in.error : "libpng failed") + ")");
+    throw InputError(
+        path, std::string("cannot decode the image (corrupt PNG: ") + (in.error[0] ? in.error : "libpng failed") + ")");
   return pixels;
 }
 
@@ -196,13 +201,15 @@ std::vector<std::uint32_t> loadColor(const std::string& color_path, std::uint32_
   const auto [w, h] = jpegSize(bytes);
   if (w == 0 || h == 0) throw InputError(color_path, "cannot decode the colour image (corrupt JPEG: no frame header)");
   if (w != width || h != height) throw sizeMismatch(w, h);
-  const cv::Mat color = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
+  const cv::Mat color =
+      cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
   if (color.empty() || color.cols != int(width) || color.rows != int(height))
     throw InputError(color_path, "cannot decode the colour image (corrupt JPEG)");
   for (std::uint32_t v = 0; v < height; ++v)
     for (std::uint32_t u = 0; u < width; ++u) {
       const auto& bgr = color.at<cv::Vec3b>(int(v), int(u));
-      rgb[std::size_t(v) * width + u] = 0xFF000000u | (std::uint32_t(bgr[2]) << 16) | (std::uint32_t(bgr[1]) << 8) | bgr[0];
+      rgb[std::size_t(v) * width + u] =
+          0xFF000000u | (std::uint32_t(bgr[2]) << 16) | (std::uint32_t(bgr[1]) << 8) | bgr[0];
     }
   return rgb;
 }

@@ -33,12 +33,15 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .real("min-area-share", &DetectionParams::min_area_share, "", 0, 10,
             "the matched scene components' area must be at least this share of the subgraph's area")
       .real("occluder-reach", &DetectionParams::occluder_reach, "m", 0, 5,
-            "a component hiding the main H's edge, within this floor distance of it, joins its graph as optional (0: none)")
-      .real("occluder-share", &DetectionParams::occluder_share, "", 0, 1, "... if it hides at least this share of the outline")
-      .boolean("occluder-parts", &DetectionParams::occluder_parts,
-               "an H smaller than the main H and rising above it (rise-height - 5 cm: a couch's arm top in front of its "
-               "seat) may be an occluder too, and the components adjacent to such an H occluder (the arm's side, the "
-               "backrest's top) join the graph as optional parts")
+            "a component hiding the main H's edge, within this floor distance of it, joins its graph as optional (0: "
+            "none)")
+      .real("occluder-share", &DetectionParams::occluder_share, "", 0, 1,
+            "... if it hides at least this share of the outline")
+      .boolean(
+          "occluder-parts", &DetectionParams::occluder_parts,
+          "an H smaller than the main H and rising above it (rise-height - 5 cm: a couch's arm top in front of its "
+          "seat) may be an occluder too, and the components adjacent to such an H occluder (the arm's side, the "
+          "backrest's top) join the graph as optional parts")
       .real("leg-foot", &DetectionParams::leg_foot, "m", 0, 2,
             "a leg whose foot is higher above the floor rules no subgraph out (0: every leg does)")
       .real("no-match-share", &DetectionParams::no_match_share, "", 0, 1,
@@ -122,9 +125,10 @@ std::vector<ParamSpec> DetectionParams::describe() {
                "with verify, a cloud whose sensor is unknown (a world frame): pose each model by fitting it to the "
                "scene's points and count what intrudes into it (no ray, so nothing is seen through); false: such a "
                "cloud's models keep their graph score less the rules' costs")
-      .real("cost-no-match", &DetectionParams::cost_no_match, "", 0, 1,
-            "with verify: the cost of a scene component of a type the subgraph has no node of (1: it rules the subgraph "
-            "out, Table 6.2)")
+      .real(
+          "cost-no-match", &DetectionParams::cost_no_match, "", 0, 1,
+          "with verify: the cost of a scene component of a type the subgraph has no node of (1: it rules the subgraph "
+          "out, Table 6.2)")
       .real("cost-rise-rules-out", &DetectionParams::cost_rise_rules_out, "", 0, 1,
             "with verify: the cost of a scene part rising above the plane where no node does (1: a veto)")
       .real("cost-inner-face", &DetectionParams::cost_inner_face, "", 0, 1,
@@ -165,8 +169,8 @@ void loadShape(ModelLibrary& lib, std::size_t m) {
 }  // namespace
 
 const char* ruleName(int bit) {
-  static const char* const kNames[kRuleCount] = {"no-match",   "rise-rules-out", "inner-face", "posts",
-                                                 "rise-required", "main-fit",   "whole-fit",  "area-share"};
+  static const char* const kNames[kRuleCount] = {"no-match",      "rise-rules-out", "inner-face", "posts",
+                                                 "rise-required", "main-fit",       "whole-fit",  "area-share"};
   return bit >= 0 && bit < kRuleCount ? kNames[bit] : "?";
 }
 
@@ -203,8 +207,8 @@ ModelLibrary loadModelLibrary(const std::string& dir, bool shapes) {
   }
   if (paths.empty()) throw InputError(dir, "holds no model files (*.fgm.json)");
   if (lib.models.empty())
-    throw InputError(dir, "no model file loads (" + std::to_string(lib.problems.size()) + " broken; first: " +
-                              lib.problems.front().message + ")");
+    throw InputError(dir, "no model file loads (" + std::to_string(lib.problems.size()) +
+                              " broken; first: " + lib.problems.front().message + ")");
   lib.shapes.assign(lib.models.size(), {});
   if (shapes) loadModelShapes(lib);
   return lib;
@@ -220,12 +224,20 @@ void loadModelShapes(ModelLibrary& lib) {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
-Features featuresOf(const Component& c) { return {c.height, c.height_std, c.area}; }
+Features featuresOf(const Component& c) {
+  return {c.height, c.height_std, c.area};
+}
 
-float topOf(const OrientedBox& b) { return b.center.z() + 0.5f * b.size.z(); }
-float bottomOf(const OrientedBox& b) { return b.center.z() - 0.5f * b.size.z(); }
+float topOf(const OrientedBox& b) {
+  return b.center.z() + 0.5f * b.size.z();
+}
+float bottomOf(const OrientedBox& b) {
+  return b.center.z() - 0.5f * b.size.z();
+}
 
 /// The floor extents of a box, longer first.
 std::pair<float, float> floorExtents(const OrientedBox& b) {
@@ -247,9 +259,12 @@ bool largerThanMain(const OrientedBox& scene, const OrientedBox& main, float fit
 
 const char* typePhrase(ComponentType t) {
   switch (t) {
-    case ComponentType::Horizontal: return "horizontal plane";
-    case ComponentType::Vertical: return "vertical plane";
-    case ComponentType::Leg: return "leg";
+    case ComponentType::Horizontal:
+      return "horizontal plane";
+    case ComponentType::Vertical:
+      return "vertical plane";
+    case ComponentType::Leg:
+      return "leg";
   }
   return "?";
 }
@@ -330,8 +345,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
   }
   const Component& h = comps[std::size_t(graph.main)];
   const auto& fw = model.feature_weights;
-  mc.main = componentSimilarity(main->features, main->uncertainty, featuresOf(h), fw[std::size_t(ComponentType::Horizontal)],
-                                p.zero_guard);
+  mc.main = componentSimilarity(main->features, main->uncertainty, featuresOf(h),
+                                fw[std::size_t(ComponentType::Horizontal)], p.zero_guard);
   mc.candidate = mc.main.s >= p.candidate_threshold;
   if (!mc.candidate) return mc;
   // Main fit (a decision of ours, docs/DETECTION.md): occlusion and partial views only shrink a
@@ -345,8 +360,9 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     const auto [sl, sw] = floorExtents(h.box);
     const auto [ml, mw] = floorExtents(main->box);
     char buf[160];
-    std::snprintf(buf, sizeof buf, "the scene plane (%.2f x %.2f m) is larger than the model's main node (%.2f x %.2f m)",
-                  double(sl), double(sw), double(ml), double(mw));
+    std::snprintf(buf, sizeof buf,
+                  "the scene plane (%.2f x %.2f m) is larger than the model's main node (%.2f x %.2f m)", double(sl),
+                  double(sw), double(ml), double(mw));
     misfit = buf;
   }
   // Whole fit (a decision of ours, docs/DETECTION.md): the other way round, a plane seen whole
@@ -433,10 +449,11 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       const float share = t == ComponentType::Horizontal ? p.no_match_share_h : p.no_match_share;
       if (required > 0 && cols.empty())
         for (std::size_t r = 0; r < required; ++r)
-          if (const int c = rows[r]; double(comps[std::size_t(c)].area) >= double(share) * graph_area &&
-              !(t == ComponentType::Leg && p.leg_foot > 0 &&
-                bottomOf(comps[std::size_t(c)].box) > p.leg_foot)) {
-            reject(ss, kRuleNoMatch, std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")");
+          if (const int c = rows[r];
+              double(comps[std::size_t(c)].area) >= double(share) * graph_area &&
+              !(t == ComponentType::Leg && p.leg_foot > 0 && bottomOf(comps[std::size_t(c)].box) > p.leg_foot)) {
+            reject(ss, kRuleNoMatch,
+                   std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")");
             break;
           }
       std::vector<ComponentSimilarity> sims(rows.size() * cols.size());
@@ -444,8 +461,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
       for (std::size_t r = 0; r < rows.size(); ++r)
         for (std::size_t c = 0; c < cols.size(); ++c) {
           const Node* n = model.node(cols[c]);
-          sims[r * cols.size() + c] = componentSimilarity(n->features, n->uncertainty, featuresOf(comps[std::size_t(rows[r])]),
-                                                          fw[std::size_t(t)], p.zero_guard);
+          sims[r * cols.size() + c] = componentSimilarity(
+              n->features, n->uncertainty, featuresOf(comps[std::size_t(rows[r])]), fw[std::size_t(t)], p.zero_guard);
           // A pair below min_match is no match (a couch's arm top is not a bed's 0.5 % sliver),
           // nor is a part below the main plane for a node above it (a box's side for a backrest),
           // nor a part larger than its node.
@@ -466,7 +483,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
         if (asg[r] < 0) {
           ss.unmatched.push_back(rows[r]);
           if (p.unmatched_rules_out)
-            reject(ss, kRuleNoMatch, std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows[r]) + ")");
+            reject(ss, kRuleNoMatch,
+                   std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows[r]) + ")");
         }
     }
     // The subgraph's first node that rises above its main node (a backrest, a headboard), if any:
@@ -485,7 +503,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     if (p.rise_rules_out && p.rise_height > 0 && !rising) {
       auto risesOut = [&](int c) {
         const Component& k = comps[std::size_t(c)];
-        return topOf(k.box) - scene_h > p.rise_height + kRiseSlack && double(k.area) >= double(p.no_match_share) * graph_area;
+        return topOf(k.box) - scene_h > p.rise_height + kRiseSlack &&
+               double(k.area) >= double(p.no_match_share) * graph_area;
       };
       std::vector<int> parts = graph.components;
       if (graph.own_parts) parts.insert(parts.end(), graph.occluder_parts.begin(), graph.occluder_parts.end());
@@ -536,12 +555,12 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     // node that rises (a backrest, a chair's open posts) is ruled out where nothing of the scene
     // graph rises, if the graph's H is in view whole: seen whole (whole-edge) and clear of the
     // image's border, beyond which a part above it could be. A stool's seat is no chair's.
-    if (p.rise_required && p.rise_height > 0 && rising && graph.free_outline >= p.whole_edge &&
-        graph.border_px > 0) {
+    if (p.rise_required && p.rise_height > 0 && rising && graph.free_outline >= p.whole_edge && graph.border_px > 0) {
       auto up = [&](int c) { return topOf(comps[std::size_t(c)].box) - scene_h > p.rise_height - kRiseSlack; };
       if (std::none_of(graph.components.begin(), graph.components.end(), up) &&
           std::none_of(optional.begin(), optional.end(), up))
-        reject(ss, kRuleRiseRequired, "nothing of it rises above the main plane as the model's " + rising->label + " does");
+        reject(ss, kRuleRiseRequired,
+               "nothing of it rises above the main plane as the model's " + rising->label + " does");
     }
     // Eq. 5.11: s_F = Σ_j w_Fj s_Gc,j (unmatched nodes contribute zero).
     double score = 0.0, seen = 0.0, model_area = 0.0;
@@ -560,8 +579,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     // to a 2.5 m^2 mattress. What the scene shows must be a fair share of what the subgraph holds.
     if (ss.area_share < p.min_area_share) {
       char buf[96];
-      std::snprintf(buf, sizeof buf, "shows %.0f %% of the model's area (at least %.0f %%)", 100.0 * double(ss.area_share),
-                    100.0 * double(p.min_area_share));
+      std::snprintf(buf, sizeof buf, "shows %.0f %% of the model's area (at least %.0f %%)",
+                    100.0 * double(ss.area_share), 100.0 * double(p.min_area_share));
       reject(ss, kRuleAreaShare, buf);
     }
     mc.subgraphs.push_back(ss);
@@ -570,8 +589,10 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     const SubgraphScore& s = mc.subgraphs[k];
     if (s.rejection.empty() && (mc.best < 0 || s.score > mc.subgraphs[std::size_t(mc.best)].score)) mc.best = int(k);
   }
-  if (mc.best >= 0) mc.score = mc.subgraphs[std::size_t(mc.best)].score;
-  else if (!mc.subgraphs.empty()) mc.rejection = mc.subgraphs.front().rejection;
+  if (mc.best >= 0)
+    mc.score = mc.subgraphs[std::size_t(mc.best)].score;
+  else if (!mc.subgraphs.empty())
+    mc.rejection = mc.subgraphs.front().rejection;
   return mc;
 }
 
@@ -648,7 +669,7 @@ class NearestOnFloor {
   }
 
  private:
-  static constexpr float kCell = 0.03f;     // [m]
+  static constexpr float kCell = 0.03f;  // [m]
   static constexpr int kMaxCells = 1 << 14;
   std::size_t cellOf(const cv::Point2f& q) const {
     const int gx = std::min(nx_ - 1, int((q.x - lo_.x) / cell_)), gy = std::min(ny_ - 1, int((q.y - lo_.y) / cell_));
@@ -750,12 +771,13 @@ namespace {
 /// but are not adjacent to it. A bed's footboard rises above the mattress and hides its foot end,
 /// 30 cm from what is seen of it; a couch seen from the end of an arm has that arm in front of
 /// its seat.
-std::vector<int> occludersOf(const Cloud& scene, const std::vector<Component>& comps, const std::vector<int>& owner, int c,
-                             const std::vector<int>& skip, const DetectionParams& p) {
+std::vector<int> occludersOf(const Cloud& scene, const std::vector<Component>& comps, const std::vector<int>& owner,
+                             int c, const std::vector<int>& skip, const DetectionParams& p) {
   std::vector<int> out;
   const std::size_t w = scene.width, h = scene.height;
   const Component& k = comps[std::size_t(c)];
-  if (p.occluder_reach <= 0 || !scene.organized() || scene.size() != w * h || owner.size() != scene.size() || k.indices.empty())
+  if (p.occluder_reach <= 0 || !scene.organized() || scene.size() != w * h || owner.size() != scene.size() ||
+      k.indices.empty())
     return out;
   constexpr float kMargin = 0.03f;  // [m] nearer by this: an occluder (freeOutline's margin)
   constexpr int kOccluderScan = 8;  // [px] how far out the occluder's component is looked for
@@ -855,7 +877,8 @@ float unmatchedInside(const Cloud& scene, const std::vector<Component>& comps, c
     const std::size_t step = std::max<std::size_t>(1, u.indices.size() / 200);
     std::size_t in = 0, n = 0;
     for (std::size_t i = 0; i < u.indices.size(); i += step, ++n) {
-      const Eigen::Vector3f w = scene.points[std::size_t(u.indices[i])] - Eigen::Vector3f(pose.t.x(), pose.t.y(), pose.dz);
+      const Eigen::Vector3f w =
+          scene.points[std::size_t(u.indices[i])] - Eigen::Vector3f(pose.t.x(), pose.t.y(), pose.dz);
       const Eigen::Vector3f m(c * w.x() + s * w.y(), -s * w.x() + c * w.y(), w.z());  // into the model's frame
       in += (m.array() >= lo.array()).all() && (m.array() <= hi.array()).all();
     }
@@ -934,10 +957,11 @@ void verifyGraphs(const Cloud& scene, const ModelLibrary& lib, const DetectionPa
         mc.verification = scene.sensorKnown() ? verifyModel(buffer, near, h, lib.shapes[m], p.verification)
                                               : fitModel(near, h, lib.shapes[m], p.verification);
         const Verification& v = mc.verification;
-        const float foreign = p.unmatched_weight > 0 && v.done
-                                  ? unmatchedInside(scene, r.components, g, mc.subgraphs[std::size_t(mc.best)].unmatched,
-                                                    lib.shapes[m], mc.verification.pose)
-                                  : 0.0f;
+        const float foreign =
+            p.unmatched_weight > 0 && v.done
+                ? unmatchedInside(scene, r.components, g, mc.subgraphs[std::size_t(mc.best)].unmatched, lib.shapes[m],
+                                  mc.verification.pose)
+                : 0.0f;
         if (v.done)
           mc.decision = score - p.verify_weight * std::max(0.0f, v.violatedShareMain() - p.verify_allowance) -
                         p.verify_parts_weight * std::max(0.0f, v.violatedShareParts() - p.verify_allowance) -
@@ -1102,7 +1126,8 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
   for (SceneGraph& g : r.graphs)
     for (std::size_t oi = 0; oi < r.graphs.size(); ++oi) {
       const SceneGraph& o = r.graphs[oi];
-      if (&o == &g || best_model[oi] < 0 || comps[std::size_t(o.main)].area <= comps[std::size_t(g.main)].area) continue;
+      if (&o == &g || best_model[oi] < 0 || comps[std::size_t(o.main)].area <= comps[std::size_t(g.main)].area)
+        continue;
       const bool touches = std::find(o.components.begin(), o.components.end(), g.main) != o.components.end();
       bool shares = touches;
       for (int c : g.components)
@@ -1142,7 +1167,8 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
   for (Detection& d : found) {
     bool dup = false;
     for (const Detection& k : r.detections) {
-      for (int c : d.components) dup = dup || std::find(k.components.begin(), k.components.end(), c) != k.components.end();
+      for (int c : d.components)
+        dup = dup || std::find(k.components.begin(), k.components.end(), c) != k.components.end();
       dup = dup || floorIoU(d.box, k.box) >= p.suppress_overlap;
       // Fragments of one surface (a decision of ours, docs/DETECTION.md): a centre table's top cut
       // in two by something in front of it gives two H components with nothing between them, and

@@ -9,7 +9,9 @@ namespace {
 
 using json = nlohmann::json;
 
-json vec3(const Eigen::Vector3f& v) { return json::array({v.x(), v.y(), v.z()}); }
+json vec3(const Eigen::Vector3f& v) {
+  return json::array({v.x(), v.y(), v.z()});
+}
 
 json similarityJson(const ComponentSimilarity& s) {
   json terms = json::object();
@@ -65,7 +67,8 @@ json detectionJson(const Detection& d, const ModelLibrary& lib) {
           {"center", vec3(d.box.center)},
           {"size", vec3(d.box.size)},
           {"yaw", d.box.yaw},
-          {"front", d.verification.done ? json::array({d.verification.front.x(), d.verification.front.y()}) : json(nullptr)},
+          {"front",
+           d.verification.done ? json::array({d.verification.front.x(), d.verification.front.y()}) : json(nullptr)},
           {"subgraph", d.subgraph},
           {"main_component", d.components.empty() ? -1 : d.components.front()},
           {"components", d.components},
@@ -81,30 +84,38 @@ std::string sceneReportJson(const std::string& file, const std::string& level, c
   j["file"] = file;
   j["level"] = level;
   j["time_ms"] = r.timings.total_ms;
-  j["timings_ms"] = {{"extract", r.timings.extract_ms}, {"graphs", r.timings.graphs_ms}, {"match", r.timings.match_ms},
+  j["timings_ms"] = {{"extract", r.timings.extract_ms},
+                     {"graphs", r.timings.graphs_ms},
+                     {"match", r.timings.match_ms},
                      {"verify", r.timings.verify_ms}};
   j["components"] = json::array();
   for (std::size_t c = 0; c < r.components.size(); ++c) {
     const Component& k = r.components[c];
-    j["components"].push_back({{"id", int(c)},
-                               {"type", componentTypeName(k.type)},
-                               {"points", k.indices.size()},
-                               {"height", k.height},
-                               {"height_std", k.height_std},
-                               {"area", k.area},
-                               {"center", vec3(k.center)},
-                               {"box", {{"center", vec3(k.box.center)}, {"size", vec3(k.box.size)}, {"yaw", k.box.yaw}}},
-                               {"wall", bool(r.wall[c])},
-                               {"extracted", r.merged_from[c]}});
+    j["components"].push_back(
+        {{"id", int(c)},
+         {"type", componentTypeName(k.type)},
+         {"points", k.indices.size()},
+         {"height", k.height},
+         {"height_std", k.height_std},
+         {"area", k.area},
+         {"center", vec3(k.center)},
+         {"box", {{"center", vec3(k.box.center)}, {"size", vec3(k.box.size)}, {"yaw", k.box.yaw}}},
+         {"wall", bool(r.wall[c])},
+         {"extracted", r.merged_from[c]}});
   }
   j["graphs"] = json::array();
   for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
     json models = json::array();
     for (const ModelComparison& mc : r.comparisons[gi]) {
       const FurnitureModelFile& m = lib.models[std::size_t(mc.model)];
-      json e = {{"model", m.name},        {"class", m.cls},          {"main_similarity", similarityJson(mc.main)},
-                          {"candidate", mc.candidate}, {"score", mc.score}, {"rejection", mc.rejection},
-                          {"decision", mc.decision}, {"verification", verificationJson(mc.verification)}};
+      json e = {{"model", m.name},
+                {"class", m.cls},
+                {"main_similarity", similarityJson(mc.main)},
+                {"candidate", mc.candidate},
+                {"score", mc.score},
+                {"rejection", mc.rejection},
+                {"decision", mc.decision},
+                {"verification", verificationJson(mc.verification)}};
       json subs = json::array();
       for (const SubgraphScore& s : mc.subgraphs)
         subs.push_back({{"name", s.name},
@@ -135,6 +146,5 @@ std::string sceneReportJson(const std::string& file, const std::string& level, c
   for (const Detection& d : r.suppressed) j["suppressed"].push_back(detectionJson(d, lib));
   return j.dump();
 }
-
 
 }  // namespace fg

@@ -27,9 +27,12 @@ std::vector<ParamSpec> EvaluationParams::describe() {
 
 const char* verdictName(Verdict v) {
   switch (v) {
-    case Verdict::TruePositive: return "true_positive";
-    case Verdict::FalsePositive: return "false_positive";
-    case Verdict::Ignored: return "ignored";
+    case Verdict::TruePositive:
+      return "true_positive";
+    case Verdict::FalsePositive:
+      return "false_positive";
+    case Verdict::Ignored:
+      return "ignored";
   }
   return "?";
 }
@@ -50,8 +53,9 @@ SceneTruth readSceneTruth(const std::string& path) {
     const std::string format = j.value("format", std::string());
     const bool annotation = format == "furnigraph-annotation";
     if (format != "furnigraph-sim-scene" && !annotation)
-      throw InputError(path, "not a scene ground truth (format is neither \"furnigraph-sim-scene\" nor "
-                             "\"furnigraph-annotation\")");
+      throw InputError(path,
+                       "not a scene ground truth (format is neither \"furnigraph-sim-scene\" nor "
+                       "\"furnigraph-annotation\")");
     t.file = j.at("file").get<std::string>();
     t.split_name = j.value("split", std::string());
     if (j.contains("sensor") && j.at("sensor").contains("intrinsics")) {
@@ -89,21 +93,24 @@ SceneTruth readSceneTruth(const std::string& path) {
                  Eigen::AngleAxisf(x.box.yaw, Eigen::Vector3f::UnitZ());
         if (!x.box.center.allFinite() || !x.box.size.allFinite() || !std::isfinite(x.box.yaw) ||
             !(x.box.size.array() > 0.0f).all())
-          throw InputError(path, "objects[" + std::to_string(k) + "]: the box needs a finite centre and yaw and positive sizes");
+          throw InputError(
+              path, "objects[" + std::to_string(k) + "]: the box needs a finite centre and yaw and positive sizes");
         t.objects.push_back(x);
         continue;
       }
       const auto& pose = o.at("pose");
       const auto q = pose.at("rotation_wxyz"), tr = pose.at("translation");
-      x.pose.linear() = Eigen::Quaternionf(q.at(0).get<float>(), q.at(1).get<float>(), q.at(2).get<float>(), q.at(3).get<float>())
-                            .normalized()
-                            .toRotationMatrix();
+      x.pose.linear() =
+          Eigen::Quaternionf(q.at(0).get<float>(), q.at(1).get<float>(), q.at(2).get<float>(), q.at(3).get<float>())
+              .normalized()
+              .toRotationMatrix();
       x.pose.translation() = Eigen::Vector3f(tr.at(0).get<float>(), tr.at(1).get<float>(), tr.at(2).get<float>());
       for (const auto& part : o.at("parts")) {
         if (part.value("component", std::string()) != "horizontal" || x.has_main_part) continue;
         const auto lo = part.at("min_local"), hi = part.at("max_local");
-        x.main_part = Eigen::AlignedBox3f(Eigen::Vector3f(lo.at(0).get<float>(), lo.at(1).get<float>(), lo.at(2).get<float>()),
-                                          Eigen::Vector3f(hi.at(0).get<float>(), hi.at(1).get<float>(), hi.at(2).get<float>()));
+        x.main_part =
+            Eigen::AlignedBox3f(Eigen::Vector3f(lo.at(0).get<float>(), lo.at(1).get<float>(), lo.at(2).get<float>()),
+                                Eigen::Vector3f(hi.at(0).get<float>(), hi.at(1).get<float>(), hi.at(2).get<float>()));
         x.has_main_part = true;
       }
       x.pixels = o.value("pixels", std::size_t(0));
@@ -164,7 +171,8 @@ void markExpected(SceneTruth& truth, const Cloud& scene, const EvaluationParams&
       // grid gives the pixel; the levelled cloud's origin is the sensor.
       const bool area = scene.organized() && scene.width > 0;
       for (std::size_t i = 0; i < scene.size(); ++i) {
-        if (scene.label[i] != o.id || !scene.points[i].allFinite() || !top.contains(to_local * scene.points[i])) continue;
+        if (scene.label[i] != o.id || !scene.points[i].allFinite() || !top.contains(to_local * scene.points[i]))
+          continue;
         ++o.main_pixels;
         if (!area) continue;
         const double u = double(i % scene.width), v = double(i / scene.width);
@@ -204,7 +212,8 @@ SceneJudgement judgeDetections(const std::vector<Detection>& dets, const SceneTr
   j.detections.resize(dets.size());
   std::vector<int> order(dets.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return dets[std::size_t(a)].score > dets[std::size_t(b)].score; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return dets[std::size_t(a)].score > dets[std::size_t(b)].score; });
   std::vector<char> found(truth.objects.size(), 0);
   for (int di : order) {
     const Detection& d = dets[std::size_t(di)];
@@ -226,7 +235,8 @@ SceneJudgement judgeDetections(const std::vector<Detection>& dets, const SceneTr
   }
   for (std::size_t k = 0; k < truth.objects.size(); ++k) {
     const TruthObject& o = truth.objects[k];
-    if (o.expected && !found[k] && std::find(classes.begin(), classes.end(), o.cls) != classes.end()) j.missed.push_back(int(k));
+    if (o.expected && !found[k] && std::find(classes.begin(), classes.end(), o.cls) != classes.end())
+      j.missed.push_back(int(k));
   }
   return j;
 }
@@ -237,10 +247,13 @@ void EvaluationTally::add(const SceneJudgement& j, const std::vector<Detection>&
     if (jd.verdict == Verdict::Ignored) continue;
     ClassCounts& c = per_class[dets[k].cls];
     std::string row = jd.truth_class;
-    if (jd.truth >= 0 && truth.objects[std::size_t(jd.truth)].kind != "furniture") row = truth.objects[std::size_t(jd.truth)].kind;
+    if (jd.truth >= 0 && truth.objects[std::size_t(jd.truth)].kind != "furniture")
+      row = truth.objects[std::size_t(jd.truth)].kind;
     ++confusion[row][dets[k].cls];
-    if (jd.verdict == Verdict::TruePositive) ++c.tp, ++overall.tp;
-    else ++c.fp, ++overall.fp;
+    if (jd.verdict == Verdict::TruePositive)
+      ++c.tp, ++overall.tp;
+    else
+      ++c.fp, ++overall.fp;
   }
   for (int m : j.missed) {
     const TruthObject& o = truth.objects[std::size_t(m)];
@@ -255,7 +268,7 @@ MissReason whyMissed(const DetectionResult& r, const ModelLibrary& lib, const Tr
   // Stages in the order a detection passes them; the furthest one any graph on the piece reached.
   enum Stage { kNoPlane, kNotCandidate, kRuledOut, kBelow, kTaken, kSecondary, kSuppressed };
   static const char* const kKinds[] = {"no_plane", "not_candidate", "ruled_out", "below_threshold",
-                                       "taken", "secondary", "suppressed"};
+                                       "taken",    "secondary",     "suppressed"};
   MissReason why{kKinds[kNoPlane], "no scene H on it"};
   int furthest = -1;
   auto reach = [&](int stage, std::string text) {

@@ -64,7 +64,6 @@ Eigen::Vector2f rotate(const Eigen::Vector2f& v, float deg) {
 
 }  // namespace
 
-
 const Node* FurnitureGraph::node(int id) const {
   for (const Node& n : nodes)
     if (n.id == id) return &n;
@@ -79,7 +78,8 @@ int FurnitureGraph::mainNode() const {
 
 std::vector<ParamSpec> GraphParams::describe() {
   ParamTable<GraphParams> t;
-  t.real("adjacency-distance", &GraphParams::adjacency_distance, "m", 0.001, 1, "point sets this close are adjacent (an edge)")
+  t.real("adjacency-distance", &GraphParams::adjacency_distance, "m", 0.001, 1,
+         "point sets this close are adjacent (an edge)")
       .real("opposite-angle", &GraphParams::opposite_angle_deg, "deg", 90, 180,
             "V planes whose outward normals are at least this far apart are suggested as opposite")
       .real("eps-height", &GraphParams::default_height_eps, "m", 0, 1, "default uncertainty of height")
@@ -113,8 +113,10 @@ void updateSubgraphs(FurnitureGraph& g) {
   // Viewing directions (from the furniture towards the viewer) of the four quadrants. Left and
   // right are as a viewer in front of the furniture, facing it, sees them (docs/MODEL_FORMAT.md):
   // front_left is in front and to that viewer's left, back_left behind on the same side.
-  const std::pair<Quadrant, float> quads[4] = {{Quadrant::FrontLeft, -45.0f}, {Quadrant::FrontRight, 45.0f},
-                                               {Quadrant::BackLeft, -135.0f}, {Quadrant::BackRight, 135.0f}};
+  const std::pair<Quadrant, float> quads[4] = {{Quadrant::FrontLeft, -45.0f},
+                                               {Quadrant::FrontRight, 45.0f},
+                                               {Quadrant::BackLeft, -135.0f},
+                                               {Quadrant::BackRight, 135.0f}};
   // A V plane whose outward normal faces away from a viewer still shows its inner face where it
   // rises clear above the main surface: the backrest of a chair or a couch and a headboard are seen
   // from the front (METHOD.md leaves this open; docs/AUTHORING.md "Partial views").
@@ -137,7 +139,8 @@ void updateSubgraphs(FurnitureGraph& g) {
       visible.erase(da >= db ? ib : ia);
     }
     std::sort(visible.begin(), visible.end());
-    auto same = std::find_if(g.subgraphs.begin(), g.subgraphs.end(), [&](const Subgraph& s) { return s.nodes == visible; });
+    auto same =
+        std::find_if(g.subgraphs.begin(), g.subgraphs.end(), [&](const Subgraph& s) { return s.nodes == visible; });
     if (same != g.subgraphs.end()) {
       same->quadrants.push_back(q);  // identical subgraphs collapse (the dining table has one)
     } else {
@@ -186,7 +189,8 @@ MergedComponents mergeSurfaceFragments(const Cloud& cloud, const std::vector<Com
   // small steps (a seat at 0.45 m, its rim, an arm top at 0.59 m) are no single surface.
   std::vector<Edge> hh;
   for (const Edge& e : edges)
-    if (ex[std::size_t(e.a)].type == ComponentType::Horizontal && ex[std::size_t(e.b)].type == ComponentType::Horizontal)
+    if (ex[std::size_t(e.a)].type == ComponentType::Horizontal &&
+        ex[std::size_t(e.b)].type == ComponentType::Horizontal)
       hh.push_back(e);
   auto dh = [&](const Edge& e) { return std::abs(ex[std::size_t(e.a)].height - ex[std::size_t(e.b)].height); };
   std::stable_sort(hh.begin(), hh.end(), [&](const Edge& x, const Edge& y) { return dh(x) < dh(y); });
@@ -195,7 +199,8 @@ MergedComponents mergeSurfaceFragments(const Cloud& cloud, const std::vector<Com
   for (const Edge& e : hh) {
     const int ra = find(e.a), rb = find(e.b);
     if (ra == rb) continue;
-    const float l = std::min(lo[std::size_t(ra)], lo[std::size_t(rb)]), h = std::max(hi[std::size_t(ra)], hi[std::size_t(rb)]);
+    const float l = std::min(lo[std::size_t(ra)], lo[std::size_t(rb)]),
+                h = std::max(hi[std::size_t(ra)], hi[std::size_t(rb)]);
     if (h - l > max_dh) continue;
     const int root = std::min(ra, rb);
     parent[std::size_t(std::max(ra, rb))] = root;
@@ -221,10 +226,12 @@ MergedComponents mergeSurfaceFragments(const Cloud& cloud, const std::vector<Com
   }
   // A merged component's points are its parts' points: its edges are theirs.
   for (const Edge& e : edges) {
-    const Edge m{std::min(slot[std::size_t(e.a)], slot[std::size_t(e.b)]), std::max(slot[std::size_t(e.a)], slot[std::size_t(e.b)])};
+    const Edge m{std::min(slot[std::size_t(e.a)], slot[std::size_t(e.b)]),
+                 std::max(slot[std::size_t(e.a)], slot[std::size_t(e.b)])};
     if (m.a != m.b && std::find(out.edges.begin(), out.edges.end(), m) == out.edges.end()) out.edges.push_back(m);
   }
-  std::sort(out.edges.begin(), out.edges.end(), [](const Edge& x, const Edge& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
+  std::sort(out.edges.begin(), out.edges.end(),
+            [](const Edge& x, const Edge& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
   return out;
 }
 
@@ -264,7 +271,8 @@ FurnitureGraph buildGraph(const Cloud& cloud, const std::vector<Component>& part
       double side = 0;
       if (seen_from)
         for (int i : c.indices) {
-          const float d = n.normal.head<2>().dot(((*seen_from)[std::size_t(i)] - cloud.points[std::size_t(i)]).head<2>());
+          const float d =
+              n.normal.head<2>().dot(((*seen_from)[std::size_t(i)] - cloud.points[std::size_t(i)]).head<2>());
           side += d > 0 ? 1.0 : d < 0 ? -1.0 : 0.0;
         }
       const double balance = c.indices.empty() ? 0.0 : side / double(c.indices.size());

@@ -10,7 +10,9 @@
 namespace fg {
 namespace {
 
-[[noreturn]] void bad(const std::string& what) { throw InputError("graph", what); }
+[[noreturn]] void bad(const std::string& what) {
+  throw InputError("graph", what);
+}
 
 Node& nodeRef(FurnitureGraph& g, int id) {
   for (Node& n : g.nodes)
@@ -18,7 +20,9 @@ Node& nodeRef(FurnitureGraph& g, int id) {
   bad("no node " + std::to_string(id));
 }
 
-std::pair<int, int> ordered(int a, int b) { return a < b ? std::pair{a, b} : std::pair{b, a}; }
+std::pair<int, int> ordered(int a, int b) {
+  return a < b ? std::pair{a, b} : std::pair{b, a};
+}
 
 /// Renumbers the nodes 0..n-1 in their order and remaps edges and opposite pairs (dropping pairs
 /// that lost a node or became self-pairs, and duplicates).
@@ -34,7 +38,9 @@ void renumber(FurnitureGraph& g) {
     const auto [lo, hi] = ordered(a, b);
     edges.push_back({lo, hi});
   }
-  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) { return std::pair{x.a, x.b} < std::pair{y.a, y.b}; });
+  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) {
+    return std::pair{x.a, x.b} < std::pair{y.a, y.b};
+  });
   edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   g.edges = edges;
   std::vector<std::pair<int, int>> opp;
@@ -53,7 +59,8 @@ int largestHorizontal(const FurnitureGraph& g, int except) {
   int best = -1;
   float area = -1;
   for (const Node& n : g.nodes)
-    if (n.id != except && n.type == ComponentType::Horizontal && n.features.area > area) best = n.id, area = n.features.area;
+    if (n.id != except && n.type == ComponentType::Horizontal && n.features.area > area)
+      best = n.id, area = n.features.area;
   return best;
 }
 
@@ -83,13 +90,16 @@ void setNodeType(FurnitureGraph& g, int id, ComponentType type) {
 
 void setMainNode(FurnitureGraph& g, int id) {
   Node& n = nodeRef(g, id);
-  if (n.type != ComponentType::Horizontal) bad("node " + std::to_string(id) + " is not horizontal: the main node must be");
+  if (n.type != ComponentType::Horizontal)
+    bad("node " + std::to_string(id) + " is not horizontal: the main node must be");
   for (Node& m : g.nodes) m.main = false;
   n.main = true;
   updateSubgraphs(g);
 }
 
-void setNodeLabel(FurnitureGraph& g, int id, const std::string& label) { nodeRef(g, id).label = label; }
+void setNodeLabel(FurnitureGraph& g, int id, const std::string& label) {
+  nodeRef(g, id).label = label;
+}
 
 bool toggleEdge(FurnitureGraph& g, int a, int b) {
   nodeRef(g, a), nodeRef(g, b);
@@ -103,7 +113,9 @@ bool toggleEdge(FurnitureGraph& g, int a, int b) {
     present = false;
   } else {
     g.edges.insert(std::upper_bound(g.edges.begin(), g.edges.end(), e,
-                                    [](const Edge& x, const Edge& y) { return std::pair{x.a, x.b} < std::pair{y.a, y.b}; }),
+                                    [](const Edge& x, const Edge& y) {
+                                      return std::pair{x.a, x.b} < std::pair{y.a, y.b};
+                                    }),
                    e);
     present = true;
   }
@@ -141,7 +153,8 @@ void removeNode(FurnitureGraph& g, int id) {
   Node& n = nodeRef(g, id);
   if (n.main) {
     const int other = largestHorizontal(g, id);
-    if (other < 0) bad("node " + std::to_string(id) + " is the main node and no other horizontal node can take its place");
+    if (other < 0)
+      bad("node " + std::to_string(id) + " is the main node and no other horizontal node can take its place");
     nodeRef(g, other).main = true;
   }
   g.nodes.erase(std::find_if(g.nodes.begin(), g.nodes.end(), [&](const Node& m) { return m.id == id; }));
@@ -190,7 +203,8 @@ int mergeNodes(FurnitureGraph& g, int a, int b) {
     for (int k = 0; k < 8; ++k) {
       const Eigen::Vector3f half(k & 1 ? 0.5f : -0.5f, k & 2 ? 0.5f : -0.5f, k & 4 ? 0.5f : -0.5f);
       const Eigen::Vector3f local = half.cwiseProduct(box->size);
-      const Eigen::Vector2f world = box->center.head<2>() + Eigen::Vector2f(bc * local.x() - bs * local.y(), bs * local.x() + bc * local.y());
+      const Eigen::Vector2f world =
+          box->center.head<2>() + Eigen::Vector2f(bc * local.x() - bs * local.y(), bs * local.x() + bc * local.y());
       const Eigen::Vector2f in_a = R.transpose() * (world - na.box.center.head<2>());
       const Eigen::Vector3f p(in_a.x(), in_a.y(), box->center.z() + local.z());
       lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);

@@ -8,7 +8,6 @@
 #include <limits>
 #include <sstream>
 
-
 #include "furnigraph/error.h"
 #include "furnigraph/io.h"
 #include "io_detail.h"
@@ -99,8 +98,10 @@ std::string lowerExtension(const std::string& path) {
 }
 
 void writeOrAdd(const std::string& path, const SaveOptions& options, const std::function<void(std::ostream&)>& write) {
-  if (options.output_set) options.output_set->add(path, options.overwrite, write);
-  else writeFileAtomically(path, options.overwrite, write);
+  if (options.output_set)
+    options.output_set->add(path, options.overwrite, write);
+  else
+    writeFileAtomically(path, options.overwrite, write);
 }
 
 }  // namespace detail
@@ -115,9 +116,12 @@ CloudFormat formatFromPath(const std::string& path) {
 
 Cloud loadCloud(const std::string& path, const LoadOptions& options, const DepthIntrinsics& intrinsics) {
   switch (formatFromPath(path)) {
-    case CloudFormat::Pcd: return loadPcd(path, options);
-    case CloudFormat::Ply: return loadPly(path, options);
-    case CloudFormat::DepthImage: return loadDepthImage(path, intrinsics, {}, options);
+    case CloudFormat::Pcd:
+      return loadPcd(path, options);
+    case CloudFormat::Ply:
+      return loadPly(path, options);
+    case CloudFormat::DepthImage:
+      return loadDepthImage(path, intrinsics, {}, options);
   }
   throw InputError(path, "unknown file kind");
 }

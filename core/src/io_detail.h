@@ -4,8 +4,8 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
-#include <limits>
 #include <iosfwd>
+#include <limits>
 #include <string>
 
 #include "furnigraph/cloud.h"
@@ -44,7 +44,8 @@ inline std::uint32_t toUint32(double d) {
 /// ±1e30, a zero quaternion). The quaternion is normalised in double, so huge values stay finite.
 inline std::string poseFrom(const double v[7], Pose& out) {
   for (int i = 0; i < 7; ++i)
-    if (!std::isfinite(v[i]) || std::abs(v[i]) > 1e30) return "a value that is not a finite number of sensible size (at most 1e30)";
+    if (!std::isfinite(v[i]) || std::abs(v[i]) > 1e30)
+      return "a value that is not a finite number of sensible size (at most 1e30)";
   const double norm = std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]);
   if (!(norm > 1e-6)) return "a zero quaternion";
   out.translation = Eigen::Vector3f(float(v[0]), float(v[1]), float(v[2]));

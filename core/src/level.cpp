@@ -52,13 +52,20 @@ std::vector<ParamSpec> levelSpecs() {
 
 Eigen::Vector3f axisOf(UpPrior up) {
   switch (up) {
-    case UpPrior::PosX: return Eigen::Vector3f::UnitX();
-    case UpPrior::NegX: return -Eigen::Vector3f::UnitX();
-    case UpPrior::PosY: return Eigen::Vector3f::UnitY();
-    case UpPrior::NegY: return -Eigen::Vector3f::UnitY();
-    case UpPrior::PosZ: return Eigen::Vector3f::UnitZ();
-    case UpPrior::NegZ: return -Eigen::Vector3f::UnitZ();
-    case UpPrior::Sensor: break;
+    case UpPrior::PosX:
+      return Eigen::Vector3f::UnitX();
+    case UpPrior::NegX:
+      return -Eigen::Vector3f::UnitX();
+    case UpPrior::PosY:
+      return Eigen::Vector3f::UnitY();
+    case UpPrior::NegY:
+      return -Eigen::Vector3f::UnitY();
+    case UpPrior::PosZ:
+      return Eigen::Vector3f::UnitZ();
+    case UpPrior::NegZ:
+      return -Eigen::Vector3f::UnitZ();
+    case UpPrior::Sensor:
+      break;
   }
   return -Eigen::Vector3f::UnitY();  // optical frame: y points down
 }
@@ -119,7 +126,7 @@ FloorSearch findFloor(const Downsampled& ds, const Eigen::Vector3f& prior, float
   const auto& down = ds.points;
   out.downsampled = down->size();
   if (down->size() < 10) return out;
-  const auto all = down;  // for the below-the-plane test
+  const auto all = down;                                   // for the below-the-plane test
   const float scale = ds.leaf / std::max(p.voxel, 1e-6f);  // thresholds grow with the leaf (mm clouds)
   const float dist = p.distance_threshold * std::max(1.0f, scale);
 
@@ -266,7 +273,9 @@ std::vector<std::string> implausibleFloor(const pcl::PointCloud<pcl::PointXYZ>& 
 
 }  // namespace
 
-std::vector<ParamSpec> LevelParams::describe() { return levelSpecs(); }
+std::vector<ParamSpec> LevelParams::describe() {
+  return levelSpecs();
+}
 
 LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::string& source, Progress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -328,8 +337,9 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
     // sides for the floor.
     if (cloud.known_level && !r.viewpoint_applied) {
       r.was_level = true;
-      return finish("no floor at z = 0, but marked level by its file (an object cloud without its floor); kept as it "
-                    "is");
+      return finish(
+          "no floor at z = 0, but marked level by its file (an object cloud without its floor); kept as it "
+          "is");
     }
   }
 
@@ -345,7 +355,8 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
     std::ostringstream why;
     why << "no floor found: no large plane within " << fmt(p.max_prior_angle_deg, 0)
         << " deg of the up prior has the points above it";
-    if (s.candidates.empty()) why << " (no plane of at least " << fmt(100 * p.min_floor_fraction, 1) << " % of the points)";
+    if (s.candidates.empty())
+      why << " (no plane of at least " << fmt(100 * p.min_floor_fraction, 1) << " % of the points)";
     why << "; try --up or a manual pose";
     throw InputError(source, why.str());
   }
@@ -357,8 +368,8 @@ LevelResult estimateLevel(const Cloud& cloud, const LevelParams& p, const std::s
   r.levelled = true;
   reportProgress(progress, 1.0, "levelled");
   return finish(vp_note + "levelled on the floor (tilt " + fmt(r.tilt_deg, 1) + " deg, " +
-                fmt(std::abs(r.floor_height), 2) + " m " + (r.floor_height < 0 ? "below" : "above") +
-                " the origin, " + std::to_string(r.floor_points) + " floor points)");
+                fmt(std::abs(r.floor_height), 2) + " m " + (r.floor_height < 0 ? "below" : "above") + " the origin, " +
+                std::to_string(r.floor_points) + " floor points)");
 }
 
 LevelResult levelCloud(Cloud& cloud, const LevelParams& params, const std::string& source, Progress* progress) {

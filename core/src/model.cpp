@@ -88,9 +88,13 @@ class Reader {
   std::string source_;
 };
 
-json vec(const Eigen::Vector3f& v) { return {v.x(), v.y(), v.z()}; }
+json vec(const Eigen::Vector3f& v) {
+  return {v.x(), v.y(), v.z()};
+}
 
-json features(const Features& f) { return {{"height", f.height}, {"height_std", f.height_std}, {"area", f.area}}; }
+json features(const Features& f) {
+  return {{"height", f.height}, {"height_std", f.height_std}, {"area", f.area}};
+}
 
 /// Where `text` first nests arrays and objects deeper than kMaxModelNesting (a byte offset), or npos.
 /// A plain scan, before any parser or writer could recurse on it.
@@ -100,9 +104,12 @@ std::size_t tooDeepAt(const std::string& text) {
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (in_string) {
-      if (escaped) escaped = false;
-      else if (c == '\\') escaped = true;
-      else if (c == '"') in_string = false;
+      if (escaped)
+        escaped = false;
+      else if (c == '\\')
+        escaped = true;
+      else if (c == '"')
+        in_string = false;
     } else if (c == '"') {
       in_string = true;
     } else if (c == '[' || c == '{') {
@@ -163,9 +170,11 @@ std::string modelToJson(const FurnitureModelFile& m) {
   json sources = json::array();
   for (const ModelSource& s : m.sources) {
     json t = json::array();
-    for (int r = 0; r < 4; ++r) t.push_back({s.transform.matrix()(r, 0), s.transform.matrix()(r, 1), s.transform.matrix()(r, 2),
-                                             s.transform.matrix()(r, 3)});
-    sources.push_back({{"file", s.file}, {"transform", t},
+    for (int r = 0; r < 4; ++r)
+      t.push_back({s.transform.matrix()(r, 0), s.transform.matrix()(r, 1), s.transform.matrix()(r, 2),
+                   s.transform.matrix()(r, 3)});
+    sources.push_back({{"file", s.file},
+                       {"transform", t},
                        {"registration", s.registration.empty() ? json(nullptr) : json::parse(s.registration)}});
   }
   j["provenance"] = {{"tool", m.tool}, {"date", m.date}, {"sources", sources}};
@@ -176,7 +185,8 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
   const Reader r(source);
   if (const std::size_t at = tooDeepAt(text); at != std::string::npos)
     throw InputError(source, "arrays and objects nested more than " + std::to_string(kMaxModelNesting) +
-                                 " deep (at byte " + std::to_string(at) + "); FurniGraph models nest fewer than 10 deep");
+                                 " deep (at byte " + std::to_string(at) +
+                                 "); FurniGraph models nest fewer than 10 deep");
   json j;
   try {
     j = json::parse(text);
@@ -188,8 +198,9 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
   if (fmt != kModelFormat) r.fail("format", "expected \"" + std::string(kModelFormat) + "\", found \"" + fmt + "\"");
   const int version = r.integer(r.field(j, "", "version"), "version");
   if (version > kModelVersion)
-    throw InputError(source, "model format version " + std::to_string(version) + " is newer than this FurniGraph reads (" +
-                                 std::to_string(kModelVersion) + "); update FurniGraph");
+    throw InputError(source, "model format version " + std::to_string(version) +
+                                 " is newer than this FurniGraph reads (" + std::to_string(kModelVersion) +
+                                 "); update FurniGraph");
   if (version < 1) r.fail("version", "must be at least 1");
   FurnitureModelFile m;
   m.name = r.string(j, "", "name");
@@ -218,7 +229,8 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
     n.id = r.integer(r.field(jn, p, "id"), p + ".id");
     if (!ids.insert(n.id).second) r.fail(p + ".id", "duplicate id " + std::to_string(n.id));
     const std::string type = r.string(jn, p, "type");
-    if (!parseComponentType(type, n.type)) r.fail(p + ".type", "expected horizontal, vertical or leg, found \"" + type + "\"");
+    if (!parseComponentType(type, n.type))
+      r.fail(p + ".type", "expected horizontal, vertical or leg, found \"" + type + "\"");
     n.label = r.string(jn, p, "label");
     n.main = r.boolean(jn, p, "main");
     mains += n.main;
@@ -297,7 +309,8 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
       s.nodes.push_back(id);
     }
     const json& sw = r.array(subs[k], p, "weights");
-    if (sw.size() != s.nodes.size()) r.fail(p + ".weights", "expected one weight per node (" + std::to_string(s.nodes.size()) + ")");
+    if (sw.size() != s.nodes.size())
+      r.fail(p + ".weights", "expected one weight per node (" + std::to_string(s.nodes.size()) + ")");
     for (std::size_t i = 0; i < sw.size(); ++i) {
       const double w = r.number(sw[i], Reader::at(p + ".weights", i));
       if (w < 0) r.fail(Reader::at(p + ".weights", i), "must not be negative");
@@ -334,9 +347,11 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
     for (std::size_t row = 0; row < 4; ++row) {
       if (!t[row].is_array() || t[row].size() != 4) r.fail(Reader::at(p + ".transform", row), "expected 4 numbers");
       for (std::size_t c = 0; c < 4; ++c)
-        s.transform.matrix()(int(row), int(c)) = float(r.number(t[row][c], Reader::at(Reader::at(p + ".transform", row), c)));
+        s.transform.matrix()(int(row), int(c)) =
+            float(r.number(t[row][c], Reader::at(Reader::at(p + ".transform", row), c)));
     }
-    if (r.has(srcs[k], "registration") && !srcs[k]["registration"].is_null()) s.registration = srcs[k]["registration"].dump();
+    if (r.has(srcs[k], "registration") && !srcs[k]["registration"].is_null())
+      s.registration = srcs[k]["registration"].dump();
     m.sources.push_back(s);
   }
   return m;
@@ -352,8 +367,10 @@ void writeModel(const FurnitureModelFile& model, const std::string& path, bool o
   const std::string text = modelToJson(model);
   (void)parseModel(text, path);  // never write what the reader would refuse
   auto write = [&](std::ostream& os) { os << text; };
-  if (set) set->add(path, overwrite, write);
-  else writeFileAtomically(path, overwrite, write);
+  if (set)
+    set->add(path, overwrite, write);
+  else
+    writeFileAtomically(path, overwrite, write);
 }
 
 }  // namespace fg

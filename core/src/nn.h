@@ -109,7 +109,9 @@ class RadiusGrid {
       s = e;
     }
   }
-  Eigen::Vector3f point(std::size_t k) const { return Eigen::Vector3f(xyz_[k * stride_], xyz_[k * stride_ + 1], xyz_[k * stride_ + 2]); }
+  Eigen::Vector3f point(std::size_t k) const {
+    return Eigen::Vector3f(xyz_[k * stride_], xyz_[k * stride_ + 1], xyz_[k * stride_ + 2]);
+  }
   /// For every point i: f(i, the indices of the points within the radius of point i, itself
   /// included). Cell by cell: the 27 cells around a cell are looked up once for all its points.
   template <class Index, class F>
@@ -142,13 +144,16 @@ class RadiusGrid {
       s = std::size_t(self->end);
     }
   }
+
  private:
   static constexpr std::int64_t kEmpty = -1;  // voxelKey packs 63 bits: never -1
   struct Slot {
     std::int64_t key;
     int begin, end;  // the cell's points: order_[begin .. end)
   };
-  std::size_t hash(std::int64_t k) const { return std::size_t((std::uint64_t(k) * 0x9E3779B97F4A7C15ull) >> 20) & mask_; }
+  std::size_t hash(std::int64_t k) const {
+    return std::size_t((std::uint64_t(k) * 0x9E3779B97F4A7C15ull) >> 20) & mask_;
+  }
   const Slot* find(std::int64_t k) const {
     for (std::size_t h = hash(k);; h = (h + 1) & mask_) {
       if (slots_[h].key == k) return &slots_[h];

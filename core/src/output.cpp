@@ -48,8 +48,10 @@ bool inside(const fs::path& file, const fs::path& dir) {
   const fs::path f = file.lexically_normal(), d = dir.lexically_normal();
   auto fi = f.begin();
   for (auto di = d.begin(); di != d.end(); ++di, ++fi)
-    if (di->empty()) continue;  // "scenes/" ends in an empty element
-    else if (fi == f.end() || *fi != *di) return false;
+    if (di->empty())
+      continue;  // "scenes/" ends in an empty element
+    else if (fi == f.end() || *fi != *di)
+      return false;
   return fi != f.end();
 }
 
@@ -131,8 +133,7 @@ OutputTarget checkOutputPath(const std::string& path, bool overwrite) {
   }
   if (S_ISLNK(st.st_mode)) {
     if (!overwrite)
-      throw InputError(path,
-                       "already exists (a symbolic link; use --force to replace the file it points to)");
+      throw InputError(path, "already exists (a symbolic link; use --force to replace the file it points to)");
     std::error_code ec;
     const fs::path resolved = fs::canonical(path, ec);
     if (ec || ::stat(resolved.c_str(), &st) != 0)
@@ -141,8 +142,8 @@ OutputTarget checkOutputPath(const std::string& path, bool overwrite) {
   }
   if (S_ISDIR(st.st_mode)) throw InputError(path, "is a directory; give a file name to write");
   if (!S_ISREG(st.st_mode))
-    throw InputError(
-        path, "is not a regular file (a device, a FIFO or a socket); FurniGraph writes regular files only");
+    throw InputError(path,
+                     "is not a regular file (a device, a FIFO or a socket); FurniGraph writes regular files only");
   {
     Registry& reg = registry();
     std::lock_guard<std::mutex> lock(reg.mutex);
@@ -160,8 +161,7 @@ OutputSet::~OutputSet() {
   for (const Entry& e : entries_) removeTemporary(e.tmp);
 }
 
-void OutputSet::add(const std::string& path, bool overwrite,
-                    const std::function<void(std::ostream&)>& write) {
+void OutputSet::add(const std::string& path, bool overwrite, const std::function<void(std::ostream&)>& write) {
   const OutputTarget target = checkOutputPath(path, overwrite);
   for (const Entry& e : entries_)
     if (fs::path(e.target).lexically_normal() == fs::path(target.path).lexically_normal())
@@ -169,8 +169,7 @@ void OutputSet::add(const std::string& path, bool overwrite,
   const fs::path tp(target.path);
   const fs::path dir = tp.has_parent_path() ? tp.parent_path() : fs::path(".");
   std::error_code ec;
-  if (!fs::is_directory(dir, ec))
-    throw OutputError(path, "cannot write: folder '" + dir.string() + "' does not exist");
+  if (!fs::is_directory(dir, ec)) throw OutputError(path, "cannot write: folder '" + dir.string() + "' does not exist");
   const std::string tmp = createTemporary(dir, tp.filename().string(), path);
   try {
     {
@@ -205,8 +204,7 @@ void OutputSet::commit() {
   std::vector<std::string> placed;  // new files put in place; removed again if a later one fails
   for (std::size_t k = 0; k < entries_.size(); ++k) {
     const Entry& e = entries_[k];
-    const bool ok =
-        e.overwrite ? ::rename(e.tmp.c_str(), e.target.c_str()) == 0 : renameNoReplace(e.tmp, e.target);
+    const bool ok = e.overwrite ? ::rename(e.tmp.c_str(), e.target.c_str()) == 0 : renameNoReplace(e.tmp, e.target);
     if (ok) {
       forget(reg.temporaries, e.tmp);
       if (!e.overwrite) placed.push_back(e.target);
@@ -234,8 +232,7 @@ void OutputSet::commit() {
   entries_.clear();
 }
 
-void writeFileAtomically(const std::string& path, bool overwrite,
-                         const std::function<void(std::ostream&)>& write) {
+void writeFileAtomically(const std::string& path, bool overwrite, const std::function<void(std::ostream&)>& write) {
   OutputSet set;
   set.add(path, overwrite, write);
   set.commit();

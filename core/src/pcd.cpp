@@ -174,18 +174,19 @@ PcdHeader parseHeader(const std::string& path, const std::string& bytes, const L
   const std::uint64_t wh = h.width * h.height;
   if (!h.has_points) h.points = wh;
   if (h.points != wh)
-    throw InputError(path, "PCD header: POINTS " + std::to_string(h.points) + " but WIDTH*HEIGHT = " +
-                               std::to_string(wh));
+    throw InputError(path,
+                     "PCD header: POINTS " + std::to_string(h.points) + " but WIDTH*HEIGHT = " + std::to_string(wh));
   auto has = [&](const char* n) {
     return std::any_of(h.fields.begin(), h.fields.end(), [&](const PcdField& f) { return f.name == n; });
   };
   if (!has("x") || !has("y") || !has("z")) throw InputError(path, "the cloud has no x, y, z fields");
   // The data's size is bounded like the file's (detail::maxFileBytes): a few hundred bytes of header
   // may not announce gigabytes (COUNT 4096 on many fields).
-  if (const std::uint64_t data = h.points * h.point_step; h.point_step > 0 && (data / h.point_step != h.points ||
-                                                                               data > detail::maxFileBytes(opt)))
+  if (const std::uint64_t data = h.points * h.point_step;
+      h.point_step > 0 && (data / h.point_step != h.points || data > detail::maxFileBytes(opt)))
     throw InputError(path, "the header announces " + std::to_string(h.points) + " points of " +
-                               std::to_string(h.point_step) + " bytes, more data than a cloud within the limits may have (" +
+                               std::to_string(h.point_step) +
+                               " bytes, more data than a cloud within the limits may have (" +
                                std::to_string(detail::maxFileBytes(opt) >> 20) + " MiB; docs/RELIABILITY.md)");
   return h;
 }
@@ -199,20 +200,29 @@ T loadAs(const char* p) {
 
 double readScalar(const char* p, const PcdField& f) {
   switch (f.type) {
-    case 'F': return f.size == 4 ? double(loadAs<float>(p)) : loadAs<double>(p);
+    case 'F':
+      return f.size == 4 ? double(loadAs<float>(p)) : loadAs<double>(p);
     case 'U':
       switch (f.size) {
-        case 1: return double(loadAs<std::uint8_t>(p));
-        case 2: return double(loadAs<std::uint16_t>(p));
-        case 4: return double(loadAs<std::uint32_t>(p));
-        default: return double(loadAs<std::uint64_t>(p));
+        case 1:
+          return double(loadAs<std::uint8_t>(p));
+        case 2:
+          return double(loadAs<std::uint16_t>(p));
+        case 4:
+          return double(loadAs<std::uint32_t>(p));
+        default:
+          return double(loadAs<std::uint64_t>(p));
       }
     default:
       switch (f.size) {
-        case 1: return double(loadAs<std::int8_t>(p));
-        case 2: return double(loadAs<std::int16_t>(p));
-        case 4: return double(loadAs<std::int32_t>(p));
-        default: return double(loadAs<std::int64_t>(p));
+        case 1:
+          return double(loadAs<std::int8_t>(p));
+        case 2:
+          return double(loadAs<std::int16_t>(p));
+        case 4:
+          return double(loadAs<std::int32_t>(p));
+        default:
+          return double(loadAs<std::int64_t>(p));
       }
   }
 }
@@ -311,8 +321,8 @@ void decodeAscii(const std::string& path, const PcdHeader& h, const std::string&
       double c = 0;
       const auto& t = tok[frgb->offset];
       if (!parseFloatToken(t.first, t.second, c))
-        throw InputError(path, "point " + std::to_string(i) + ": colour '" + std::string(t.first, t.second) +
-                                   "' is not a number");
+        throw InputError(
+            path, "point " + std::to_string(i) + ": colour '" + std::string(t.first, t.second) + "' is not a number");
       if (frgb->type == 'F') {  // PCL writes the packed float's value
         const float cf = detail::toFloat(c);
         std::memcpy(&cloud.rgb[i], &cf, 4);
@@ -391,7 +401,7 @@ void savePcd(const Cloud& cloud, const std::string& path, const SaveOptions& opt
     const Pose& vp = cloud.viewpoint;
     const char* data = options.pcd_encoding == PcdEncoding::Ascii    ? "ascii"
                        : options.pcd_encoding == PcdEncoding::Binary ? "binary"
-                                                                      : "binary_compressed";
+                                                                     : "binary_compressed";
     os << "# .PCD v0.7 - Point Cloud Data file format (written by FurniGraph)\n";
     if (cloud.known_level && vp.isIdentity()) os << "# furnigraph level\n";
     os << "VERSION 0.7\n"
@@ -408,9 +418,16 @@ void savePcd(const Cloud& cloud, const std::string& path, const SaveOptions& opt
       for (std::size_t i = 0; i < n; ++i) {
         const auto& p = cloud.points[i];
         auto num = [&](float v) {
-          if (std::isnan(v)) os << "nan"; else os << v;
+          if (std::isnan(v))
+            os << "nan";
+          else
+            os << v;
         };
-        num(p.x()); os << ' '; num(p.y()); os << ' '; num(p.z());
+        num(p.x());
+        os << ' ';
+        num(p.y());
+        os << ' ';
+        num(p.z());
         if (rgb) os << ' ' << cloud.rgb[i];
         if (label) os << ' ' << cloud.label[i];
         os << '\n';
@@ -433,7 +450,10 @@ void savePcd(const Cloud& cloud, const std::string& path, const SaveOptions& opt
     char* q = buf.data();
     for (int a = 0; a < 3; ++a)
       for (std::size_t i = 0; i < n; ++i, q += 4) std::memcpy(q, &cloud.points[i][a], 4);
-    if (rgb) { std::memcpy(q, cloud.rgb.data(), 4 * n); q += 4 * n; }
+    if (rgb) {
+      std::memcpy(q, cloud.rgb.data(), 4 * n);
+      q += 4 * n;
+    }
     if (label) std::memcpy(q, cloud.label.data(), 4 * n);
     std::string out(buf.size() + buf.size() / 16 + 64, '\0');
     unsigned c = buf.empty() ? 0 : lzf_compress(buf.data(), unsigned(buf.size()), out.data(), unsigned(out.size()));

@@ -23,8 +23,8 @@ enum class PlyFormat { Ascii, BinaryLE, BinaryBE };
 
 struct PlyProperty {
   std::string name;
-  int size = 4;       // bytes of the value (or of each list item)
-  char kind = 'f';    // 'f' float, 'i' signed, 'u' unsigned
+  int size = 4;     // bytes of the value (or of each list item)
+  char kind = 'f';  // 'f' float, 'i' signed, 'u' unsigned
   bool list = false;
   int count_size = 1;  // bytes of the list count
   char count_kind = 'u';
@@ -37,11 +37,14 @@ struct PlyElement {
 };
 
 bool plyType(const std::string& t, int& size, char& kind) {
-  static const struct { const char* n; int s; char k; } kTypes[] = {
-      {"char", 1, 'i'},  {"int8", 1, 'i'},    {"uchar", 1, 'u'},  {"uint8", 1, 'u'},   {"short", 2, 'i'},
-      {"int16", 2, 'i'}, {"ushort", 2, 'u'},  {"uint16", 2, 'u'}, {"int", 4, 'i'},     {"int32", 4, 'i'},
-      {"uint", 4, 'u'},  {"uint32", 4, 'u'},  {"float", 4, 'f'},  {"float32", 4, 'f'}, {"double", 8, 'f'},
-      {"float64", 8, 'f'}};
+  static const struct {
+    const char* n;
+    int s;
+    char k;
+  } kTypes[] = {{"char", 1, 'i'},  {"int8", 1, 'i'},    {"uchar", 1, 'u'},  {"uint8", 1, 'u'},
+                {"short", 2, 'i'}, {"int16", 2, 'i'},   {"ushort", 2, 'u'}, {"uint16", 2, 'u'},
+                {"int", 4, 'i'},   {"int32", 4, 'i'},   {"uint", 4, 'u'},   {"uint32", 4, 'u'},
+                {"float", 4, 'f'}, {"float32", 4, 'f'}, {"double", 8, 'f'}, {"float64", 8, 'f'}};
   for (const auto& e : kTypes)
     if (t == e.n) {
       size = e.s;
@@ -62,15 +65,21 @@ double readBin(const char* p, int size, char kind, bool swap) {
   if (kind == 'f') return size == 4 ? as(float{}) : as(double{});
   if (kind == 'u') {
     switch (size) {
-      case 1: return as(std::uint8_t{});
-      case 2: return as(std::uint16_t{});
-      default: return as(std::uint32_t{});
+      case 1:
+        return as(std::uint8_t{});
+      case 2:
+        return as(std::uint16_t{});
+      default:
+        return as(std::uint32_t{});
     }
   }
   switch (size) {
-    case 1: return as(std::int8_t{});
-    case 2: return as(std::int16_t{});
-    default: return as(std::int32_t{});
+    case 1:
+      return as(std::int8_t{});
+    case 2:
+      return as(std::int16_t{});
+    default:
+      return as(std::int32_t{});
   }
 }
 
@@ -145,10 +154,14 @@ Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOpti
     if (key == "format") {
       std::string f;
       ls >> f;
-      if (f == "ascii") format = PlyFormat::Ascii;
-      else if (f == "binary_little_endian") format = PlyFormat::BinaryLE;
-      else if (f == "binary_big_endian") format = PlyFormat::BinaryBE;
-      else throw InputError(path, where + ": unknown format '" + f + "'");
+      if (f == "ascii")
+        format = PlyFormat::Ascii;
+      else if (f == "binary_little_endian")
+        format = PlyFormat::BinaryLE;
+      else if (f == "binary_big_endian")
+        format = PlyFormat::BinaryBE;
+      else
+        throw InputError(path, where + ": unknown format '" + f + "'");
       have_format = true;
     } else if (key == "element") {
       PlyElement e;
@@ -208,14 +221,22 @@ Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOpti
     const auto& n = vertex.props[k].name;
     const int kk = int(k);
     if (vertex.props[k].list) continue;
-    if (n == "x") ix = kk;
-    else if (n == "y") iy = kk;
-    else if (n == "z") iz = kk;
-    else if (n == "red" || n == "r" || n == "diffuse_red") ir = kk;
-    else if (n == "green" || n == "g" || n == "diffuse_green") ig = kk;
-    else if (n == "blue" || n == "b" || n == "diffuse_blue") ib = kk;
-    else if (n == "alpha" || n == "a") ia = kk;
-    else if (n == "label") il = kk;
+    if (n == "x")
+      ix = kk;
+    else if (n == "y")
+      iy = kk;
+    else if (n == "z")
+      iz = kk;
+    else if (n == "red" || n == "r" || n == "diffuse_red")
+      ir = kk;
+    else if (n == "green" || n == "g" || n == "diffuse_green")
+      ig = kk;
+    else if (n == "blue" || n == "b" || n == "diffuse_blue")
+      ib = kk;
+    else if (n == "alpha" || n == "a")
+      ia = kk;
+    else if (n == "label")
+      il = kk;
   }
   if (ix < 0 || iy < 0 || iz < 0) throw InputError(path, "the PLY vertex element has no x, y, z properties");
   const bool color = ir >= 0 && ig >= 0 && ib >= 0;
@@ -245,9 +266,7 @@ Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOpti
   const char* p = bytes.data() + data;
   const char* end = bytes.data() + bytes.size();
   std::vector<double> vals, tokens;
-  auto truncated = [&](const std::string& what) {
-    return InputError(path, "truncated: the data ends inside " + what);
-  };
+  auto truncated = [&](const std::string& what) { return InputError(path, "truncated: the data ends inside " + what); };
   for (const PlyElement& e : elements) {
     const bool is_vertex = &e == &vertex;
     // An element without properties holds no data, however many it counts (found by fuzz_ply: a count of
@@ -294,8 +313,9 @@ Cloud parsePly(const std::string& bytes, const std::string& path, const LoadOpti
         }
       }
       if (is_vertex) {
-        cloud.points[i] = Eigen::Vector3f(detail::toFloat(vals[std::size_t(ix)]), detail::toFloat(vals[std::size_t(iy)]),
-                                          detail::toFloat(vals[std::size_t(iz)]));
+        cloud.points[i] =
+            Eigen::Vector3f(detail::toFloat(vals[std::size_t(ix)]), detail::toFloat(vals[std::size_t(iy)]),
+                            detail::toFloat(vals[std::size_t(iz)]));
         if (color) {
           auto c8 = [&](int k) { return std::min(detail::toUint32(vals[std::size_t(k)]), 255u); };
           const std::uint32_t a = ia >= 0 ? c8(ia) : 255u;
@@ -346,9 +366,16 @@ void savePly(const Cloud& cloud, const std::string& path, const SaveOptions& opt
         if (label) os.write(reinterpret_cast<const char*>(&cloud.label[i]), 4);
       } else {
         auto num = [&](float v) {
-          if (std::isnan(v)) os << "nan"; else os << v;
+          if (std::isnan(v))
+            os << "nan";
+          else
+            os << v;
         };
-        num(p.x()); os << ' '; num(p.y()); os << ' '; num(p.z());
+        num(p.x());
+        os << ' ';
+        num(p.y());
+        os << ' ';
+        num(p.z());
         if (rgb) os << ' ' << int(col[0]) << ' ' << int(col[1]) << ' ' << int(col[2]) << ' ' << int(col[3]);
         if (label) os << ' ' << cloud.label[i];
         os << '\n';

@@ -43,7 +43,8 @@ std::vector<ParamSpec> RegistrationParams::describe() {
       .integer("icp-max-points", &RegistrationParams::max_points, "", 0, 10000000,
                "a view's object copy is made coarser until it has at most this many points (0: no limit)")
       .boolean("skewed-grid", &RegistrationParams::skewed_grid,
-               "the ICP copies' voxel grid turned so no vertical or horizontal face lies along its planes (false: along the axes)")
+               "the ICP copies' voxel grid turned so no vertical or horizontal face lies along its planes (false: "
+               "along the axes)")
       .real("normal-radius", &RegistrationParams::normal_radius, "m", 0.005, 0.5, "neighbourhood of the normals")
       .real("floor-margin", &RegistrationParams::floor_margin, "m", 0, 5,
             "floor points this close (xy) to the object join it in ICP")
@@ -54,17 +55,22 @@ std::vector<ParamSpec> RegistrationParams::describe() {
             "point-to-plane: matched points' normals (facing their sensors) differ by less")
       .boolean("reverse-pairs", &RegistrationParams::reverse_pairs,
                "point-to-plane: also match each target point to its nearest source point, along the source's normal")
-      .boolean("reverse-coarse", &RegistrationParams::reverse_coarse, "reverse pairs in the coarse ICP stage too (false: the fine stage only)")
+      .boolean("reverse-coarse", &RegistrationParams::reverse_coarse,
+               "reverse pairs in the coarse ICP stage too (false: the fine stage only)")
       .real("reverse-max-curvature", &RegistrationParams::reverse_max_curvature, "", 0, 1,
             "reverse pairs only at source points whose neighbourhood is this flat (surface variation)")
       .real("boundary-offset", &RegistrationParams::boundary_offset, "", 0, 1,
-            "a point whose neighbours' centroid lies this far along the surface (share of normal-radius) is on its view's boundary")
+            "a point whose neighbours' centroid lies this far along the surface (share of normal-radius) is on its "
+            "view's boundary")
       .boolean("edges", &RegistrationParams::edges,
-               "point-to-plane: an organized view's occluding edges join its ICP copy, their normal the edge's outward direction")
+               "point-to-plane: an organized view's occluding edges join its ICP copy, their normal the edge's outward "
+               "direction")
       .real("edge-jump", &RegistrationParams::edge_jump, "m", 0.005, 2,
-            "a pixel is on an occluding edge when the pixels beyond it are this much farther from the sensor (or missing)")
+            "a pixel is on an occluding edge when the pixels beyond it are this much farther from the sensor (or "
+            "missing)")
       .real("edge-max-ray-cos", &RegistrationParams::edge_max_ray_cos, "", 0, 1,
-            "edges only where the outward direction is this square to the sensor's ray at most (|cos|; along the ray an edge is poorly placed)")
+            "edges only where the outward direction is this square to the sensor's ray at most (|cos|; along the ray "
+            "an edge is poorly placed)")
       .boolean("full-dof", &RegistrationParams::full_dof,
                "point-to-plane in 6 degrees of freedom (default: x, y, yaw; the levelled floor fixes the rest)")
       .real("fine-distance", &RegistrationParams::fine_distance, "m", 0.002, 1, "correspondence distance, second stage")
@@ -72,7 +78,8 @@ std::vector<ParamSpec> RegistrationParams::describe() {
       .real("inlier-distance", &RegistrationParams::inlier_distance, "m", 0.001, 0.5,
             "an object point this close to another view overlaps it")
       .boolean("overlap-normals", &RegistrationParams::overlap_normals,
-               "a view's overlap (fitness, RMSE) counts only points whose nearest point of the others has a normal within max-normal-angle")
+               "a view's overlap (fitness, RMSE) counts only points whose nearest point of the others has a normal "
+               "within max-normal-angle")
       .real("min-fitness", &RegistrationParams::min_fitness, "", 0, 1,
             "share of a view's object points that must overlap the other views")
       .real("min-fitness-sequential", &RegistrationParams::min_fitness_sequential, "", 0, 1,
@@ -83,22 +90,28 @@ std::vector<ParamSpec> RegistrationParams::describe() {
       .real("max-correction-deg", &RegistrationParams::max_rotation_deg, "deg", 0.01, 180,
             "a larger rotation correction means ICP diverged")
       .integer("global-rounds", &RegistrationParams::global_rounds, "", 0, 10,
-            "passes re-registering every view against all the others")
-      .integer("joint-iterations", &RegistrationParams::joint_iterations, "", 0, 200,
-               "point-to-plane, x/y/yaw: Gauss-Newton steps refining every view at once on every pair of views (0: none)")
+               "passes re-registering every view against all the others")
+      .integer(
+          "joint-iterations", &RegistrationParams::joint_iterations, "", 0, 200,
+          "point-to-plane, x/y/yaw: Gauss-Newton steps refining every view at once on every pair of views (0: none)")
       .boolean("joint-skip-creases", &RegistrationParams::joint_skip_creases,
-               "joint refinement: points whose normal is neither near vertical nor near horizontal (a thin top's rim) are not matched to the other views (they stay targets)")
+               "joint refinement: points whose normal is neither near vertical nor near horizontal (a thin top's rim) "
+               "are not matched to the other views (they stay targets)")
       .boolean("remove-gauge", &RegistrationParams::remove_gauge,
                "take out the views' mean x, y, yaw correction (their pose errors average out)")
-      .real("merge-voxel", &RegistrationParams::merge_voxel, "m", 0, 0.2, "leaf of the merged cloud (0 keeps every point)");
+      .real("merge-voxel", &RegistrationParams::merge_voxel, "m", 0, 0.2,
+            "leaf of the merged cloud (0 keeps every point)");
   return t.specs();
 }
 
 const char* icpMethodName(IcpMethod m) {
   switch (m) {
-    case IcpMethod::PointToPlane: return "point-to-plane";
-    case IcpMethod::Gicp: return "gicp";
-    case IcpMethod::PointToPoint: return "point-to-point";
+    case IcpMethod::PointToPlane:
+      return "point-to-plane";
+    case IcpMethod::Gicp:
+      return "gicp";
+    case IcpMethod::PointToPoint:
+      return "point-to-point";
   }
   return "?";
 }
@@ -115,7 +128,9 @@ using PNCloud = pcl::PointCloud<PN>;
 using XYZCloud = pcl::PointCloud<pcl::PointXYZ>;
 using Clock = std::chrono::steady_clock;
 
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 std::string fmt(double v, int digits) {
   std::ostringstream os;
@@ -163,46 +178,56 @@ struct ReversePairs {
 /// Levenberg-Marquardt fit with numerical derivatives (TransformationEstimationPointToPlane with
 /// WarpPointRigid3D): the same fixed point (the benchmark's errors agree to 0.1 mm), one pass over
 /// the matches per step.
-class PlanarPointToPlane : public pcl::registration::TransformationEstimation<pcl::PointNormal, pcl::PointNormal, float> {
+class PlanarPointToPlane
+    : public pcl::registration::TransformationEstimation<pcl::PointNormal, pcl::PointNormal, float> {
  public:
   using Base = pcl::registration::TransformationEstimation<pcl::PointNormal, pcl::PointNormal, float>;
   using typename Base::Matrix4;
   explicit PlanarPointToPlane(std::shared_ptr<const ReversePairs> reverse = nullptr) : reverse_(std::move(reverse)) {}
-  void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& src, const pcl::PointCloud<pcl::PointNormal>& tgt,
-                                   Matrix4& m) const override {
+  void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& src,
+                                   const pcl::PointCloud<pcl::PointNormal>& tgt, Matrix4& m) const override {
     const std::size_t n = std::min(src.size(), tgt.size());
-    solve([&](auto&& f) {
-      for (std::size_t i = 0; i < n; ++i) f(src[i], tgt[i]);
-    }, m);
+    solve(
+        [&](auto&& f) {
+          for (std::size_t i = 0; i < n; ++i) f(src[i], tgt[i]);
+        },
+        m);
   }
   void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& src, const pcl::Indices& is,
                                    const pcl::PointCloud<pcl::PointNormal>& tgt, Matrix4& m) const override {
     const std::size_t n = std::min(is.size(), tgt.size());
-    solve([&](auto&& f) {
-      for (std::size_t i = 0; i < n; ++i) f(src[std::size_t(is[i])], tgt[i]);
-    }, m);
+    solve(
+        [&](auto&& f) {
+          for (std::size_t i = 0; i < n; ++i) f(src[std::size_t(is[i])], tgt[i]);
+        },
+        m);
   }
   void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& src, const pcl::Indices& is,
                                    const pcl::PointCloud<pcl::PointNormal>& tgt, const pcl::Indices& it,
                                    Matrix4& m) const override {
     const std::size_t n = std::min(is.size(), it.size());
-    solve([&](auto&& f) {
-      for (std::size_t i = 0; i < n; ++i) f(src[std::size_t(is[i])], tgt[std::size_t(it[i])]);
-    }, m);
+    solve(
+        [&](auto&& f) {
+          for (std::size_t i = 0; i < n; ++i) f(src[std::size_t(is[i])], tgt[std::size_t(it[i])]);
+        },
+        m);
   }
-  void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& src, const pcl::PointCloud<pcl::PointNormal>& tgt,
-                                   const pcl::Correspondences& c, Matrix4& m) const override {
-    solve([&](auto&& f) {
-      for (const auto& k : c) f(src[std::size_t(k.index_query)], tgt[std::size_t(k.index_match)]);
-      if (!reverse_) return;
-      for (const auto& [i, j] : reverse_->pairs) {
-        // r = n_source . (p - q): the target point against the source's surface. (The source's
-        // normal turns with it; that term is second order in the residual and left out.)
-        pcl::PointNormal q = tgt[std::size_t(j)];
-        q.getNormalVector3fMap() = src[std::size_t(i)].getNormalVector3fMap();
-        f(src[std::size_t(i)], q);
-      }
-    }, m);
+  void estimateRigidTransformation(const pcl::PointCloud<pcl::PointNormal>& src,
+                                   const pcl::PointCloud<pcl::PointNormal>& tgt, const pcl::Correspondences& c,
+                                   Matrix4& m) const override {
+    solve(
+        [&](auto&& f) {
+          for (const auto& k : c) f(src[std::size_t(k.index_query)], tgt[std::size_t(k.index_match)]);
+          if (!reverse_) return;
+          for (const auto& [i, j] : reverse_->pairs) {
+            // r = n_source . (p - q): the target point against the source's surface. (The source's
+            // normal turns with it; that term is second order in the residual and left out.)
+            pcl::PointNormal q = tgt[std::size_t(j)];
+            q.getNormalVector3fMap() = src[std::size_t(i)].getNormalVector3fMap();
+            f(src[std::size_t(i)], q);
+          }
+        },
+        m);
   }
 
  private:
@@ -226,7 +251,8 @@ class PlanarPointToPlane : public pcl::registration::TransformationEstimation<pc
       const double nx = t.normal_x, ny = t.normal_y, nz = t.normal_z;
       if (!std::isfinite(nx) || !std::isfinite(ny) || !std::isfinite(nz)) return;
       const double px = double(a.x) - c.x(), py = double(a.y) - c.y();
-      const double r = nx * (double(a.x) - double(t.x)) + ny * (double(a.y) - double(t.y)) + nz * (double(a.z) - double(t.z));
+      const double r =
+          nx * (double(a.x) - double(t.x)) + ny * (double(a.y) - double(t.y)) + nz * (double(a.z) - double(t.z));
       const Eigen::Vector3d J(nx, ny, ny * px - nx * py);
       A.noalias() += J * J.transpose();
       b.noalias() -= J * r;
@@ -249,7 +275,8 @@ class PlanarPointToPlane : public pcl::registration::TransformationEstimation<pc
 /// OpenMP region each time. The tree is built once per target cloud (PCL's ICP also builds one
 /// per align() call; registerOne's two stages share this one). align() makes a new estimation for
 /// every registration, so a target is never a freed cloud's successor at the same address.
-class NearestCorrespondences : public pcl::registration::CorrespondenceEstimation<pcl::PointNormal, pcl::PointNormal, float> {
+class NearestCorrespondences
+    : public pcl::registration::CorrespondenceEstimation<pcl::PointNormal, pcl::PointNormal, float> {
  public:
   using Base = pcl::registration::CorrespondenceEstimation<pcl::PointNormal, pcl::PointNormal, float>;
   /// What the reverse pairs need; `pairs` null: none.
@@ -261,12 +288,14 @@ class NearestCorrespondences : public pcl::registration::CorrespondenceEstimatio
   };
   NearestCorrespondences() = default;
   explicit NearestCorrespondences(Reverse r) : reverse_(std::move(r)) {}
-  NearestCorrespondences(const NearestCorrespondences& o) : Base(o), reverse_(o.reverse_) {}  // the copy builds its own trees
+  NearestCorrespondences(const NearestCorrespondences& o)
+      : Base(o), reverse_(o.reverse_) {}  // the copy builds its own trees
   void determineCorrespondences(pcl::Correspondences& out, double max_distance) override {
     out.clear();
     if (!input_ || !target_) return;
     if (target_.get() != built_for_) {
-      tree_.build(target_->points.empty() ? nullptr : target_->points[0].data, target_->size(), sizeof(pcl::PointNormal) / sizeof(float));
+      tree_.build(target_->points.empty() ? nullptr : target_->points[0].data, target_->size(),
+                  sizeof(pcl::PointNormal) / sizeof(float));
       built_for_ = target_.get();
     }
     const float lim = float(max_distance * max_distance);
@@ -371,8 +400,8 @@ XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf, con
   std::vector<std::uint32_t> count, slot(pts.size());
   const float inv = 1.0f / leaf;
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    const auto [it, fresh] =
-        slot_of.try_emplace(detail::voxelKey(turn ? Eigen::Vector3f(*turn * pts[i]) : pts[i], inv, 0, 0, 0), std::uint32_t(mean.size()));
+    const auto [it, fresh] = slot_of.try_emplace(
+        detail::voxelKey(turn ? Eigen::Vector3f(*turn * pts[i]) : pts[i], inv, 0, 0, 0), std::uint32_t(mean.size()));
     if (fresh) mean.emplace_back(Eigen::Vector3f::Zero()), count.push_back(0);
     mean[it->second] += where(i);
     ++count[it->second];
@@ -398,7 +427,8 @@ XYZCloud::Ptr voxelized(const std::vector<Eigen::Vector3f>& pts, float leaf, con
 /// face crosses the layers at most 1.7 leaves apart and the sampling's error averages out on it.
 const Eigen::Matrix3f& skewedGrid() {
   static const Eigen::Matrix3f turn =
-      Eigen::Quaternionf::FromTwoVectors(Eigen::Vector3f(1, 1, 1).normalized(), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+      Eigen::Quaternionf::FromTwoVectors(Eigen::Vector3f(1, 1, 1).normalized(), Eigen::Vector3f::UnitZ())
+          .toRotationMatrix();
   return turn;
 }
 
@@ -457,7 +487,8 @@ std::vector<PN> occludingEdges(const Cloud& c, const std::vector<int>& object, c
   const auto at = [&](int u, int w) { return std::size_t(w) * std::size_t(W) + std::size_t(u); };
   std::vector<char> mask(c.points.size(), 0);
   for (int i : object)
-    if (c.points[std::size_t(i)].allFinite() && c.points[std::size_t(i)].z() >= p.floor_height) mask[std::size_t(i)] = 1;
+    if (c.points[std::size_t(i)].allFinite() && c.points[std::size_t(i)].z() >= p.floor_height)
+      mask[std::size_t(i)] = 1;
   constexpr int kDir[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
   constexpr int kMargin = 4;
   const float jump = p.edge_jump;
@@ -558,7 +589,8 @@ Prepared prepare(const RegistrationView& v, const RegistrationParams& p) {
     Eigen::Vector4f plane;
     grid.forEachNeighbourhood(nb, [&](std::size_t i, const pcl::Indices& near) {
       pcl::Normal& n = normals[i];
-      if (pcl::computePointNormal(*xyz, near, plane, n.curvature)) pcl::flipNormalTowardsViewpoint((*xyz)[i], s.x(), s.y(), s.z(), plane);
+      if (pcl::computePointNormal(*xyz, near, plane, n.curvature))
+        pcl::flipNormalTowardsViewpoint((*xyz)[i], s.x(), s.y(), s.z(), plane);
       n.normal_x = plane[0], n.normal_y = plane[1], n.normal_z = plane[2];  // NaN when no plane
     });
   }
@@ -627,7 +659,7 @@ Aligned runStages(Reg& reg, typename Cl::Ptr src, typename Cl::Ptr tgt, const Re
   reg.setMaximumIterations(p.max_iterations);
   // Stop on the transform's change only: PCL's default also stops when the MSE changes by less
   // than 1e-5 (relative, the "euclidean fitness epsilon"), too early while ICP slides along planes.
-  reg.setTransformationEpsilon(1e-8);             // translation change^2 [m^2]: 0.1 mm
+  reg.setTransformationEpsilon(1e-8);                // translation change^2 [m^2]: 0.1 mm
   reg.setTransformationRotationEpsilon(1.0 - 1e-7);  // cosine: ~0.026 deg
   reg.setEuclideanFitnessEpsilon(1e-12);
   Aligned a;
@@ -654,8 +686,9 @@ Aligned align(PNCloud::Ptr src, PNCloud::Ptr tgt, const RegistrationParams& p) {
       const float min_cos = std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f);
       NearestCorrespondences::Reverse reverse;
       if (usesReversePairs(p))
-        reverse = {std::make_shared<ReversePairs>(), double(p.reverse_coarse ? std::max(p.coarse_distance, p.fine_distance) : p.fine_distance),
-                   min_cos, p.reverse_max_curvature};
+        reverse = {std::make_shared<ReversePairs>(),
+                   double(p.reverse_coarse ? std::max(p.coarse_distance, p.fine_distance) : p.fine_distance), min_cos,
+                   p.reverse_max_curvature};
       icp.setCorrespondenceEstimation(std::make_shared<NearestCorrespondences>(reverse));
       // ICP's own kd-tree of the target is never used with that estimation: not built.
       icp.setSearchMethodTarget(std::make_shared<pcl::search::KdTree<PN>>(), true);
@@ -755,14 +788,16 @@ void registerOne(const std::vector<Prepared>& prep, State& s, std::size_t k, PNC
   r.converged = a.converged;
   const Eigen::Isometry3f corr = a.delta * s.correction[k];
   const double dt = corr.translation().norm(), dr = rotationAngleDeg(corr);
-  const auto [fit, rmse] = overlap(*transformed(prep[k], corr, true), target_object, p.inlier_distance, overlapMinCos(p));
+  const auto [fit, rmse] =
+      overlap(*transformed(prep[k], corr, true), target_object, p.inlier_distance, overlapMinCos(p));
   r.fitness = fit;
   r.rmse = rmse;
   r.time_ms += msSince(t0);
   if (!a.converged) {
-    r.reason = a.state == int(pcl::registration::DefaultConvergenceCriteria<float>::CONVERGENCE_CRITERIA_NO_CORRESPONDENCES)
-                   ? "ICP found no correspondences: the view does not overlap the others"
-                   : "ICP did not converge";
+    r.reason =
+        a.state == int(pcl::registration::DefaultConvergenceCriteria<float>::CONVERGENCE_CRITERIA_NO_CORRESPONDENCES)
+            ? "ICP found no correspondences: the view does not overlap the others"
+            : "ICP did not converge";
   } else if (dt > double(p.max_translation) || dr > double(p.max_rotation_deg)) {
     r.reason = "ICP moved it " + fmt(dt * 100, 1) + " cm / " + fmt(dr, 1) + " deg, more than a pose error (" +
                fmt(p.max_translation * 100, 0) + " cm / " + fmt(p.max_rotation_deg, 0) + " deg): diverged";
@@ -977,16 +1012,16 @@ State attempt(const std::vector<Prepared>& prep, const std::vector<RegistrationV
     if (next < 0) break;
     reportProgress(progress, double(step++) / double(std::max<std::size_t>(total, 1)), "registering views");
     done[std::size_t(next)] = 1;
-    registerOne(prep, s, std::size_t(next), modelOf(prep, s, next, false, p.voxel), modelOf(prep, s, next, true, p.voxel),
-                p.min_fitness_sequential, p, icp_ms);
+    registerOne(prep, s, std::size_t(next), modelOf(prep, s, next, false, p.voxel),
+                modelOf(prep, s, next, true, p.voxel), p.min_fitness_sequential, p, icp_ms);
   }
   for (int round = 0; round < p.global_rounds; ++round) {
     for (std::size_t k = 0; k < n; ++k) {
       if (int(k) == anchor || prep[k].object_count == 0) continue;
       reportProgress(progress, double(step++) / double(std::max<std::size_t>(total, 1)), "global pass");
       if (!s.accepted[k] && s.reg[k].reason.rfind("ICP moved", 0) == 0) continue;  // diverged: stays out
-      registerOne(prep, s, k, modelOf(prep, s, int(k), false, p.voxel), modelOf(prep, s, int(k), true, p.voxel), p.min_fitness, p,
-                  icp_ms);
+      registerOne(prep, s, k, modelOf(prep, s, int(k), false, p.voxel), modelOf(prep, s, int(k), true, p.voxel),
+                  p.min_fitness, p, icp_ms);
     }
   }
   if (p.method == IcpMethod::PointToPlane && !p.full_dof && p.joint_iterations > 0) {
@@ -996,12 +1031,14 @@ State attempt(const std::vector<Prepared>& prep, const std::vector<RegistrationV
     for (std::size_t k = 0; k < n; ++k)
       if (s.accepted[k] && int(k) != anchor)
         std::tie(s.reg[k].fitness, s.reg[k].rmse) =
-            overlap(*transformed(prep[k], s.correction[k], true), modelOf(prep, s, int(k), true, p.voxel), p.inlier_distance, overlapMinCos(p));
+            overlap(*transformed(prep[k], s.correction[k], true), modelOf(prep, s, int(k), true, p.voxel),
+                    p.inlier_distance, overlapMinCos(p));
   }
   // The anchor's own overlap with the others, for the report.
   ViewRegistration& a = s.reg[std::size_t(anchor)];
-  std::tie(a.fitness, a.rmse) = overlap(*transformed(prep[std::size_t(anchor)], s.correction[std::size_t(anchor)], true),
-                                        modelOf(prep, s, anchor, true, p.voxel), p.inlier_distance, overlapMinCos(p));
+  std::tie(a.fitness, a.rmse) =
+      overlap(*transformed(prep[std::size_t(anchor)], s.correction[std::size_t(anchor)], true),
+              modelOf(prep, s, anchor, true, p.voxel), p.inlier_distance, overlapMinCos(p));
   return s;
 }
 
@@ -1049,7 +1086,8 @@ RegistrationResult registerViews(const std::vector<RegistrationView>& views, con
     init.reg[k].points = prep[k].cloud->size();
     init.reg[k].object_points = prep[k].object_count;
     init.reg[k].edge_points = prep[k].edge_count;
-    if (prep[k].object_count == 0) init.reg[k].reason = "no object in this view";
+    if (prep[k].object_count == 0)
+      init.reg[k].reason = "no object in this view";
     else if (prep[k].object_count < 30) {
       init.reg[k].reason = "too few object points (" + std::to_string(prep[k].object_count) + ")";
       prep[k].object_count = 0;
@@ -1133,8 +1171,8 @@ RegistrationResult registerViews(const std::vector<RegistrationView>& views, con
   out.time_ms = msSince(t0);
   out.summary = std::to_string(out.accepted) + " of " + std::to_string(n) + " views registered (" +
                 icpMethodName(p.method) + " ICP" +
-                (out.joint.iterations > 0 ? ", joint refinement " + std::to_string(out.joint.iterations) + " steps, RMS " +
-                                                fmt(out.joint.rmse_after * 1000, 2) + " mm" +
+                (out.joint.iterations > 0 ? ", joint refinement " + std::to_string(out.joint.iterations) +
+                                                " steps, RMS " + fmt(out.joint.rmse_after * 1000, 2) + " mm" +
                                                 (out.joint.reverted ? ", reverted: a view moved too far" : "")
                                           : std::string()) +
                 "), " + std::to_string(m.size()) + " merged points";

@@ -19,15 +19,18 @@ using detail::voxelKey;
 std::vector<ParamSpec> SegmentParams::describe() {
   ParamTable<SegmentParams> t;
   t.real("seg-floor", &SegmentParams::floor_threshold, "m", 0, 0.5, "points below are floor")
-      .real("wall-min-height", &SegmentParams::wall_min_height, "m", 0.1, 10, "a wall is at least this tall (visible) ...")
+      .real("wall-min-height", &SegmentParams::wall_min_height, "m", 0.1, 10,
+            "a wall is at least this tall (visible) ...")
       .real("wall-min-length", &SegmentParams::wall_min_length, "m", 0.1, 50, "... and this long")
       .real("wall-tall", &SegmentParams::wall_tall, "m", 0.1, 10, "... or this tall, whatever its length")
       .real("wall-top", &SegmentParams::wall_top, "m", 0.1, 10, "a wall-high structure reaching this high is a wall")
       .real("cluster-tolerance", &SegmentParams::cluster_tolerance, "m", 0.005, 1, "points closer are one cluster")
       .real("cluster-floor", &SegmentParams::cluster_floor, "m", 0, 1,
             "clusters form above this height (far floor noise would join everything)")
-      .integer("min-cluster-points", &SegmentParams::min_cluster_points, "", 1, 10000000, "smaller clusters are clutter")
-      .real("min-object-height", &SegmentParams::min_object_height, "m", 0, 3, "flatter clusters are clutter or floor noise");
+      .integer("min-cluster-points", &SegmentParams::min_cluster_points, "", 1, 10000000,
+               "smaller clusters are clutter")
+      .real("min-object-height", &SegmentParams::min_object_height, "m", 0, 3,
+            "flatter clusters are clutter or floor noise");
   return t.specs();
 }
 
@@ -51,7 +54,8 @@ Eigen::Vector3f focusOfViews(const std::vector<Eigen::Isometry3f>& poses, float 
 }
 
 SegmentResult segmentObject(const Cloud& world, const Eigen::Vector3f& focus, const SegmentParams& p,
-                            const Eigen::AlignedBox3f* roi, const std::string& source, const Eigen::AlignedBox2f* extent) {
+                            const Eigen::AlignedBox3f* roi, const std::string& source,
+                            const Eigen::AlignedBox2f* extent) {
   validateParams(SegmentParams::describe(), &p);
   SegmentResult r;
   std::vector<char> removed(world.size(), 0);
@@ -85,7 +89,8 @@ SegmentResult segmentObject(const Cloud& world, const Eigen::Vector3f& focus, co
   {
     const float inv = 1.0f / p.cluster_tolerance;
     auto col = [&](const Eigen::Vector3f& q, int dx, int dy) {
-      return ((detail::floorToInt64(q.x() * inv) + dx) & 0xFFFFFFF) | (((detail::floorToInt64(q.y() * inv) + dy) & 0xFFFFFFF) << 28);
+      return ((detail::floorToInt64(q.x() * inv) + dx) & 0xFFFFFFF) |
+             (((detail::floorToInt64(q.y() * inv) + dy) & 0xFFFFFFF) << 28);
     };
     std::unordered_map<std::int64_t, char> wall_cols;
     for (const Component& c : ex.components)
@@ -172,9 +177,11 @@ SegmentResult segmentObject(const Cloud& world, const Eigen::Vector3f& focus, co
       std::unordered_map<std::int64_t, char> columns;
       for (int i : r.object)
         if (world.points[std::size_t(i)].z() < p.cluster_floor + 2 * p.cluster_tolerance)
-          columns.emplace(key(Eigen::Vector3f(world.points[std::size_t(i)].x(), world.points[std::size_t(i)].y(), 0), 0, 0, 0), 1);
+          columns.emplace(
+              key(Eigen::Vector3f(world.points[std::size_t(i)].x(), world.points[std::size_t(i)].y(), 0), 0, 0, 0), 1);
       for (int i : low)
-        if (columns.count(key(Eigen::Vector3f(world.points[std::size_t(i)].x(), world.points[std::size_t(i)].y(), 0), 0, 0, 0)))
+        if (columns.count(
+                key(Eigen::Vector3f(world.points[std::size_t(i)].x(), world.points[std::size_t(i)].y(), 0), 0, 0, 0)))
           r.object.push_back(i);
     }
     r.other_points = rest.size() + low.size() - r.small_points - r.object.size();
@@ -188,9 +195,10 @@ SegmentResult segmentObject(const Cloud& world, const Eigen::Vector3f& focus, co
   r.object_center = (c / double(r.object.size())).cast<float>();
   std::ostringstream os;
   os << r.object.size() << " object points kept; removed " << r.floor_points << " floor, " << r.wall_points << " wall, "
-     << r.other_points << " in " << (r.clusters > 0 ? r.clusters - 1 - r.joined : 0) << " other objects, " << r.small_points
-     << " in small or flat clusters";
-  if (r.joined > 0) os << "; " << r.joined << (r.joined == 1 ? " cluster" : " clusters") << " inside the other views' object joined it";
+     << r.other_points << " in " << (r.clusters > 0 ? r.clusters - 1 - r.joined : 0) << " other objects, "
+     << r.small_points << " in small or flat clusters";
+  if (r.joined > 0)
+    os << "; " << r.joined << (r.joined == 1 ? " cluster" : " clusters") << " inside the other views' object joined it";
   r.summary = os.str();
   return r;
 }

@@ -16,13 +16,15 @@ namespace fg::detail {
 /// std::nth_element calls would give them, in about three passes: a 256-bin histogram between the
 /// minimum and the maximum (the bin index is monotone in the value), then a selection among the
 /// few values of the two bins that hold those ranks. `tmp` is scratch space.
-inline std::pair<float, float> orderStatistics(const std::vector<float>& a, std::size_t lo, std::size_t hi, std::vector<float>& tmp) {
+inline std::pair<float, float> orderStatistics(const std::vector<float>& a, std::size_t lo, std::size_t hi,
+                                               std::vector<float>& tmp) {
   const auto mm = std::minmax_element(a.begin(), a.end());
   const float mn = *mm.first, mx = *mm.second;
   if (!(mx > mn)) return {mn, mn};
   constexpr int kBins = 256;
   const float scale = float(kBins) / (mx - mn);
-  if (!std::isfinite(mx - mn) || !std::isfinite(scale) || !(scale > 0)) {  // a spread a float scale cannot hold: select on a copy
+  if (!std::isfinite(mx - mn) || !std::isfinite(scale) ||
+      !(scale > 0)) {  // a spread a float scale cannot hold: select on a copy
     tmp = a;
     std::nth_element(tmp.begin(), tmp.begin() + std::ptrdiff_t(lo), tmp.end());
     const float x_lo = tmp[lo];

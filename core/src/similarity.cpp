@@ -100,7 +100,8 @@ std::vector<int> assignMaxGain(const std::vector<float>& gain, int rows, int col
     for (int c = 0; c < cols; ++c) out[std::size_t(row[std::size_t(c)])] = c;
   }
   for (int r = 0; r < rows; ++r)
-    if (const int c = out[std::size_t(r)]; c >= 0 && !(gain[std::size_t(r) * std::size_t(cols) + std::size_t(c)] > 0.0f))
+    if (const int c = out[std::size_t(r)];
+        c >= 0 && !(gain[std::size_t(r) * std::size_t(cols) + std::size_t(c)] > 0.0f))
       out[std::size_t(r)] = -1;
   return out;
 }

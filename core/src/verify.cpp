@@ -84,7 +84,8 @@ void indexShape(ModelShape& s) {
   lo.z() = 0.0f;  // the floor
   const float inv = 1.0f / kShapeVoxel;
   v.lo = lo;
-  v.nx = int((hi.x() - lo.x()) * inv) + 1, v.ny = int((hi.y() - lo.y()) * inv) + 1, v.nz = int((hi.z() - lo.z()) * inv) + 1;
+  v.nx = int((hi.x() - lo.x()) * inv) + 1, v.ny = int((hi.y() - lo.y()) * inv) + 1,
+  v.nz = int((hi.z() - lo.z()) * inv) + 1;
   if (std::size_t(v.nx) * std::size_t(v.ny) * std::size_t(v.nz) > 8000000) return;  // over 7 x 7 x 5 m: not indexed
   v.near.assign(std::size_t(v.nx) * std::size_t(v.ny) * std::size_t(v.nz), 0);
   v.foot.assign(std::size_t(v.nx) * std::size_t(v.ny), 0);
@@ -127,7 +128,9 @@ inline float fastAtan2(float y, float x) {
   const float hi = std::max(ax, ay), lo = std::min(ax, ay);
   if (hi == 0.0f) return 0.0f;
   const float t = lo / hi, t2 = t * t;
-  float a = t * (0.99997726f + t2 * (-0.33262347f + t2 * (0.19354346f + t2 * (-0.11643287f + t2 * (0.05265332f + t2 * -0.01172120f)))));
+  float a =
+      t * (0.99997726f +
+           t2 * (-0.33262347f + t2 * (0.19354346f + t2 * (-0.11643287f + t2 * (0.05265332f + t2 * -0.01172120f)))));
   if (ay > ax) a = float(M_PI / 2) - a;
   if (x < 0) a = float(M_PI) - a;
   return y < 0 ? -a : a;
@@ -223,8 +226,7 @@ void VisibilityBuffer::build(const Cloud& scene, const VerifyParams& params) {
   for (int v = 0; v < rows_; ++v) {
     const float* c = &cells_[std::size_t(v) * std::size_t(cols_)];
     float* o = &rows[std::size_t(v) * std::size_t(cols_)];
-    for (int u = 0; u < cols_; ++u)
-      o[u] = least(least(u > 0 ? c[u - 1] : c[u], c[u]), u + 1 < cols_ ? c[u + 1] : c[u]);
+    for (int u = 0; u < cols_; ++u) o[u] = least(least(u > 0 ? c[u - 1] : c[u], c[u]), u + 1 < cols_ ? c[u + 1] : c[u]);
   }
   near_.assign(cells_.size(), std::numeric_limits<float>::quiet_NaN());
   for (int v = 0; v < rows_; ++v)
@@ -298,10 +300,12 @@ Verification classify(const VisibilityBuffer& buf, const ModelShape& shape, cons
   const float self_bin = std::max(buf.bin(), 1.2f * kShapeVoxel / float(std::max(mean_range, 0.3)));
   // The model's own nearest range per coarse direction cell, on a grid over its directions.
   float a0 = 1e9f, b0 = 1e9f, a1 = -1e9f, b1 = -1e9f;
-  for (const Seen& e : seen) a0 = std::min(a0, e.az), a1 = std::max(a1, e.az), b0 = std::min(b0, e.el), b1 = std::max(b1, e.el);
+  for (const Seen& e : seen)
+    a0 = std::min(a0, e.az), a1 = std::max(a1, e.az), b0 = std::min(b0, e.el), b1 = std::max(b1, e.el);
   const float inv = 1.0f / self_bin;
   const int cols = int((a1 - a0) * inv) + 1, rows = int((b1 - b0) * inv) + 1;
-  if (std::size_t(cols) * std::size_t(rows) > 4 * seen.size() + 4096) return v;  // a model spread over the whole view: no evidence
+  if (std::size_t(cols) * std::size_t(rows) > 4 * seen.size() + 4096)
+    return v;  // a model spread over the whole view: no evidence
   thread_local std::vector<float> nearest;
   nearest.assign(std::size_t(cols) * std::size_t(rows), std::numeric_limits<float>::infinity());
   for (Seen& e : seen) {
@@ -319,10 +323,14 @@ Verification classify(const VisibilityBuffer& buf, const ModelShape& shape, cons
     const float at = buf.rangeAt(e.cell), around = buf.nearestAround(e.cell);
     const float tol = params.surface_tol + kNoise * r * r + buf.bin() * r;
     const bool main = !shape.on_main.empty() && shape.on_main[e.i];
-    if (std::abs(at - r) <= tol || std::abs(around - r) <= tol) state[e.i] = kExplained, ++v.explained, v.explained_main += main;
-    else if (at < r - tol) state[e.i] = kHidden, ++v.hidden;
-    else if (around > r + tol) state[e.i] = kViolated, ++v.violated, v.violated_main += main;  // and every neighbour
-    else state[e.i] = kUnknown, ++v.unknown;  // no return here (nearer neighbours hide nothing of it)
+    if (std::abs(at - r) <= tol || std::abs(around - r) <= tol)
+      state[e.i] = kExplained, ++v.explained, v.explained_main += main;
+    else if (at < r - tol)
+      state[e.i] = kHidden, ++v.hidden;
+    else if (around > r + tol)
+      state[e.i] = kViolated, ++v.violated, v.violated_main += main;  // and every neighbour
+    else
+      state[e.i] = kUnknown, ++v.unknown;  // no return here (nearer neighbours hide nothing of it)
   }
   return v;
 }
@@ -444,10 +452,12 @@ void countIntruding(const GraphPoints& near, const ModelShape& shape, const Floo
     const float mx = c * x + s * y, my = -s * x + c * y;
     const int a = int(std::floor((mx - vol.lo.x()) * inv)), b = int(std::floor((my - vol.lo.y()) * inv)),
               k = int(std::floor((z - vol.lo.z()) * inv));
-    if (z < z_lo || a < 0 || b < 0 || k < 0 || a >= vol.nx || b >= vol.ny || k >= vol.nz - 1) continue;  // below its top cell
+    if (z < z_lo || a < 0 || b < 0 || k < 0 || a >= vol.nx || b >= vol.ny || k >= vol.nz - 1)
+      continue;  // below its top cell
     if (!vol.foot[std::size_t(b) * std::size_t(vol.nx) + std::size_t(a)]) continue;
     ++v.inside;
-    v.intruding += !vol.near[(std::size_t(k) * std::size_t(vol.ny) + std::size_t(b)) * std::size_t(vol.nx) + std::size_t(a)];
+    v.intruding +=
+        !vol.near[(std::size_t(k) * std::size_t(vol.ny) + std::size_t(b)) * std::size_t(vol.nx) + std::size_t(a)];
   }
 }
 
@@ -490,16 +500,19 @@ Verification bestPose(const GraphPoints& near, const Component& h, const ModelSh
 Verification verifyModel(const VisibilityBuffer& buffer, const GraphPoints& near, const Component& h,
                          const ModelShape& shape, const VerifyParams& params) {
   if (buffer.empty() || shape.empty()) return {};
-  return bestPose(near, h, shape, params, [&](const FloorPose& pose, std::vector<std::uint8_t>& state, std::size_t stride) {
-    return classify(buffer, shape, pose, params, state, stride);
-  });
+  return bestPose(near, h, shape, params,
+                  [&](const FloorPose& pose, std::vector<std::uint8_t>& state, std::size_t stride) {
+                    return classify(buffer, shape, pose, params, state, stride);
+                  });
 }
 
-Verification fitModel(const GraphPoints& near, const Component& h, const ModelShape& shape, const VerifyParams& params) {
+Verification fitModel(const GraphPoints& near, const Component& h, const ModelShape& shape,
+                      const VerifyParams& params) {
   if (shape.empty() || !near.tree || near.tree->empty()) return {};
-  return bestPose(near, h, shape, params, [&](const FloorPose& pose, std::vector<std::uint8_t>& state, std::size_t stride) {
-    return classifyByFit(near, shape, pose, params, state, stride);
-  });
+  return bestPose(near, h, shape, params,
+                  [&](const FloorPose& pose, std::vector<std::uint8_t>& state, std::size_t stride) {
+                    return classifyByFit(near, shape, pose, params, state, stride);
+                  });
 }
 
 }  // namespace fg

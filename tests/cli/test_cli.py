@@ -809,12 +809,14 @@ class Detect(unittest.TestCase):
             self.assertEqual(v["seen_through"] + v["hidden"], 0, d)  # no ray is known
             self.assertGreater(v["explained"], 0, d)
             self.assertAlmostEqual(math.hypot(*d["front"]), 1.0, places=4)
-        # The same scan, the same pieces: the fit finds the fronts the verification found.
+        # The same scan, the same pieces: the fit finds the axes the verification found. Their
+        # sense may differ: with no ray, a piece shaped alike front and back (a chest's box) may
+        # be fitted turned half round (docs/DETECTION.md "Without a sensor").
         fronts = {(d["model"], d["main_component"]): d["front"] for d in docs["1"]}
         for d in docs["0"]:
             f = fronts.get((d["model"], d["main_component"]))
             if f:
-                self.assertGreater(f[0] * d["front"][0] + f[1] * d["front"][1], math.cos(math.radians(20)), d)
+                self.assertGreater(abs(f[0] * d["front"][0] + f[1] * d["front"][1]), math.cos(math.radians(20)), d)
         self.assertTrue(any((d["model"], d["main_component"]) in fronts for d in docs["0"]))
 
     def test_bad_scenes_and_libraries_exit_2_and_leave_nothing(self):

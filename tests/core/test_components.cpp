@@ -127,7 +127,8 @@ TEST(Extraction, CouchsCurvedSeatIsOnePlaneNotFragments) {
   for (const Component* c : s.of(kFirst, ComponentType::Horizontal))
     if (std::abs(c->height - couch.main_height) < 0.05f) seat.push_back(c);
   ASSERT_EQ(seat.size(), 1u);
-  const auto& box = std::find_if(couch.parts.begin(), couch.parts.end(), [](const auto& p) { return p.name == "seat"; })->box;
+  const auto& box =
+      std::find_if(couch.parts.begin(), couch.parts.end(), [](const auto& p) { return p.name == "seat"; })->box;
   const float cushion = box.sizes().x() * box.sizes().y();
   EXPECT_GT(seat[0]->area, 0.7f * cushion);
 }
@@ -139,8 +140,9 @@ TEST(Extraction, PlanesAtTheSameHeightAreSeparated) {
   const float dz = couch.main_height - table.main_height;
   table.mesh.transform(Eigen::Isometry3f(Eigen::Translation3f(0, 0, dz)));  // lift the table to the seat height
   table.main_height += dz;
-  const Scene s = render({{couch, V(-1.2f, 0.8f, 0), 0.0f}, {couch, V(1.2f, 0.8f, 0), 0.0f}, {table, V(0, -0.4f, 0), 0.0f}},
-                         V(0, -2.6f, 1.5f), V(0, 0.2f, 0.3f), true, 7.0f);
+  const Scene s =
+      render({{couch, V(-1.2f, 0.8f, 0), 0.0f}, {couch, V(1.2f, 0.8f, 0), 0.0f}, {table, V(0, -0.4f, 0), 0.0f}},
+             V(0, -2.6f, 1.5f), V(0, 0.2f, 0.3f), true, 7.0f);
   for (std::uint32_t id : {kFirst, kFirst + 1, kFirst + 2}) {
     std::size_t at_height = 0;
     for (const Component* c : s.of(id, ComponentType::Horizontal))
@@ -154,8 +156,8 @@ TEST(Extraction, ASmallSeatBesideALargeTopIsFoundInTheResidualHistogram) {
   // count (eq. 4.1's tolerance) is more than the seat's whole peak, so round 1 misses the seat.
   const sim::FurnitureModel table = sim::makeFurniture(FurnitureClass::DiningTable);
   const sim::FurnitureModel chair = sim::makeFurniture(FurnitureClass::Chair);
-  Scene s = render({{table, V(0, -0.5f, 0), 0.0f}, {chair, V(1.4f, 1.9f, 0), 0.3f}}, V(0, -2.2f, 1.4f), V(0.3f, 0.6f, 0.3f),
-                   true, 7.0f);
+  Scene s = render({{table, V(0, -0.5f, 0), 0.0f}, {chair, V(1.4f, 1.9f, 0), 0.3f}}, V(0, -2.2f, 1.4f),
+                   V(0.3f, 0.6f, 0.3f), true, 7.0f);
   auto seats = [&] {
     std::size_t n = 0;
     for (const Component* c : s.of(kFirst + 1, ComponentType::Horizontal))
@@ -210,7 +212,8 @@ TEST(Extraction, AHeadboardsPlateauInTheResidualHistogramIsNoPlane) {
   // pose of scene 35 of `simulate scenes --seed 1000`; without the prominence test round 2 makes
   // a 1.27 x 0.09 m "plane" with a 5.7 cm spread there.)
   const sim::FurnitureModel bed = sim::makeFurniture(FurnitureClass::Bed);
-  const Scene s = render({{bed, V(-0.48f, -0.93f, 0), -0.51f}}, V(-1.04f, -3.23f, 1.37f), V(-0.48f, -0.6f, 0.5f), true, 6.5f);
+  const Scene s =
+      render({{bed, V(-0.48f, -0.93f, 0), -0.51f}}, V(-1.04f, -3.23f, 1.37f), V(-0.48f, -0.6f, 0.5f), true, 6.5f);
   const auto tops = s.of(kFirst, ComponentType::Horizontal);
   ASSERT_EQ(tops.size(), 1u) << s.dump();
   EXPECT_NEAR(tops[0]->height, bed.main_height, 0.03f);
@@ -327,8 +330,8 @@ TEST(Sampling, ParametersScaleOnlyForACloudSparserThanTheCells) {
   EXPECT_EQ(k, 8.0f) << "at most 8";
   // Every scaled value is still within its parameter's documented range.
   EXPECT_NO_THROW(validateParams(ExtractionParams::describe(), &q));
-  EXPECT_NO_THROW(validateParams(ExtractionParams::describe(), &static_cast<const ExtractionParams&>(
-                                                                   scaledToSpacing(p, 100.0f))));
+  EXPECT_NO_THROW(
+      validateParams(ExtractionParams::describe(), &static_cast<const ExtractionParams&>(scaledToSpacing(p, 100.0f))));
 }
 
 TEST(Extraction, ARoomScansSparsePointsGiveTheTopWithItsArea) {
@@ -395,7 +398,8 @@ TEST(Extraction, ACloudMovedAKilometreGivesTheSameComponents) {
 }
 
 TEST(Extraction, WallsComeOutAsVerticalComponents) {
-  const Scene s = render({{sim::makeFurniture(FurnitureClass::Chair)}}, V(0.5f, -1.5f, 1.3f), V(0, 1.0f, 0.8f), true, 5.0f);
+  const Scene s =
+      render({{sim::makeFurniture(FurnitureClass::Chair)}}, V(0.5f, -1.5f, 1.3f), V(0, 1.0f, 0.8f), true, 5.0f);
   std::size_t wall_v = 0;
   for (const Component& c : s.result.components) {
     const std::uint32_t id = s.majority(c);
@@ -412,7 +416,8 @@ TEST(Extraction, NoiseFreeFeaturesMatchTheGroundTruth) {
   const Scene s = render({{table}}, V(1.2f, -1.6f, 2.6f), V(0, 0, 0.5f), false);
   const auto tops = s.of(kFirst, ComponentType::Horizontal);
   ASSERT_EQ(tops.size(), 1u);
-  const auto& top = std::find_if(table.parts.begin(), table.parts.end(), [](const auto& p) { return p.name == "top"; })->box;
+  const auto& top =
+      std::find_if(table.parts.begin(), table.parts.end(), [](const auto& p) { return p.name == "top"; })->box;
   EXPECT_NEAR(tops[0]->height, table.main_height, 0.01f);
   const float area = top.sizes().x() * top.sizes().y();
   EXPECT_NEAR(tops[0]->area, area, 0.10f * area);
@@ -484,7 +489,8 @@ TEST(Features, APartlySeenRectanglesBoxLiesAlongItsEdges) {
   Cloud full;
   for (int i = 0; i <= 200; ++i)
     for (int j = 0; j <= 160; ++j)
-      full.points.emplace_back(cy * 0.01f * float(i) - sy * 0.01f * float(j), sy * 0.01f * float(i) + cy * 0.01f * float(j), 0.5f);
+      full.points.emplace_back(cy * 0.01f * float(i) - sy * 0.01f * float(j),
+                               sy * 0.01f * float(i) + cy * 0.01f * float(j), 0.5f);
   for (std::size_t k = 0; k < full.points.size(); ++k) whole.indices.push_back(int(k));
   computeFeatures(full, whole, 0.02f);
   EXPECT_NEAR(whole.box.size.x(), 2.0f * 0.98f, 0.04f);
@@ -524,8 +530,10 @@ void addUpright(Cloud& c, float x, float y, float z0, float z1) {
   for (float z = z0; z < z1; z += 0.01f)
     for (int k = 0; k < 16; ++k) {
       const float t = float(k % 4) * 0.01f - 0.02f;
-      const Eigen::Vector2f e = k < 4 ? Eigen::Vector2f(t, -0.02f) : k < 8 ? Eigen::Vector2f(0.02f, t)
-                              : k < 12 ? Eigen::Vector2f(-t, 0.02f) : Eigen::Vector2f(-0.02f, -t);
+      const Eigen::Vector2f e = k < 4    ? Eigen::Vector2f(t, -0.02f)
+                                : k < 8  ? Eigen::Vector2f(0.02f, t)
+                                : k < 12 ? Eigen::Vector2f(-t, 0.02f)
+                                         : Eigen::Vector2f(-0.02f, -t);
       c.points.emplace_back(x + e.x(), y + e.y(), z);
     }
 }
@@ -576,8 +584,8 @@ TEST(Extraction, APostStandingOnASeatIsALegAndAStemInTheAirIsNot) {
     for (float y = -0.2f; y < 0.2f; y += 0.01f) c.points.emplace_back(x, y, 0.45f);
   for (float sx : {-0.16f, 0.16f})
     for (float sy : {-0.16f, 0.16f}) addUpright(c, sx, sy, 0.02f, 0.43f);  // legs
-  for (float sx : {-0.1f, 0.1f}) addUpright(c, sx, 0.18f, 0.39f, 0.80f);      // posts from under the seat's edge
-  addUpright(c, 1.0f, 1.0f, 0.39f, 0.80f);                                    // a stem over nothing
+  for (float sx : {-0.1f, 0.1f}) addUpright(c, sx, 0.18f, 0.39f, 0.80f);   // posts from under the seat's edge
+  addUpright(c, 1.0f, 1.0f, 0.39f, 0.80f);                                 // a stem over nothing
   c.width = std::uint32_t(c.points.size());
   auto uprights = [](const ExtractionResult& r) {
     std::vector<const Component*> out;
@@ -624,7 +632,7 @@ TEST(Extraction, ACellWithMoreThan65535PointsKeepsThemAll) {
 TEST(Extraction, DouglasPeuckerKeepsCornersAndDropsNoise) {
   std::vector<Eigen::Vector2f> pts;
   for (int i = 0; i <= 20; ++i) pts.emplace_back(float(i), i <= 10 ? float(i) : float(20 - i));  // a tent
-  pts[5].y() += 0.1f;                                                                                // noise
+  pts[5].y() += 0.1f;                                                                            // noise
   const auto keep = simplifyPolyline(pts, 0.5f);
   EXPECT_EQ(keep, (std::vector<int>{0, 10, 20}));
   const auto tight = simplifyPolyline(pts, 0.05f);  // the bump survives a tight tolerance
@@ -639,10 +647,12 @@ TEST(ExtractionReal, Office1DeskTopIsAHorizontalPlaneAtDeskHeight) {
   const ExtractionResult r = extractComponents(c);
   bool desk = false;
   for (const Component& comp : r.components)
-    desk = desk || (comp.type == ComponentType::Horizontal && comp.height > 0.65f && comp.height < 0.85f && comp.area > 0.08f);
+    desk = desk ||
+           (comp.type == ComponentType::Horizontal && comp.height > 0.65f && comp.height < 0.85f && comp.area > 0.08f);
   std::ostringstream os;
   for (const Component& comp : r.components)
-    if (comp.type == ComponentType::Horizontal) os << "\n  H h " << comp.height << " area " << comp.area << " pts " << comp.indices.size();
+    if (comp.type == ComponentType::Horizontal)
+      os << "\n  H h " << comp.height << " area " << comp.area << " pts " << comp.indices.size();
   EXPECT_TRUE(desk) << os.str();
 }
 

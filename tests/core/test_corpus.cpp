@@ -13,8 +13,12 @@
 namespace fg::sim {
 namespace {
 
-std::string corpusDir() { return std::string(FG_SOURCE_DIR) + "/resources/corpus"; }
-std::vector<CorpusPiece> table() { return readCorpusTable(corpusDir() + "/pieces.tsv"); }
+std::string corpusDir() {
+  return std::string(FG_SOURCE_DIR) + "/resources/corpus";
+}
+std::vector<CorpusPiece> table() {
+  return readCorpusTable(corpusDir() + "/pieces.tsv");
+}
 
 TEST(Corpus, TheCompiledReservedListIsTheCommittedOne) {
   std::ifstream in(corpusDir() + "/reserved.tsv");

@@ -14,9 +14,9 @@
 #include "furnigraph/error.h"
 #include "furnigraph/evaluate.h"
 #include "furnigraph/level.h"
-#include "furnigraph/similarity.h"
 #include "furnigraph/sim/generate.h"
 #include "furnigraph/sim/sensor.h"
+#include "furnigraph/similarity.h"
 #include "test_util.h"
 
 namespace fs = std::filesystem;
@@ -46,9 +46,9 @@ TEST(Similarity, HandComputedCase) {
   // Model top 0.75 m, std 0.01, area 1.2; scene 0.70, 0.03, 0.6 (eq. 5.3: model in the denominator).
   const Features model{0.75f, 0.01f, 1.2f}, eps{0.02f, 0.01f, 0.12f};
   const ComponentSimilarity s = componentSimilarity(model, eps, {0.70f, 0.03f, 0.6f}, kH);
-  const float dh = (0.05f - 0.02f) / 0.75f;   // 0.04
-  const float ds = 1.0f;                      // (0.02 - 0.01) / 0.01 = 1, clamped at 1
-  const float da = (0.6f - 0.12f) / 1.2f;     // 0.4
+  const float dh = (0.05f - 0.02f) / 0.75f;  // 0.04
+  const float ds = 1.0f;                     // (0.02 - 0.01) / 0.01 = 1, clamped at 1
+  const float da = (0.6f - 0.12f) / 1.2f;    // 0.4
   EXPECT_NEAR(s.terms[0].d, dh, 1e-5f);
   EXPECT_NEAR(s.terms[1].d, ds, 1e-5f);
   EXPECT_NEAR(s.terms[2].d, da, 1e-5f);
@@ -64,10 +64,12 @@ TEST(Similarity, FarIsZeroAndClamped) {
 
 TEST(Similarity, ZeroModelFeatureIsGuarded) {
   // A model height_std of 0 divides by the guard, not by zero: no NaN, no infinity.
-  const ComponentSimilarity s = componentSimilarity({0.5f, 0.0f, 0.3f}, {0.02f, 0.0f, 0.03f}, {0.5f, 0.0005f, 0.3f}, kH, 1e-3f);
+  const ComponentSimilarity s =
+      componentSimilarity({0.5f, 0.0f, 0.3f}, {0.02f, 0.0f, 0.03f}, {0.5f, 0.0005f, 0.3f}, kH, 1e-3f);
   EXPECT_TRUE(std::isfinite(s.s));
   EXPECT_NEAR(s.terms[1].d, 0.5f, 1e-5f);  // 0.0005 / 0.001
-  const ComponentSimilarity nan = componentSimilarity({0.5f, 0.01f, 0.3f}, {0.02f, 0.01f, 0.03f}, {NAN, 0.01f, 0.3f}, kH);
+  const ComponentSimilarity nan =
+      componentSimilarity({0.5f, 0.01f, 0.3f}, {0.02f, 0.01f, 0.03f}, {NAN, 0.01f, 0.3f}, kH);
   EXPECT_FLOAT_EQ(nan.terms[0].d, 1.0f);  // a NaN feature is as different as can be
   EXPECT_TRUE(std::isfinite(nan.s));
 }
@@ -233,8 +235,9 @@ TEST(DetectRules, APartLongerThanItsNodeIsAnotherPart) {
   // A couch seen from behind: its back's top strip fits a chest's top, but its back is 1.6 m long
   // against the chest's 0.9 m back: no match.
   const FurnitureGraph chest = chestModel();
-  std::vector<Component> scene = {partOf(ComponentType::Horizontal, 0.88f, 0.17f, boxOf(0.90f, 0.19f, 0.87f, 0.89f)),
-                                  partOf(ComponentType::Vertical, 0.45f, 1.10f, boxOf(1.60f, 0.04f, 0.03f, 0.85f, 0, -0.1f))};
+  std::vector<Component> scene = {
+      partOf(ComponentType::Horizontal, 0.88f, 0.17f, boxOf(0.90f, 0.19f, 0.87f, 0.89f)),
+      partOf(ComponentType::Vertical, 0.45f, 1.10f, boxOf(1.60f, 0.04f, 0.03f, 0.85f, 0, -0.1f))};
   DetectionParams p;
   const ModelComparison mc = compareWithModel(scene, graphOfAll(scene), chest, p);
   ASSERT_GE(mc.best, 0) << mc.rejection;
@@ -261,8 +264,9 @@ TEST(DetectRules, APartBelowTheMainPlaneIsNoBackrest) {
       modelOf({partOf(ComponentType::Horizontal, 0.45f, 0.16f, boxOf(0.45f, 0.40f, 0.43f, 0.47f)),
                partOf(ComponentType::Vertical, 0.68f, 0.18f, boxOf(0.45f, 0.04f, 0.45f, 0.92f, 0, 0.2f))});
   // A clutter box: its top at 0.32 m, its side from the floor up to the top.
-  const std::vector<Component> box = {partOf(ComponentType::Horizontal, 0.32f, 0.15f, boxOf(0.45f, 0.40f, 0.31f, 0.33f)),
-                                      partOf(ComponentType::Vertical, 0.17f, 0.15f, boxOf(0.45f, 0.03f, 0.02f, 0.33f, 0, 0.2f))};
+  const std::vector<Component> box = {
+      partOf(ComponentType::Horizontal, 0.32f, 0.15f, boxOf(0.45f, 0.40f, 0.31f, 0.33f)),
+      partOf(ComponentType::Vertical, 0.17f, 0.15f, boxOf(0.45f, 0.03f, 0.02f, 0.33f, 0, 0.2f))};
   DetectionParams p;
   const ModelComparison mc = compareWithModel(box, graphOfAll(box), chair, p);
   ASSERT_GE(mc.best, 0) << mc.rejection;
@@ -274,8 +278,9 @@ TEST(DetectRules, APartBelowTheMainPlaneIsNoBackrest) {
   EXPECT_TRUE(off.subgraphs[std::size_t(off.best)].unmatched.empty());
   EXPECT_GT(off.score, mc.score);
   // A chair's backrest seen over the seat with its lower half hidden still rises: it matches.
-  const std::vector<Component> real = {partOf(ComponentType::Horizontal, 0.44f, 0.15f, boxOf(0.44f, 0.40f, 0.42f, 0.46f)),
-                                       partOf(ComponentType::Vertical, 0.78f, 0.09f, boxOf(0.44f, 0.03f, 0.66f, 0.90f, 0, 0.2f))};
+  const std::vector<Component> real = {
+      partOf(ComponentType::Horizontal, 0.44f, 0.15f, boxOf(0.44f, 0.40f, 0.42f, 0.46f)),
+      partOf(ComponentType::Vertical, 0.78f, 0.09f, boxOf(0.44f, 0.03f, 0.66f, 0.90f, 0, 0.2f))};
   p = DetectionParams{};
   const ModelComparison ok = compareWithModel(real, graphOfAll(real), chair, p);
   EXPECT_TRUE(ok.subgraphs[std::size_t(ok.best)].unmatched.empty());
@@ -286,8 +291,9 @@ TEST(DetectRules, APieceInViewWithNothingRisingIsNoModelWhosePartRises) {
   // A stool (a seat on four legs) against a chair whose backrest rises above its seat: the seat
   // and the legs match, the backrest is a node no component matched, and the score passes. Seen
   // whole and clear of the image's border, nothing above the seat is hidden: no chair.
-  std::vector<Component> chair_parts = {partOf(ComponentType::Horizontal, 0.45f, 0.16f, boxOf(0.45f, 0.40f, 0.43f, 0.47f)),
-                                        partOf(ComponentType::Vertical, 0.68f, 0.10f, boxOf(0.45f, 0.04f, 0.45f, 0.92f, 0, 0.2f))};
+  std::vector<Component> chair_parts = {
+      partOf(ComponentType::Horizontal, 0.45f, 0.16f, boxOf(0.45f, 0.40f, 0.43f, 0.47f)),
+      partOf(ComponentType::Vertical, 0.68f, 0.10f, boxOf(0.45f, 0.04f, 0.45f, 0.92f, 0, 0.2f))};
   std::vector<Component> stool = {chair_parts[0]};
   for (int k = 0; k < 4; ++k) {
     const float x = k % 2 ? 0.2f : -0.2f, y = k / 2 ? 0.17f : -0.17f;
@@ -325,9 +331,10 @@ TEST(DetectRules, APieceInViewWithNothingRisingIsNoModelWhosePartRises) {
 
 TEST(DetectRules, ASmallComponentOfAMissingTypeCountsAgainstOnly) {
   const FurnitureGraph chest = chestModel();
-  std::vector<Component> scene = {partOf(ComponentType::Horizontal, 0.90f, 0.38f, boxOf(0.90f, 0.45f, 0.89f, 0.91f)),
-                                  partOf(ComponentType::Vertical, 0.45f, 0.78f, boxOf(0.90f, 0.03f, 0.03f, 0.90f, 0, -0.22f)),
-                                  partOf(ComponentType::Leg, 0.47f, 0.01f, boxOf(0.025f, 0.01f, 0.04f, 0.90f, 0.45f, -0.22f))};
+  std::vector<Component> scene = {
+      partOf(ComponentType::Horizontal, 0.90f, 0.38f, boxOf(0.90f, 0.45f, 0.89f, 0.91f)),
+      partOf(ComponentType::Vertical, 0.45f, 0.78f, boxOf(0.90f, 0.03f, 0.03f, 0.90f, 0, -0.22f)),
+      partOf(ComponentType::Leg, 0.47f, 0.01f, boxOf(0.025f, 0.01f, 0.04f, 0.90f, 0.45f, -0.22f))};
   DetectionParams p;  // the 0.01 m^2 sliver of the chest's edge is 0.9 % of the graph's 1.17 m^2
   const ModelComparison small = compareWithModel(scene, graphOfAll(scene), chest, p);
   ASSERT_GE(small.best, 0) << small.rejection;
@@ -347,16 +354,19 @@ TEST(DetectRules, AScenePlaneSeenWholeAndMuchShorterThanTheMainNodeIsAnotherPiec
   // A plane 0.45 m long at a chest's top height, seen whole: no top of a 0.9 m chest (a chair's
   // seat is no centre table so). Seen in part (its outline an occluder's), it may be one.
   FurnitureGraph chest = chestModel();
-  std::vector<Component> scene = {partOf(ComponentType::Horizontal, 0.90f, 0.17f, boxOf(0.45f, 0.42f, 0.89f, 0.91f)),
-                                  partOf(ComponentType::Vertical, 0.45f, 0.40f, boxOf(0.45f, 0.03f, 0.03f, 0.90f, 0, -0.2f))};
+  std::vector<Component> scene = {
+      partOf(ComponentType::Horizontal, 0.90f, 0.17f, boxOf(0.45f, 0.42f, 0.89f, 0.91f)),
+      partOf(ComponentType::Vertical, 0.45f, 0.40f, boxOf(0.45f, 0.03f, 0.03f, 0.90f, 0, -0.2f))};
   DetectionParams p;
   SceneGraph g = graphOfAll(scene);
   g.free_outline = 0.95f;
   const ModelComparison whole = compareWithModel(scene, g, chest, p);
   EXPECT_TRUE(whole.candidate);
   EXPECT_LT(whole.best, 0);
-  EXPECT_NE(whole.rejection.find("seen whole (95 % of its outline is its edge) and is 0.45 x 0.42 m, the model's main node 0.90 x 0.45 m"),
-            std::string::npos)
+  EXPECT_NE(
+      whole.rejection.find(
+          "seen whole (95 % of its outline is its edge) and is 0.45 x 0.42 m, the model's main node 0.90 x 0.45 m"),
+      std::string::npos)
       << whole.rejection;
   g.free_outline = 0.5f;  // half its outline behind something nearer
   EXPECT_GE(compareWithModel(scene, g, chest, p).best, 0);
@@ -585,9 +595,8 @@ const ModelLibrary& shippedModels() {
 
 /// Whether a detection of class `cls` has its box's centre within `radius` of `at` (xy).
 bool detectedNear(const DetectionResult& r, const std::string& cls, const Eigen::Vector2f& at, float radius) {
-  return std::any_of(r.detections.begin(), r.detections.end(), [&](const Detection& d) {
-    return d.cls == cls && (d.box.center.head<2>() - at).norm() < radius;
-  });
+  return std::any_of(r.detections.begin(), r.detections.end(),
+                     [&](const Detection& d) { return d.cls == cls && (d.box.center.head<2>() - at).norm() < radius; });
 }
 
 TEST(Detect, Chapter6WorkedExample) {
@@ -670,7 +679,7 @@ TEST(Detect, ThingsLyingOnATableAreNoPartsOfIt) {
   const ModelLibrary lib = typicalModels();
   const std::vector<Eigen::AlignedBox3f> things = {
       Eigen::AlignedBox3f(Eigen::Vector3f(-0.45f, -0.15f, 0), Eigen::Vector3f(-0.15f, 0.15f, 0.35f)),  // a box
-      Eigen::AlignedBox3f(Eigen::Vector3f(0.2f, -0.05f, 0), Eigen::Vector3f(0.45f, 0.25f, 0.08f))};   // a pile of books
+      Eigen::AlignedBox3f(Eigen::Vector3f(0.2f, -0.05f, 0), Eigen::Vector3f(0.45f, 0.25f, 0.08f))};  // a pile of books
   const Cloud scene = tableWithThingsOnIt(things, Eigen::Vector3f(0.8f, -2.4f, 1.5f));
   DetectionParams p;
   const DetectionResult r = detectFurniture(scene, lib, p);
@@ -678,7 +687,8 @@ TEST(Detect, ThingsLyingOnATableAreNoPartsOfIt) {
   ASSERT_GE(gt, 0) << "no H component on the table";
   const SceneGraph& g = r.graphs[std::size_t(gt)];
   EXPECT_GE(g.resting.size(), 2u) << "the things on the table are not seen as lying on it";
-  for (int c : g.components) EXPECT_LT(r.components[std::size_t(c)].height, 0.7f) << "component " << c << " on the table joins its graph";
+  for (int c : g.components)
+    EXPECT_LT(r.components[std::size_t(c)].height, 0.7f) << "component " << c << " on the table joins its graph";
   ASSERT_EQ(r.detections.size(), 1u);
   EXPECT_EQ(r.detections[0].cls, "dining_table");
   // Without the rule the table is lost: what the scene tests.
@@ -722,9 +732,11 @@ TEST(Detect, AKitchenCabinetsTopSeenWholeIsNoChestTop) {
     const SetScene s = setScene(set, index, false, "distractor:kitchenCabinet");
     ASSERT_TRUE(s.at.allFinite()) << "the scene has no kitchen cabinet";
     const DetectionResult r = detectFurniture(s.cloud, shippedModels());
-    const int g = graphAt(r, Eigen::AlignedBox2f(s.at - Eigen::Vector2f::Constant(0.3f), s.at + Eigen::Vector2f::Constant(0.3f)));
+    const int g =
+        graphAt(r, Eigen::AlignedBox2f(s.at - Eigen::Vector2f::Constant(0.3f), s.at + Eigen::Vector2f::Constant(0.3f)));
     ASSERT_GE(g, 0) << "no H on the cabinet";
-    EXPECT_GE(r.graphs[std::size_t(g)].free_outline, DetectionParams{}.whole_edge) << "the cabinet's top is not seen whole";
+    EXPECT_GE(r.graphs[std::size_t(g)].free_outline, DetectionParams{}.whole_edge)
+        << "the cabinet's top is not seen whole";
     EXPECT_FALSE(detectedNear(r, "chest_of_drawers", s.at, 0.4f)) << "the kitchen cabinet is a chest";
     // Without the whole-fit rule it is one: what the scene tests.
     DetectionParams p;
@@ -748,7 +760,8 @@ TEST(Detect, TwoFragmentsOfOneTopAreOnePiece) {
   ASSERT_TRUE(s.at.allFinite()) << "the scene has no centre table";
   const DetectionResult r = detectFurniture(s.cloud, shippedModels());
   int found = 0;
-  for (const Detection& d : r.detections) found += d.cls == "center_table" && (d.box.center.head<2>() - s.at).norm() < 0.7f;
+  for (const Detection& d : r.detections)
+    found += d.cls == "center_table" && (d.box.center.head<2>() - s.at).norm() < 0.7f;
   EXPECT_EQ(found, 1) << "the centre table is found " << found << " times";
   bool fragment = false;
   for (const Detection& d : r.suppressed)
@@ -787,7 +800,8 @@ TEST(Detect, PillowsAtABedsHeadLieOnItsMattress) {
   EXPECT_TRUE(detectedNear(r, "bed", s.at, 0.8f));
   // Without the rule the bed is lost: what the scene tests.
   p.rest_layer = 0;
-  EXPECT_FALSE(detectedNear(detectFurniture(s.cloud, shippedModels(), p), "bed", s.at, 0.8f)) << "the scene no longer needs the rule";
+  EXPECT_FALSE(detectedNear(detectFurniture(s.cloud, shippedModels(), p), "bed", s.at, 0.8f))
+      << "the scene no longer needs the rule";
 }
 
 TEST(Detect, EmptyRoomHasNoDetections) {
@@ -843,7 +857,8 @@ TEST(Detect, ALargerHThatIsNoPieceDoesNotSilenceTheSeat) {
   for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
     const SceneGraph& g = r.graphs[gi];
     if (g.secondary_to >= 0) {  // secondary only to an H that is detected as a piece
-      const auto it = std::find_if(r.graphs.begin(), r.graphs.end(), [&](const SceneGraph& o) { return o.main == g.secondary_to; });
+      const auto it =
+          std::find_if(r.graphs.begin(), r.graphs.end(), [&](const SceneGraph& o) { return o.main == g.secondary_to; });
       ASSERT_NE(it, r.graphs.end());
       EXPECT_TRUE(detected[std::size_t(it - r.graphs.begin())]) << "graph " << gi << " silenced by an undetected H";
     }
@@ -853,11 +868,13 @@ TEST(Detect, ALargerHThatIsNoPieceDoesNotSilenceTheSeat) {
       if (&o != &g && r.components[std::size_t(o.main)].area > h.area &&
           std::find(o.components.begin(), o.components.end(), g.main) != o.components.end()) {
         bool o_detected = false;
-        for (std::size_t k = 0; k < r.graphs.size(); ++k) o_detected = o_detected || (&r.graphs[k] == &o && detected[k]);
+        for (std::size_t k = 0; k < r.graphs.size(); ++k)
+          o_detected = o_detected || (&r.graphs[k] == &o && detected[k]);
         larger_silent_h = larger_silent_h || !o_detected;
       }
   }
-  EXPECT_TRUE(larger_silent_h) << "no larger undetected H touches an H of the couch: the scene no longer tests the rule";
+  EXPECT_TRUE(larger_silent_h)
+      << "no larger undetected H touches an H of the couch: the scene no longer tests the rule";
 }
 
 TEST(Detect, AFarTopsSpreadIsItsSurfacesNotItsSampling) {
@@ -872,7 +889,8 @@ TEST(Detect, AFarTopsSpreadIsItsSurfacesNotItsSampling) {
   const DetectionResult r = detectFurniture(s.cloud, shippedModels());
   const Component* top = nullptr;
   for (const Component& k : r.components)
-    if (k.type == ComponentType::Horizontal && (k.center.head<2>() - table_at).norm() < 0.4f && (!top || k.area > top->area))
+    if (k.type == ComponentType::Horizontal && (k.center.head<2>() - table_at).norm() < 0.4f &&
+        (!top || k.area > top->area))
       top = &k;
   ASSERT_NE(top, nullptr) << "no H on the table";
   EXPECT_LT(top->height_std, 0.035f) << "per point 0.045 m";
@@ -900,7 +918,8 @@ TEST(Detect, ALegThatDoesNotReachTheFloorRulesNothingOut) {
     floating_leg |= k.type == ComponentType::Leg && (k.center.head<2>() - couch_at).norm() < 0.9f &&
                     k.box.center.z() - 0.5f * k.box.size.z() > 0.06f;
   ASSERT_TRUE(floating_leg) << "no leg above the floor at the couch";
-  EXPECT_FALSE(detectedNear(before, "couch", couch_at, 0.6f)) << "the couch is found without the rule: the test shows nothing";
+  EXPECT_FALSE(detectedNear(before, "couch", couch_at, 0.6f))
+      << "the couch is found without the rule: the test shows nothing";
   const DetectionResult r = detectFurniture(s.cloud, shippedModels(), {}, rows);
   EXPECT_TRUE(detectedNear(r, "couch", couch_at, 0.6f)) << "the couch is not detected";
   EXPECT_TRUE(detectedNear(detectFurniture(s.cloud, shippedModels()), "couch", couch_at, 0.6f))
@@ -923,7 +942,8 @@ TEST(Detect, AFootboardThatHidesTheMattressIsPartOfTheBed) {
   // the mattress seen (1.57 m), and bed_bed takes it (0.639) even without the footboard.
   without.main_fit = 1.3f;
   const DetectionResult before = detectFurniture(s.cloud, shippedModels(), without);
-  EXPECT_FALSE(detectedNear(before, "bed", bed_at, 0.6f)) << "the bed is found without occluders: the test shows nothing";
+  EXPECT_FALSE(detectedNear(before, "bed", bed_at, 0.6f))
+      << "the bed is found without occluders: the test shows nothing";
   EXPECT_TRUE(detectedNear(before, "dining_table", bed_at, 0.6f)) << "the round table no longer takes the mattress";
   const DetectionResult r = detectFurniture(s.cloud, shippedModels());
   EXPECT_TRUE(detectedNear(r, "bed", bed_at, 0.6f)) << "the bed is not detected";
@@ -959,7 +979,8 @@ TEST(Detect, AnArmTopThatHidesTheSeatBringsTheArmAndTheBackIntoTheSeatsGraph) {
   DetectionParams without;
   without.occluder_parts = false;
   const DetectionResult before = detectFurniture(s.cloud, shippedModels(), without);
-  EXPECT_FALSE(detectedNear(before, "couch", s.at, 0.6f)) << "the couch is found without the rule: the test shows nothing";
+  EXPECT_FALSE(detectedNear(before, "couch", s.at, 0.6f))
+      << "the couch is found without the rule: the test shows nothing";
   EXPECT_TRUE(detectedNear(before, "center_table", s.at, 0.6f)) << "the coffee table no longer takes the seat";
   const DetectionResult r = detectFurniture(s.cloud, shippedModels());
   EXPECT_TRUE(detectedNear(r, "couch", s.at, 0.6f)) << "the couch is not detected";
@@ -967,7 +988,8 @@ TEST(Detect, AnArmTopThatHidesTheSeatBringsTheArmAndTheBackIntoTheSeatsGraph) {
   // The seat's graph: nothing adjacent, an H occluder above it, and that H's parts.
   int g = -1;
   for (std::size_t k = 0; k < r.graphs.size(); ++k)
-    if (!r.graphs[k].occluder_parts.empty() && (r.components[std::size_t(r.graphs[k].main)].center.head<2>() - s.at).norm() < 0.6f)
+    if (!r.graphs[k].occluder_parts.empty() &&
+        (r.components[std::size_t(r.graphs[k].main)].center.head<2>() - s.at).norm() < 0.6f)
       g = int(k);
   ASSERT_GE(g, 0) << "no graph near the couch has an occluder's parts";
   const SceneGraph& sg = r.graphs[std::size_t(g)];
@@ -1098,7 +1120,8 @@ TEST(Detect, APartRisingAboveTheSeatRulesOutAModelWithNothingThatRises) {
   without.rise_rules_out = false;
   const DetectionResult before = detectFurniture(s.cloud, shippedModels(), without);
   EXPECT_TRUE(detectedNear(before, "center_table", s.at, 0.5f)) << "the seat is no centre table without the rule";
-  EXPECT_FALSE(detectedNear(before, "chair", s.at, 0.5f)) << "the chair is found without the rule: the test shows nothing";
+  EXPECT_FALSE(detectedNear(before, "chair", s.at, 0.5f))
+      << "the chair is found without the rule: the test shows nothing";
   const DetectionResult r = detectFurniture(s.cloud, shippedModels(), with);
   EXPECT_FALSE(detectedNear(r, "center_table", s.at, 0.5f)) << "the chair is still a centre table";
   EXPECT_TRUE(detectedNear(r, "chair", s.at, 0.5f)) << "the chair is not found";
@@ -1203,9 +1226,11 @@ TEST(Detect, AChairsSeatBuriedUnderACouchsBackIsFoundInItsTile) {
   const ExtractionResult x = extractComponents(s.cloud);
   bool seat = false;
   for (const Component& c : x.components)
-    seat |= c.type == ComponentType::Horizontal && (c.center.head<2>() - s.at).norm() < 0.4f && std::abs(c.height - 0.45f) < 0.03f;
+    seat |= c.type == ComponentType::Horizontal && (c.center.head<2>() - s.at).norm() < 0.4f &&
+            std::abs(c.height - 0.45f) < 0.03f;
   EXPECT_TRUE(seat) << "no H at the seat";
-  EXPECT_TRUE(std::any_of(x.peaks.begin(), x.peaks.end(), [](const HistogramPeak& pk) { return pk.round == 3 && pk.kept; }));
+  EXPECT_TRUE(
+      std::any_of(x.peaks.begin(), x.peaks.end(), [](const HistogramPeak& pk) { return pk.round == 3 && pk.kept; }));
   // A round-3 band is examined in its tile's window (3 local_tile wide), not across the room.
   const float window = 3.0f * ExtractionParams{}.local_tile + ExtractionParams{}.cell_size;
   std::size_t kept = 0;
@@ -1309,8 +1334,7 @@ TEST(Evaluate, TruePositivesFalsePositivesMissesAndIgnored) {
     return o;
   };
   truth.objects = {object(100, "furniture", "dining_table", {0, 0}, true),
-                   object(101, "furniture", "chair", {3, 0}, true),
-                   object(102, "furniture", "chair", {-3, 0}, false),
+                   object(101, "furniture", "chair", {3, 0}, true), object(102, "furniture", "chair", {-3, 0}, false),
                    object(103, "distractor", "distractor:desk", {0, 3}, false),
                    object(104, "furniture", "bed", {0, -3}, true)};
   auto det = [](const char* cls, Eigen::Vector2f c, float score) {
@@ -1410,7 +1434,8 @@ TEST(Evaluate, AMissIsExplainedByTheFurthestStageItsPlaneReached) {
 
 TEST(Evaluate, ReadsTheSimulatorsGroundTruth) {
   test::TempDir dir;
-  const sim::SimulatedScene s = sim::simulateScene(sim::ScenesParams{}, sim::SensorParams{}, 5, std::string(FG_SOURCE_DIR) + "/resources/meshes");
+  const sim::SimulatedScene s =
+      sim::simulateScene(sim::ScenesParams{}, sim::SensorParams{}, 5, std::string(FG_SOURCE_DIR) + "/resources/meshes");
   const std::string path = (dir.path() / "scene_000.json").string();
   std::ofstream(path) << sim::sceneGroundTruthJson(s, "scene_000.pcd", 5);
   SceneTruth t = readSceneTruth(path);
@@ -1466,7 +1491,8 @@ TEST(Evaluate, TheShareOfATopSeenIsItsReturnsFootprintsOverItsArea) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int v = 0; v < 480; ++v)
     for (int u = 0; u < 640; ++u) {
-      const Eigen::Vector3f d = cam_to_world * Eigen::Vector3f(float((u - t.cx) / t.fx), float((v - t.cy) / t.fy), 1.0f);
+      const Eigen::Vector3f d =
+          cam_to_world * Eigen::Vector3f(float((u - t.cx) / t.fx), float((v - t.cy) / t.fy), 1.0f);
       const Eigen::Vector3f q = c.origin + d * ((0.75f - c.origin.z()) / d.z());
       const bool on = std::abs(q.x()) <= 0.5f && std::abs(q.y()) <= 0.3f;
       c.points.push_back(on ? q : Eigen::Vector3f::Constant(nan));
@@ -1521,8 +1547,10 @@ TEST(Evaluate, AMeshPieceIsExpectedOnlyWhenItsMainSurfaceIsSeen) {
       std::size_t left = 0;
       for (std::size_t i = 0; i < hidden.size(); ++i) {
         if (hidden.label[i] != o.id || !hidden.points[i].allFinite()) continue;
-        if (hidden.points[i].z() > o.main_height - 0.04f) hidden.points[i].setConstant(std::numeric_limits<float>::quiet_NaN());
-        else ++left;
+        if (hidden.points[i].z() > o.main_height - 0.04f)
+          hidden.points[i].setConstant(std::numeric_limits<float>::quiet_NaN());
+        else
+          ++left;
       }
       if (left < EvaluationParams{}.min_pixels) continue;  // too little of it below its top: try the next
       SceneTruth u = readSceneTruth(path);

@@ -58,7 +58,8 @@ TEST(Graph, ReproducesTable52ChestOfDrawersWeights) {
   EXPECT_NEAR(100 * fl->weights[1], 72.41f, 0.02f);
   EXPECT_NEAR(100 * fl->weights[2], 15.13f, 0.02f);
   for (const Subgraph& s : g.subgraphs) {
-    const bool front = std::count(s.nodes.begin(), s.nodes.end(), 1), back = std::count(s.nodes.begin(), s.nodes.end(), 3);
+    const bool front = std::count(s.nodes.begin(), s.nodes.end(), 1),
+               back = std::count(s.nodes.begin(), s.nodes.end(), 3);
     EXPECT_FALSE(front && back) << "opposite sides are never seen together: " << s.name();
   }
 }
@@ -185,10 +186,18 @@ CouchCut couchCut() {
     k.parts.push_back(c);
     return c.id;
   };
-  add(ComponentType::Horizontal, ahead, [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, -0.3f + 0.5f * v, 0.43f); }, 150, 50);
-  k.front = add(ComponentType::Vertical, ahead, [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, -0.3f, 0.43f * v); }, 150, 43);
-  k.inner = add(ComponentType::Vertical, ahead, [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, 0.2f, 0.43f + 0.42f * v); }, 150, 42);
-  k.rear = add(ComponentType::Vertical, behind, [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, 0.45f, 0.85f * v); }, 150, 85);
+  add(
+      ComponentType::Horizontal, ahead,
+      [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, -0.3f + 0.5f * v, 0.43f); }, 150, 50);
+  k.front = add(
+      ComponentType::Vertical, ahead,
+      [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, -0.3f, 0.43f * v); }, 150, 43);
+  k.inner = add(
+      ComponentType::Vertical, ahead,
+      [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, 0.2f, 0.43f + 0.42f * v); }, 150, 42);
+  k.rear = add(
+      ComponentType::Vertical, behind,
+      [](float u, float v) { return Eigen::Vector3f(-0.75f + 1.5f * u, 0.45f, 0.85f * v); }, 150, 85);
   k.cloud.width = std::uint32_t(k.cloud.size());
   for (Component& c : k.parts) computeFeatures(k.cloud, c, 0.02f);
   return k;
@@ -266,12 +275,15 @@ TEST(Graph, AThinHeadboardSeenFromBothSidesIsNoPairOfTheFootEnd) {
     return c.id;
   };
   const auto ahead = [](int) { return Eigen::Vector3f(0, -4, 1); };
-  add(ComponentType::Horizontal, [](float u, float v) { return Eigen::Vector3f(-0.7f + 1.4f * u, -1.0f + 2.0f * v, 0.5f); },
-      ahead, 70, 100);
-  const int head = add(ComponentType::Vertical, [](float u, float v) { return Eigen::Vector3f(-0.7f + 1.4f * u, 1.0f, 1.1f * v); },
-                       [](int k) { return Eigen::Vector3f(0, k % 2 ? 4.0f : -4.0f, 1); }, 70, 55);
-  const int foot = add(ComponentType::Vertical, [](float u, float v) { return Eigen::Vector3f(-0.7f + 1.4f * u, -1.0f, 0.5f * v); },
-                       ahead, 70, 25);
+  add(
+      ComponentType::Horizontal,
+      [](float u, float v) { return Eigen::Vector3f(-0.7f + 1.4f * u, -1.0f + 2.0f * v, 0.5f); }, ahead, 70, 100);
+  const int head = add(
+      ComponentType::Vertical, [](float u, float v) { return Eigen::Vector3f(-0.7f + 1.4f * u, 1.0f, 1.1f * v); },
+      [](int k) { return Eigen::Vector3f(0, k % 2 ? 4.0f : -4.0f, 1); }, 70, 55);
+  const int foot = add(
+      ComponentType::Vertical, [](float u, float v) { return Eigen::Vector3f(-0.7f + 1.4f * u, -1.0f, 0.5f * v); },
+      ahead, 70, 25);
   cloud.width = std::uint32_t(cloud.size());
   for (Component& c : parts) computeFeatures(cloud, c, 0.02f);
   const FurnitureGraph g = buildGraph(cloud, parts, Eigen::Vector2f(0, -1), {}, &seen_from);
@@ -322,7 +334,7 @@ TEST(ModelFile, FrontReadsBackBitForBit) {
   // fuzz_model's finding: a front normalised on every read drifted in its last bit, so a model did
   // not read back as it was written. Fronts that are (and are not) unit vectors in float:
   for (const Eigen::Vector2f& front : {Eigen::Vector2f(-0.98059982f, -0.19602032f), Eigen::Vector2f(-5.0f, -1.0f),
-                                      Eigen::Vector2f(0.6f, 0.8f), Eigen::Vector2f(1e-3f, 3e-3f)}) {
+                                       Eigen::Vector2f(0.6f, 0.8f), Eigen::Vector2f(1e-3f, 3e-3f)}) {
     nlohmann::json j = nlohmann::json::parse(modelToJson(sampleModel()));
     j["front"] = {front.x(), front.y()};
     const std::string once = modelToJson(parseModel(j.dump(), "front.fgm.json"));
@@ -359,20 +371,41 @@ INSTANTIATE_TEST_SUITE_P(
         Broken{"WrongFormat", [](auto& j) { j["format"] = "something-else"; }, "format: expected \"furnigraph-model\""},
         Broken{"NewerVersion", [](auto& j) { j["version"] = 2; }, "version 2 is newer than this FurniGraph reads (1)"},
         Broken{"MissingNodes", [](auto& j) { j.erase("nodes"); }, "nodes: missing"},
-        Broken{"AreaNotANumber", [](auto& j) { j["nodes"][3]["features"]["area"] = "big"; }, "nodes[3].features.area: expected a number"},
-        Broken{"NanIsNull", [](auto& j) { j["nodes"][0]["center"][1] = nullptr; }, "nodes[0].center[1]: expected a number"},
-        Broken{"NegativeUncertainty", [](auto& j) { j["nodes"][2]["uncertainty"]["height"] = -1; }, "nodes[2].uncertainty.height: must not be negative"},
+        Broken{"AreaNotANumber", [](auto& j) { j["nodes"][3]["features"]["area"] = "big"; },
+               "nodes[3].features.area: expected a number"},
+        Broken{"NanIsNull", [](auto& j) { j["nodes"][0]["center"][1] = nullptr; },
+               "nodes[0].center[1]: expected a number"},
+        Broken{"NegativeUncertainty", [](auto& j) { j["nodes"][2]["uncertainty"]["height"] = -1; },
+               "nodes[2].uncertainty.height: must not be negative"},
         Broken{"DuplicateId", [](auto& j) { j["nodes"][1]["id"] = 0; }, "nodes[1].id: duplicate id 0"},
-        Broken{"UnknownType", [](auto& j) { j["nodes"][1]["type"] = "shelf"; }, "nodes[1].type: expected horizontal, vertical or leg"},
+        Broken{"UnknownType", [](auto& j) { j["nodes"][1]["type"] = "shelf"; },
+               "nodes[1].type: expected horizontal, vertical or leg"},
         Broken{"DanglingEdge", [](auto& j) { j["edges"][2][1] = 42; }, "edges[2][1]: no node with id 42"},
-        Broken{"SelfEdge", [](auto& j) { j["edges"][0] = {4, 4}; }, "edges[0]: joins node 4 to itself"},
+        Broken{"SelfEdge",
+               [](auto& j) {
+                 j["edges"][0] = {4, 4};
+               },
+               "edges[0]: joins node 4 to itself"},
         Broken{"DanglingOpposite", [](auto& j) { j["opposite"][0][0] = 9; }, "opposite[0][0]: no node with id 9"},
-        Broken{"NegativeWeight", [](auto& j) { j["subgraphs"][0]["weights"][1] = -0.2; }, "subgraphs[0].weights[1]: must not be negative"},
-        Broken{"WeightCount", [](auto& j) { j["subgraphs"][1]["weights"].erase(0); }, "subgraphs[1].weights: expected one weight per node"},
-        Broken{"TwoMains", [](auto& j) { j["nodes"][0]["main"] = true; }, "exactly one node must be the main node (found 2)"},
-        Broken{"MainNotHorizontal", [](auto& j) { j["nodes"][4]["main"] = false; j["nodes"][1]["main"] = true; }, "must be a horizontal plane"},
-        Broken{"FeatureWeightType", [](auto& j) { j["feature_weights"]["leg"]["area"] = "x"; }, "feature_weights.leg.area: expected a number"},
-        Broken{"BadTransform", [](auto& j) { j["provenance"]["sources"][0]["transform"][2] = {1, 2}; }, "provenance.sources[0].transform[2]: expected 4 numbers"}),
+        Broken{"NegativeWeight", [](auto& j) { j["subgraphs"][0]["weights"][1] = -0.2; },
+               "subgraphs[0].weights[1]: must not be negative"},
+        Broken{"WeightCount", [](auto& j) { j["subgraphs"][1]["weights"].erase(0); },
+               "subgraphs[1].weights: expected one weight per node"},
+        Broken{"TwoMains", [](auto& j) { j["nodes"][0]["main"] = true; },
+               "exactly one node must be the main node (found 2)"},
+        Broken{"MainNotHorizontal",
+               [](auto& j) {
+                 j["nodes"][4]["main"] = false;
+                 j["nodes"][1]["main"] = true;
+               },
+               "must be a horizontal plane"},
+        Broken{"FeatureWeightType", [](auto& j) { j["feature_weights"]["leg"]["area"] = "x"; },
+               "feature_weights.leg.area: expected a number"},
+        Broken{"BadTransform",
+               [](auto& j) {
+                 j["provenance"]["sources"][0]["transform"][2] = {1, 2};
+               },
+               "provenance.sources[0].transform[2]: expected 4 numbers"}),
     [](const auto& param_info) { return std::string(param_info.param.name); });
 
 TEST(ModelFile, NotJsonAndMissingFilesAreClearErrors) {

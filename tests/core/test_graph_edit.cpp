@@ -78,7 +78,8 @@ TEST(GraphEdit, OppositePairHidesOneSideFromEachQuadrant) {
   EXPECT_TRUE(toggleOpposite(g, 3, 2));
   EXPECT_EQ(g.opposite, (std::vector<std::pair<int, int>>{{2, 3}}));
   for (const Subgraph& s : g.subgraphs)
-    EXPECT_FALSE(std::count(s.nodes.begin(), s.nodes.end(), 2) && std::count(s.nodes.begin(), s.nodes.end(), 3)) << s.name();
+    EXPECT_FALSE(std::count(s.nodes.begin(), s.nodes.end(), 2) && std::count(s.nodes.begin(), s.nodes.end(), 3))
+        << s.name();
   EXPECT_THROW(toggleOpposite(g, 0, 1), InputError) << "the seat is no vertical plane";
   EXPECT_FALSE(toggleOpposite(g, 2, 3));
   EXPECT_TRUE(g.opposite.empty());
@@ -226,13 +227,27 @@ TEST(GraphEdit, RandomEditSequencesKeepTheModelValid) {
       const int a = pick(rng), b = pick(rng);
       try {
         switch (op(rng)) {
-          case 0: toggleEdge(g, a, b); break;
-          case 1: toggleOpposite(g, a, b); break;
-          case 2: setNodeType(g, a, ComponentType(b % 3)); break;
-          case 3: if (n > 2) removeNode(g, a); break;
-          case 4: if (n > 2) mergeNodes(g, a, b); break;
-          case 5: setMainNode(g, a); break;
-          default: setNodeWeight(g, -1, a, 0.3f); break;
+          case 0:
+            toggleEdge(g, a, b);
+            break;
+          case 1:
+            toggleOpposite(g, a, b);
+            break;
+          case 2:
+            setNodeType(g, a, ComponentType(b % 3));
+            break;
+          case 3:
+            if (n > 2) removeNode(g, a);
+            break;
+          case 4:
+            if (n > 2) mergeNodes(g, a, b);
+            break;
+          case 5:
+            setMainNode(g, a);
+            break;
+          default:
+            setNodeWeight(g, -1, a, 0.3f);
+            break;
         }
       } catch (const InputError&) {
       }

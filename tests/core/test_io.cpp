@@ -21,8 +21,10 @@ Cloud organizedSample() {
   c.height = 3;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (std::uint32_t i = 0; i < 12; ++i) {
-    if (i == 5 || i == 7) c.points.emplace_back(nan, nan, nan);
-    else c.points.emplace_back(0.1f * float(i), -0.25f * float(i), 1.0f + 0.5f * float(i));
+    if (i == 5 || i == 7)
+      c.points.emplace_back(nan, nan, nan);
+    else
+      c.points.emplace_back(0.1f * float(i), -0.25f * float(i), 1.0f + 0.5f * float(i));
     c.rgb.push_back(0xFF000000u | (i * 20u) << 16 | (255u - i) << 8 | (i * 3u));
     c.label.push_back(i % 3);
   }
@@ -37,8 +39,10 @@ void expectSameCloud(const Cloud& a, const Cloud& b, bool compare_alpha = true) 
   EXPECT_EQ(a.height, b.height);
   for (std::size_t i = 0; i < a.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
-      if (std::isnan(a.points[i][k])) EXPECT_TRUE(std::isnan(b.points[i][k])) << "point " << i;
-      else EXPECT_FLOAT_EQ(a.points[i][k], b.points[i][k]) << "point " << i;
+      if (std::isnan(a.points[i][k]))
+        EXPECT_TRUE(std::isnan(b.points[i][k])) << "point " << i;
+      else
+        EXPECT_FLOAT_EQ(a.points[i][k], b.points[i][k]) << "point " << i;
     }
   }
   ASSERT_EQ(a.rgb.size(), b.rgb.size());
@@ -114,9 +118,10 @@ TEST(PlyRoundTrip, BinaryAndAsciiKeepGridColourLabelAndViewpoint) {
 
 TEST(PlyReader, ReadsBigEndianAndSkipsFacesAndUnknownProperties) {
   TempDir dir;
-  std::string s = "ply\nformat binary_big_endian 1.0\ncomment made by hand\nelement vertex 3\n"
-                  "property double x\nproperty double y\nproperty double z\nproperty float confidence\n"
-                  "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string s =
+      "ply\nformat binary_big_endian 1.0\ncomment made by hand\nelement vertex 3\n"
+      "property double x\nproperty double y\nproperty double z\nproperty float confidence\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
   auto be = [&](auto v) {
     char b[sizeof(v)];
     std::memcpy(b, &v, sizeof(v));
@@ -217,23 +222,28 @@ std::vector<BadCase> badCases() {
       {"TextNotPcd", "text.pcd", "hello world\nthis is not a cloud\n", "not a PCD file"},
       {"TruncatedBinary", "tb.pcd", pcdHeader("binary") + std::string(100, '\0'), "truncated"},
       {"TruncatedAscii", "ta.pcd", pcdHeader("ascii") + "1 2 3\n4 5 6\n", "truncated"},
-      {"TruncatedCompressed", "tc.pcd", pcdHeader("binary_compressed") + "\x10\0\0\0\x78\0\0\0" + "abc",
-       "truncated"},
-      {"CorruptCompressed", "cc.pcd", pcdHeader("binary_compressed") + std::string("\x08\0\0\0\x78\0\0\0", 8) +
-       std::string("\xff\xff\xff\xff\xff\xff\xff\xff", 8), "corrupt"},
-      {"HeaderClaimsMorePoints", "more.pcd", pcdHeader("binary", "WIDTH 1000\nHEIGHT 1\nPOINTS 1000") +
-       floats({1, 2, 3, 4, 5, 6}), "truncated"},
-      {"AbsurdPoints", "huge.pcd", pcdHeader("binary", "WIDTH 4000000000\nHEIGHT 4000000000\nPOINTS 1") +
-       floats({1, 2, 3}), "limit"},
+      {"TruncatedCompressed", "tc.pcd", pcdHeader("binary_compressed") + "\x10\0\0\0\x78\0\0\0" + "abc", "truncated"},
+      {"CorruptCompressed", "cc.pcd",
+       pcdHeader("binary_compressed") + std::string("\x08\0\0\0\x78\0\0\0", 8) +
+           std::string("\xff\xff\xff\xff\xff\xff\xff\xff", 8),
+       "corrupt"},
+      {"HeaderClaimsMorePoints", "more.pcd",
+       pcdHeader("binary", "WIDTH 1000\nHEIGHT 1\nPOINTS 1000") + floats({1, 2, 3, 4, 5, 6}), "truncated"},
+      {"AbsurdPoints", "huge.pcd",
+       pcdHeader("binary", "WIDTH 4000000000\nHEIGHT 4000000000\nPOINTS 1") + floats({1, 2, 3}), "limit"},
       {"PointsMismatch", "mismatch.pcd", pcdHeader("binary", "WIDTH 10\nHEIGHT 2\nPOINTS 10") + std::string(240, 'a'),
        "POINTS 10 but WIDTH*HEIGHT = 20"},
       {"UnknownData", "data.pcd", pcdHeader("binary_zstd") + std::string(120, '\0'), "unknown PCD DATA kind"},
-      {"NoXyz", "noxyz.pcd", "VERSION 0.7\nFIELDS a b c\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA binary\n" +
-       floats({1, 2, 3}), "no x, y, z"},
-      {"AllNan", "nan.pcd", pcdHeader("binary", "WIDTH 3\nHEIGHT 1\nPOINTS 3") +
-       floats({nan, nan, nan, nan, nan, nan, nan, nan, nan}), "no finite points"},
-      {"InfCoordinate", "inf.pcd", pcdHeader("binary", "WIDTH 3\nHEIGHT 1\nPOINTS 3") +
-       floats({1, 2, 3, 4, inf, 6, 7, 8, 9}), "infinite coordinate"},
+      {"NoXyz", "noxyz.pcd",
+       "VERSION 0.7\nFIELDS a b c\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA binary\n" +
+           floats({1, 2, 3}),
+       "no x, y, z"},
+      {"AllNan", "nan.pcd",
+       pcdHeader("binary", "WIDTH 3\nHEIGHT 1\nPOINTS 3") + floats({nan, nan, nan, nan, nan, nan, nan, nan, nan}),
+       "no finite points"},
+      {"InfCoordinate", "inf.pcd",
+       pcdHeader("binary", "WIDTH 3\nHEIGHT 1\nPOINTS 3") + floats({1, 2, 3, 4, inf, 6, 7, 8, 9}),
+       "infinite coordinate"},
       {"OnePoint", "one.pcd", pcdHeader("ascii", "WIDTH 1\nHEIGHT 1\nPOINTS 1") + "1 2 3\n", "only 1 finite point"},
       {"BadNumberAscii", "word.pcd", pcdHeader("ascii", "WIDTH 3\nHEIGHT 1\nPOINTS 3") + "1 2 3\n4 five 6\n7 8 9\n",
        "is not a number"},
@@ -241,13 +251,19 @@ std::vector<BadCase> badCases() {
        "SIZE '3'"},
       {"NoData", "nodata.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\n", "no DATA"},
       {"PlyWrongMagic", "magic.ply", "plx\nformat ascii 1.0\n", "not a PLY file"},
-      {"PlyTruncatedBinary", "tb.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\n"
-       "property float y\nproperty float z\nend_header\n" + floats({1, 2, 3}), "truncated"},
+      {"PlyTruncatedBinary", "tb.ply",
+       "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\n"
+       "property float y\nproperty float z\nend_header\n" +
+           floats({1, 2, 3}),
+       "truncated"},
       {"PlyNoVertex", "nov.ply", "ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int v\nend_header\n",
        "no vertex element"},
       {"PlyNoEndHeader", "noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\n", "end_header"},
-      {"PlyAbsurdCount", "huge.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 99999999999\nproperty float x\n"
-       "property float y\nproperty float z\nend_header\n" + floats({1, 2, 3}), "limit"},
+      {"PlyAbsurdCount", "huge.ply",
+       "ply\nformat binary_little_endian 1.0\nelement vertex 99999999999\nproperty float x\n"
+       "property float y\nproperty float z\nend_header\n" +
+           floats({1, 2, 3}),
+       "limit"},
       {"PngNotAnImage", "depth.png", "definitely not a png", "cannot decode"},
       {"UnknownExtension", "cloud.xyz", "1 2 3\n", "unknown file kind"},
   };
@@ -329,10 +345,11 @@ TEST(AtomicWrite, RefusesToOverwriteAndLeavesTheOldFileIntact) {
 TEST(AtomicWrite, AFailingWriterLeavesNothingBehind) {
   TempDir dir;
   const std::string f = dir.file("out.json");
-  EXPECT_THROW(writeFileAtomically(f, false, [](std::ostream& os) {
-                 os << "half";
-                 throw OutputError("out.json", "simulated failure");
-               }),
+  EXPECT_THROW(writeFileAtomically(f, false,
+                                   [](std::ostream& os) {
+                                     os << "half";
+                                     throw OutputError("out.json", "simulated failure");
+                                   }),
                OutputError);
   EXPECT_TRUE(std::filesystem::is_empty(dir.path())) << "no temporary or partial file may remain";
 }
@@ -381,8 +398,9 @@ TEST(Geometry, AUsableRoomHasNoProblem) {
 }
 
 TEST(Geometry, ASpotALineAndAPlaneAreRefused) {
-  EXPECT_NE(geometryProblem(cloudOf(std::vector<Eigen::Vector3f>(1000, Eigen::Vector3f(0.2f, 0.3f, 1.5f))))
-                .find("same spot"), std::string::npos);
+  EXPECT_NE(
+      geometryProblem(cloudOf(std::vector<Eigen::Vector3f>(1000, Eigen::Vector3f(0.2f, 0.3f, 1.5f)))).find("same spot"),
+      std::string::npos);
   std::vector<Eigen::Vector3f> line, plane, tilted;
   std::mt19937 rng(3);
   std::normal_distribution<float> noise(0.0f, 0.001f);
@@ -425,16 +443,18 @@ TEST(Geometry, RequireUsableGeometryNamesTheSource) {
 }
 
 TEST(ParseFromMemory, TheSameChecksAsTheFileReaders) {
-  const std::string ascii = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 1\n"
-                            "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n0 0 1\n1 0 1\n0 1 1\n";
+  const std::string ascii =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 1\n"
+      "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n0 0 1\n1 0 1\n0 1 1\n";
   const Cloud c = parsePcd(ascii, "mem.pcd");
   ASSERT_EQ(c.size(), 3u);
   EXPECT_FLOAT_EQ(c.points[1].x(), 1.0f);
   EXPECT_THROW(parsePcd(ascii.substr(0, ascii.size() - 8), "mem.pcd"), InputError);
   EXPECT_THROW(parsePcd("", "mem.pcd"), InputError);
   EXPECT_THROW(parsePly("", "mem.ply"), InputError);
-  const std::string ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                          "property float z\nend_header\n0 0 1\n1 0 1\n0 1 1\n";
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n0 0 1\n1 0 1\n0 1 1\n";
   EXPECT_EQ(parsePly(ply, "mem.ply").size(), 3u);
 }
 

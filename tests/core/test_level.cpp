@@ -86,8 +86,9 @@ TEST(Level, AnImplausibleFloorIsWarnedOf) {
 TEST(Level, ExactViewpointGivesTheWorldFrameAndKeepsIt) {
   const Cloud world = test::levelScene();
   Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();  // a camera 1.2 m up, tilted, yawed
-  pose.linear() = (Eigen::AngleAxisf(0.7f, Eigen::Vector3f::UnitZ()) *
-                   Eigen::AngleAxisf(-1.9f, Eigen::Vector3f::UnitX())).toRotationMatrix();
+  pose.linear() =
+      (Eigen::AngleAxisf(0.7f, Eigen::Vector3f::UnitZ()) * Eigen::AngleAxisf(-1.9f, Eigen::Vector3f::UnitX()))
+          .toRotationMatrix();
   pose.translation() = Eigen::Vector3f(0.3f, -2.0f, 1.2f);
   Cloud sensor = world;
   transformPoints(sensor, pose.inverse());
@@ -98,8 +99,7 @@ TEST(Level, ExactViewpointGivesTheWorldFrameAndKeepsIt) {
   EXPECT_TRUE(r.was_level);
   EXPECT_FALSE(r.levelled);
   EXPECT_TRUE(sensor.viewpoint.isIdentity());
-  for (std::size_t i = 0; i < world.size(); i += 37)
-    EXPECT_LT((sensor.points[i] - world.points[i]).norm(), 1e-4f);
+  for (std::size_t i = 0; i < world.size(); i += 37) EXPECT_LT((sensor.points[i] - world.points[i]).norm(), 1e-4f);
   // The origin is now where the sensor stood, and the cloud says so (verification buffers from it).
   EXPECT_LT((sensor.origin - pose.translation()).norm(), 1e-4f);
   EXPECT_TRUE(sensor.sensorKnown());
@@ -154,7 +154,8 @@ TEST(Level, CameraFrameCloudUsesTheSensorsDownAxis) {
   Eigen::Isometry3f cam = Eigen::Isometry3f::Identity();
   // optical axes in the world: z forward = +y tilted down, x right = +x, y down
   const Eigen::Matrix3f look = (Eigen::AngleAxisf(-25.0f * kDeg, Eigen::Vector3f::UnitX()) *
-                                Eigen::AngleAxisf(-90.0f * kDeg, Eigen::Vector3f::UnitX())).toRotationMatrix();
+                                Eigen::AngleAxisf(-90.0f * kDeg, Eigen::Vector3f::UnitX()))
+                                   .toRotationMatrix();
   cam.linear() = look;
   cam.translation() = Eigen::Vector3f(0, -2.0f, 1.1f);
   Cloud c = world;
@@ -189,8 +190,7 @@ TEST(Level, NoFloorIsAClearError) {
     levelCloud(wall, {}, "wall.pcd");
     FAIL() << "a bare wall is nothing to level";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("finite points lie on one plane"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("finite points lie on one plane"), std::string::npos) << e.what();
   }
   // A picture on the wall, 5 cm in front of it: no longer one plane, and still no floor.
   for (float x = -0.3f; x < 0.3f; x += 0.02f)
@@ -313,19 +313,19 @@ TEST_P(RealLevel, FloorAtZeroUpAxisRight) {
   EXPECT_TRUE(checkLevel(c).level);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Files, RealLevel,
-    ::testing::Values(RealCase{"real/region_growing_rgb_tutorial.pcd", 0.5}, RealCase{"real/tum/TUM_depth.png", 0.15},
-                      RealCase{"real/office1.pcd", 0.02}, RealCase{"real/capture0001.pcd", 0.05},
-                      RealCase{"real/five_people.pcd", 0.05}),
-    [](const auto& test_info) {
-      std::string n = test_info.param.file;
-      n = n.substr(n.rfind('/') + 1);
-      n = n.substr(0, n.find('.'));
-      for (char& ch : n)
-        if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-      return n;
-    });
+INSTANTIATE_TEST_SUITE_P(Files, RealLevel,
+                         ::testing::Values(RealCase{"real/region_growing_rgb_tutorial.pcd", 0.5},
+                                           RealCase{"real/tum/TUM_depth.png", 0.15}, RealCase{"real/office1.pcd", 0.02},
+                                           RealCase{"real/capture0001.pcd", 0.05},
+                                           RealCase{"real/five_people.pcd", 0.05}),
+                         [](const auto& test_info) {
+                           std::string n = test_info.param.file;
+                           n = n.substr(n.rfind('/') + 1);
+                           n = n.substr(0, n.find('.'));
+                           for (char& ch : n)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return n;
+                         });
 
 TEST(RealLevel, RegionGrowingChairSeatIsAboveTheFloor) {
   Cloud c = loadCloud(test::dataPath("real/region_growing_rgb_tutorial.pcd"));

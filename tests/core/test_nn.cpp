@@ -111,7 +111,8 @@ TEST(Nn, VoxelFloorIsStdFloor) {
   // detail::floorToInt64 (the voxel keys' floor without std::floor) against std::floor: the
   // integers and their neighbours either side, halves, zeros, and seeded values over the range of
   // coordinates / voxel sizes (millimetre clouds give millions of voxels).
-  std::vector<float> vs = {0.0f, -0.0f, 0.5f, -0.5f, 1.0f, -1.0f, 8388607.5f, -8388607.5f, 16777216.0f, -16777216.0f, 3.0e9f, -3.0e9f};
+  std::vector<float> vs = {0.0f,       -0.0f,       0.5f,        -0.5f,        1.0f,   -1.0f,
+                           8388607.5f, -8388607.5f, 16777216.0f, -16777216.0f, 3.0e9f, -3.0e9f};
   for (int k = -1000; k <= 1000; ++k) {
     const float f = float(k);
     vs.insert(vs.end(), {f, std::nextafter(f, -1e30f), std::nextafter(f, 1e30f), f + 0.5f});

@@ -34,8 +34,10 @@ TEST_P(PclOracle, SamePointsColourGridAndViewpointAsPcl) {
     const auto& p = xyz[i];
     for (int k = 0; k < 3; ++k) {
       const float a = ours.points[i][k], b = p.data[k];
-      if (std::isnan(b)) ASSERT_TRUE(std::isnan(a)) << i;
-      else ASSERT_EQ(a, b) << "point " << i << " axis " << k;
+      if (std::isnan(b))
+        ASSERT_TRUE(std::isnan(a)) << i;
+      else
+        ASSERT_EQ(a, b) << "point " << i << " axis " << k;
     }
   }
   EXPECT_TRUE(ours.viewpoint.translation.isApprox(origin.head<3>()) ||

@@ -95,12 +95,14 @@ void expectClassGraph(const FurnitureGraph& g, const sim::ViewSet& set, sim::Fur
   // region (0.507 m for a 0.471 m seat; docs/EXTRACTION.md, an open defect).
   EXPECT_NEAR(main->features.height, set.room.objects.back().model.main_height, 0.04f) << name;
   int h = 0, v = 0, legs = 0;
-  for (const Node& n : g.nodes) (n.type == ComponentType::Horizontal ? h : n.type == ComponentType::Vertical ? v : legs)++;
+  for (const Node& n : g.nodes)
+    (n.type == ComponentType::Horizontal ? h : n.type == ComponentType::Vertical ? v : legs)++;
   for (const Subgraph& sg : g.subgraphs) {
     float sum = 0;
     for (float w : sg.weights) sum += w;
     EXPECT_NEAR(sum, 1.0f, 1e-4f) << name << " " << sg.name();
-    EXPECT_NE(std::find(sg.nodes.begin(), sg.nodes.end(), main->id), sg.nodes.end()) << name << ": main node in every view";
+    EXPECT_NE(std::find(sg.nodes.begin(), sg.nodes.end(), main->id), sg.nodes.end())
+        << name << ": main node in every view";
     for (const auto& [a, b] : g.opposite)
       EXPECT_FALSE(std::count(sg.nodes.begin(), sg.nodes.end(), a) && std::count(sg.nodes.begin(), sg.nodes.end(), b))
           << name << ": opposite sides " << a << "|" << b << " together in " << sg.name();
@@ -174,8 +176,9 @@ TEST_P(RegisterClass, SmallPoseErrorsAreCorrected) {
   expectClassGraph(r.graph, set, cls);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllClasses, RegisterClass, ::testing::Range(0, 6),
-                         [](const auto& param_info) { return std::string(sim::className(sim::FurnitureClass(param_info.param))); });
+INSTANTIATE_TEST_SUITE_P(AllClasses, RegisterClass, ::testing::Range(0, 6), [](const auto& param_info) {
+  return std::string(sim::className(sim::FurnitureClass(param_info.param)));
+});
 
 // The fixed point (docs/AUTHORING.md "Registration", copies): noise-free views
 // that start at their true poses must stay near them. With the copies' first point per voxel in
@@ -227,13 +230,16 @@ TEST(Register, EdgesTieTheViewsThatSeeOppositeFaces) {
     EXPECT_GE(r.views[4].segment.joined, 1u) << r.views[4].segment.summary;
     EXPECT_GT(r.registration.views[4].object_points, 1000u);
     for (const auto& v : r.registration.views) {
-      if (edges) EXPECT_GT(v.edge_points, 20u) << v.name;
-      else EXPECT_EQ(v.edge_points, 0u) << v.name;
+      if (edges)
+        EXPECT_GT(v.edge_points, 20u) << v.name;
+      else
+        EXPECT_EQ(v.edge_points, 0u) << v.name;
     }
     std::vector<PoseError> rel, abs;
     poseErrors(r, set, rel, abs);
     worst = 0.0, within = 0;
-    for (const auto& e : rel) worst = std::max(worst, e.translation), within += e.translation <= 0.005 && e.rotation_deg <= 0.3;
+    for (const auto& e : rel)
+      worst = std::max(worst, e.translation), within += e.translation <= 0.005 && e.rotation_deg <= 0.3;
   };
   double off = 0.0, on = 0.0;
   std::size_t off_in = 0, on_in = 0;

@@ -166,8 +166,7 @@ TEST(Output, SymbolicLinks) {
   // With --force, a link to a file: the file it names is replaced, the link stays.
   writeText(d.file("real.json"), "old");
   fs::create_symlink("real.json", d.file("link.json"));
-  EXPECT_THROW(writeFileAtomically(d.file("link.json"), false, [](std::ostream& os) { os << "x"; }),
-               InputError);
+  EXPECT_THROW(writeFileAtomically(d.file("link.json"), false, [](std::ostream& os) { os << "x"; }), InputError);
   writeFileAtomically(d.file("link.json"), true, [](std::ostream& os) { os << "new"; });
   EXPECT_TRUE(fs::is_symlink(d.file("link.json")));
   EXPECT_EQ(slurp(d.file("real.json")), "new");
@@ -186,8 +185,7 @@ TEST(Output, AnInputIsNeverAnOutput) {
   }
   // The same file by another name.
   fs::create_hard_link(view, d.file("same.pcd"));
-  EXPECT_THROW(writeFileAtomically(d.file("same.pcd"), true, [](std::ostream& os) { os << "x"; }),
-               InputError);
+  EXPECT_THROW(writeFileAtomically(d.file("same.pcd"), true, [](std::ostream& os) { os << "x"; }), InputError);
   EXPECT_EQ(slurp(view), "a view");
 }
 
@@ -280,11 +278,10 @@ TEST(Ply, AsciiListPropertiesBeforeTheCoordinatesAreSkippedByTheirCount) {
   EXPECT_EQ(c.points[0], Eigen::Vector3f(1, 2, 3));
   EXPECT_EQ(c.points[1], Eigen::Vector3f(4, 5, 6));
   EXPECT_EQ(c.points[2], Eigen::Vector3f(7, 8, 9));
-  EXPECT_THROW(
-      parsePly("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty list uchar int ids\n"
-               "property float y\nproperty float z\nend_header\n1 9 7 8 2 3\n4 0 5 6\n7 0 8 9\n",
-               "short.ply"),
-      InputError);
+  EXPECT_THROW(parsePly("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty list uchar int ids\n"
+                        "property float y\nproperty float z\nend_header\n1 9 7 8 2 3\n4 0 5 6\n7 0 8 9\n",
+                        "short.ply"),
+               InputError);
 }
 
 TEST(Pcd, ACompressedSizeFieldCannotAnnounceGigabytes) {

@@ -28,13 +28,15 @@ TEST_P(SegmentClass, KeepsTheFurnitureAndRemovesFloorAndWalls) {
     for (int i : r.object) mine += c.label[std::size_t(i)] == set.furniture_id;
     for (std::size_t i = 0; i < c.size(); ++i)
       truth += c.points[i].allFinite() && c.points[i].z() >= 0.03f && c.label[i] == set.furniture_id;
-    EXPECT_GE(double(mine) / double(r.object.size()), 0.97) << sim::className(cls) << " view " << k << ": " << r.summary;
+    EXPECT_GE(double(mine) / double(r.object.size()), 0.97)
+        << sim::className(cls) << " view " << k << ": " << r.summary;
     EXPECT_GE(double(mine) / double(truth), 0.90) << sim::className(cls) << " view " << k << ": " << r.summary;
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(AllClasses, SegmentClass, ::testing::Range(0, 6),
-                         [](const auto& param_info) { return std::string(sim::className(sim::FurnitureClass(param_info.param))); });
+INSTANTIATE_TEST_SUITE_P(AllClasses, SegmentClass, ::testing::Range(0, 6), [](const auto& param_info) {
+  return std::string(sim::className(sim::FurnitureClass(param_info.param)));
+});
 
 // Seen from behind its headboard, a bed's nearest cluster to the focus is the far end of its
 // mattress, over the headboard; the headboard is a cluster of its own, a metre away. Where the
@@ -73,7 +75,8 @@ TEST(Segment, TheViewFromBehindTheHeadboardTakesTheHeadboardBack) {
   EXPECT_GE(share(joined).second, 0.90) << joined.summary;
   EXPECT_NE(joined.summary.find("inside the other views' object joined it"), std::string::npos) << joined.summary;
   // A box that holds only the mattress's far end joins nothing.
-  const Eigen::AlignedBox2f far(Eigen::Vector2f(bed.min().x(), bed.min().y()), Eigen::Vector2f(bed.max().x(), bed.min().y() + 0.5f));
+  const Eigen::AlignedBox2f far(Eigen::Vector2f(bed.min().x(), bed.min().y()),
+                                Eigen::Vector2f(bed.max().x(), bed.min().y() + 0.5f));
   EXPECT_EQ(segmentObject(c, focus, {}, nullptr, "view_4.pcd", &far).joined, 0u);
 }
 

@@ -16,7 +16,9 @@ namespace {
 
 using V = Eigen::Vector3f;
 
-std::string meshDir() { return std::string(FG_SOURCE_DIR) + "/resources/meshes"; }
+std::string meshDir() {
+  return std::string(FG_SOURCE_DIR) + "/resources/meshes";
+}
 
 SensorParams noiseFree() {
   SensorParams p;
@@ -231,13 +233,15 @@ TEST(Generators, ViewsCircleTheFurnitureAndCarryThePoseError) {
 
 TEST(Furniture, ParametricModelsRespectTheirDimensionRanges) {
   std::mt19937 rng(3);
-  struct Range { FurnitureClass c; float lo, hi; const char* main; };
-  const Range ranges[] = {{FurnitureClass::DiningTable, 0.72f, 0.78f, "top"},
-                          {FurnitureClass::Chair, 0.42f, 0.48f, "seat"},
-                          {FurnitureClass::Couch, 0.40f, 0.48f, "seat"},
-                          {FurnitureClass::CenterTable, 0.35f, 0.50f, "top"},
-                          {FurnitureClass::Bed, 0.45f, 0.65f, "mattress"},
-                          {FurnitureClass::ChestOfDrawers, 0.70f, 1.20f, "top"}};
+  struct Range {
+    FurnitureClass c;
+    float lo, hi;
+    const char* main;
+  };
+  const Range ranges[] = {
+      {FurnitureClass::DiningTable, 0.72f, 0.78f, "top"}, {FurnitureClass::Chair, 0.42f, 0.48f, "seat"},
+      {FurnitureClass::Couch, 0.40f, 0.48f, "seat"},      {FurnitureClass::CenterTable, 0.35f, 0.50f, "top"},
+      {FurnitureClass::Bed, 0.45f, 0.65f, "mattress"},    {FurnitureClass::ChestOfDrawers, 0.70f, 1.20f, "top"}};
   for (const Range& r : ranges)
     for (int k = 0; k < 40; ++k) {
       const FurnitureModel m = makeFurniture(r.c, &rng);
@@ -269,9 +273,11 @@ TEST(Furniture, ParametricModelsRespectTheirDimensionRanges) {
   ASSERT_NE(piece, set.room.objects.end());
   EXPECT_NEAR(piece->model.main_height, 1.20f, 1e-6f);
   const FurnitureModel table = makeFurniture(FurnitureClass::DiningTable);
-  EXPECT_EQ(std::count_if(table.parts.begin(), table.parts.end(), [](const Part& p) { return p.component == "leg"; }), 4);
+  EXPECT_EQ(std::count_if(table.parts.begin(), table.parts.end(), [](const Part& p) { return p.component == "leg"; }),
+            4);
   const FurnitureModel chair = makeFurniture(FurnitureClass::Chair);
-  EXPECT_EQ(std::count_if(chair.parts.begin(), chair.parts.end(), [](const Part& p) { return p.name == "backrest"; }), 1);
+  EXPECT_EQ(std::count_if(chair.parts.begin(), chair.parts.end(), [](const Part& p) { return p.name == "backrest"; }),
+            1);
 }
 
 TEST(Furniture, CatalogMeshesAreScaledToTheirRealSizeZUpOnTheFloor) {
@@ -388,7 +394,8 @@ TEST(Generators, DecimationKeepsTheDensityAskedFor) {
   // about as many when the floor is noisy (5 mm sigma).
   Cloud dense;
   for (int i = 0; i < 400; ++i)
-    for (int j = 0; j < 600; ++j) dense.points.emplace_back(0.0025f + 0.005f * float(i), 0.0025f + 0.005f * float(j), 0.0f);
+    for (int j = 0; j < 600; ++j)
+      dense.points.emplace_back(0.0025f + 0.005f * float(i), 0.0025f + 0.005f * float(j), 0.0f);
   dense.label.assign(dense.points.size(), 1);
   dense.width = std::uint32_t(dense.points.size());
   const Cloud d = decimate(dense, 400.0f, 3);

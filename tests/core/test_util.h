@@ -35,7 +35,9 @@ inline void writeBytes(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary) << bytes;
 }
 
-inline std::string dataPath(const std::string& rel) { return std::string(FG_TEST_DATA_DIR) + "/" + rel; }
+inline std::string dataPath(const std::string& rel) {
+  return std::string(FG_TEST_DATA_DIR) + "/" + rel;
+}
 
 /// A level room patch: a floor (size x size m, one point every `step` m) and a table top of
 /// 1.2 x 0.8 m at `table_height` with four legs, in the world frame (z up, floor z = 0).

@@ -14,7 +14,9 @@
 
 namespace {
 
-bool finite(const fg::Features& f) { return std::isfinite(f.height) && std::isfinite(f.height_std) && std::isfinite(f.area); }
+bool finite(const fg::Features& f) {
+  return std::isfinite(f.height) && std::isfinite(f.height_std) && std::isfinite(f.area);
+}
 
 void check(const fg::FurnitureModelFile& m) {
   const fg::FurnitureGraph& g = m.graph;
@@ -46,8 +48,10 @@ int nestingDepth(const std::string& text) {
   bool in_string = false;
   for (std::size_t i = 0; i < text.size(); ++i) {
     if (in_string) {
-      if (text[i] == '\\') ++i;
-      else if (text[i] == '"') in_string = false;
+      if (text[i] == '\\')
+        ++i;
+      else if (text[i] == '"')
+        in_string = false;
     } else if (text[i] == '"') {
       in_string = true;
     } else if (text[i] == '[' || text[i] == '{') {

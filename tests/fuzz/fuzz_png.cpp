@@ -17,8 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.max_points = 1'000'000;
   try {
     const fg::Cloud cloud = fg::parseDepthImage(bytes, "fuzz.png", {}, {}, options);
-    if (std::size_t(cloud.width) * cloud.height != cloud.size() || cloud.size() > options.max_points)
-      std::abort();
+    if (std::size_t(cloud.width) * cloud.height != cloud.size() || cloud.size() > options.max_points) std::abort();
     for (const auto& p : cloud.points)
       if (std::isinf(p.x()) || std::isinf(p.y()) || std::isinf(p.z())) std::abort();
   } catch (const fg::InputError&) {

@@ -18,7 +18,8 @@ inline std::pair<double, double> imageDifference(const QImage& a, const QImage& 
     const QRgb* p = reinterpret_cast<const QRgb*>(x.constScanLine(r));
     const QRgb* q = reinterpret_cast<const QRgb*>(y.constScanLine(r));
     for (int c = 0; c < x.width(); ++c) {
-      const int d = std::abs(qRed(p[c]) - qRed(q[c])) + std::abs(qGreen(p[c]) - qGreen(q[c])) + std::abs(qBlue(p[c]) - qBlue(q[c]));
+      const int d = std::abs(qRed(p[c]) - qRed(q[c])) + std::abs(qGreen(p[c]) - qGreen(q[c])) +
+                    std::abs(qBlue(p[c]) - qBlue(q[c]));
       sum += d / 3.0;
       big += d / 3 > 64;
     }
@@ -48,4 +49,3 @@ inline bool matchesBaseline(const QImage& actual, const QString& name, QString* 
              .arg(out);
   return false;
 }
-

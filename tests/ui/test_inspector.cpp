@@ -3,6 +3,7 @@
 // `furnigraph-cli detect --json` for the same scenes; a threshold re-runs the matching; Next steps
 // to the next scene; the running precision/recall; the headless --inspect screenshot; a render
 // test against a baseline.
+#include <QVTKOpenGLNativeWidget.h>
 #include <QCheckBox>
 #include <QDir>
 #include <QGraphicsItem>
@@ -15,8 +16,6 @@
 #include <QStatusBar>
 #include <QSurfaceFormat>
 #include <QTemporaryDir>
-#include <QVTKOpenGLNativeWidget.h>
-#include <QStatusBar>
 #include <QtTest>
 
 #include "baseline.h"
@@ -69,14 +68,16 @@ class InspectorTest : public QObject {
  private slots:
   void initTestCase() {
     scenes_ = dir_.filePath(QStringLiteral("scenes"));
-    QCOMPARE(run(QStringLiteral(FG_CLI_EXE), {QStringLiteral("-q"), QStringLiteral("simulate"), QStringLiteral("scenes"),
-                                              QStringLiteral("--count"), QStringLiteral("2"), QStringLiteral("--seed"),
-                                              QStringLiteral("5"), QStringLiteral("--out"), scenes_}),
-             0);
+    QCOMPARE(
+        run(QStringLiteral(FG_CLI_EXE),
+            {QStringLiteral("-q"), QStringLiteral("simulate"), QStringLiteral("scenes"), QStringLiteral("--count"),
+             QStringLiteral("2"), QStringLiteral("--seed"), QStringLiteral("5"), QStringLiteral("--out"), scenes_}),
+        0);
     cli_json_ = dir_.filePath(QStringLiteral("cli.json"));
-    QCOMPARE(run(QStringLiteral(FG_CLI_EXE), {QStringLiteral("-q"), QStringLiteral("detect"), QStringLiteral("--models"),
-                                              QStringLiteral(FG_MODELS_DIR), QStringLiteral("--json"), cli_json_,
-                                              scenes_ + QStringLiteral("/scene_000.pcd"), scenes_ + QStringLiteral("/scene_001.pcd")}),
+    QCOMPARE(run(QStringLiteral(FG_CLI_EXE),
+                 {QStringLiteral("-q"), QStringLiteral("detect"), QStringLiteral("--models"),
+                  QStringLiteral(FG_MODELS_DIR), QStringLiteral("--json"), cli_json_,
+                  scenes_ + QStringLiteral("/scene_000.pcd"), scenes_ + QStringLiteral("/scene_001.pcd")}),
              0);
   }
 
@@ -125,11 +126,13 @@ class InspectorTest : public QObject {
         const QJsonObject o = dets[d].toObject();
         QCOMPARE(dm->index(d, DetectionsModel::Class).data().toString(), o.value(QStringLiteral("class")).toString());
         QCOMPARE(dm->index(d, DetectionsModel::Model).data().toString(), o.value(QStringLiteral("model")).toString());
-        QCOMPARE(dm->index(d, DetectionsModel::Score).data(Qt::EditRole).toDouble(), o.value(QStringLiteral("score")).toDouble());
+        QCOMPARE(dm->index(d, DetectionsModel::Score).data(Qt::EditRole).toDouble(),
+                 o.value(QStringLiteral("score")).toDouble());
         QVERIFY(!dm->index(d, DetectionsModel::Judged).data().toString().isEmpty());  // the scene has ground truth
       }
       QVERIFY(w.hasTruth());
-      QCOMPARE(w.view()->labelCount(), std::size_t(dets.size()) + w.judgement().missed.size());  // detections and misses
+      QCOMPARE(w.view()->labelCount(),
+               std::size_t(dets.size()) + w.judgement().missed.size());  // detections and misses
     }
     // Scene 1 has detections: the selected one's Table 6.2, its best subgraph scoring its score.
     const QJsonArray dets = cli[1].toObject().value(QStringLiteral("detections")).toArray();
@@ -178,8 +181,11 @@ class InspectorTest : public QObject {
     QVERIFY(w.detectionsModel()->rowCount() > 0);
     QVERIFY(!w.library().shapes.empty() && !w.library().shapes.front().empty());  // read when it was turned on
     for (int k = 0; k < w.detectionsModel()->rowCount(); ++k)
-      QVERIFY(w.detectionsModel()->index(k, DetectionsModel::Score).data(Qt::ToolTipRole).toString().startsWith(
-          QStringLiteral("decision ")));
+      QVERIFY(w.detectionsModel()
+                  ->index(k, DetectionsModel::Score)
+                  .data(Qt::ToolTipRole)
+                  .toString()
+                  .startsWith(QStringLiteral("decision ")));
     for (const Detection& d : w.result().detections) {
       QVERIFY(d.verification.done);
       QVERIFY(std::abs(d.verification.front.norm() - 1.0f) < 1e-4f);
@@ -213,7 +219,9 @@ class InspectorTest : public QObject {
     const std::size_t n = w.result().detections.size();
     QFile bad(dir_.filePath(QStringLiteral("broken.pcd")));
     QVERIFY(bad.open(QIODevice::WriteOnly));
-    bad.write("# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 10\nHEIGHT 1\nPOINTS 10\nDATA binary\nxx");
+    bad.write(
+        "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 10\nHEIGHT 1\nPOINTS "
+        "10\nDATA binary\nxx");
     bad.close();
     w.openScene(bad.fileName());
     QVERIFY(!waitScene(w));
@@ -297,16 +305,20 @@ class InspectorTest : public QObject {
       plates += rects.size();
       for (int i = 0; i < rects.size(); ++i)
         for (int j = i + 1; j < rects.size(); ++j)
-          QVERIFY2(!rects[i].intersects(rects[j]), qPrintable(QStringLiteral("detection %1: labels %2 and %3 overlap").arg(d).arg(i).arg(j)));
+          QVERIFY2(!rects[i].intersects(rects[j]),
+                   qPrintable(QStringLiteral("detection %1: labels %2 and %3 overlap").arg(d).arg(i).arg(j)));
     }
     QVERIFY(plates > 0);
   }
 
   void headlessInspectWritesTheScreenshotAndTheReport() {
-    const QString png = dir_.filePath(QStringLiteral("inspect.png")), json = dir_.filePath(QStringLiteral("inspect.json"));
-    const QStringList args = {QStringLiteral("--inspect"), scenes_ + QStringLiteral("/scene_001.pcd"), QStringLiteral("--models"),
-                              QStringLiteral(FG_MODELS_DIR), QStringLiteral("--screenshot"), png, QStringLiteral("--report"),
-                              json, QStringLiteral("--size"), QStringLiteral("1500x950")};
+    const QString png = dir_.filePath(QStringLiteral("inspect.png")),
+                  json = dir_.filePath(QStringLiteral("inspect.json"));
+    const QStringList args = {QStringLiteral("--inspect"),    scenes_ + QStringLiteral("/scene_001.pcd"),
+                              QStringLiteral("--models"),     QStringLiteral(FG_MODELS_DIR),
+                              QStringLiteral("--screenshot"), png,
+                              QStringLiteral("--report"),     json,
+                              QStringLiteral("--size"),       QStringLiteral("1500x950")};
     QCOMPARE(run(QStringLiteral(FG_GUI_EXE), args), 0);
     const QImage img(png);
     QVERIFY(!img.isNull());
@@ -319,8 +331,9 @@ class InspectorTest : public QObject {
     QCOMPARE(run(QStringLiteral(FG_GUI_EXE), args, &err), 2);
     QVERIFY(err.contains(QStringLiteral("already exists")));
     const QString none = dir_.filePath(QStringLiteral("none.png"));
-    QCOMPARE(run(QStringLiteral(FG_GUI_EXE), {QStringLiteral("--inspect"), scenes_, QStringLiteral("--models"),
-                                              dir_.filePath(QStringLiteral("nothing")), QStringLiteral("--screenshot"), none},
+    QCOMPARE(run(QStringLiteral(FG_GUI_EXE),
+                 {QStringLiteral("--inspect"), scenes_, QStringLiteral("--models"),
+                  dir_.filePath(QStringLiteral("nothing")), QStringLiteral("--screenshot"), none},
                  &err),
              2);
     QCOMPARE(err.count(QLatin1Char('\n')), 0);

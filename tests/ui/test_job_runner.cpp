@@ -141,7 +141,8 @@ class JobRunnerTest : public QObject {
   void aJobThatThrowsDeliversNothingAndLeavesTheRunnerIdle() {
     JobRunner jobs;
     bool delivered = false;
-    jobs.start<int>([](CancelFlag&) -> int { throw std::runtime_error("x"); }, [&delivered](int&) { delivered = true; });
+    jobs.start<int>([](CancelFlag&) -> int { throw std::runtime_error("x"); },
+                    [&delivered](int&) { delivered = true; });
     jobs.wait();
     QVERIFY(!delivered);
     QVERIFY(!jobs.busy());

@@ -1,10 +1,10 @@
 // GUI smoke tests (Qt Test, under Xvfb): open a cloud, render, the image is not blank; a bad file
 // leaves the window as it was; the --screenshot path of the executable works and fails cleanly.
+#include <QVTKOpenGLNativeWidget.h>
 #include <QProcess>
 #include <QSignalSpy>
 #include <QSurfaceFormat>
 #include <QTemporaryDir>
-#include <QVTKOpenGLNativeWidget.h>
 #include <QtTest>
 
 #include <QElapsedTimer>
@@ -67,7 +67,8 @@ class MainWindowTest : public QObject {
     w.view()->setCameraPreset(fg::ui::CloudView::Preset::Top);
     const QImage top = w.view()->renderImage();
     top.save(QStringLiteral("top_view.actual.png"));
-    QVERIFY2(fg::ui::nonBackgroundFraction(top) > 0.10, qPrintable(QString::number(fg::ui::nonBackgroundFraction(top))));
+    QVERIFY2(fg::ui::nonBackgroundFraction(top) > 0.10,
+             qPrintable(QString::number(fg::ui::nonBackgroundFraction(top))));
   }
 
   void aFileOpenedWhileAnotherLoadsSupersedesIt() {
@@ -136,7 +137,8 @@ class MainWindowTest : public QObject {
     QVERIFY(ok.wait(300000));  // returns at the signal; the sanitizer build needs minutes for eight views
     QCOMPARE(w.view()->finitePoints(), finite);
     // Drawn: every point, or every k-th within the point budget (level of detail).
-    QVERIFY(w.view()->shownPoints() <= finite && w.view()->shownPoints() + 1 >= std::min(finite, w.view()->pointBudget()) / 2);
+    QVERIFY(w.view()->shownPoints() <= finite &&
+            w.view()->shownPoints() + 1 >= std::min(finite, w.view()->pointBudget()) / 2);
     QVERIFY(w.statusText().contains(QStringLiteral("8 views")));
     QVERIFY(fg::checkLevel(w.cloud()).level);
   }

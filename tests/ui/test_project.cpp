@@ -20,7 +20,8 @@ namespace {
 
 Project sample(const QDir& dir) {
   Project p;
-  p.views = QStringList{dir.filePath(QStringLiteral("views/view_00.pcd")), dir.filePath(QStringLiteral("views/view_01.pcd"))};
+  p.views =
+      QStringList{dir.filePath(QStringLiteral("views/view_00.pcd")), dir.filePath(QStringLiteral("views/view_01.pcd"))};
   p.params.extraction.bin_size = 0.015f;
   p.stage = Stage::Graphed;
   p.name = QStringLiteral("stool");
@@ -102,7 +103,8 @@ class ProjectTest : public QObject {
         {"{\"format\": \"something-else\", \"version\": 1}", QStringLiteral("format")},
         {replaced(QStringLiteral("\"version\": 1"), QStringLiteral("\"version\": 2")), QStringLiteral("version")},
         {"{\"format\": \"furnigraph-project\", \"version\": 1, \"views\": []}", QStringLiteral("views")},
-        {replaced(QStringLiteral("\"bin-size\""), QStringLiteral("\"no-such-parameter\"")), QStringLiteral("no-such-parameter")},
+        {replaced(QStringLiteral("\"bin-size\""), QStringLiteral("\"no-such-parameter\"")),
+         QStringLiteral("no-such-parameter")},
     };
     int k = 0;
     for (const auto& [text, problem] : cases) {

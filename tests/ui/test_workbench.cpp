@@ -12,30 +12,30 @@
 
 #include <sys/resource.h>
 
+#include <QVTKOpenGLNativeWidget.h>
 #include <QAbstractItemModelTester>
-#include <QComboBox>
-#include <QDoubleSpinBox>
-#include <QDir>
 #include <QAction>
-#include <QWheelEvent>
-#include <QGraphicsSimpleTextItem>
-#include <QHeaderView>
-#include <QSettings>
-#include <QScreen>
-#include <QGuiApplication>
+#include <QComboBox>
+#include <QDir>
 #include <QDockWidget>
+#include <QDoubleSpinBox>
 #include <QElapsedTimer>
+#include <QGraphicsSimpleTextItem>
+#include <QGuiApplication>
+#include <QHeaderView>
 #include <QLabel>
 #include <QMessageBox>
 #include <QProcess>
 #include <QPushButton>
+#include <QScreen>
+#include <QSettings>
 #include <QSignalSpy>
 #include <QStatusBar>
 #include <QSurfaceFormat>
 #include <QTableView>
 #include <QTemporaryDir>
 #include <QTimer>
-#include <QVTKOpenGLNativeWidget.h>
+#include <QWheelEvent>
 #include <QtTest>
 
 #include "baseline.h"
@@ -58,7 +58,8 @@ namespace {
 
 QStringList demoViews() {
   QStringList out;
-  for (const QFileInfo& f : QDir(QStringLiteral(FG_DEMO_DIR)).entryInfoList({QStringLiteral("view_*.pcd")}, QDir::Files, QDir::Name))
+  for (const QFileInfo& f :
+       QDir(QStringLiteral(FG_DEMO_DIR)).entryInfoList({QStringLiteral("view_*.pcd")}, QDir::Files, QDir::Name))
     out << f.absoluteFilePath();
   return out;
 }
@@ -100,7 +101,8 @@ FurnitureGraph smallGraph() {
 }
 
 bool waitRun(AuthorSession* s, int ms = 300000) {
-  QSignalSpy done(s, &AuthorSession::finished), failed(s, &AuthorSession::failed), cancelled(s, &AuthorSession::cancelled);
+  QSignalSpy done(s, &AuthorSession::finished), failed(s, &AuthorSession::failed),
+      cancelled(s, &AuthorSession::cancelled);
   QElapsedTimer t;
   t.start();
   while (s->busy() && t.elapsed() < ms) QTest::qWait(20);
@@ -239,14 +241,17 @@ class WorkbenchTest : public QObject {
         if (auto* d = qobject_cast<QDoubleSpinBox*>(w)) {
           ++reals;
           // The range's ends and the default are shown, and held, as they are: no end rounded to 0.
-          const auto near = [](double a, double b) { return std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(b)); };  // floats
+          const auto near = [](double a, double b) {
+            return std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(b));
+          };  // floats
           QVERIFY2(near(d->minimum(), spec.min_value), spec.name.c_str());
           QVERIFY2(near(d->maximum(), spec.max_value), spec.name.c_str());
           QVERIFY2(near(d->value(), spec.get(paramsOf(defaults, g))), spec.name.c_str());
           QVERIFY2(d->singleStep() >= std::pow(10.0, -d->decimals()) - 1e-12, spec.name.c_str());
         }
         if (spec.kind == ParamSpec::Kind::Choice) {
-          for (const std::string& c : spec.choices) QVERIFY2(w->toolTip().contains(QString::fromStdString(c)), spec.name.c_str());
+          for (const std::string& c : spec.choices)
+            QVERIFY2(w->toolTip().contains(QString::fromStdString(c)), spec.name.c_str());
           QVERIFY(w->toolTip().contains(QStringLiteral("choices:")));
         }
       }
@@ -326,7 +331,8 @@ class WorkbenchTest : public QObject {
     // busy). What is asserted is the design: no step of loading or of the run holds the GUI thread
     // for a large share of its work (a pipeline on the GUI thread would stall it for seconds).
     // FG_STALL_LIMIT_MS: 1000, times 4 in the sanitized Debug build (tests/CMakeLists.txt).
-    QVERIFY2(worst < FG_STALL_LIMIT_MS, qPrintable(QStringLiteral("the GUI thread stalled %1 ms during the run").arg(worst)));
+    QVERIFY2(worst < FG_STALL_LIMIT_MS,
+             qPrintable(QStringLiteral("the GUI thread stalled %1 ms during the run").arg(worst)));
     QVERIFY2(load_worst < FG_STALL_LIMIT_MS,
              qPrintable(QStringLiteral("the GUI thread stalled %1 ms while loading").arg(load_worst)));
 
@@ -334,7 +340,8 @@ class WorkbenchTest : public QObject {
     AuthorSession* s = w.session();
     const FurnitureGraph g0 = s->graph();
     int h = 0, v = 0, l = 0;
-    for (const Node& n : g0.nodes) (n.type == ComponentType::Horizontal ? h : n.type == ComponentType::Vertical ? v : l)++;
+    for (const Node& n : g0.nodes)
+      (n.type == ComponentType::Horizontal ? h : n.type == ComponentType::Vertical ? v : l)++;
     QVERIFY(h >= 1 && v >= 1 && l >= 3);
     QVERIFY(g0.node(g0.mainNode()));
     QCOMPARE(g0.node(g0.mainNode())->type, ComponentType::Horizontal);
@@ -457,7 +464,8 @@ class WorkbenchTest : public QObject {
       QCOMPARE(authorParamsJson(w2.session()->params()), authorParamsJson(s->params()));
       QCOMPARE(w2.session()->modelPath(), path);
       QVERIFY(!w2.session()->dirty());
-      for (const Node& n : w2.session()->graph().nodes) QVERIFY2(n.indices != nullptr, "every node has its points back");
+      for (const Node& n : w2.session()->graph().nodes)
+        QVERIFY2(n.indices != nullptr, "every node has its points back");
     }
     QCOMPARE(w.openModelFrom(path), QString());
     QCOMPARE(graphJson(s->graph()), edited);
@@ -629,20 +637,24 @@ class WorkbenchTest : public QObject {
     QVERIFY(waitRun(s));
     QVERIFY(logged(QStringLiteral("Run finished"), LogLevel::Info));
     int verdicts = 0;
-    for (const auto& e : log->entries()) verdicts += e.text.contains(QStringLiteral(": accepted")) || e.text.contains(QStringLiteral(": rejected"));
+    for (const auto& e : log->entries())
+      verdicts += e.text.contains(QStringLiteral(": accepted")) || e.text.contains(QStringLiteral(": rejected"));
     QCOMPARE(verdicts, 8);  // one per view
     const int nodes = int(s->graph().nodes.size());
     QVERIFY(summary->text().contains(QStringLiteral("graph %1 nodes").arg(nodes)));
     // An edit: the summary's counts follow, the log names it.
-    QCOMPARE(s->edit(QStringLiteral("remove node"), [](FurnitureGraph& g) { removeNode(g, g.nodes.back().id); }), QString());
+    QCOMPARE(s->edit(QStringLiteral("remove node"), [](FurnitureGraph& g) { removeNode(g, g.nodes.back().id); }),
+             QString());
     QVERIFY(summary->text().contains(QStringLiteral("graph %1 nodes").arg(nodes - 1)));
     QVERIFY(logged(QStringLiteral("Edit: remove node"), LogLevel::Info));
     QVERIFY(!logged(QStringLiteral("set by hand"), LogLevel::Warning));  // the weights were the areas'
     // A weight set by hand, then a structural edit: it recomputes the weights, and says so.
-    QCOMPARE(s->edit(QStringLiteral("weight"), [](FurnitureGraph& g) { setNodeWeight(g, -1, g.nodes.front().id, 0.6f); }),
-             QString());
+    QCOMPARE(
+        s->edit(QStringLiteral("weight"), [](FurnitureGraph& g) { setNodeWeight(g, -1, g.nodes.front().id, 0.6f); }),
+        QString());
     QVERIFY(!logged(QStringLiteral("set by hand"), LogLevel::Warning));
-    QCOMPARE(s->edit(QStringLiteral("remove node"), [](FurnitureGraph& g) { removeNode(g, g.nodes.back().id); }), QString());
+    QCOMPARE(s->edit(QStringLiteral("remove node"), [](FurnitureGraph& g) { removeNode(g, g.nodes.back().id); }),
+             QString());
     QVERIFY(logged(QStringLiteral("set by hand are gone"), LogLevel::Warning));
     QVERIFY(w.statusBar()->currentMessage().contains(QStringLiteral("set by hand")));
     s->undoStack()->undo();  // the node and the hand-set weight back

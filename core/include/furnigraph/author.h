@@ -28,10 +28,12 @@ struct AuthorParams {
   RegistrationParams registration;
   ExtractionParams extraction;
   GraphParams graph;
-  float min_eps_share = 1.0f;         ///< a measured ε is at least this share of the default (authoring views are closer and less noisy than scenes; docs/DETECTION.md)
-  float full_view_area_share = 0.85f; ///< a view sees a component fully when it has this share of its area
-  float min_node_share = 0.01f;       ///< components with fewer of the merged components' points make no node
-  bool join_clusters = true;          ///< a view's clusters inside the box where the other views see the object join its object (segmentObject's extent)
+  float min_eps_share = 1.0f;  ///< a measured ε is at least this share of the default (authoring views are closer and
+                               ///< less noisy than scenes; docs/DETECTION.md)
+  float full_view_area_share = 0.85f;  ///< a view sees a component fully when it has this share of its area
+  float min_node_share = 0.01f;        ///< components with fewer of the merged components' points make no node
+  bool join_clusters = true;  ///< a view's clusters inside the box where the other views see the object join its object
+                              ///< (segmentObject's extent)
   std::optional<Eigen::Vector2f> front;  ///< xy direction the front faces; default: towards the first view
 
   static std::vector<ParamSpec> describe();  ///< the pipeline's own fields (min-eps-share, ...)
@@ -44,22 +46,22 @@ struct AuthorView {
   LevelResult level;
   bool has_object = false;
   SegmentResult segment;
-  std::string problem;   ///< why the view has no object ("" if it has one)
+  std::string problem;                                           ///< why the view has no object ("" if it has one)
   Eigen::Isometry3f final_pose = Eigen::Isometry3f::Identity();  ///< sensor frame -> model frame, after ICP
 };
 
 /// How a node's uncertainty was found (§5.3.2).
 struct NodeUncertainty {
   int node = 0;
-  int full_views = 0;   ///< views in which the component was fully visible
-  bool measured = false;///< false: the defaults
+  int full_views = 0;     ///< views in which the component was fully visible
+  bool measured = false;  ///< false: the defaults
 };
 
 struct AuthorResult {
-  std::vector<AuthorView> views;     ///< in input order
+  std::vector<AuthorView> views;  ///< in input order
   Eigen::Vector3f focus = Eigen::Vector3f::Zero();
-  RegistrationResult registration;   ///< its `merged` is the model's cloud
-  ExtractionResult extraction;       ///< on the merged cloud
+  RegistrationResult registration;  ///< its `merged` is the model's cloud
+  ExtractionResult extraction;      ///< on the merged cloud
   FurnitureGraph graph;
   std::vector<NodeUncertainty> uncertainty;
   double level_ms = 0, segment_ms = 0, register_ms = 0, extract_ms = 0, graph_ms = 0, total_ms = 0;
@@ -69,8 +71,9 @@ struct AuthorResult {
 /// levelled in place). `roi` (world frame) selects the object instead of the views' focus.
 /// Throws InputError (naming the view) when a view cannot be levelled, when no view has an object or
 /// none registers, and when the merged cloud has no horizontal plane; CancelledError on cancel.
-AuthorResult authorModel(std::vector<Cloud>& views, const std::vector<std::string>& names, const AuthorParams& params = {},
-                         const Eigen::AlignedBox3f* roi = nullptr, Progress* progress = nullptr);
+AuthorResult authorModel(std::vector<Cloud>& views, const std::vector<std::string>& names,
+                         const AuthorParams& params = {}, const Eigen::AlignedBox3f* roi = nullptr,
+                         Progress* progress = nullptr);
 
 /// The first half of authorModel: levelled, segmented, registered and merged (`registration.merged`);
 /// no components, no graph.
@@ -109,7 +112,8 @@ FurnitureModelFile makeModelFile(const AuthorResult& r, const FurnitureGraph& gr
 /// ε per node and feature (§5.3.2; METHOD.md): the largest difference between the feature measured in a
 /// single view where the component is fully visible and the merged model's; the defaults otherwise.
 /// `per_view` holds each view's components (in the model frame).
-std::vector<NodeUncertainty> measureUncertainty(FurnitureGraph& graph, const std::vector<std::vector<Component>>& per_view,
+std::vector<NodeUncertainty> measureUncertainty(FurnitureGraph& graph,
+                                                const std::vector<std::vector<Component>>& per_view,
                                                 const AuthorParams& params);
 
 }  // namespace fg

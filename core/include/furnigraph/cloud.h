@@ -32,7 +32,7 @@ struct Cloud {
   /// The sensor's position in the points' frame: 0 as read; transformPoints moves it with the
   /// points (after levelCloud it is where the sensor stood in the levelled frame).
   Eigen::Vector3f origin = Eigen::Vector3f::Zero();
-  std::vector<std::string> fields;      ///< field names as found in the file (x y z rgb ...)
+  std::vector<std::string> fields;  ///< field names as found in the file (x y z rgb ...)
   /// The file says its points are level (z up, floor at z = 0) though they hold no floor to find:
   /// FurniGraph marks so the merged object clouds it writes (`# furnigraph level` in a PCD header,
   /// `comment furnigraph level` in a PLY's). levelCloud's auto mode keeps such a cloud as it is;
@@ -52,7 +52,9 @@ struct Cloud {
   bool hasLabel() const { return !label.empty(); }
 };
 
-inline bool isFinite(const Eigen::Vector3f& p) { return p.allFinite(); }
+inline bool isFinite(const Eigen::Vector3f& p) {
+  return p.allFinite();
+}
 
 struct CloudStats {
   std::size_t points = 0;

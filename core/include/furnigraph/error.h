@@ -21,8 +21,7 @@ class Error : public std::runtime_error {
   /// `subject` is the file path or parameter name the message is about (may be empty). Both are kept
   /// printable (fg::printable): a file name or a file's bytes cannot put a control character or
   /// broken UTF-8 on the terminal, nor split the one-line message.
-  Error(const std::string& subject, const std::string& problem)
-      : Error(printable(subject), printable(problem), 0) {}
+  Error(const std::string& subject, const std::string& problem) : Error(printable(subject), printable(problem), 0) {}
   const std::string& subject() const noexcept { return subject_; }
   const std::string& problem() const noexcept { return problem_; }
 

@@ -16,32 +16,33 @@ namespace fg {
 
 struct TruthObject {
   std::uint32_t id = 0;
-  std::string kind;      ///< "furniture", "distractor", "clutter" (floor and walls are not kept)
-  std::string cls;       ///< class name; "distractor:<name>" for distractors, "clutter"
+  std::string kind;  ///< "furniture", "distractor", "clutter" (floor and walls are not kept)
+  std::string cls;   ///< class name; "distractor:<name>" for distractors, "clutter"
   std::string instance;
   std::string split = "tune";  ///< the corpus split of its design (resources/corpus): "tune" or "validation"
-  OrientedBox box;       ///< world frame; yaw: the piece's front faces (sin yaw, -cos yaw)
-  float main_height = 0.0f;  ///< [m] of its main surface (0: unknown, a catalog mesh)
+  OrientedBox box;             ///< world frame; yaw: the piece's front faces (sin yaw, -cos yaw)
+  float main_height = 0.0f;    ///< [m] of its main surface (0: unknown, a catalog mesh)
   Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();  ///< local -> world
-  bool has_main_part = false;       ///< parametric pieces: the part that gives the main H component
-  Eigen::AlignedBox3f main_part;    ///< its local box
-  std::size_t pixels = 0;    ///< returns in the scene
-  std::size_t main_pixels = 0;  ///< returns on the top of the main part (counted from the cloud's labels)
-  float main_area = 0.0f;       ///< [m^2] of that top the sensor sees: the footprints of those returns
-  float main_share = 0.0f;      ///< main_area / the top's area, at most 1 (1 when it cannot be measured)
-  bool expected = false;     ///< visible enough that a detector should find it
-  bool expected_given = false;  ///< a hand annotation states `expected` itself (markExpected keeps it)
+  bool has_main_part = false;     ///< parametric pieces: the part that gives the main H component
+  Eigen::AlignedBox3f main_part;  ///< its local box
+  std::size_t pixels = 0;         ///< returns in the scene
+  std::size_t main_pixels = 0;    ///< returns on the top of the main part (counted from the cloud's labels)
+  float main_area = 0.0f;         ///< [m^2] of that top the sensor sees: the footprints of those returns
+  float main_share = 0.0f;        ///< main_area / the top's area, at most 1 (1 when it cannot be measured)
+  bool expected = false;          ///< visible enough that a detector should find it
+  bool expected_given = false;    ///< a hand annotation states `expected` itself (markExpected keeps it)
 };
 
 struct SceneTruth {
   std::string file;  ///< the scene's PCD, as the JSON names it
   /// The sensor's pinhole intrinsics (`sensor.intrinsics`; the simulator's defaults when absent).
   double fx = 525.0, fy = 525.0, cx = 319.5, cy = 239.5;
-  bool organized = true;     ///< `cloud.organized` (false: a fused, decimated cloud)
-  std::string up;            ///< "+z" when the points are in the world frame without a VIEWPOINT; "" otherwise
+  bool organized = true;  ///< `cloud.organized` (false: a fused, decimated cloud)
+  std::string up;         ///< "+z" when the points are in the world frame without a VIEWPOINT; "" otherwise
   std::vector<TruthObject> objects;
-  std::string split_name;    ///< the file's own `split` (annotations of real clouds: "real"); "" when not given
-  /// `split_name` when given; else "validation" when any piece of furniture or distractor in it is a validation design, else "tune".
+  std::string split_name;  ///< the file's own `split` (annotations of real clouds: "real"); "" when not given
+  /// `split_name` when given; else "validation" when any piece of furniture or distractor in it is a validation design,
+  /// else "tune".
   std::string split() const;
 };
 
@@ -69,8 +70,8 @@ const char* verdictName(Verdict v);  ///< "true_positive", "false_positive", "ig
 
 struct JudgedDetection {
   Verdict verdict = Verdict::FalsePositive;
-  int truth = -1;          ///< the object it hits (index into SceneTruth::objects), -1 none
-  std::string truth_class; ///< that object's class, "background" when none
+  int truth = -1;           ///< the object it hits (index into SceneTruth::objects), -1 none
+  std::string truth_class;  ///< that object's class, "background" when none
 };
 
 struct SceneJudgement {

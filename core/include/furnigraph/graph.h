@@ -33,12 +33,13 @@ std::array<FeatureWeights, 3> defaultFeatureWeights();  ///< indexed by Componen
 struct Node {
   int id = 0;
   ComponentType type = ComponentType::Horizontal;
-  std::string label;          ///< "seat", "leg_0", ... (user-editable)
+  std::string label;  ///< "seat", "leg_0", ... (user-editable)
   bool main = false;
   Features features;
-  Features uncertainty;       ///< ε per feature (§5.3.2)
+  Features uncertainty;  ///< ε per feature (§5.3.2)
   Eigen::Vector3f center = Eigen::Vector3f::Zero();
-  Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  ///< V: outward: towards the sensors that saw it, else away from the furniture's centre
+  Eigen::Vector3f normal =
+      Eigen::Vector3f::UnitZ();  ///< V: outward: towards the sensors that saw it, else away from the furniture's centre
   Eigen::Vector3f eigenvalues = Eigen::Vector3f::Zero();
   Eigen::Matrix3f eigenvectors = Eigen::Matrix3f::Identity();
   OrientedBox box;
@@ -67,10 +68,10 @@ struct Subgraph {
 
 struct FurnitureGraph {
   std::vector<Node> nodes;
-  std::vector<Edge> edges;                        ///< a < b, sorted
-  std::vector<std::pair<int, int>> opposite;      ///< node id pairs, first < second
-  Eigen::Vector2f front = Eigen::Vector2f(0, -1); ///< the direction the furniture's front faces (xy, unit)
-  std::vector<float> weights;                     ///< whole graph: one per node, its share of the total area
+  std::vector<Edge> edges;                         ///< a < b, sorted
+  std::vector<std::pair<int, int>> opposite;       ///< node id pairs, first < second
+  Eigen::Vector2f front = Eigen::Vector2f(0, -1);  ///< the direction the furniture's front faces (xy, unit)
+  std::vector<float> weights;                      ///< whole graph: one per node, its share of the total area
   std::vector<Subgraph> subgraphs;
   std::array<FeatureWeights, 3> feature_weights = defaultFeatureWeights();
 
@@ -80,12 +81,12 @@ struct FurnitureGraph {
 
 struct GraphParams {
   float adjacency_distance = 0.05f;  ///< [m] point sets this close are adjacent (an edge)
-  float merge_height = 0.03f;        ///< [m] adjacent H components this close in height are one node (mergeSurfaceFragments)
-  float area_cell = 0.01f;           ///< [m] grid cell of a merged node's area (as the extraction's area-cell)
-  float opposite_angle_deg = 150.0f; ///< [deg] V planes whose outward normals are at least this far apart are opposite
-  float default_height_eps = 0.02f;  ///< [m] ε of height when it cannot be measured
-  float default_std_eps = 0.01f;     ///< [m] ε of height_std
-  float default_area_eps = 0.10f;    ///< ε of area, as a share of the node's area
+  float merge_height = 0.03f;  ///< [m] adjacent H components this close in height are one node (mergeSurfaceFragments)
+  float area_cell = 0.01f;     ///< [m] grid cell of a merged node's area (as the extraction's area-cell)
+  float opposite_angle_deg = 150.0f;  ///< [deg] V planes whose outward normals are at least this far apart are opposite
+  float default_height_eps = 0.02f;   ///< [m] ε of height when it cannot be measured
+  float default_std_eps = 0.01f;      ///< [m] ε of height_std
+  float default_area_eps = 0.10f;     ///< ε of area, as a share of the node's area
 
   static std::vector<ParamSpec> describe();
 };
@@ -96,9 +97,9 @@ std::vector<Edge> componentEdges(const Cloud& cloud, const std::vector<Component
 
 /// Components with adjacent H fragments merged (mergeSurfaceFragments).
 struct MergedComponents {
-  std::vector<Component> components;           ///< ids renumbered 0..n-1
-  std::vector<std::vector<int>> merged_from;   ///< per component: the input indices it holds
-  std::vector<Edge> edges;                     ///< adjacency between the merged components
+  std::vector<Component> components;          ///< ids renumbered 0..n-1
+  std::vector<std::vector<int>> merged_from;  ///< per component: the input indices it holds
+  std::vector<Edge> edges;                    ///< adjacency between the merged components
 };
 
 /// Adjacent H components whose heights differ by at most `max_height_difference` are one surface

@@ -22,21 +22,26 @@ enum class LevelMode {
 /// The axis that points up (roughly) before levelling, used as the floor's prior.
 enum class UpPrior {
   Sensor,  ///< the sensor's own up axis: -y of its optical frame, carried through VIEWPOINT
-  PosX, NegX, PosY, NegY, PosZ, NegZ
+  PosX,
+  NegX,
+  PosY,
+  NegY,
+  PosZ,
+  NegZ
 };
 
 struct LevelParams {
-  LevelMode mode = LevelMode::Auto;             ///< see LevelMode
-  UpPrior up = UpPrior::Sensor;                 ///< prior for the floor normal
-  float voxel = 0.03f;                          ///< [m] leaf of the downsampled copy RANSAC runs on
-  float distance_threshold = 0.02f;             ///< [m] RANSAC inlier distance to the plane
-  float max_prior_angle_deg = 45.0f;            ///< [deg] floor normal at most this far from the up prior
-  float min_floor_fraction = 0.02f;             ///< share of the downsampled points the floor must hold
-  int max_planes = 8;                           ///< planes extracted before choosing the floor
-  int ransac_iterations = 400;                  ///< RANSAC iterations per plane
-  float level_tolerance = 0.02f;                ///< [m] a floor this close to z = 0 ...
-  float level_tolerance_deg = 2.0f;             ///< [deg] ... and this close to +z counts as level
-  float max_below_fraction = 0.05f;             ///< share of points allowed below the floor (noise)
+  LevelMode mode = LevelMode::Auto;   ///< see LevelMode
+  UpPrior up = UpPrior::Sensor;       ///< prior for the floor normal
+  float voxel = 0.03f;                ///< [m] leaf of the downsampled copy RANSAC runs on
+  float distance_threshold = 0.02f;   ///< [m] RANSAC inlier distance to the plane
+  float max_prior_angle_deg = 45.0f;  ///< [deg] floor normal at most this far from the up prior
+  float min_floor_fraction = 0.02f;   ///< share of the downsampled points the floor must hold
+  int max_planes = 8;                 ///< planes extracted before choosing the floor
+  int ransac_iterations = 400;        ///< RANSAC iterations per plane
+  float level_tolerance = 0.02f;      ///< [m] a floor this close to z = 0 ...
+  float level_tolerance_deg = 2.0f;   ///< [deg] ... and this close to +z counts as level
+  float max_below_fraction = 0.05f;   ///< share of points allowed below the floor (noise)
 
   static std::vector<ParamSpec> describe();
 };
@@ -44,12 +49,12 @@ struct LevelParams {
 /// One plane RANSAC found and why it was or was not taken as the floor.
 struct FloorCandidate {
   Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  ///< unit, oriented along the up prior
-  float offset = 0.0f;            ///< plane: normal . x + offset = 0 (frame after VIEWPOINT)
-  std::size_t inliers = 0;        ///< on the downsampled copy
+  float offset = 0.0f;                                ///< plane: normal . x + offset = 0 (frame after VIEWPOINT)
+  std::size_t inliers = 0;                            ///< on the downsampled copy
   float angle_to_prior_deg = 0.0f;
-  float below_fraction = 0.0f;    ///< share of points below the plane
+  float below_fraction = 0.0f;  ///< share of points below the plane
   bool chosen = false;
-  std::string verdict;            ///< "floor", "points below it", ...
+  std::string verdict;  ///< "floor", "points below it", ...
 };
 
 struct LevelResult {
@@ -59,10 +64,10 @@ struct LevelResult {
   bool levelled = false;   ///< a floor was estimated and the cloud rotated/translated onto it
   bool floor_found = false;
   Eigen::Vector3f up_prior = Eigen::Vector3f::UnitZ();
-  float tilt_deg = 0.0f;           ///< angle of the floor normal to +z before levelling
-  float floor_height = 0.0f;       ///< [m] floor plane's offset from the origin along its normal, before levelling
+  float tilt_deg = 0.0f;      ///< angle of the floor normal to +z before levelling
+  float floor_height = 0.0f;  ///< [m] floor plane's offset from the origin along its normal, before levelling
   Eigen::Vector3f floor_center = Eigen::Vector3f::Zero();  ///< centroid of the floor points, before levelling
-  std::size_t floor_points = 0;    ///< full-resolution points within the threshold of the floor
+  std::size_t floor_points = 0;                            ///< full-resolution points within the threshold of the floor
   std::size_t downsampled_points = 0;
   std::vector<FloorCandidate> candidates;
   double time_ms = 0.0;

@@ -10,8 +10,8 @@
 #include <Eigen/Geometry>
 
 #include "furnigraph/cloud.h"
-#include "furnigraph/io.h"
 #include "furnigraph/graph.h"
+#include "furnigraph/io.h"
 
 namespace fg {
 
@@ -34,12 +34,12 @@ struct ModelSource {
 
 struct FurnitureModelFile {
   std::string name;
-  std::string cls;            ///< furniture class ("chair", ...)
-  std::string cloud;          ///< merged cloud, relative to the model file ("" if none)
+  std::string cls;    ///< furniture class ("chair", ...)
+  std::string cloud;  ///< merged cloud, relative to the model file ("" if none)
   FurnitureGraph graph;
   std::string parameters = "{}";  ///< JSON text: the parameters used (extraction, graph, ...)
-  std::string tool;           ///< "furnigraph 0.1.0"
-  std::string date;           ///< ISO 8601
+  std::string tool;               ///< "furnigraph 0.1.0"
+  std::string date;               ///< ISO 8601
   std::vector<ModelSource> sources;
 };
 

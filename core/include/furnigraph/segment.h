@@ -29,12 +29,12 @@ struct SegmentParams {
 };
 
 struct SegmentResult {
-  std::vector<int> object;          ///< indices of the object's points in the input cloud
+  std::vector<int> object;  ///< indices of the object's points in the input cloud
   std::size_t floor_points = 0, wall_points = 0, other_points = 0, small_points = 0;
-  std::size_t clusters = 0;         ///< clusters large enough to be an object
-  std::size_t joined = 0;           ///< clusters that joined the chosen one (inside `extent`)
+  std::size_t clusters = 0;  ///< clusters large enough to be an object
+  std::size_t joined = 0;    ///< clusters that joined the chosen one (inside `extent`)
   Eigen::Vector3f object_center = Eigen::Vector3f::Zero();
-  std::string summary;              ///< what was removed and why, one sentence
+  std::string summary;  ///< what was removed and why, one sentence
 };
 
 /// The object of a levelled view (z up, floor at z = 0): floor and walls removed, the rest

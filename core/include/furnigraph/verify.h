@@ -25,8 +25,8 @@ class KdTree3;
 }
 
 struct VerifyParams {
-  float bin_deg = 0.3f;           ///< [deg] finest direction cell of the visibility buffer
-  float surface_tol = 0.04f;      ///< [m] a model point this near its ray's return (plus noise and cell terms) is explained
+  float bin_deg = 0.3f;       ///< [deg] finest direction cell of the visibility buffer
+  float surface_tol = 0.04f;  ///< [m] a model point this near its ray's return (plus noise and cell terms) is explained
   float violation_weight = 2.0f;  ///< a pose is ranked by explained - this x seen-through points
   float refine_reach = 0.12f;     ///< [m] refinement pairs a model point with a scene point this near
   int refine_iterations = 4;      ///< alignment steps after the best hypothesis
@@ -109,20 +109,20 @@ class VisibilityBuffer {
 
 /// What the sensor says about a posed model.
 struct Verification {
-  bool done = false;       ///< false: no shape
+  bool done = false;  ///< false: no shape
   /// false: the scene's sensor is unknown (a world-frame cloud): the model was fitted to the
   /// scene's points (fitModel): visible = its points, explained = those with a scene point within
   /// the tolerance; nothing is seen through or hidden, as no ray is known.
   bool sensor = true;
-  FloorPose pose;          ///< model to scene
+  FloorPose pose;                                  ///< model to scene
   Eigen::Vector2f front = Eigen::Vector2f(0, -1);  ///< the model's front in the scene (unit)
-  int visible = 0;         ///< model points the sensor would see from where it stood, in its view
-  int explained = 0;       ///< ... with a return at their range
-  int violated = 0;        ///< ... seen through: the return is farther along the ray
-  int hidden = 0;          ///< ... behind a nearer return
-  int unknown = 0;         ///< ... in a direction with no return
+  int visible = 0;                            ///< model points the sensor would see from where it stood, in its view
+  int explained = 0;                          ///< ... with a return at their range
+  int violated = 0;                           ///< ... seen through: the return is farther along the ray
+  int hidden = 0;                             ///< ... behind a nearer return
+  int unknown = 0;                            ///< ... in a direction with no return
   int explained_main = 0, violated_main = 0;  ///< of explained and violated: on the model's main node
-  int hypotheses = 0;      ///< poses tried
+  int hypotheses = 0;                         ///< poses tried
   /// Scene points of the graph within the posed model's volume (over its footprint, between the
   /// floor band and its top), and of those the ones no model surface is near: something solid
   /// where the model is open (a box's side under a "table top", a couch's base under its seat).
@@ -130,7 +130,9 @@ struct Verification {
   float intrudingShare() const { return inside > 0 ? float(intruding) / float(inside) : 0.0f; }
   float explainedShare() const { return visible > 0 ? float(explained) / float(visible) : 0.0f; }
   /// Of the points with evidence, the share seen through.
-  float violatedShare() const { return explained + violated > 0 ? float(violated) / float(explained + violated) : 0.0f; }
+  float violatedShare() const {
+    return explained + violated > 0 ? float(violated) / float(explained + violated) : 0.0f;
+  }
   /// The same for the points on the model's main node, and for the others (its parts).
   float violatedShareMain() const {
     return explained_main + violated_main > 0 ? float(violated_main) / float(explained_main + violated_main) : 0.0f;

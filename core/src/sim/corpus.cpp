@@ -115,17 +115,17 @@ std::vector<std::string> splitTabs(const std::string& line) {
 
 const std::vector<ReservedEntry>& reservedEntries() {
   static const std::vector<ReservedEntry> kReserved = {
-      {"BlendSwap-CC-BY", 58, "Table"},          {"BlendSwap-CC-0", 93, "Chair"},
-      {"BlendSwap-CC-0", 95, "Couch"},           {"BlendSwap-CC-BY", 22, "Coffee table"},
-      {"BlendSwap-CC-0", 2, "Bed"},              {"BlendSwap-CC-BY", 130, "Dresser with drawers"},
-      {"BlendSwap-CC-0", 27, "Oak table"},       {"BlendSwap-CC-0", 134, "Table"},
-      {"BlendSwap-CC-0", 171, "Chair"},          {"BlendSwap-CC-0", 143, "Chair"},
-      {"BlendSwap-CC-0", 132, "Sofa"},           {"BlendSwap-CC-0", 21, "Corner sofa"},
-      {"Scopia", 34, "Coffee table"},            {"Scopia", 177, "Coffee table"},
-      {"BlendSwap-CC-BY", 31, "Child bed"},      {"BlendSwap-CC-BY", 77, "Bed"},
-      {"BlendSwap-CC-BY", 75, "Chest"},          {"BlendSwap-CC-0", 144, "Drawers cabinet"},
-      {"BlendSwap-CC-BY", 63, "Wardrobe"},       {"BlendSwap-CC-BY", 121, "Bookcase"},
-      {"BlendSwap-CC-BY", 66, "Wheelchair"},     {"BlendSwap-CC-0", 159, "Piano bench"}};
+      {"BlendSwap-CC-BY", 58, "Table"},      {"BlendSwap-CC-0", 93, "Chair"},
+      {"BlendSwap-CC-0", 95, "Couch"},       {"BlendSwap-CC-BY", 22, "Coffee table"},
+      {"BlendSwap-CC-0", 2, "Bed"},          {"BlendSwap-CC-BY", 130, "Dresser with drawers"},
+      {"BlendSwap-CC-0", 27, "Oak table"},   {"BlendSwap-CC-0", 134, "Table"},
+      {"BlendSwap-CC-0", 171, "Chair"},      {"BlendSwap-CC-0", 143, "Chair"},
+      {"BlendSwap-CC-0", 132, "Sofa"},       {"BlendSwap-CC-0", 21, "Corner sofa"},
+      {"Scopia", 34, "Coffee table"},        {"Scopia", 177, "Coffee table"},
+      {"BlendSwap-CC-BY", 31, "Child bed"},  {"BlendSwap-CC-BY", 77, "Bed"},
+      {"BlendSwap-CC-BY", 75, "Chest"},      {"BlendSwap-CC-0", 144, "Drawers cabinet"},
+      {"BlendSwap-CC-BY", 63, "Wardrobe"},   {"BlendSwap-CC-BY", 121, "Bookcase"},
+      {"BlendSwap-CC-BY", 66, "Wheelchair"}, {"BlendSwap-CC-0", 159, "Piano bench"}};
   return kReserved;
 }
 
@@ -175,7 +175,8 @@ std::vector<CorpusPiece> readCorpusTable(const std::string& path) {
     CorpusPiece p;
     p.catalog = f[0];
     const float index = number(f[1], where);
-    if (index < 0 || index != std::floor(index) || index > 1e6f) throw InputError(where, "index must be a whole number");
+    if (index < 0 || index != std::floor(index) || index > 1e6f)
+      throw InputError(where, "index must be a whole number");
     p.index = int(index);
     p.name = f[2];
     p.cls = f[3];
@@ -269,8 +270,8 @@ FurnitureModel loadCorpusFurniture(const std::string& catalog_dir, const CorpusP
                                piece.name + "' (another version of the catalog?)");
   const std::string obj = zip.read(r.model);
   TriangleMesh mesh = loadMeshFromMemory(obj, path + ":" + r.model, r.size_cm / 100.0f, r.model_rotation);
-  FurnitureModel m = meshFurniture(std::move(mesh), piece.cls == "distractor" ? "distractor:" + piece.name : piece.cls,
-                                   piece.id());
+  FurnitureModel m =
+      meshFurniture(std::move(mesh), piece.cls == "distractor" ? "distractor:" + piece.name : piece.cls, piece.id());
   m.split = piece.split;
   return m;
 }

@@ -40,8 +40,10 @@ struct Builder {
       for (float sy : {-1.0f, 1.0f}) {
         const V c(sx * (hx - inset - side / 2), sy * (hy - inset - side / 2), 0);
         const std::string name = "leg_" + std::to_string(k++);
-        if (round) cylinderLeg(name, c, side / 2, h);
-        else box(name, "leg", c - V(side / 2, side / 2, 0), c + V(side / 2, side / 2, h));
+        if (round)
+          cylinderLeg(name, c, side / 2, h);
+        else
+          box(name, "leg", c - V(side / 2, side / 2, 0), c + V(side / 2, side / 2, h));
       }
   }
   FurnitureModel done(const char* cls, float main_height) {
@@ -111,12 +113,18 @@ float pick(const Draw& d, float lo, float hi) {
 
 const char* className(FurnitureClass c) {
   switch (c) {
-    case FurnitureClass::DiningTable: return "dining_table";
-    case FurnitureClass::Chair: return "chair";
-    case FurnitureClass::Couch: return "couch";
-    case FurnitureClass::CenterTable: return "center_table";
-    case FurnitureClass::Bed: return "bed";
-    case FurnitureClass::ChestOfDrawers: return "chest_of_drawers";
+    case FurnitureClass::DiningTable:
+      return "dining_table";
+    case FurnitureClass::Chair:
+      return "chair";
+    case FurnitureClass::Couch:
+      return "couch";
+    case FurnitureClass::CenterTable:
+      return "center_table";
+    case FurnitureClass::Bed:
+      return "bed";
+    case FurnitureClass::ChestOfDrawers:
+      return "chest_of_drawers";
   }
   return "?";
 }
@@ -167,7 +175,8 @@ FurnitureModel makeFurniture(FurnitureClass cls, std::mt19937* rng_in, float qua
       b.box("backrest", "vertical", V(-hx, hy - bt, h + 0.12f), V(hx, hy, back_top));
       // Its two posts join it to the seat.
       for (float sx : {-1.0f, 1.0f})
-        b.box(sx < 0 ? "post_0" : "post_1", "", V(sx < 0 ? -hx : hx - side, hy - bt, h), V(sx < 0 ? -hx + side : hx, hy, h + 0.12f));
+        b.box(sx < 0 ? "post_0" : "post_1", "", V(sx < 0 ? -hx : hx - side, hy - bt, h),
+              V(sx < 0 ? -hx + side : hx, hy, h + 0.12f));
       return b.done("chair", h);
     }
     case FurnitureClass::Couch: {
@@ -177,7 +186,8 @@ FurnitureModel makeFurniture(FurnitureClass cls, std::mt19937* rng_in, float qua
       const float base = pick(draw, 0.10f, 0.14f);
       // Base block (its front is a vertical plane), a curved seat cushion, backrest, two arms.
       b.box("front", "vertical", V(-hx + arm_w, -hy, base), V(hx - arm_w, hy - back_t, h - 0.12f));
-      b.cushion("seat", "horizontal", V(-hx + arm_w, -hy, h - 0.12f), V(hx - arm_w, hy - back_t, h), pick(draw, 0.012f, 0.025f));
+      b.cushion("seat", "horizontal", V(-hx + arm_w, -hy, h - 0.12f), V(hx - arm_w, hy - back_t, h),
+                pick(draw, 0.012f, 0.025f));
       b.box("backrest", "vertical", V(-hx, hy - back_t, base), V(hx, hy, back_h));
       b.box("side_left", "vertical", V(-hx, -hy, base), V(-hx + arm_w, hy - back_t, arm_h));
       b.box("side_right", "vertical", V(hx - arm_w, -hy, base), V(hx, hy - back_t, arm_h));
@@ -208,13 +218,15 @@ FurnitureModel makeFurniture(FurnitureClass cls, std::mt19937* rng_in, float qua
       const int drawers = h > 0.95f ? 5 : 4;
       const float dh = (h - t - plinth) / float(drawers), gap = 0.006f;
       // All drawer fronts together form the front plane (one V component): one Part.
-      b.m.parts.push_back({"front", "vertical", Eigen::AlignedBox3f(V(-hx + t, -hy, plinth), V(hx - t, -hy + 0.02f, h - t))});
+      b.m.parts.push_back(
+          {"front", "vertical", Eigen::AlignedBox3f(V(-hx + t, -hy, plinth), V(hx - t, -hy + 0.02f, h - t))});
       const int front = int(b.m.parts.size()) - 1;
       for (int k = 0; k < drawers; ++k) {
         const float z0 = plinth + float(k) * dh + gap / 2, z1 = plinth + float(k + 1) * dh - gap / 2;
         b.m.mesh.appendPart(makeBox(V(-hx + t + gap, -hy, z0), V(hx - t - gap, -hy + 0.02f, z1)), front);
         // A handle: a small box standing out of the front.
-        b.m.mesh.appendPart(makeBox(V(-0.06f, -hy - 0.02f, 0.5f * (z0 + z1) - 0.01f), V(0.06f, -hy, 0.5f * (z0 + z1) + 0.01f)), front);
+        b.m.mesh.appendPart(
+            makeBox(V(-0.06f, -hy - 0.02f, 0.5f * (z0 + z1) - 0.01f), V(0.06f, -hy, 0.5f * (z0 + z1) + 0.01f)), front);
       }
       // Behind the drawer fronts, a body so that gaps do not look into nothing.
       b.m.mesh.appendPart(makeBox(V(-hx + t, -hy + 0.02f, plinth), V(hx - t, hy - t, h - t)), -1);
@@ -226,13 +238,19 @@ FurnitureModel makeFurniture(FurnitureClass cls, std::mt19937* rng_in, float qua
 
 std::vector<CatalogEntry> readCatalog(const std::string& mesh_dir) {
   // Which catalog models stand for the six classes; the rest are distractors.
-  static const std::array<std::pair<const char*, const char*>, 13> kClass = {{
-      {"table", "dining_table"}, {"squareTable", "dining_table"}, {"roundTable", "dining_table"},
-      {"chair", "chair"}, {"chair2", "chair"},
-      {"sofa", "couch"}, {"sofa2", "couch"},
-      {"coffeeTable", "center_table"},
-      {"bed", "bed"}, {"bed140x190", "bed"}, {"bed90x190", "bed"},
-      {"chest", "chest_of_drawers"}, {"dresser", "chest_of_drawers"}}};
+  static const std::array<std::pair<const char*, const char*>, 13> kClass = {{{"table", "dining_table"},
+                                                                              {"squareTable", "dining_table"},
+                                                                              {"roundTable", "dining_table"},
+                                                                              {"chair", "chair"},
+                                                                              {"chair2", "chair"},
+                                                                              {"sofa", "couch"},
+                                                                              {"sofa2", "couch"},
+                                                                              {"coffeeTable", "center_table"},
+                                                                              {"bed", "bed"},
+                                                                              {"bed140x190", "bed"},
+                                                                              {"bed90x190", "bed"},
+                                                                              {"chest", "chest_of_drawers"},
+                                                                              {"dresser", "chest_of_drawers"}}};
   const std::string path = mesh_dir + "/catalog_dimensions.tsv";
   std::ifstream in(path);
   if (!in) throw InputError(path, "cannot read the mesh catalog");

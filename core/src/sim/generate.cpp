@@ -10,8 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "furnigraph/error.h"
 #include "../voxel.h"
+#include "furnigraph/error.h"
 
 namespace fg::sim {
 namespace {
@@ -20,8 +20,8 @@ using V = Eigen::Vector3f;
 constexpr float kDeg = float(M_PI / 180.0);
 
 std::uint32_t colorFor(const std::string& kind, const std::string& cls) {
-  if (kind == "floor") return 0xFF9C8A74u;   // wooden floor
-  if (kind == "wall") return 0xFFD8D4CCu;    // off-white
+  if (kind == "floor") return 0xFF9C8A74u;  // wooden floor
+  if (kind == "wall") return 0xFFD8D4CCu;   // off-white
   if (kind == "clutter") return 0xFF5F7FA8u;
   if (cls == "dining_table") return 0xFFA0703Cu;
   if (cls == "chair") return 0xFF7A4E2Au;
@@ -57,17 +57,18 @@ nlohmann::json poseJson(const Eigen::Isometry3f& t) {
 nlohmann::json objectJson(const PlacedObject& o, const std::map<std::uint32_t, std::size_t>* pixels) {
   const Eigen::AlignedBox3f lb = o.model.mesh.bounds();
   const float yaw = std::atan2(o.pose.linear()(1, 0), o.pose.linear()(0, 0));
-  nlohmann::json j = {{"id", o.id},
-                      {"kind", o.kind},
-                      {"class", o.model.cls},
-                      {"instance", o.model.instance},
-                      {"pose", poseJson(o.pose)},
-                      {"center", {o.pose.translation().x(), o.pose.translation().y(), 0.5f * (lb.min().z() + lb.max().z())}},
-                      {"yaw", yaw},
-                      {"size", {o.model.size.x(), o.model.size.y(), o.model.size.z()}},
-                      {"front", {std::sin(yaw), -std::cos(yaw)}},
-                      {"split", o.kind == "furniture" || o.kind == "distractor" ? o.model.split : std::string()},
-                      {"main_height", o.model.main_height}};
+  nlohmann::json j = {
+      {"id", o.id},
+      {"kind", o.kind},
+      {"class", o.model.cls},
+      {"instance", o.model.instance},
+      {"pose", poseJson(o.pose)},
+      {"center", {o.pose.translation().x(), o.pose.translation().y(), 0.5f * (lb.min().z() + lb.max().z())}},
+      {"yaw", yaw},
+      {"size", {o.model.size.x(), o.model.size.y(), o.model.size.z()}},
+      {"front", {std::sin(yaw), -std::cos(yaw)}},
+      {"split", o.kind == "furniture" || o.kind == "distractor" ? o.model.split : std::string()},
+      {"main_height", o.model.main_height}};
   nlohmann::json parts = nlohmann::json::array();
   for (const Part& p : o.model.parts)
     parts.push_back({{"name", p.name},
@@ -134,7 +135,8 @@ std::vector<ParamSpec> ScenesParams::describe() {
   ParamTable<ScenesParams> t;
   t.integer("min-objects", &ScenesParams::min_objects, "", 0, 8, "pieces of furniture per scene, at least")
       .integer("max-objects", &ScenesParams::max_objects, "", 0, 8, "pieces of furniture per scene, at most")
-      .real("distractors", &ScenesParams::distractor_probability, "", 0, 1, "chance of a piece from outside the library")
+      .real("distractors", &ScenesParams::distractor_probability, "", 0, 1,
+            "chance of a piece from outside the library")
       .integer("max-clutter", &ScenesParams::max_clutter, "", 0, 20, "small boxes on the floor, at most")
       .real("room-min", &ScenesParams::room_min, "m", 3, 20, "room side, at least")
       .real("room-max", &ScenesParams::room_max, "m", 3, 20, "room side, at most")
@@ -156,8 +158,10 @@ std::vector<ParamSpec> ScenesParams::describe() {
       .real("fused", &ScenesParams::fused_probability, "", 0, 1,
             "chance a scene is one unorganized cloud fused from several views and decimated (a room scan)")
       .integer("fused-views", &ScenesParams::fused_views, "", 2, 16, "views a fused scene is made of")
-      .real("density-min", &ScenesParams::density_min, "1/m^2", 10, 1e6, "a fused scene's points per square metre, at least")
-      .real("density-max", &ScenesParams::density_max, "1/m^2", 10, 1e6, "a fused scene's points per square metre, at most")
+      .real("density-min", &ScenesParams::density_min, "1/m^2", 10, 1e6,
+            "a fused scene's points per square metre, at least")
+      .real("density-max", &ScenesParams::density_max, "1/m^2", 10, 1e6,
+            "a fused scene's points per square metre, at most")
       .real("viewpoint", &ScenesParams::viewpoint_probability, "", 0, 1,
             "chance a fused scene keeps a VIEWPOINT (else its points are in the world frame, z up)");
   return t.specs();
@@ -323,7 +327,8 @@ struct SceneBuilder {
       PlacedObject w = o;
       w.pose = where * o.pose;
       fps.push_back(footprint(w, margin));
-      if (!inside(wall_ok ? footprint(w, 0.0f) : fps.back(), wall_ok ? 0.0f : 0.05f) || !clear(fps.back())) return false;
+      if (!inside(wall_ok ? footprint(w, 0.0f) : fps.back(), wall_ok ? 0.0f : 0.05f) || !clear(fps.back()))
+        return false;
     }
     for (std::size_t k = 0; k < group.size(); ++k) {
       PlacedObject w = group[k];
@@ -615,12 +620,11 @@ void fuse(SimulatedScene& s, const Renderer& renderer, const ScenesParams& p,
     // Around the room near its walls, at a place no piece stands on (turned on until one is free).
     for (int turn = 0; turn < 12; ++turn) {
       const float a = 2.0f * float(M_PI) * (float(k) + 0.08f * float(turn)) / float(p.fused_views);
-      const V eye(centre.x() + 0.4f * (hi.x() - lo.x()) * std::sin(a), centre.y() - 0.4f * (hi.y() - lo.y()) * std::cos(a),
-                  1.0f + 0.6f * u(extra));
-      const std::array<Eigen::Vector2f, 4> me = {Eigen::Vector2f(eye.x() - 0.2f, eye.y() - 0.2f),
-                                                 Eigen::Vector2f(eye.x() + 0.2f, eye.y() - 0.2f),
-                                                 Eigen::Vector2f(eye.x() + 0.2f, eye.y() + 0.2f),
-                                                 Eigen::Vector2f(eye.x() - 0.2f, eye.y() + 0.2f)};
+      const V eye(centre.x() + 0.4f * (hi.x() - lo.x()) * std::sin(a),
+                  centre.y() - 0.4f * (hi.y() - lo.y()) * std::cos(a), 1.0f + 0.6f * u(extra));
+      const std::array<Eigen::Vector2f, 4> me = {
+          Eigen::Vector2f(eye.x() - 0.2f, eye.y() - 0.2f), Eigen::Vector2f(eye.x() + 0.2f, eye.y() - 0.2f),
+          Eigen::Vector2f(eye.x() + 0.2f, eye.y() + 0.2f), Eigen::Vector2f(eye.x() - 0.2f, eye.y() + 0.2f)};
       bool free = true;
       for (const auto& t : taken) free = free && !overlaps(me, t);
       if (!free) continue;
@@ -660,7 +664,12 @@ void fuse(SimulatedScene& s, const Renderer& renderer, const ScenesParams& p,
 SimulatedScene simulateScene(const ScenesParams& p, const SensorParams& sensor, std::uint64_t seed,
                              const std::string& mesh_dir, PieceSource* source) {
   SimulatedScene s;
-  SceneBuilder b{p, source, mesh_dir, s, std::mt19937_64(seed), std::mt19937_64(seed ^ 0xA11A9E5EEDull),
+  SceneBuilder b{p,
+                 source,
+                 mesh_dir,
+                 s,
+                 std::mt19937_64(seed),
+                 std::mt19937_64(seed ^ 0xA11A9E5EEDull),
                  std::mt19937(std::uint32_t(seed * 2654435761u + 5u))};
   const float sx = b.uniform(p.room_min, p.room_max), sy = b.uniform(p.room_min, p.room_max);
   s.sensor = sensor;
@@ -733,7 +742,8 @@ std::string viewsGroundTruthJson(const ViewSet& set, const std::vector<std::stri
   j["format"] = "furnigraph-sim-views";
   j["version"] = 1;
   j["seed"] = seed;
-  j["room"] = {{"min", {set.room.min.x(), set.room.min.y()}}, {"max", {set.room.max.x(), set.room.max.y()}},
+  j["room"] = {{"min", {set.room.min.x(), set.room.min.y()}},
+               {"max", {set.room.max.x(), set.room.max.y()}},
                {"wall_height", set.room.wall_height}};
   j["objects"] = nlohmann::json::array();
   std::map<std::uint32_t, std::size_t> total;
@@ -760,13 +770,18 @@ std::string sceneGroundTruthJson(const SimulatedScene& s, const std::string& fil
   j["version"] = 1;
   j["seed"] = seed;
   j["file"] = file;
-  j["room"] = {{"min", {s.room.min.x(), s.room.min.y()}}, {"max", {s.room.max.x(), s.room.max.y()}},
+  j["room"] = {{"min", {s.room.min.x(), s.room.min.y()}},
+               {"max", {s.room.max.x(), s.room.max.y()}},
                {"wall_height", s.room.wall_height}};
   j["sensor"] = {{"true_pose", poseJson(s.view.true_pose)},
                  {"viewpoint", poseJson(s.view.given_pose)},
                  {"intrinsics",
-                  {{"width", s.sensor.width}, {"height", s.sensor.height}, {"fx", s.sensor.fx}, {"fy", s.sensor.fy},
-                   {"cx", s.sensor.cx}, {"cy", s.sensor.cy}}},
+                  {{"width", s.sensor.width},
+                   {"height", s.sensor.height},
+                   {"fx", s.sensor.fx},
+                   {"fy", s.sensor.fy},
+                   {"cx", s.sensor.cx},
+                   {"cy", s.sensor.cy}}},
                  {"profile", s.sensor.profile}};
   j["cloud"] = {{"organized", !s.fused}, {"frame", s.world_frame ? "world" : "sensor"}};
   if (s.fused) {

@@ -3,9 +3,9 @@
 #include <cmath>
 #include <filesystem>
 
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 
 #include "furnigraph/error.h"
 
@@ -116,7 +116,8 @@ TriangleMesh fromScene(const aiScene* scene, const std::string& name, const Eige
     for (unsigned f = 0; f < am->mNumFaces; ++f) {
       const aiFace& face = am->mFaces[f];
       if (face.mNumIndices != 3) continue;  // points and lines
-      m.triangles.emplace_back(base + int(face.mIndices[0]), base + int(face.mIndices[1]), base + int(face.mIndices[2]));
+      m.triangles.emplace_back(base + int(face.mIndices[0]), base + int(face.mIndices[1]),
+                               base + int(face.mIndices[2]));
     }
   }
   if (m.triangles.empty()) throw InputError(name, "the mesh has no triangles");
@@ -130,8 +131,9 @@ TriangleMesh fromScene(const aiScene* scene, const std::string& name, const Eige
   return m;
 }
 
-constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
-                                  aiProcess_DropNormals | aiProcess_FindDegenerates | aiProcess_SortByPType;
+constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_PreTransformVertices | aiProcess_DropNormals | aiProcess_FindDegenerates |
+                                  aiProcess_SortByPType;
 
 }  // namespace
 
@@ -139,7 +141,8 @@ TriangleMesh loadMesh(const std::string& path, const Eigen::Vector3f& size, bool
   if (!std::filesystem::is_regular_file(path)) throw InputError(path, "no such mesh file");
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(path, kImportFlags);
-  if (!scene || !scene->mRootNode) throw InputError(path, std::string("cannot read the mesh: ") + importer.GetErrorString());
+  if (!scene || !scene->mRootNode)
+    throw InputError(path, std::string("cannot read the mesh: ") + importer.GetErrorString());
   return fromScene(scene, path, size, y_up, Eigen::Matrix3f::Identity());
 }
 
@@ -149,7 +152,8 @@ TriangleMesh loadMeshFromMemory(const std::string& data, const std::string& name
   std::string hint = std::filesystem::path(name).extension().string();
   if (!hint.empty()) hint.erase(0, 1);
   const aiScene* scene = importer.ReadFileFromMemory(data.data(), data.size(), kImportFlags, hint.c_str());
-  if (!scene || !scene->mRootNode) throw InputError(name, std::string("cannot read the mesh: ") + importer.GetErrorString());
+  if (!scene || !scene->mRootNode)
+    throw InputError(name, std::string("cannot read the mesh: ") + importer.GetErrorString());
   return fromScene(scene, name, size, true, rotation);
 }
 

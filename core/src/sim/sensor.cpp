@@ -28,9 +28,11 @@ std::vector<ParamSpec> SensorParams::describe() {
       .real("lateral-sigma", &SensorParams::lateral_sigma_px, "px", 0, 5, "jitter of each pixel's ray")
       .real("disparity-step", &SensorParams::disparity_step_px, "px", 0, 1, "disparity resolution (0 = none)")
       .real("baseline", &SensorParams::baseline, "m", 0.001, 1, "IR projector offset along +x")
-      .real("grazing-start", &SensorParams::grazing_start_deg, "deg", 0, 90, "incidence where returns start to go missing")
+      .real("grazing-start", &SensorParams::grazing_start_deg, "deg", 0, 90,
+            "incidence where returns start to go missing")
       .real("grazing-end", &SensorParams::grazing_end_deg, "deg", 0, 90, "incidence beyond which all are missing")
-      .real("shadow-drop", &SensorParams::shadow_drop, "", 0, 1, "probability a pixel in the projector's shadow is missing")
+      .real("shadow-drop", &SensorParams::shadow_drop, "", 0, 1,
+            "probability a pixel in the projector's shadow is missing")
       .boolean("color", &SensorParams::color, "shade an RGB colour per object")
       .real("flying-pixels", &SensorParams::flying_pixels, "", 0, 1,
             "share of pixels on a depth step whose return mixes both depths (time-of-flight)")
@@ -63,7 +65,9 @@ SensorParams sensorProfile(const std::string& name) {
   return p;
 }
 
-std::vector<std::string> sensorProfileNames() { return {"kinect1", "tof"}; }
+std::vector<std::string> sensorProfileNames() {
+  return {"kinect1", "tof"};
+}
 
 Eigen::Isometry3f lookAt(const Eigen::Vector3f& eye, const Eigen::Vector3f& target) {
   const Eigen::Vector3f z = (target - eye).normalized();  // forward
@@ -180,8 +184,8 @@ void addFlyingPixels(Cloud& c, const SensorParams& p, Rng& rng) {
 
 }  // namespace
 
-RenderResult Renderer::render(const Eigen::Isometry3f& pose, const Eigen::Isometry3f& given_pose,
-                              const SensorParams& p, std::uint64_t seed) const {
+RenderResult Renderer::render(const Eigen::Isometry3f& pose, const Eigen::Isometry3f& given_pose, const SensorParams& p,
+                              std::uint64_t seed) const {
   const auto t0 = std::chrono::steady_clock::now();
   RenderResult r;
   Cloud& c = r.cloud;

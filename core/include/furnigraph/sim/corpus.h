@@ -25,7 +25,7 @@ struct CorpusPiece {
   std::string cls;      ///< one of the six class names, or "distractor"
   std::string split;    ///< "tune" or "validation"
   Eigen::Vector3f size_cm = Eigen::Vector3f::Zero();  ///< width, depth, height as the catalog gives them
-  std::string category; ///< the catalog's category ("Living room")
+  std::string category;                               ///< the catalog's category ("Living room")
   std::string id() const { return catalog + "#" + std::to_string(index); }
 };
 

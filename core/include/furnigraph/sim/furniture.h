@@ -14,22 +14,22 @@ namespace fg::sim {
 enum class FurnitureClass { DiningTable, Chair, Couch, CenterTable, Bed, ChestOfDrawers };
 constexpr int kFurnitureClassCount = 6;
 
-const char* className(FurnitureClass c);                ///< "dining_table", "chair", ...
+const char* className(FurnitureClass c);  ///< "dining_table", "chair", ...
 bool parseClassName(const std::string& name, FurnitureClass& out);
 std::vector<std::string> classNames();
 
 /// A part of a piece of furniture, in its local frame, and the geometric component it should
 /// produce (ground truth for the extraction and the graphs).
 struct Part {
-  std::string name;        ///< "top", "leg_0", "backrest", "front", ...
-  std::string component;   ///< "horizontal", "vertical", "leg", or "" (no component expected)
-  Eigen::AlignedBox3f box; ///< local axis-aligned bounds of the part
+  std::string name;         ///< "top", "leg_0", "backrest", "front", ...
+  std::string component;    ///< "horizontal", "vertical", "leg", or "" (no component expected)
+  Eigen::AlignedBox3f box;  ///< local axis-aligned bounds of the part
 };
 
 struct FurnitureModel {
-  std::string cls;        ///< class name ("chair", ...) or "distractor:<what>"
-  std::string instance;   ///< e.g. "chair_parametric", "chair2_mesh"
-  TriangleMesh mesh;      ///< local frame: base centre at the origin, z up, front towards -y
+  std::string cls;       ///< class name ("chair", ...) or "distractor:<what>"
+  std::string instance;  ///< e.g. "chair_parametric", "chair2_mesh"
+  TriangleMesh mesh;     ///< local frame: base centre at the origin, z up, front towards -y
   std::vector<Part> parts;
   Eigen::Vector3f size = Eigen::Vector3f::Zero();  ///< extent along x, y, z
   /// Height of the main horizontal surface (table top, seat, mattress, chest top).

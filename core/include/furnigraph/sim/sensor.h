@@ -6,8 +6,8 @@
 
 #include <cstdint>
 #include <map>
-#include <string>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "furnigraph/cloud.h"
@@ -39,8 +39,8 @@ struct SensorParams {
   /// Time-of-flight mixing at depth edges: the share of pixels on a depth step (a 4-neighbour
   /// more than `flying_edge` farther) whose return mixes the two depths (flying pixels). 0: none.
   float flying_pixels = 0.0f;
-  float flying_edge = 0.1f;          ///< [m] depth step that makes a flying pixel
-  std::string profile = "kinect1";   ///< the profile these values came from (ground truth)
+  float flying_edge = 0.1f;         ///< [m] depth step that makes a flying pixel
+  std::string profile = "kinect1";  ///< the profile these values came from (ground truth)
 
   static std::vector<ParamSpec> describe();
 };
@@ -63,8 +63,8 @@ Eigen::Isometry3f lookAt(const Eigen::Vector3f& eye, const Eigen::Vector3f& targ
 
 /// One object of a world to render.
 struct WorldObject {
-  std::uint32_t id = 0;      ///< written to the label field / id image (0 = no object)
-  TriangleMesh mesh;         ///< in world coordinates
+  std::uint32_t id = 0;  ///< written to the label field / id image (0 = no object)
+  TriangleMesh mesh;     ///< in world coordinates
   std::uint32_t color = 0xFFB0B0B0u;
 };
 
