@@ -59,6 +59,63 @@ bool parseFloatToken(const char* b, const char* e, double& v) {
   return ec == std::errc() && p == e;
 }
 
+/// Each field's size, type, count and offset from the header's SIZE, TYPE and COUNT lists, and the
+/// point's size (binary) or column count (ascii).
+void layoutFields(const std::string& path, const std::vector<std::string>& sizes, const std::vector<std::string>& types,
+                  const std::vector<std::string>& counts, PcdHeader& h) {
+  const std::size_t nf = h.fields.size();
+  if (sizes.size() != nf || types.size() != nf || (!counts.empty() && counts.size() != nf))
+    throw InputError(path, "PCD header: FIELDS, SIZE, TYPE and COUNT do not have the same number of entries");
+  std::size_t offset = 0, column = 0;
+  for (std::size_t i = 0; i < nf; ++i) {
+    PcdField& f = h.fields[i];
+    std::uint64_t s = 0, c = 1;
+    if (!parseUint(sizes[i], s) || (s != 1 && s != 2 && s != 4 && s != 8))
+      throw InputError(path, "PCD header: field '" + f.name + "' has SIZE '" + sizes[i] + "' (expected 1, 2, 4 or 8)");
+    if (types[i].size() != 1 || std::string("IUF").find(types[i][0]) == std::string::npos)
+      throw InputError(path, "PCD header: field '" + f.name + "' has TYPE '" + types[i] + "' (expected I, U or F)");
+    if (!counts.empty() && (!parseUint(counts[i], c) || c == 0 || c > 4096))
+      throw InputError(path, "PCD header: field '" + f.name + "' has COUNT '" + counts[i] + "'");
+    f.size = int(s);
+    f.type = types[i][0];
+    f.count = std::uint32_t(c);
+    if (f.type == 'F' && f.size != 4 && f.size != 8)
+      throw InputError(path, "PCD header: float field '" + f.name + "' has SIZE " + sizes[i]);
+    f.offset = h.data == "ascii" ? column : offset;
+    offset += std::size_t(s * c);
+    column += std::size_t(c);
+  }
+  h.point_step = offset;
+  h.columns = column;
+}
+
+/// The cloud's size against the limits: points within --max-points, WIDTH*HEIGHT = POINTS, x y z
+/// present, and no more data announced than a file within the limits may hold.
+void checkSize(const std::string& path, const LoadOptions& opt, PcdHeader& h) {
+  if (h.width == 0 || h.height == 0) throw InputError(path, "PCD header: WIDTH or HEIGHT is 0 (no points)");
+  if (h.width > opt.max_points || h.height > opt.max_points || h.height > opt.max_points / h.width)
+    throw InputError(path, "the cloud has " + std::to_string(h.width) + "x" + std::to_string(h.height) +
+                               " points, more than the limit of " + std::to_string(opt.max_points) +
+                               " (--max-points; docs/RELIABILITY.md)");
+  const std::uint64_t wh = h.width * h.height;
+  if (!h.has_points) h.points = wh;
+  if (h.points != wh)
+    throw InputError(path,
+                     "PCD header: POINTS " + std::to_string(h.points) + " but WIDTH*HEIGHT = " + std::to_string(wh));
+  auto has = [&](const char* n) {
+    return std::any_of(h.fields.begin(), h.fields.end(), [&](const PcdField& f) { return f.name == n; });
+  };
+  if (!has("x") || !has("y") || !has("z")) throw InputError(path, "the cloud has no x, y, z fields");
+  // The data's size is bounded like the file's (detail::maxFileBytes): a few hundred bytes of header
+  // may not announce gigabytes (COUNT 4096 on many fields).
+  if (const std::uint64_t data = h.points * h.point_step;
+      h.point_step > 0 && (data / h.point_step != h.points || data > detail::maxFileBytes(opt)))
+    throw InputError(path, "the header announces " + std::to_string(h.points) + " points of " +
+                               std::to_string(h.point_step) +
+                               " bytes, more data than a cloud within the limits may have (" +
+                               std::to_string(detail::maxFileBytes(opt) >> 20) + " MiB; docs/RELIABILITY.md)");
+}
+
 PcdHeader parseHeader(const std::string& path, const std::string& bytes, const LoadOptions& opt) {
   PcdHeader h;
   std::vector<std::string> sizes, types, counts;
@@ -142,52 +199,8 @@ PcdHeader parseHeader(const std::string& path, const std::string& bytes, const L
   if (!have_width) throw InputError(path, "PCD header has no WIDTH");
   if (h.data != "ascii" && h.data != "binary" && h.data != "binary_compressed")
     throw InputError(path, "unknown PCD DATA kind '" + h.data + "' (expected ascii, binary or binary_compressed)");
-  const std::size_t nf = h.fields.size();
-  if (sizes.size() != nf || types.size() != nf || (!counts.empty() && counts.size() != nf))
-    throw InputError(path, "PCD header: FIELDS, SIZE, TYPE and COUNT do not have the same number of entries");
-  std::size_t offset = 0, column = 0;
-  for (std::size_t i = 0; i < nf; ++i) {
-    PcdField& f = h.fields[i];
-    std::uint64_t s = 0, c = 1;
-    if (!parseUint(sizes[i], s) || (s != 1 && s != 2 && s != 4 && s != 8))
-      throw InputError(path, "PCD header: field '" + f.name + "' has SIZE '" + sizes[i] + "' (expected 1, 2, 4 or 8)");
-    if (types[i].size() != 1 || std::string("IUF").find(types[i][0]) == std::string::npos)
-      throw InputError(path, "PCD header: field '" + f.name + "' has TYPE '" + types[i] + "' (expected I, U or F)");
-    if (!counts.empty() && (!parseUint(counts[i], c) || c == 0 || c > 4096))
-      throw InputError(path, "PCD header: field '" + f.name + "' has COUNT '" + counts[i] + "'");
-    f.size = int(s);
-    f.type = types[i][0];
-    f.count = std::uint32_t(c);
-    if (f.type == 'F' && f.size != 4 && f.size != 8)
-      throw InputError(path, "PCD header: float field '" + f.name + "' has SIZE " + sizes[i]);
-    f.offset = h.data == "ascii" ? column : offset;
-    offset += std::size_t(s * c);
-    column += std::size_t(c);
-  }
-  h.point_step = offset;
-  h.columns = column;
-  if (h.width == 0 || h.height == 0) throw InputError(path, "PCD header: WIDTH or HEIGHT is 0 (no points)");
-  if (h.width > opt.max_points || h.height > opt.max_points || h.height > opt.max_points / h.width)
-    throw InputError(path, "the cloud has " + std::to_string(h.width) + "x" + std::to_string(h.height) +
-                               " points, more than the limit of " + std::to_string(opt.max_points) +
-                               " (--max-points; docs/RELIABILITY.md)");
-  const std::uint64_t wh = h.width * h.height;
-  if (!h.has_points) h.points = wh;
-  if (h.points != wh)
-    throw InputError(path,
-                     "PCD header: POINTS " + std::to_string(h.points) + " but WIDTH*HEIGHT = " + std::to_string(wh));
-  auto has = [&](const char* n) {
-    return std::any_of(h.fields.begin(), h.fields.end(), [&](const PcdField& f) { return f.name == n; });
-  };
-  if (!has("x") || !has("y") || !has("z")) throw InputError(path, "the cloud has no x, y, z fields");
-  // The data's size is bounded like the file's (detail::maxFileBytes): a few hundred bytes of header
-  // may not announce gigabytes (COUNT 4096 on many fields).
-  if (const std::uint64_t data = h.points * h.point_step;
-      h.point_step > 0 && (data / h.point_step != h.points || data > detail::maxFileBytes(opt)))
-    throw InputError(path, "the header announces " + std::to_string(h.points) + " points of " +
-                               std::to_string(h.point_step) +
-                               " bytes, more data than a cloud within the limits may have (" +
-                               std::to_string(detail::maxFileBytes(opt) >> 20) + " MiB; docs/RELIABILITY.md)");
+  layoutFields(path, sizes, types, counts, h);
+  checkSize(path, opt, h);
   return h;
 }
 

@@ -828,6 +828,24 @@ bool onCrease(const PN& x) {
   return nz > 0.3f && nz < 0.9f;
 }
 
+/// Moves every view but the anchor by its (x, y, yaw) of the joint step `x` (columns `col`), the
+/// rotation about `middle`; true when the largest move is below 0.05 mm and 0.01 deg (converged).
+bool applyJointStep(const Eigen::VectorXd& x, const std::vector<int>& col, const std::vector<std::size_t>& ids,
+                    const Eigen::Vector3f& middle, State& s) {
+  double largest_t = 0.0, largest_r = 0.0;
+  for (std::size_t a = 0; a < ids.size(); ++a) {
+    if (col[a] < 0) continue;
+    const Eigen::Vector3d d = x.segment<3>(col[a]);
+    largest_t = std::max(largest_t, d.head<2>().norm()), largest_r = std::max(largest_r, std::abs(d.z()));
+    // p' = R (p - c) + c + t
+    const Eigen::Isometry3f step = Eigen::Translation3f(middle + Eigen::Vector3f(float(d.x()), float(d.y()), 0.0f)) *
+                                   Eigen::AngleAxisf(float(d.z()), Eigen::Vector3f::UnitZ()) *
+                                   Eigen::Translation3f(-middle);
+    s.correction[ids[a]] = step * s.correction[ids[a]];
+  }
+  return largest_t < 5e-5 && largest_r < 0.01 * M_PI / 180.0;
+}
+
 /// The joint refinement (docs/AUTHORING.md "Registration", joint refinement): Gauss-Newton on one energy, the
 /// sum over every ordered pair of accepted views (i, j) of the point-to-plane residuals of view i's
 /// points (object and occluding edges) against their nearest object points of view j, within the
@@ -953,18 +971,7 @@ RegistrationResult::Joint refineJointly(const std::vector<Prepared>& prep, State
     const Eigen::VectorXd x = ldlt.solve(g);
     if (!x.allFinite()) break;
     ++out.iterations;
-    double largest_t = 0.0, largest_r = 0.0;
-    for (std::size_t a = 0; a < m; ++a) {
-      if (col[a] < 0) continue;
-      const Eigen::Vector3d d = x.segment<3>(col[a]);
-      largest_t = std::max(largest_t, d.head<2>().norm()), largest_r = std::max(largest_r, std::abs(d.z()));
-      // p' = R (p - c) + c + t
-      const Eigen::Isometry3f step = Eigen::Translation3f(middle + Eigen::Vector3f(float(d.x()), float(d.y()), 0.0f)) *
-                                     Eigen::AngleAxisf(float(d.z()), Eigen::Vector3f::UnitZ()) *
-                                     Eigen::Translation3f(-middle);
-      s.correction[ids[a]] = step * s.correction[ids[a]];
-    }
-    if (largest_t < 5e-5 && largest_r < 0.01 * M_PI / 180.0) {
+    if (applyJointStep(x, col, ids, middle, s)) {
       out.converged = true;
       break;
     }
