@@ -25,11 +25,12 @@ void JobRunner::retire(QFutureWatcher<void>* w) {
   watchers_.erase(std::remove(watchers_.begin(), watchers_.end(), w), watchers_.end());
   w->deleteLater();
   --running_;
-  if (running_ > 0 || !deliver_) return;
+  if (running_ > 0) return;
+  // Every job has ended: the current one is delivered (unless its work threw), and no job is current.
   std::function<void()> d = std::move(deliver_);
   deliver_ = nullptr;
   flag_.reset();
-  d();
+  if (d) d();
 }
 
 void JobRunner::wait() {

@@ -146,10 +146,13 @@ class JobRunnerTest : public QObject {
     jobs.wait();
     QVERIFY(!delivered);
     QVERIFY(!jobs.busy());
+    QVERIFY(jobs.progress() == nullptr);  // no job is current
+    QSignalSpy superseded(&jobs, &JobRunner::superseded);
     int r = 0;
     jobs.start<int>([](CancelFlag&) { return 7; }, [&r](int& v) { r = v; });
     jobs.wait();
     QCOMPARE(r, 7);
+    QCOMPARE(superseded.count(), 0);  // the job that threw had ended: nothing was superseded
   }
 };
 
