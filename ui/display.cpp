@@ -36,18 +36,12 @@ QColor componentColor(int k) {
 
 QString displayModeName(DisplayMode m) {
   switch (m) {
-    case DisplayMode::ViewsLoaded:
-      return QObject::tr("Views as loaded");
-    case DisplayMode::ViewsRegistered:
-      return QObject::tr("Views registered");
-    case DisplayMode::Segmentation:
-      return QObject::tr("Object vs removed");
-    case DisplayMode::Merged:
-      return QObject::tr("Merged cloud");
-    case DisplayMode::ComponentsByType:
-      return QObject::tr("Components by type");
-    case DisplayMode::ComponentsEach:
-      return QObject::tr("Components, one colour each");
+    case DisplayMode::ViewsLoaded: return QObject::tr("Views as loaded");
+    case DisplayMode::ViewsRegistered: return QObject::tr("Views registered");
+    case DisplayMode::Segmentation: return QObject::tr("Object vs removed");
+    case DisplayMode::Merged: return QObject::tr("Merged cloud");
+    case DisplayMode::ComponentsByType: return QObject::tr("Components by type");
+    case DisplayMode::ComponentsEach: return QObject::tr("Components, one colour each");
   }
   return {};
 }
@@ -57,16 +51,12 @@ bool modeAvailable(const AuthorSession& s, DisplayMode mode) {
   const bool reg = s.shownStage() >= Stage::Registered && !s.levelledViews().empty();
   const bool merged = !s.result().registration.merged.empty();
   switch (mode) {
-    case DisplayMode::ViewsLoaded:
-      return views;
+    case DisplayMode::ViewsLoaded: return views;
     case DisplayMode::ViewsRegistered:
-    case DisplayMode::Segmentation:
-      return reg;
-    case DisplayMode::Merged:
-      return merged;
+    case DisplayMode::Segmentation: return reg;
+    case DisplayMode::Merged: return merged;
     case DisplayMode::ComponentsByType:
-    case DisplayMode::ComponentsEach:
-      return merged && (s.hasGraph() || !s.result().extraction.components.empty());
+    case DisplayMode::ComponentsEach: return merged && (s.hasGraph() || !s.result().extraction.components.empty());
   }
   return false;
 }
@@ -106,9 +96,7 @@ Display buildDisplay(const AuthorSession& s, const ViewsModel* views, DisplayMod
         append(d, s.levelledViews()[std::size_t(k)], t, packRgb(ViewsModel::paletteColor(k)), obj, seg ? kGrey : 0);
       }
       break;
-    case DisplayMode::Merged:
-      d.cloud = r.registration.merged;
-      break;
+    case DisplayMode::Merged: d.cloud = r.registration.merged; break;
     case DisplayMode::ComponentsByType:
     case DisplayMode::ComponentsEach: {
       d.cloud = r.registration.merged;

@@ -35,15 +35,9 @@ class NodeItem : public QGraphicsPathItem {
   NodeItem(const Node& n, std::function<void()> moved) : moved_(std::move(moved)) {
     QPainterPath path;
     switch (n.type) {
-      case ComponentType::Horizontal:
-        path.addRoundedRect(-34, -12, 68, 24, 4, 4);
-        break;
-      case ComponentType::Vertical:
-        path.addRoundedRect(-13, -30, 26, 60, 4, 4);
-        break;
-      case ComponentType::Leg:
-        path.addEllipse(-15, -15, 30, 30);
-        break;
+      case ComponentType::Horizontal: path.addRoundedRect(-34, -12, 68, 24, 4, 4); break;
+      case ComponentType::Vertical: path.addRoundedRect(-13, -30, 26, 60, 4, 4); break;
+      case ComponentType::Leg: path.addEllipse(-15, -15, 30, 30); break;
     }
     if (n.main) {
       QPainterPath outer;
@@ -371,33 +365,20 @@ QString GraphEditor::setFrontToSelection() {
 
 void GraphEditor::keyPressEvent(QKeyEvent* event) {
   switch (event->key()) {
-    case Qt::Key_E:
-      toggleEdgeOfSelection();
-      return;
-    case Qt::Key_O:
-      toggleOppositeOfSelection();
-      return;
-    case Qt::Key_F:
-      fitGraph();
-      return;
+    case Qt::Key_E: toggleEdgeOfSelection(); return;
+    case Qt::Key_O: toggleOppositeOfSelection(); return;
+    case Qt::Key_F: fitGraph(); return;
     case Qt::Key_0:
       if (event->modifiers() & Qt::ControlModifier) {
         setZoom(1.0);
         return;
       }
       break;
-    case Qt::Key_M:
-      setMainToSelection();
-      return;
-    case Qt::Key_J:
-      mergeSelection();
-      return;
+    case Qt::Key_M: setMainToSelection(); return;
+    case Qt::Key_J: mergeSelection(); return;
     case Qt::Key_Delete:
-    case Qt::Key_Backspace:
-      removeSelection();
-      return;
-    default:
-      QGraphicsView::keyPressEvent(event);
+    case Qt::Key_Backspace: removeSelection(); return;
+    default: QGraphicsView::keyPressEvent(event);
   }
 }
 

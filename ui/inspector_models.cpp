@@ -9,12 +9,9 @@ namespace fg::ui {
 
 QString verdictText(fg::Verdict v) {
   switch (v) {
-    case fg::Verdict::TruePositive:
-      return QObject::tr("true positive");
-    case fg::Verdict::FalsePositive:
-      return QObject::tr("false positive");
-    case fg::Verdict::Ignored:
-      return QObject::tr("ignored (not expected)");
+    case fg::Verdict::TruePositive: return QObject::tr("true positive");
+    case fg::Verdict::FalsePositive: return QObject::tr("false positive");
+    case fg::Verdict::Ignored: return QObject::tr("ignored (not expected)");
   }
   return {};
 }
@@ -81,14 +78,10 @@ QVariant DetectionsModel::data(const QModelIndex& index, int role) const {
         .arg(d.verification.inside);
   if (role != Qt::DisplayRole) return {};
   switch (index.column()) {
-    case Class:
-      return QString::fromStdString(d.cls);
-    case Model:
-      return QString::fromStdString(d.model_name);
-    case Score:
-      return num(d.score, 3);
-    case Subgraph:
-      return QString::fromStdString(d.subgraph);
+    case Class: return QString::fromStdString(d.cls);
+    case Model: return QString::fromStdString(d.model_name);
+    case Score: return num(d.score, 3);
+    case Subgraph: return QString::fromStdString(d.subgraph);
     case Center:
       return QStringLiteral("%1, %2, %3")
           .arg(num(d.box.center.x(), 2), num(d.box.center.y(), 2), num(d.box.center.z(), 2));
@@ -104,8 +97,7 @@ QVariant DetectionsModel::data(const QModelIndex& index, int role) const {
         t += tr(" (on %1)").arg(QString::fromStdString(j.truth_class));
       return t;
     }
-    default:
-      return {};
+    default: return {};
   }
 }
 
@@ -135,10 +127,8 @@ QVariant SimilarityModel::data(const QModelIndex& index, int role) const {
   if (std::size_t(index.column()) >= row.size()) return {};
   const ModelComparison& mc = row[std::size_t(index.column())];
   switch (role) {
-    case Qt::DisplayRole:
-      return num(mc.main.s, 3);
-    case Qt::EditRole:
-      return double(mc.main.s);
+    case Qt::DisplayRole: return num(mc.main.s, 3);
+    case Qt::EditRole: return double(mc.main.s);
     case Qt::ToolTipRole: {
       QString t = termsTip(mc.main);
       if (mc.candidate)
@@ -146,8 +136,7 @@ QVariant SimilarityModel::data(const QModelIndex& index, int role) const {
                           : tr("\ncandidate, ruled out: %1").arg(QString::fromStdString(mc.rejection));
       return t;
     }
-    case Qt::BackgroundRole:
-      return mc.candidate ? QVariant(QColor(200, 235, 200)) : QVariant();
+    case Qt::BackgroundRole: return mc.candidate ? QVariant(QColor(200, 235, 200)) : QVariant();
     case Qt::FontRole:
       if (mc.candidate) {
         QFont f;
@@ -155,12 +144,9 @@ QVariant SimilarityModel::data(const QModelIndex& index, int role) const {
         return f;
       }
       return {};
-    case Qt::TextAlignmentRole:
-      return int(Qt::AlignRight | Qt::AlignVCenter);
-    case Qt::UserRole:
-      return mc.candidate;
-    default:
-      return {};
+    case Qt::TextAlignmentRole: return int(Qt::AlignRight | Qt::AlignVCenter);
+    case Qt::UserRole: return mc.candidate;
+    default: return {};
   }
 }
 
@@ -246,21 +232,16 @@ QVariant ComparisonModel::data(const QModelIndex& index, int role) const {
         const char t = c.type == ComponentType::Horizontal ? 'H' : c.type == ComponentType::Vertical ? 'V' : 'L';
         return QStringLiteral("%1%2 (%3 m)").arg(QLatin1Char(t)).arg(m.component).arg(num(c.height, 2));
       }
-      case Weight:
-        return num(100.0 * double(m.weight), 1) + QStringLiteral(" %");
-      case Similarity:
-        return m.component < 0 ? QString() : num(m.similarity.s, 3);
-      default:
-        return {};
+      case Weight: return num(100.0 * double(m.weight), 1) + QStringLiteral(" %");
+      case Similarity: return m.component < 0 ? QString() : num(m.similarity.s, 3);
+      default: return {};
     }
   }
   if (role == Qt::EditRole && index.column() == Score) return double(s.score);
   if (role != Qt::DisplayRole) return {};
   switch (index.column()) {
-    case Subgraph:
-      return QString::fromStdString(s.name);
-    case Score:
-      return num(s.score, 3);
+    case Subgraph: return QString::fromStdString(s.name);
+    case Score: return num(s.score, 3);
     case Note: {
       QString t;
       if (!s.rejection.empty())
@@ -273,8 +254,7 @@ QVariant ComparisonModel::data(const QModelIndex& index, int role) const {
       if (!s.unmatched.empty()) t += tr("; %1 scene components unmatched").arg(s.unmatched.size());
       return t;
     }
-    default:
-      return {};
+    default: return {};
   }
 }
 

@@ -11,12 +11,9 @@ namespace fg::ui {
 
 QColor typeColor(ComponentType t) {
   switch (t) {
-    case ComponentType::Horizontal:
-      return QColor(240, 200, 40);
-    case ComponentType::Vertical:
-      return QColor(60, 170, 70);
-    case ComponentType::Leg:
-      return QColor(215, 50, 40);
+    case ComponentType::Horizontal: return QColor(240, 200, 40);
+    case ComponentType::Vertical: return QColor(60, 170, 70);
+    case ComponentType::Leg: return QColor(215, 50, 40);
   }
   return Qt::gray;
 }
@@ -97,18 +94,14 @@ QVariant ViewsModel::data(const QModelIndex& index, int role) const {
     return int(Qt::AlignRight | Qt::AlignVCenter);
   if (role != Qt::DisplayRole) return {};
   switch (index.column()) {
-    case Name:
-      return QFileInfo(s_->viewPaths().value(k)).fileName();
-    case Points:
-      return qulonglong(s_->rawViews()[std::size_t(k)].size());
+    case Name: return QFileInfo(s_->viewPaths().value(k)).fileName();
+    case Points: return qulonglong(s_->rawViews()[std::size_t(k)].size());
     case Object:
       return reg && std::size_t(k) < r.views.size()
                  ? QVariant(qulonglong(r.views[std::size_t(k)].segment.object.size()))
                  : QVariant();
-    case Fitness:
-      return v ? QVariant(num(100.0 * v->fitness, 1) + QStringLiteral(" %")) : QVariant();
-    case Rmse:
-      return v ? QVariant(num(1000.0 * v->rmse, 1) + QStringLiteral(" mm")) : QVariant();
+    case Fitness: return v ? QVariant(num(100.0 * v->fitness, 1) + QStringLiteral(" %")) : QVariant();
+    case Rmse: return v ? QVariant(num(1000.0 * v->rmse, 1) + QStringLiteral(" mm")) : QVariant();
     case Correction:
       return v ? QVariant(QStringLiteral("%1 mm, %2°")
                               .arg(num(1000.0 * v->correction_translation, 1), num(v->correction_rotation_deg, 2)))
@@ -117,8 +110,7 @@ QVariant ViewsModel::data(const QModelIndex& index, int role) const {
       if (!v) return {};
       if (v->verdict == ViewVerdict::Accepted) return v->anchor ? tr("anchor") : tr("accepted");
       return tr("rejected: %1").arg(QString::fromStdString(v->reason));
-    default:
-      return {};
+    default: return {};
   }
 }
 
@@ -176,39 +168,27 @@ QVariant ComponentsModel::data(const QModelIndex& index, int role) const {
   const bool edit = role == Qt::EditRole;
   if (role != Qt::DisplayRole && !edit) return {};
   switch (index.column()) {
-    case Id:
-      return n.main ? QStringLiteral("%1 ★").arg(n.id) : QString::number(n.id);
-    case Label:
-      return QString::fromStdString(n.label);
-    case Type:
-      return typeName(n.type);
-    case Height:
-      return edit ? QVariant(double(n.features.height)) : QVariant(num(n.features.height, 3));
-    case HeightStd:
-      return edit ? QVariant(double(n.features.height_std)) : QVariant(num(n.features.height_std, 3));
-    case Area:
-      return edit ? QVariant(double(n.features.area)) : QVariant(num(n.features.area, 3));
-    case Center:
-      return vec(n.center, 2);
+    case Id: return n.main ? QStringLiteral("%1 ★").arg(n.id) : QString::number(n.id);
+    case Label: return QString::fromStdString(n.label);
+    case Type: return typeName(n.type);
+    case Height: return edit ? QVariant(double(n.features.height)) : QVariant(num(n.features.height, 3));
+    case HeightStd: return edit ? QVariant(double(n.features.height_std)) : QVariant(num(n.features.height_std, 3));
+    case Area: return edit ? QVariant(double(n.features.area)) : QVariant(num(n.features.area, 3));
+    case Center: return vec(n.center, 2);
     case Eigenvalues:
       return QStringLiteral("%1, %2, %3")
           .arg(n.eigenvalues.x(), 0, 'g', 3)
           .arg(n.eigenvalues.y(), 0, 'g', 3)
           .arg(n.eigenvalues.z(), 0, 'g', 3);
-    case Points:
-      return qulonglong(n.points);
+    case Points: return qulonglong(n.points);
     case Weight: {
       const std::size_t k = std::size_t(index.row());
       return k < g.weights.size() ? QVariant(num(100.0 * double(g.weights[k]), 1) + QStringLiteral(" %")) : QVariant();
     }
-    case EpsHeight:
-      return edit ? QVariant(double(n.uncertainty.height)) : QVariant(num(n.uncertainty.height, 3));
-    case EpsStd:
-      return edit ? QVariant(double(n.uncertainty.height_std)) : QVariant(num(n.uncertainty.height_std, 3));
-    case EpsArea:
-      return edit ? QVariant(double(n.uncertainty.area)) : QVariant(num(n.uncertainty.area, 3));
-    default:
-      return {};
+    case EpsHeight: return edit ? QVariant(double(n.uncertainty.height)) : QVariant(num(n.uncertainty.height, 3));
+    case EpsStd: return edit ? QVariant(double(n.uncertainty.height_std)) : QVariant(num(n.uncertainty.height_std, 3));
+    case EpsArea: return edit ? QVariant(double(n.uncertainty.area)) : QVariant(num(n.uncertainty.area, 3));
+    default: return {};
   }
 }
 
@@ -249,8 +229,7 @@ bool ComponentsModel::setData(const QModelIndex& index, const QVariant& value, i
       err = s_->edit(tr("Uncertainty of node %1").arg(id), [&](FurnitureGraph& g) { setUncertainty(g, id, e); });
       break;
     }
-    default:
-      return false;
+    default: return false;
   }
   error_ = err;
   if (!err.isEmpty()) {
@@ -328,16 +307,11 @@ QVariant SubgraphModel::data(const QModelIndex& index, int role) const {
   switch (index.column()) {
     case Subgraph:
       return r.subgraph < 0 ? tr("whole graph") : QString::fromStdString(g.subgraphs[std::size_t(r.subgraph)].name());
-    case Node:
-      return r.node;
-    case Label:
-      return n ? QString::fromStdString(n->label) : QString();
-    case Type:
-      return n ? typeName(n->type) : QString();
-    case Weight:
-      return num(100.0 * double(r.weight), 2) + QStringLiteral(" %");
-    default:
-      return {};
+    case Node: return r.node;
+    case Label: return n ? QString::fromStdString(n->label) : QString();
+    case Type: return n ? typeName(n->type) : QString();
+    case Weight: return num(100.0 * double(r.weight), 2) + QStringLiteral(" %");
+    default: return {};
   }
 }
 

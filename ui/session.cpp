@@ -18,70 +18,47 @@ namespace fg::ui {
 
 QString stageName(Stage s) {
   switch (s) {
-    case Stage::Empty:
-      return QObject::tr("no views");
-    case Stage::Loaded:
-      return QObject::tr("views loaded");
-    case Stage::Registered:
-      return QObject::tr("registered");
-    case Stage::Extracted:
-      return QObject::tr("components extracted");
-    case Stage::Graphed:
-      return QObject::tr("graph built");
+    case Stage::Empty: return QObject::tr("no views");
+    case Stage::Loaded: return QObject::tr("views loaded");
+    case Stage::Registered: return QObject::tr("registered");
+    case Stage::Extracted: return QObject::tr("components extracted");
+    case Stage::Graphed: return QObject::tr("graph built");
   }
   return {};
 }
 
 QString paramGroupName(ParamGroup g) {
   switch (g) {
-    case ParamGroup::Level:
-      return QObject::tr("Levelling");
-    case ParamGroup::Segment:
-      return QObject::tr("Segmentation");
-    case ParamGroup::Registration:
-      return QObject::tr("Registration (ICP)");
-    case ParamGroup::Extraction:
-      return QObject::tr("Components");
-    case ParamGroup::Graph:
-      return QObject::tr("Graph");
-    case ParamGroup::Author:
-      return QObject::tr("Model");
+    case ParamGroup::Level: return QObject::tr("Levelling");
+    case ParamGroup::Segment: return QObject::tr("Segmentation");
+    case ParamGroup::Registration: return QObject::tr("Registration (ICP)");
+    case ParamGroup::Extraction: return QObject::tr("Components");
+    case ParamGroup::Graph: return QObject::tr("Graph");
+    case ParamGroup::Author: return QObject::tr("Model");
   }
   return {};
 }
 
 std::vector<ParamSpec> paramSpecs(ParamGroup g) {
   switch (g) {
-    case ParamGroup::Level:
-      return LevelParams::describe();
-    case ParamGroup::Segment:
-      return SegmentParams::describe();
-    case ParamGroup::Registration:
-      return RegistrationParams::describe();
-    case ParamGroup::Extraction:
-      return ExtractionParams::describe();
-    case ParamGroup::Graph:
-      return GraphParams::describe();
-    case ParamGroup::Author:
-      return AuthorParams::describe();
+    case ParamGroup::Level: return LevelParams::describe();
+    case ParamGroup::Segment: return SegmentParams::describe();
+    case ParamGroup::Registration: return RegistrationParams::describe();
+    case ParamGroup::Extraction: return ExtractionParams::describe();
+    case ParamGroup::Graph: return GraphParams::describe();
+    case ParamGroup::Author: return AuthorParams::describe();
   }
   return {};
 }
 
 void* paramsOf(AuthorParams& p, ParamGroup g) {
   switch (g) {
-    case ParamGroup::Level:
-      return &p.level;
-    case ParamGroup::Segment:
-      return &p.segment;
-    case ParamGroup::Registration:
-      return &p.registration;
-    case ParamGroup::Extraction:
-      return &p.extraction;
-    case ParamGroup::Graph:
-      return &p.graph;
-    case ParamGroup::Author:
-      return &p;
+    case ParamGroup::Level: return &p.level;
+    case ParamGroup::Segment: return &p.segment;
+    case ParamGroup::Registration: return &p.registration;
+    case ParamGroup::Extraction: return &p.extraction;
+    case ParamGroup::Graph: return &p.graph;
+    case ParamGroup::Author: return &p;
   }
   return nullptr;
 }
@@ -90,13 +67,10 @@ Stage stageOf(ParamGroup g) {
   switch (g) {
     case ParamGroup::Level:
     case ParamGroup::Segment:
-    case ParamGroup::Registration:
-      return Stage::Registered;
-    case ParamGroup::Extraction:
-      return Stage::Extracted;
+    case ParamGroup::Registration: return Stage::Registered;
+    case ParamGroup::Extraction: return Stage::Extracted;
     case ParamGroup::Graph:
-    case ParamGroup::Author:
-      return Stage::Graphed;
+    case ParamGroup::Author: return Stage::Graphed;
   }
   return Stage::Registered;
 }

@@ -259,12 +259,9 @@ bool largerThanMain(const OrientedBox& scene, const OrientedBox& main, float fit
 
 const char* typePhrase(ComponentType t) {
   switch (t) {
-    case ComponentType::Horizontal:
-      return "horizontal plane";
-    case ComponentType::Vertical:
-      return "vertical plane";
-    case ComponentType::Leg:
-      return "leg";
+    case ComponentType::Horizontal: return "horizontal plane";
+    case ComponentType::Vertical: return "vertical plane";
+    case ComponentType::Leg: return "leg";
   }
   return "?";
 }

@@ -27,12 +27,9 @@ std::vector<ParamSpec> EvaluationParams::describe() {
 
 const char* verdictName(Verdict v) {
   switch (v) {
-    case Verdict::TruePositive:
-      return "true_positive";
-    case Verdict::FalsePositive:
-      return "false_positive";
-    case Verdict::Ignored:
-      return "ignored";
+    case Verdict::TruePositive: return "true_positive";
+    case Verdict::FalsePositive: return "false_positive";
+    case Verdict::Ignored: return "ignored";
   }
   return "?";
 }

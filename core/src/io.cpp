@@ -116,12 +116,9 @@ CloudFormat formatFromPath(const std::string& path) {
 
 Cloud loadCloud(const std::string& path, const LoadOptions& options, const DepthIntrinsics& intrinsics) {
   switch (formatFromPath(path)) {
-    case CloudFormat::Pcd:
-      return loadPcd(path, options);
-    case CloudFormat::Ply:
-      return loadPly(path, options);
-    case CloudFormat::DepthImage:
-      return loadDepthImage(path, intrinsics, {}, options);
+    case CloudFormat::Pcd: return loadPcd(path, options);
+    case CloudFormat::Ply: return loadPly(path, options);
+    case CloudFormat::DepthImage: return loadDepthImage(path, intrinsics, {}, options);
   }
   throw InputError(path, "unknown file kind");
 }

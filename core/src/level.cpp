@@ -52,20 +52,13 @@ std::vector<ParamSpec> levelSpecs() {
 
 Eigen::Vector3f axisOf(UpPrior up) {
   switch (up) {
-    case UpPrior::PosX:
-      return Eigen::Vector3f::UnitX();
-    case UpPrior::NegX:
-      return -Eigen::Vector3f::UnitX();
-    case UpPrior::PosY:
-      return Eigen::Vector3f::UnitY();
-    case UpPrior::NegY:
-      return -Eigen::Vector3f::UnitY();
-    case UpPrior::PosZ:
-      return Eigen::Vector3f::UnitZ();
-    case UpPrior::NegZ:
-      return -Eigen::Vector3f::UnitZ();
-    case UpPrior::Sensor:
-      break;
+    case UpPrior::PosX: return Eigen::Vector3f::UnitX();
+    case UpPrior::NegX: return -Eigen::Vector3f::UnitX();
+    case UpPrior::PosY: return Eigen::Vector3f::UnitY();
+    case UpPrior::NegY: return -Eigen::Vector3f::UnitY();
+    case UpPrior::PosZ: return Eigen::Vector3f::UnitZ();
+    case UpPrior::NegZ: return -Eigen::Vector3f::UnitZ();
+    case UpPrior::Sensor: break;
   }
   return -Eigen::Vector3f::UnitY();  // optical frame: y points down
 }

@@ -9,12 +9,9 @@ namespace fg {
 
 const char* componentTypeName(ComponentType t) {
   switch (t) {
-    case ComponentType::Horizontal:
-      return "horizontal";
-    case ComponentType::Vertical:
-      return "vertical";
-    case ComponentType::Leg:
-      return "leg";
+    case ComponentType::Horizontal: return "horizontal";
+    case ComponentType::Vertical: return "vertical";
+    case ComponentType::Leg: return "leg";
   }
   return "?";
 }
@@ -35,14 +32,10 @@ std::array<FeatureWeights, 3> defaultFeatureWeights() {
 
 const char* quadrantName(Quadrant q) {
   switch (q) {
-    case Quadrant::FrontLeft:
-      return "front_left";
-    case Quadrant::FrontRight:
-      return "front_right";
-    case Quadrant::BackLeft:
-      return "back_left";
-    case Quadrant::BackRight:
-      return "back_right";
+    case Quadrant::FrontLeft: return "front_left";
+    case Quadrant::FrontRight: return "front_right";
+    case Quadrant::BackLeft: return "back_left";
+    case Quadrant::BackRight: return "back_right";
   }
   return "?";
 }

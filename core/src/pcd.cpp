@@ -213,29 +213,20 @@ T loadAs(const char* p) {
 
 double readScalar(const char* p, const PcdField& f) {
   switch (f.type) {
-    case 'F':
-      return f.size == 4 ? double(loadAs<float>(p)) : loadAs<double>(p);
+    case 'F': return f.size == 4 ? double(loadAs<float>(p)) : loadAs<double>(p);
     case 'U':
       switch (f.size) {
-        case 1:
-          return double(loadAs<std::uint8_t>(p));
-        case 2:
-          return double(loadAs<std::uint16_t>(p));
-        case 4:
-          return double(loadAs<std::uint32_t>(p));
-        default:
-          return double(loadAs<std::uint64_t>(p));
+        case 1: return double(loadAs<std::uint8_t>(p));
+        case 2: return double(loadAs<std::uint16_t>(p));
+        case 4: return double(loadAs<std::uint32_t>(p));
+        default: return double(loadAs<std::uint64_t>(p));
       }
     default:
       switch (f.size) {
-        case 1:
-          return double(loadAs<std::int8_t>(p));
-        case 2:
-          return double(loadAs<std::int16_t>(p));
-        case 4:
-          return double(loadAs<std::int32_t>(p));
-        default:
-          return double(loadAs<std::int64_t>(p));
+        case 1: return double(loadAs<std::int8_t>(p));
+        case 2: return double(loadAs<std::int16_t>(p));
+        case 4: return double(loadAs<std::int32_t>(p));
+        default: return double(loadAs<std::int64_t>(p));
       }
   }
 }

@@ -65,21 +65,15 @@ double readBin(const char* p, int size, char kind, bool swap) {
   if (kind == 'f') return size == 4 ? as(float{}) : as(double{});
   if (kind == 'u') {
     switch (size) {
-      case 1:
-        return as(std::uint8_t{});
-      case 2:
-        return as(std::uint16_t{});
-      default:
-        return as(std::uint32_t{});
+      case 1: return as(std::uint8_t{});
+      case 2: return as(std::uint16_t{});
+      default: return as(std::uint32_t{});
     }
   }
   switch (size) {
-    case 1:
-      return as(std::int8_t{});
-    case 2:
-      return as(std::int16_t{});
-    default:
-      return as(std::int32_t{});
+    case 1: return as(std::int8_t{});
+    case 2: return as(std::int16_t{});
+    default: return as(std::int32_t{});
   }
 }
 

@@ -106,12 +106,9 @@ std::vector<ParamSpec> RegistrationParams::describe() {
 
 const char* icpMethodName(IcpMethod m) {
   switch (m) {
-    case IcpMethod::PointToPlane:
-      return "point-to-plane";
-    case IcpMethod::Gicp:
-      return "gicp";
-    case IcpMethod::PointToPoint:
-      return "point-to-point";
+    case IcpMethod::PointToPlane: return "point-to-plane";
+    case IcpMethod::Gicp: return "gicp";
+    case IcpMethod::PointToPoint: return "point-to-point";
   }
   return "?";
 }

@@ -227,27 +227,17 @@ TEST(GraphEdit, RandomEditSequencesKeepTheModelValid) {
       const int a = pick(rng), b = pick(rng);
       try {
         switch (op(rng)) {
-          case 0:
-            toggleEdge(g, a, b);
-            break;
-          case 1:
-            toggleOpposite(g, a, b);
-            break;
-          case 2:
-            setNodeType(g, a, ComponentType(b % 3));
-            break;
+          case 0: toggleEdge(g, a, b); break;
+          case 1: toggleOpposite(g, a, b); break;
+          case 2: setNodeType(g, a, ComponentType(b % 3)); break;
           case 3:
             if (n > 2) removeNode(g, a);
             break;
           case 4:
             if (n > 2) mergeNodes(g, a, b);
             break;
-          case 5:
-            setMainNode(g, a);
-            break;
-          default:
-            setNodeWeight(g, -1, a, 0.3f);
-            break;
+          case 5: setMainNode(g, a); break;
+          default: setNodeWeight(g, -1, a, 0.3f); break;
         }
       } catch (const InputError&) {
       }

@@ -113,18 +113,12 @@ float pick(const Draw& d, float lo, float hi) {
 
 const char* className(FurnitureClass c) {
   switch (c) {
-    case FurnitureClass::DiningTable:
-      return "dining_table";
-    case FurnitureClass::Chair:
-      return "chair";
-    case FurnitureClass::Couch:
-      return "couch";
-    case FurnitureClass::CenterTable:
-      return "center_table";
-    case FurnitureClass::Bed:
-      return "bed";
-    case FurnitureClass::ChestOfDrawers:
-      return "chest_of_drawers";
+    case FurnitureClass::DiningTable: return "dining_table";
+    case FurnitureClass::Chair: return "chair";
+    case FurnitureClass::Couch: return "couch";
+    case FurnitureClass::CenterTable: return "center_table";
+    case FurnitureClass::Bed: return "bed";
+    case FurnitureClass::ChestOfDrawers: return "chest_of_drawers";
   }
   return "?";
 }
