@@ -121,6 +121,90 @@ std::size_t tooDeepAt(const std::string& text) {
   return std::string::npos;
 }
 
+/// One node of a model file (`p` its path in the file, for errors).
+Node parseNode(const Reader& r, const json& jn, const std::string& p) {
+  Node n;
+  n.id = r.integer(r.field(jn, p, "id"), p + ".id");
+  const std::string type = r.string(jn, p, "type");
+  if (!parseComponentType(type, n.type))
+    r.fail(p + ".type", "expected horizontal, vertical or leg, found \"" + type + "\"");
+  n.label = r.string(jn, p, "label");
+  n.main = r.boolean(jn, p, "main");
+  const json& f = r.field(jn, p, "features");
+  const std::string pf = p + ".features";
+  n.features = {float(r.number(f, pf, "height")), float(r.nonNegative(f, pf, "height_std")),
+                float(r.nonNegative(f, pf, "area"))};
+  const json& u = r.field(jn, p, "uncertainty");
+  const std::string pu = p + ".uncertainty";
+  n.uncertainty = {float(r.nonNegative(u, pu, "height")), float(r.nonNegative(u, pu, "height_std")),
+                   float(r.nonNegative(u, pu, "area"))};
+  n.center = r.vec<3>(jn, p, "center");
+  n.normal = r.vec<3>(jn, p, "normal");
+  const json& pca = r.field(jn, p, "pca");
+  n.eigenvalues = r.vec<3>(pca, p + ".pca", "eigenvalues");
+  const json& ev = r.array(pca, p + ".pca", "eigenvectors");
+  if (ev.size() != 3) r.fail(p + ".pca.eigenvectors", "expected 3 vectors");
+  for (std::size_t c = 0; c < 3; ++c) {
+    const std::string pe = Reader::at(p + ".pca.eigenvectors", c);
+    if (!ev[c].is_array() || ev[c].size() != 3) r.fail(pe, "expected an array of 3 numbers");
+    for (std::size_t i = 0; i < 3; ++i) n.eigenvectors(int(i), int(c)) = float(r.number(ev[c][i], Reader::at(pe, i)));
+  }
+  const json& box = r.field(jn, p, "box");
+  n.box.center = r.vec<3>(box, p + ".box", "center");
+  n.box.size = r.vec<3>(box, p + ".box", "size");
+  n.box.yaw = float(r.number(box, p + ".box", "yaw"));
+  if (r.has(jn, "points")) {
+    const double pts = r.nonNegative(jn, p, "points");
+    if (pts > 1e12 || pts != std::floor(pts)) r.fail(p + ".points", "expected a whole number of points");
+    n.points = std::size_t(pts);
+  }
+  return n;
+}
+
+/// One subgraph: its quadrants, its nodes (ids of `ids`) and their weights.
+Subgraph parseSubgraph(const Reader& r, const json& js, const std::string& p, const std::set<int>& ids) {
+  Subgraph s;
+  const json& q = r.array(js, p, "quadrants");
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const std::string name = q[i].is_string() ? q[i].get<std::string>() : "";
+    bool ok = false;
+    for (Quadrant x : {Quadrant::FrontLeft, Quadrant::FrontRight, Quadrant::BackLeft, Quadrant::BackRight})
+      if (name == quadrantName(x)) s.quadrants.push_back(x), ok = true;
+    if (!ok) r.fail(Reader::at(p + ".quadrants", i), "expected front_left, front_right, back_left or back_right");
+  }
+  const json& sn = r.array(js, p, "nodes");
+  for (std::size_t i = 0; i < sn.size(); ++i) {
+    const int id = r.integer(sn[i], Reader::at(p + ".nodes", i));
+    if (!ids.count(id)) r.fail(Reader::at(p + ".nodes", i), "no node with id " + std::to_string(id));
+    s.nodes.push_back(id);
+  }
+  const json& sw = r.array(js, p, "weights");
+  if (sw.size() != s.nodes.size())
+    r.fail(p + ".weights", "expected one weight per node (" + std::to_string(s.nodes.size()) + ")");
+  for (std::size_t i = 0; i < sw.size(); ++i) {
+    const double w = r.number(sw[i], Reader::at(p + ".weights", i));
+    if (w < 0) r.fail(Reader::at(p + ".weights", i), "must not be negative");
+    s.weights.push_back(float(w));
+  }
+  return s;
+}
+
+/// One view the model was made from: its file, its transform, its registration report.
+ModelSource parseSource(const Reader& r, const json& js, const std::string& p) {
+  ModelSource s;
+  s.file = r.string(js, p, "file");
+  const json& t = r.array(js, p, "transform");
+  if (t.size() != 4) r.fail(p + ".transform", "expected 4 rows");
+  for (std::size_t row = 0; row < 4; ++row) {
+    if (!t[row].is_array() || t[row].size() != 4) r.fail(Reader::at(p + ".transform", row), "expected 4 numbers");
+    for (std::size_t c = 0; c < 4; ++c)
+      s.transform.matrix()(int(row), int(c)) =
+          float(r.number(t[row][c], Reader::at(Reader::at(p + ".transform", row), c)));
+  }
+  if (r.has(js, "registration") && !js["registration"].is_null()) s.registration = js["registration"].dump();
+  return s;
+}
+
 }  // namespace
 
 std::string modelToJson(const FurnitureModelFile& m) {
@@ -225,43 +309,9 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
   for (std::size_t k = 0; k < nodes.size(); ++k) {
     const std::string p = Reader::at("nodes", k);
     const json& jn = nodes[k];
-    Node n;
-    n.id = r.integer(r.field(jn, p, "id"), p + ".id");
+    Node n = parseNode(r, jn, p);
     if (!ids.insert(n.id).second) r.fail(p + ".id", "duplicate id " + std::to_string(n.id));
-    const std::string type = r.string(jn, p, "type");
-    if (!parseComponentType(type, n.type))
-      r.fail(p + ".type", "expected horizontal, vertical or leg, found \"" + type + "\"");
-    n.label = r.string(jn, p, "label");
-    n.main = r.boolean(jn, p, "main");
     mains += n.main;
-    const json& f = r.field(jn, p, "features");
-    const std::string pf = p + ".features";
-    n.features = {float(r.number(f, pf, "height")), float(r.nonNegative(f, pf, "height_std")),
-                  float(r.nonNegative(f, pf, "area"))};
-    const json& u = r.field(jn, p, "uncertainty");
-    const std::string pu = p + ".uncertainty";
-    n.uncertainty = {float(r.nonNegative(u, pu, "height")), float(r.nonNegative(u, pu, "height_std")),
-                     float(r.nonNegative(u, pu, "area"))};
-    n.center = r.vec<3>(jn, p, "center");
-    n.normal = r.vec<3>(jn, p, "normal");
-    const json& pca = r.field(jn, p, "pca");
-    n.eigenvalues = r.vec<3>(pca, p + ".pca", "eigenvalues");
-    const json& ev = r.array(pca, p + ".pca", "eigenvectors");
-    if (ev.size() != 3) r.fail(p + ".pca.eigenvectors", "expected 3 vectors");
-    for (std::size_t c = 0; c < 3; ++c) {
-      const std::string pe = Reader::at(p + ".pca.eigenvectors", c);
-      if (!ev[c].is_array() || ev[c].size() != 3) r.fail(pe, "expected an array of 3 numbers");
-      for (std::size_t i = 0; i < 3; ++i) n.eigenvectors(int(i), int(c)) = float(r.number(ev[c][i], Reader::at(pe, i)));
-    }
-    const json& box = r.field(jn, p, "box");
-    n.box.center = r.vec<3>(box, p + ".box", "center");
-    n.box.size = r.vec<3>(box, p + ".box", "size");
-    n.box.yaw = float(r.number(box, p + ".box", "yaw"));
-    if (r.has(jn, "points")) {
-      const double pts = r.nonNegative(jn, p, "points");
-      if (pts > 1e12 || pts != std::floor(pts)) r.fail(p + ".points", "expected a whole number of points");
-      n.points = std::size_t(pts);
-    }
     g.nodes.push_back(n);
   }
   if (mains != 1) r.fail("nodes", "exactly one node must be the main node (found " + std::to_string(mains) + ")");
@@ -293,30 +343,7 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
                             std::to_string(kMaxModelSubgraphs) + " a model may have");
   for (std::size_t k = 0; k < subs.size(); ++k) {
     const std::string p = Reader::at("subgraphs", k);
-    Subgraph s;
-    const json& q = r.array(subs[k], p, "quadrants");
-    for (std::size_t i = 0; i < q.size(); ++i) {
-      const std::string name = q[i].is_string() ? q[i].get<std::string>() : "";
-      bool ok = false;
-      for (Quadrant x : {Quadrant::FrontLeft, Quadrant::FrontRight, Quadrant::BackLeft, Quadrant::BackRight})
-        if (name == quadrantName(x)) s.quadrants.push_back(x), ok = true;
-      if (!ok) r.fail(Reader::at(p + ".quadrants", i), "expected front_left, front_right, back_left or back_right");
-    }
-    const json& sn = r.array(subs[k], p, "nodes");
-    for (std::size_t i = 0; i < sn.size(); ++i) {
-      const int id = r.integer(sn[i], Reader::at(p + ".nodes", i));
-      if (!ids.count(id)) r.fail(Reader::at(p + ".nodes", i), "no node with id " + std::to_string(id));
-      s.nodes.push_back(id);
-    }
-    const json& sw = r.array(subs[k], p, "weights");
-    if (sw.size() != s.nodes.size())
-      r.fail(p + ".weights", "expected one weight per node (" + std::to_string(s.nodes.size()) + ")");
-    for (std::size_t i = 0; i < sw.size(); ++i) {
-      const double w = r.number(sw[i], Reader::at(p + ".weights", i));
-      if (w < 0) r.fail(Reader::at(p + ".weights", i), "must not be negative");
-      s.weights.push_back(float(w));
-    }
-    g.subgraphs.push_back(s);
+    g.subgraphs.push_back(parseSubgraph(r, subs[k], p, ids));
   }
   for (std::size_t k = 0; k < nodes.size(); ++k) {
     const std::string p = Reader::at("nodes", k);
@@ -340,19 +367,7 @@ FurnitureModelFile parseModel(const std::string& text, const std::string& source
   const json& srcs = r.array(prov, "provenance", "sources");
   for (std::size_t k = 0; k < srcs.size(); ++k) {
     const std::string p = Reader::at("provenance.sources", k);
-    ModelSource s;
-    s.file = r.string(srcs[k], p, "file");
-    const json& t = r.array(srcs[k], p, "transform");
-    if (t.size() != 4) r.fail(p + ".transform", "expected 4 rows");
-    for (std::size_t row = 0; row < 4; ++row) {
-      if (!t[row].is_array() || t[row].size() != 4) r.fail(Reader::at(p + ".transform", row), "expected 4 numbers");
-      for (std::size_t c = 0; c < 4; ++c)
-        s.transform.matrix()(int(row), int(c)) =
-            float(r.number(t[row][c], Reader::at(Reader::at(p + ".transform", row), c)));
-    }
-    if (r.has(srcs[k], "registration") && !srcs[k]["registration"].is_null())
-      s.registration = srcs[k]["registration"].dump();
-    m.sources.push_back(s);
+    m.sources.push_back(parseSource(r, srcs[k], p));
   }
   return m;
 }
