@@ -60,22 +60,22 @@ QVariant DetectionsModel::data(const QModelIndex& index, int role) const {
                : QColor(190, 30, 30);
   if (role == Qt::UserRole) return index.row();
   if (role == Qt::EditRole && index.column() == Score) return double(d.score);
-  if (role == Qt::ToolTipRole && index.column() == Score && d.verification.done && d.verification.sensor)
-    return tr("decision %1 (verified against the sensor): front (%2, %3); %4 of %5 visible points explained, %6 "
-              "seen through, %7 hidden")
-        .arg(num(d.decision, 3), num(d.verification.front.x(), 2), num(d.verification.front.y(), 2))
-        .arg(d.verification.explained)
-        .arg(d.verification.visible)
-        .arg(d.verification.violated)
-        .arg(d.verification.hidden);
-  if (role == Qt::ToolTipRole && index.column() == Score && d.verification.done)  // a world-frame cloud
-    return tr("decision %1 (fitted to the scene's points, no sensor known): front (%2, %3); %4 of %5 model points "
-              "on the scene's; %6 of %7 scene points inside it intrude")
-        .arg(num(d.decision, 3), num(d.verification.front.x(), 2), num(d.verification.front.y(), 2))
-        .arg(d.verification.explained)
-        .arg(d.verification.visible)
-        .arg(d.verification.intruding)
-        .arg(d.verification.inside);
+  if (role == Qt::ToolTipRole && index.column() == Score && d.verification.done) {
+    const Verification& v = d.verification;
+    const QString evidence =
+        v.sensor ? tr("verified against the sensor: %1 of %2 visible points explained, %3 seen through, %4 hidden")
+                       .arg(v.explained)
+                       .arg(v.visible)
+                       .arg(v.violated)
+                       .arg(v.hidden)
+                 : tr("fitted to the scene's points, no sensor known: %1 of %2 model points on the scene's")
+                       .arg(v.explained)
+                       .arg(v.visible);
+    return tr("decision %1, front (%2, %3); %4; %5 of %6 scene points inside it intrude")
+        .arg(num(d.decision, 3), num(v.front.x(), 2), num(v.front.y(), 2), evidence)
+        .arg(v.intruding)
+        .arg(v.inside);
+  }
   if (role != Qt::DisplayRole) return {};
   switch (index.column()) {
     case Class: return QString::fromStdString(d.cls);

@@ -6,6 +6,7 @@
 #include <functional>
 #include <iosfwd>
 #include <limits>
+#include <ostream>
 #include <string>
 
 #include "furnigraph/cloud.h"
@@ -55,6 +56,15 @@ inline std::string poseFrom(const double v[7], Pose& out) {
 
 /// Checks what every reader guarantees: no infinite coordinate, enough finite points, the grid
 /// size matches, colour/label arrays are empty or full.
+/// Writes `v` as ASCII PCD and PLY do: "nan" for NaN (which streams would write as "-nan" or "nan"
+/// by platform), else the stream's default float form.
+inline void writeAsciiFloat(std::ostream& os, float v) {
+  if (std::isnan(v))
+    os << "nan";
+  else
+    os << v;
+}
+
 void validateLoaded(const std::string& path, const Cloud& cloud, const LoadOptions& options);
 
 /// OutputError when the cloud cannot be written consistently (grid size, array sizes).

@@ -421,17 +421,11 @@ void savePcd(const Cloud& cloud, const std::string& path, const SaveOptions& opt
     if (options.pcd_encoding == PcdEncoding::Ascii) {
       for (std::size_t i = 0; i < n; ++i) {
         const auto& p = cloud.points[i];
-        auto num = [&](float v) {
-          if (std::isnan(v))
-            os << "nan";
-          else
-            os << v;
-        };
-        num(p.x());
+        detail::writeAsciiFloat(os, p.x());
         os << ' ';
-        num(p.y());
+        detail::writeAsciiFloat(os, p.y());
         os << ' ';
-        num(p.z());
+        detail::writeAsciiFloat(os, p.z());
         if (rgb) os << ' ' << cloud.rgb[i];
         if (label) os << ' ' << cloud.label[i];
         os << '\n';

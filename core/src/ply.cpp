@@ -359,17 +359,11 @@ void savePly(const Cloud& cloud, const std::string& path, const SaveOptions& opt
         if (rgb) os.write(reinterpret_cast<const char*>(col), 4);
         if (label) os.write(reinterpret_cast<const char*>(&cloud.label[i]), 4);
       } else {
-        auto num = [&](float v) {
-          if (std::isnan(v))
-            os << "nan";
-          else
-            os << v;
-        };
-        num(p.x());
+        detail::writeAsciiFloat(os, p.x());
         os << ' ';
-        num(p.y());
+        detail::writeAsciiFloat(os, p.y());
         os << ' ';
-        num(p.z());
+        detail::writeAsciiFloat(os, p.z());
         if (rgb) os << ' ' << int(col[0]) << ' ' << int(col[1]) << ' ' << int(col[2]) << ' ' << int(col[3]);
         if (label) os << ' ' << cloud.label[i];
         os << '\n';

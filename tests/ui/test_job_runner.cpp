@@ -26,6 +26,15 @@ std::function<QString(CancelFlag&)> untilCancelled(const QString& name, int ms =
   };
 }
 
+/// A job that runs until cancelled, then sets `ended`.
+std::function<int(CancelFlag&)> untilCancelledThen(std::atomic<bool>& ended) {
+  return [&ended](CancelFlag& f) {
+    while (!f.cancelled()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    ended = true;
+    return 0;
+  };
+}
+
 }  // namespace
 
 class JobRunnerTest : public QObject {
@@ -108,13 +117,7 @@ class JobRunnerTest : public QObject {
     std::atomic<bool> ended{false};
     {
       JobRunner jobs;
-      jobs.start<int>(
-          [&ended](CancelFlag& f) {
-            while (!f.cancelled()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-            ended = true;
-            return 0;
-          },
-          [&delivered](int&) { delivered = true; });
+      jobs.start<int>(untilCancelledThen(ended), [&delivered](int&) { delivered = true; });
       QTest::qWait(20);
       jobs.stop();
       QVERIFY(ended);
@@ -126,13 +129,7 @@ class JobRunnerTest : public QObject {
     ended = false;
     {
       JobRunner jobs;
-      jobs.start<int>(
-          [&ended](CancelFlag& f) {
-            while (!f.cancelled()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-            ended = true;
-            return 0;
-          },
-          [&delivered](int&) { delivered = true; });
+      jobs.start<int>(untilCancelledThen(ended), [&delivered](int&) { delivered = true; });
     }
     QVERIFY(ended);
     QVERIFY(!delivered);
