@@ -40,6 +40,12 @@ add_library(furnigraph_core SHARED
   src/depth.cpp
   src/level.cpp
   src/components.cpp
+  src/extract/common.cpp
+  src/extract/peaks.cpp
+  src/extract/horizontal.cpp
+  src/extract/local_tiles.cpp
+  src/extract/vertical.cpp
+  src/extract/features.cpp
   src/graph.cpp
   src/names.cpp
   src/graph_edit.cpp
@@ -60,7 +66,8 @@ add_library(FurniGraph::core ALIAS furnigraph_core)
 set_source_files_properties(src/register.cpp PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds;-Wno-use-after-free")
 # The extraction runs at camera rate: -O3 (loop vectorisation) is 2 % faster there than -O2
 # (docs/PERFORMANCE.md). Debug builds keep their own level.
-set_source_files_properties(src/components.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")
+set_source_files_properties(src/components.cpp src/extract/common.cpp src/extract/peaks.cpp src/extract/horizontal.cpp
+                            src/extract/local_tiles.cpp src/extract/vertical.cpp src/extract/features.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")
 set_target_properties(furnigraph_core PROPERTIES OUTPUT_NAME furnigraph_core EXPORT_NAME core
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_include_directories(furnigraph_core PUBLIC
@@ -74,6 +81,7 @@ target_link_libraries(furnigraph_core
           ${OpenCV_LIBS} PNG::PNG liblzf::liblzf nlohmann_json::nlohmann_json)
 # Never ${PCL_LIBRARIES}: PCL's config appends every VTK target to it.
 target_include_directories(furnigraph_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+target_include_directories(furnigraph_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # "extract/stages.h", "nn.h"
 target_link_options(furnigraph_core PRIVATE -Wl,--as-needed)
 furnigraph_warnings(furnigraph_core)
 

@@ -1,4 +1,4 @@
-// Histogram selections for the extraction's leg test (components.cpp): exact order statistics, and a
+// Histogram selections for the extraction's leg test (core/src/extract/): exact order statistics, and a
 // lower bound on the shortest window holding a given number of values. Internal to core; tested
 // against std::nth_element and a sorted scan in tests/core/test_select.cpp.
 #pragma once
