@@ -88,10 +88,15 @@ TEST(Extraction, DiningTableGivesOneHorizontalTopAndFourLegs) {
   const auto tops = s.of(kFirst, ComponentType::Horizontal);
   ASSERT_EQ(tops.size(), 1u) << s.dump();
   EXPECT_NEAR(tops[0]->height, table.main_height, 0.02f);
-  // One top, not two: the top's points that round 1 left out of its band (5,551 of 17,602 here),
-  // found again by round 2 beside the band at the same height, join it rather than make a second
-  // plane.
-  EXPECT_GT(tops[0]->indices.size(), 15000u) << s.dump();
+  // One top, not two, and it holds the top's points: those within 3 cm of its height (round 2 finds
+  // a maximum in round 1's band again; what it adds joins the top, each point once).
+  std::size_t top_points = 0;
+  for (std::size_t i = 0; i < s.cloud.size(); ++i)
+    top_points += s.cloud.label[i] == kFirst && std::abs(s.cloud.points[i].z() - table.main_height) < 0.03f;
+  std::vector<int> idx = tops[0]->indices;
+  std::sort(idx.begin(), idx.end());
+  EXPECT_EQ(std::unique(idx.begin(), idx.end()), idx.end()) << "a point twice in the top";
+  EXPECT_GT(double(idx.size()), 0.9 * double(top_points)) << top_points << s.dump();
   EXPECT_EQ(s.of(kFirst, ComponentType::Leg).size(), 4u) << s.dump();
   EXPECT_TRUE(s.of(kFirst, ComponentType::Vertical).empty()) << s.dump();
 }

@@ -191,6 +191,27 @@ TEST(ExtractStages, TwoTopsAtOneHeightAreTwoRegionsAndAThinStripIsNone) {
   EXPECT_EQ(contours, 2u);
 }
 
+TEST(ExtractStages, ALaterRoundExaminesABandAgainOnlyForThePointsNoPlaneTook) {
+  // A strip too thin to be a plane at the tops' height: round 1's opening leaves its points out,
+  // and round 2 finds them as a peak beside the planes, in the same bin.
+  Stages run;
+  addRect(run.cloud, 0, 0.6f, 0, 0.4f, 0.72f);
+  addRect(run.cloud, 1.0f, 1.5f, 0, 0.5f, 0.72f);
+  addRect(run.cloud, 0, 1.5f, 1.0f, 1.04f, 0.72f);
+  run.throughHorizontal();
+  ASSERT_TRUE(std::any_of(run.r.peaks.begin(), run.r.peaks.end(), [](auto& pk) { return pk.kept && pk.round == 2; }));
+  std::vector<std::size_t> sizes;
+  std::vector<int> seen(run.cloud.size(), 0);
+  for (const Component& c : run.r.components) {
+    if (c.indices.empty()) continue;
+    sizes.push_back(c.indices.size());
+    for (int i : c.indices) ++seen[std::size_t(i)];
+  }
+  EXPECT_EQ(*std::max_element(seen.begin(), seen.end()), 1) << "a point in two planes, or twice in one";
+  std::sort(sizes.begin(), sizes.end());
+  EXPECT_EQ(sizes, (std::vector<std::size_t>{61 * 41, 51 * 51}));
+}
+
 TEST(ExtractStages, ACornerIsSplitIntoItsTwoWallsAndAGapInHeightSplitsAStructure) {
   Stages run;
   addWall(run.cloud, 0, 0, 1.2f, 0, 0.05f, 1.0f);        // along x

@@ -225,7 +225,8 @@ void labelRegions(const Context& ctx, const HistogramPeak& pk, const cv::Mat& ma
             grown.at<std::uint16_t>(v, u);
 }
 
-/// A component per region of at least min_plane_area, its points (buf.in_plane, plane_sums);
+/// A component per region of at least min_plane_area, its points in no plane yet (buf.in_plane,
+/// plane_sums);
 /// returns the component of each label (-1: none).
 std::vector<int> regionComponents(Context& ctx, const Band& band) {
   ExtractionResult& r = ctx.r;
@@ -248,7 +249,10 @@ std::vector<int> regionComponents(Context& ctx, const Band& band) {
   for (std::size_t k = 0; k < band.idx.size(); ++k) {
     const int c = r.peak_point_cells[band.cell_base + k];
     const int ci = comp_of_label[std::size_t(band.cell_label[std::size_t(c)])];
-    if (ci < 0) continue;
+    // A later round's band may hold a bin an earlier round examined (round 2's maximum in a taken
+    // bin, beside the planes found there): its regions take only the points no plane took, or a
+    // plane found again would hold them twice once it joins the first (mergeSameHeight).
+    if (ci < 0 || ctx.buf.in_plane[std::size_t(band.idx[k])]) continue;
     r.components[std::size_t(ci)].indices.push_back(band.idx[k]);
     ctx.buf.in_plane[std::size_t(band.idx[k])] = 1;
     PlaneSums& ps = ctx.plane_sums[std::size_t(ci)];
