@@ -332,6 +332,296 @@ OrientedBox facing(OrientedBox b, const Eigen::Vector2f& front) {
 
 }  // namespace
 
+namespace {
+
+/// One scene graph against one model (compareWithModel): the inputs and what every subgraph's
+/// score shares; one function per rule of docs/DETECTION.md.
+class Comparison {
+ public:
+  Comparison(const std::vector<Component>& comps, const SceneGraph& graph, const FurnitureGraph& model,
+             const DetectionParams& p, const Node& main)
+      : comps_(comps),
+        graph_(graph),
+        model_(model),
+        p_(p),
+        main_(main),
+        h_(comps[std::size_t(graph.main)]),
+        scene_h_(h_.height),
+        model_h_(main.features.height) {
+    // The optional members: occluders and the parts adjacent to an H occluder.
+    optional_ = graph.occluders;
+    optional_.insert(optional_.end(), graph.occluder_parts.begin(), graph.occluder_parts.end());
+    graph_area_ = double(h_.area);  // the scene graph's area: its H and every adjacent component
+    for (int c : graph.components) graph_area_ += double(comps[std::size_t(c)].area);
+  }
+
+  void mainMisfit(std::string& misfit, unsigned& misfit_rule) const;
+  SubgraphScore score(const Subgraph& sg, int si, const ComponentSimilarity& main_similarity, const std::string& misfit,
+                      unsigned misfit_rule) const;
+
+ private:
+  float weightOf(const Subgraph& sg, int id) const {
+    for (std::size_t k = 0; k < sg.nodes.size(); ++k)
+      if (sg.nodes[k] == id && k < sg.weights.size()) return sg.weights[k];
+    return 0.0f;
+  }
+  bool nodeRises(const Node& n) const { return topOf(n.box) - model_h_ > p_.rise_height; }
+  /// Part fit: a part along its longer floor extent and its height fits its node (a couch's 1.6 m
+  /// back is no 0.9 m chest back): a pair that does not fit is no match.
+  bool partFits(const Component& c, const Node& n) const {
+    if (p_.part_fit <= 0) return true;
+    return floorExtents(c.box).first <= p_.part_fit * floorExtents(n.box).first + kFitSlack &&
+           c.box.size.z() <= p_.part_fit * n.box.size.z() + kFitSlack;
+  }
+  /// Rise (a decision of ours): whether a part rises above the main plane (a backrest, a headboard)
+  /// or stays below it (legs, sides, a front) is part of the piece's structure. A scene component
+  /// matches a node only if both rise or neither does; the scene's side has kRiseSlack either way
+  /// (noise, a part partly hidden).
+  bool riseCompatible(const Component& c, const Node& n) const {
+    if (p_.rise_height <= 0) return true;
+    const float up = topOf(c.box) - scene_h_;
+    return nodeRises(n) ? up > p_.rise_height - kRiseSlack : up < p_.rise_height + kRiseSlack;
+  }
+  bool isOptional(int c) const { return std::find(optional_.begin(), optional_.end(), c) != optional_.end(); }
+
+  void matchType(const Subgraph& sg, ComponentType t, SubgraphScore& ss) const;
+  void ruleRiseRulesOut(const Node* rising, SubgraphScore& ss) const;
+  void ruleInnerFace(const Subgraph& sg, SubgraphScore& ss) const;
+  void rulePosts(const Subgraph& sg, SubgraphScore& ss) const;
+  void ruleRiseRequired(const Node* rising, SubgraphScore& ss) const;
+  void scoreAndShare(SubgraphScore& ss) const;
+
+  const std::vector<Component>& comps_;
+  const SceneGraph& graph_;
+  const FurnitureGraph& model_;
+  const DetectionParams& p_;
+  const Node& main_;
+  const Component& h_;
+  const float scene_h_, model_h_;
+  std::vector<int> optional_;
+  double graph_area_ = 0.0;
+};
+
+/// Main fit (a decision of ours, docs/DETECTION.md): occlusion and partial views only shrink a
+/// plane, so a scene H much longer or wider than the model's main node is another piece (a couch's
+/// 1.9 m backrest top is no 0.9 m chest top, however alike their heights). Whole fit: the other way
+/// round, a plane seen whole (its outline is its own edge, not an occluder's or the frame's) is as
+/// large as it will get (a chair's whole seat is no centre table top); its floor extents, not its
+/// area: a far plane seen at a grazing angle is sampled in rows, and its area (occupied cells) can
+/// be a third of its outline's. Either rules out every subgraph (the candidate stays a candidate,
+/// as in Table 6.1): `misfit` gets the text, `misfit_rule` the rule.
+void Comparison::mainMisfit(std::string& misfit, unsigned& misfit_rule) const {
+  const auto [sl, sw] = floorExtents(h_.box);
+  const auto [ml, mw] = floorExtents(main_.box);
+  if (p_.main_fit > 0 && largerThanMain(h_.box, main_.box, p_.main_fit)) {
+    misfit_rule = kRuleMainFit;
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the scene plane (%.2f x %.2f m) is larger than the model's main node (%.2f x %.2f m)", double(sl),
+                  double(sw), double(ml), double(mw));
+    misfit = buf;
+    return;
+  }
+  if (p_.whole_fit > 0 && graph_.free_outline >= p_.whole_edge && (sl < p_.whole_fit * ml || sw < p_.whole_fit * mw)) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "the scene plane is seen whole (%.0f %% of its outline is its edge) and is %.2f x %.2f m, the "
+                  "model's main node %.2f x %.2f m",
+                  100.0 * double(graph_.free_outline), double(sl), double(sw), double(ml), double(mw));
+    misfit = buf;
+    misfit_rule = kRuleWholeFit;
+  }
+}
+
+/// The scene components of type t matched one-to-one to the subgraph's nodes of that type (the best
+/// total of w_j s_j); a component with no node of its type at all rules the subgraph out (Table
+/// 6.2). The graph's own components are required, the optional ones (occluders and their parts)
+/// may match.
+void Comparison::matchType(const Subgraph& sg, ComponentType t, SubgraphScore& ss) const {
+  const auto& fw = model_.feature_weights;
+  std::vector<int> rows, cols;
+  for (int c : graph_.components)
+    if (comps_[std::size_t(c)].type == t) rows.push_back(c);
+  const std::size_t required = rows.size();
+  for (int c : optional_)
+    if (comps_[std::size_t(c)].type == t) rows.push_back(c);
+  for (int id : sg.nodes) {
+    const Node* n = model_.node(id);
+    if (n && n->id != main_.id && n->type == t) cols.push_back(id);
+  }
+  // Not a sliver (no-match-share), and not a "leg" whose foot is off the floor (leg-foot: a leg
+  // stands on the floor; a vertical sliver of a sofa's arm does not; docs/DETECTION.md).
+  const float share = t == ComponentType::Horizontal ? p_.no_match_share_h : p_.no_match_share;
+  if (required > 0 && cols.empty())
+    for (std::size_t r = 0; r < required; ++r)
+      if (const int c = rows[r];
+          double(comps_[std::size_t(c)].area) >= double(share) * graph_area_ &&
+          !(t == ComponentType::Leg && p_.leg_foot > 0 && bottomOf(comps_[std::size_t(c)].box) > p_.leg_foot)) {
+        reject(ss, kRuleNoMatch,
+               std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")");
+        break;
+      }
+  std::vector<ComponentSimilarity> sims(rows.size() * cols.size());
+  std::vector<float> gain(rows.size() * cols.size(), 0.0f);
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      const Node* n = model_.node(cols[c]);
+      const Component& k = comps_[std::size_t(rows[r])];
+      sims[r * cols.size() + c] =
+          componentSimilarity(n->features, n->uncertainty, featuresOf(k), fw[std::size_t(t)], p_.zero_guard);
+      // A pair below min_match is no match (a couch's arm top is not a bed's 0.5 % sliver), nor is
+      // a part below the main plane for a node above it (a box's side for a backrest), nor a part
+      // larger than its node.
+      if (sims[r * cols.size() + c].s >= p_.min_match && riseCompatible(k, *n) && partFits(k, *n))
+        gain[r * cols.size() + c] = weightOf(sg, n->id) * sims[r * cols.size() + c].s;
+    }
+  const std::vector<int> asg = assignMaxGain(gain, int(rows.size()), int(cols.size()));
+  for (std::size_t c = 0; c < cols.size(); ++c) {
+    NodeMatch m;
+    m.node = cols[c];
+    m.weight = weightOf(sg, cols[c]);
+    for (std::size_t r = 0; r < rows.size(); ++r)
+      if (asg[r] == int(c)) m.component = rows[r], m.similarity = sims[r * cols.size() + c];
+    ss.nodes.push_back(m);
+  }
+  for (std::size_t r = 0; r < required; ++r)
+    if (asg[r] < 0) {
+      ss.unmatched.push_back(rows[r]);
+      if (p_.unmatched_rules_out)
+        reject(ss, kRuleNoMatch,
+               std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows[r]) + ")");
+    }
+}
+
+/// Rise rules out (a decision of ours, docs/DETECTION.md): a scene part rising above the plane (a
+/// backrest) where nothing of the subgraph rises is a part the subgraph lacks, as one of a type it
+/// has no node of is (Table 6.2). An H occluder's parts count too where that H is no piece of its
+/// own (own_parts: a couch's back beside the arm top that hides its seat; not a chest's front
+/// beside the chest's top).
+void Comparison::ruleRiseRulesOut(const Node* rising, SubgraphScore& ss) const {
+  if (!p_.rise_rules_out || p_.rise_height <= 0 || rising) return;
+  auto risesOut = [&](int c) {
+    const Component& k = comps_[std::size_t(c)];
+    return topOf(k.box) - scene_h_ > p_.rise_height + kRiseSlack &&
+           double(k.area) >= double(p_.no_match_share) * graph_area_;
+  };
+  std::vector<int> parts = graph_.components;
+  if (graph_.own_parts) parts.insert(parts.end(), graph_.occluder_parts.begin(), graph_.occluder_parts.end());
+  if (const auto it = std::find_if(parts.begin(), parts.end(), risesOut); it != parts.end())
+    reject(ss, kRuleRiseRulesOut, "no part of it rises above the main plane like component " + std::to_string(*it));
+}
+
+/// Inner faces (a decision of ours, docs/DETECTION.md): a face below the plane that looks at the
+/// plane's centre is seen from inside the piece, through an opening under it (a desk's side panel
+/// through its knee space). A box's sides are seen from outside: a subgraph with no node below its
+/// main node facing its centre so is ruled out, as by a part of a type it lacks.
+void Comparison::ruleInnerFace(const Subgraph& sg, SubgraphScore& ss) const {
+  if (p_.inner_face <= 0 || graph_.inner_faces.empty()) return;
+  bool faces_in = false;
+  for (int id : sg.nodes)
+    if (const Node* n = model_.node(id); n && n->type == ComponentType::Vertical && !nodeRises(*n)) {
+      const Eigen::Vector2f nn = n->normal.head<2>();
+      faces_in =
+          faces_in || (nn.norm() > 1e-6f && nn.normalized().dot((main_.center - n->center).head<2>()) >= p_.inner_face);
+    }
+  const auto it = std::find_if(graph_.inner_faces.begin(), graph_.inner_faces.end(), [&](int c) {
+    return double(comps_[std::size_t(c)].area) >= double(p_.no_match_share) * graph_area_;
+  });
+  if (!faces_in && it != graph_.inner_faces.end())
+    reject(ss, kRuleInnerFace,
+           "its face of component " + std::to_string(*it) +
+               " below the plane looks at the plane's centre, and no node of it does");
+}
+
+/// Posts (a decision of ours, docs/DETECTION.md): legs that stand on the plane and rise high above
+/// it (a crib's bars round its mattress, an open backrest's posts on a seat) are a part the piece
+/// has. Two or more rule out a subgraph none of whose legs rises, as a part of a type it lacks
+/// does; one alone may be the edge of a headboard or an arm taken for a leg.
+void Comparison::rulePosts(const Subgraph& sg, SubgraphScore& ss) const {
+  if (p_.post_rise <= 0) return;
+  constexpr float kPostFoot = 0.08f;  // [m] "stands on the plane" (the extraction's post-foot)
+  constexpr int kMinPosts = 2;
+  bool rising_leg = false;
+  for (int id : sg.nodes)
+    if (const Node* n = model_.node(id); n && n->type == ComponentType::Leg && nodeRises(*n)) rising_leg = true;
+  int posts = 0;
+  for (int c : graph_.components) {
+    const Component& k = comps_[std::size_t(c)];
+    posts += k.type == ComponentType::Leg && std::abs(bottomOf(k.box) - scene_h_) <= kPostFoot &&
+             topOf(k.box) - scene_h_ >= p_.post_rise;
+  }
+  if (!rising_leg && posts >= kMinPosts)
+    reject(ss, kRulePosts,
+           std::to_string(posts) + " posts stand on the main plane and rise above it, and no leg of it does");
+}
+
+/// Rise required (a decision of ours, docs/DETECTION.md): a subgraph with a node that rises (a
+/// backrest, a chair's open posts) is ruled out where nothing of the scene graph rises, if the
+/// graph's H is in view whole: seen whole (whole-edge) and clear of the image's border, beyond which
+/// a part above it could be. A stool's seat is no chair's.
+void Comparison::ruleRiseRequired(const Node* rising, SubgraphScore& ss) const {
+  if (!p_.rise_required || p_.rise_height <= 0 || !rising || graph_.free_outline < p_.whole_edge ||
+      graph_.border_px <= 0)
+    return;
+  auto up = [&](int c) { return topOf(comps_[std::size_t(c)].box) - scene_h_ > p_.rise_height - kRiseSlack; };
+  if (std::none_of(graph_.components.begin(), graph_.components.end(), up) &&
+      std::none_of(optional_.begin(), optional_.end(), up))
+    reject(ss, kRuleRiseRequired, "nothing of it rises above the main plane as the model's " + rising->label + " does");
+}
+
+/// Eq. 5.11: s_F = Σ_j w_Fj s_Gc,j (unmatched nodes contribute zero), and the share of the
+/// subgraph's area the scene shows: its graph's own components (an occluder may be another thing
+/// in front of it, and it cannot make a sliver of a plane a fair share of a model).
+void Comparison::scoreAndShare(SubgraphScore& ss) const {
+  double score = 0.0, seen = 0.0, model_area = 0.0;
+  for (const NodeMatch& m : ss.nodes) {
+    score += double(m.weight) * double(m.similarity.s);
+    model_area += double(model_.node(m.node)->features.area);
+    if (m.component >= 0 && !isOptional(m.component)) seen += double(comps_[std::size_t(m.component)].area);
+  }
+  ss.score = float(score);
+  ss.area_share = model_area > 0 ? float(seen / model_area) : 0.0f;
+}
+
+SubgraphScore Comparison::score(const Subgraph& sg, int si, const ComponentSimilarity& main_similarity,
+                                const std::string& misfit, unsigned misfit_rule) const {
+  SubgraphScore ss;
+  ss.subgraph = si;
+  ss.name = sg.quadrants.empty() ? "whole" : sg.name();
+  NodeMatch mm;
+  mm.node = main_.id;
+  mm.component = graph_.main;
+  mm.weight = weightOf(sg, main_.id);
+  mm.similarity = main_similarity;
+  ss.nodes.push_back(mm);
+  for (ComponentType t : {ComponentType::Horizontal, ComponentType::Vertical, ComponentType::Leg}) matchType(sg, t, ss);
+  // The subgraph's first node that rises above its main node (a backrest, a headboard), if any:
+  // both rise rules ask for it.
+  const Node* rising = nullptr;
+  for (int id : sg.nodes)
+    if (const Node* n = model_.node(id); n && n->id != main_.id && nodeRises(*n)) {
+      rising = n;
+      break;
+    }
+  ruleRiseRulesOut(rising, ss);
+  ruleInnerFace(sg, ss);
+  rulePosts(sg, ss);
+  ruleRiseRequired(rising, ss);
+  scoreAndShare(ss);
+  if (!misfit.empty()) reject(ss, misfit_rule, misfit);
+  // The similarity saturates (d <= 1): a box's 0.04 m^2 top at a bed's height is 0.75 similar to a
+  // 2.5 m^2 mattress. What the scene shows must be a fair share of what the subgraph holds.
+  if (ss.area_share < p_.min_area_share) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "shows %.0f %% of the model's area (at least %.0f %%)",
+                  100.0 * double(ss.area_share), 100.0 * double(p_.min_area_share));
+    reject(ss, kRuleAreaShare, buf);
+  }
+  return ss;
+}
+
+}  // namespace
+
 ModelComparison compareWithModel(const std::vector<Component>& comps, const SceneGraph& graph,
                                  const FurnitureGraph& model, const DetectionParams& p) {
   ModelComparison mc;
@@ -341,70 +631,14 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     return mc;
   }
   const Component& h = comps[std::size_t(graph.main)];
-  const auto& fw = model.feature_weights;
   mc.main = componentSimilarity(main->features, main->uncertainty, featuresOf(h),
-                                fw[std::size_t(ComponentType::Horizontal)], p.zero_guard);
+                                model.feature_weights[std::size_t(ComponentType::Horizontal)], p.zero_guard);
   mc.candidate = mc.main.s >= p.candidate_threshold;
   if (!mc.candidate) return mc;
-  // Main fit (a decision of ours, docs/DETECTION.md): occlusion and partial views only shrink a
-  // plane, so a scene H much longer or wider than the model's main node is another piece (a
-  // couch's 1.9 m backrest top is no 0.9 m chest top, however alike their heights). It rules out
-  // every subgraph not ruled out already (the candidate stays a candidate, as in Table 6.1).
+  const Comparison cmp(comps, graph, model, p, *main);
   std::string misfit;
   unsigned misfit_rule = 0;
-  if (p.main_fit > 0 && largerThanMain(h.box, main->box, p.main_fit)) {
-    misfit_rule = kRuleMainFit;
-    const auto [sl, sw] = floorExtents(h.box);
-    const auto [ml, mw] = floorExtents(main->box);
-    char buf[160];
-    std::snprintf(buf, sizeof buf,
-                  "the scene plane (%.2f x %.2f m) is larger than the model's main node (%.2f x %.2f m)", double(sl),
-                  double(sw), double(ml), double(mw));
-    misfit = buf;
-  }
-  // Whole fit (a decision of ours, docs/DETECTION.md): the other way round, a plane seen whole
-  // (its outline is its own edge, not an occluder's or the frame's) is as large as it will get: a
-  // chair's whole seat (0.45 m) is no 1.05 m centre table top, a couch's 0.2 m deep backrest top
-  // no 0.45 m deep chest top.
-  // Its floor extents, not its area: a far plane seen at a grazing angle is sampled in rows, and
-  // its area (occupied cells) can be a third of its outline's.
-  if (misfit.empty() && p.whole_fit > 0 && graph.free_outline >= p.whole_edge) {
-    const auto [sl, sw] = floorExtents(h.box);
-    const auto [ml, mw] = floorExtents(main->box);
-    if (sl < p.whole_fit * ml || sw < p.whole_fit * mw) {
-      char buf[200];
-      std::snprintf(buf, sizeof buf,
-                    "the scene plane is seen whole (%.0f %% of its outline is its edge) and is %.2f x %.2f m, the "
-                    "model's main node %.2f x %.2f m",
-                    100.0 * double(graph.free_outline), double(sl), double(sw), double(ml), double(mw));
-      misfit = buf;
-      misfit_rule = kRuleWholeFit;
-    }
-  }
-  // Part fit: the same for every other part, along its longer floor extent and its height (a
-  // couch's 1.6 m back is no 0.9 m chest back): a pair that does not fit is no match.
-  auto partFits = [&](const Component& c, const Node& n) {
-    if (p.part_fit <= 0) return true;
-    return floorExtents(c.box).first <= p.part_fit * floorExtents(n.box).first + kFitSlack &&
-           c.box.size.z() <= p.part_fit * n.box.size.z() + kFitSlack;
-  };
-  // Rise (a decision of ours): whether a part rises above the main plane (a backrest, a
-  // headboard) or stays below it (legs, sides, a front) is part of the piece's structure. A
-  // scene component matches a node only if both rise or neither does; the scene's side has
-  // kRiseSlack either way (noise, a part partly hidden).
-  const float scene_h = h.height, model_h = main->features.height;
-  auto nodeRises = [&](const Node& n) { return topOf(n.box) - model_h > p.rise_height; };
-  auto riseCompatible = [&](const Component& c, const Node& n) {
-    if (p.rise_height <= 0) return true;
-    const float up = topOf(c.box) - scene_h;
-    return nodeRises(n) ? up > p.rise_height - kRiseSlack : up < p.rise_height + kRiseSlack;
-  };
-
-  // The optional members: occluders and the parts adjacent to an H occluder.
-  std::vector<int> optional = graph.occluders;
-  optional.insert(optional.end(), graph.occluder_parts.begin(), graph.occluder_parts.end());
-  double graph_area = double(h.area);  // the scene graph's area: its H and every adjacent component
-  for (int c : graph.components) graph_area += double(comps[std::size_t(c)].area);
+  cmp.mainMisfit(misfit, misfit_rule);
   std::vector<Subgraph> subs = model.subgraphs;
   if (subs.empty()) {  // a model without partial views: its whole graph
     Subgraph whole;
@@ -412,176 +646,8 @@ ModelComparison compareWithModel(const std::vector<Component>& comps, const Scen
     whole.weights = model.weights.size() == whole.nodes.size() ? model.weights : areaWeights(model, whole.nodes);
     subs.push_back(whole);
   }
-  for (std::size_t si = 0; si < subs.size(); ++si) {
-    const Subgraph& sg = subs[si];
-    SubgraphScore ss;
-    ss.subgraph = int(si);
-    ss.name = sg.quadrants.empty() ? "whole" : sg.name();
-    auto weightOf = [&](int id) {
-      for (std::size_t k = 0; k < sg.nodes.size(); ++k)
-        if (sg.nodes[k] == id && k < sg.weights.size()) return sg.weights[k];
-      return 0.0f;
-    };
-    NodeMatch mm;
-    mm.node = main->id;
-    mm.component = graph.main;
-    mm.weight = weightOf(main->id);
-    mm.similarity = mc.main;
-    ss.nodes.push_back(mm);
-    // Every other scene component is matched one-to-one to a node of its type (the best total of
-    // w_j s_j); a component with no node of its type at all rules the subgraph out (Table 6.2).
-    for (ComponentType t : {ComponentType::Horizontal, ComponentType::Vertical, ComponentType::Leg}) {
-      std::vector<int> rows, cols;
-      for (int c : graph.components)
-        if (comps[std::size_t(c)].type == t) rows.push_back(c);
-      const std::size_t required = rows.size();  // then the optional ones: occluders and their parts
-      for (int c : optional)
-        if (comps[std::size_t(c)].type == t) rows.push_back(c);
-      for (int id : sg.nodes) {
-        const Node* n = model.node(id);
-        if (n && n->id != main->id && n->type == t) cols.push_back(id);
-      }
-      // Not a sliver (no-match-share), and not a "leg" whose foot is off the floor (leg-foot: a
-      // leg stands on the floor; a vertical sliver of a sofa's arm does not; docs/DETECTION.md).
-      const float share = t == ComponentType::Horizontal ? p.no_match_share_h : p.no_match_share;
-      if (required > 0 && cols.empty())
-        for (std::size_t r = 0; r < required; ++r)
-          if (const int c = rows[r];
-              double(comps[std::size_t(c)].area) >= double(share) * graph_area &&
-              !(t == ComponentType::Leg && p.leg_foot > 0 && bottomOf(comps[std::size_t(c)].box) > p.leg_foot)) {
-            reject(ss, kRuleNoMatch,
-                   std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(c) + ")");
-            break;
-          }
-      std::vector<ComponentSimilarity> sims(rows.size() * cols.size());
-      std::vector<float> gain(rows.size() * cols.size(), 0.0f);
-      for (std::size_t r = 0; r < rows.size(); ++r)
-        for (std::size_t c = 0; c < cols.size(); ++c) {
-          const Node* n = model.node(cols[c]);
-          sims[r * cols.size() + c] = componentSimilarity(
-              n->features, n->uncertainty, featuresOf(comps[std::size_t(rows[r])]), fw[std::size_t(t)], p.zero_guard);
-          // A pair below min_match is no match (a couch's arm top is not a bed's 0.5 % sliver),
-          // nor is a part below the main plane for a node above it (a box's side for a backrest),
-          // nor a part larger than its node.
-          if (sims[r * cols.size() + c].s >= p.min_match && riseCompatible(comps[std::size_t(rows[r])], *n) &&
-              partFits(comps[std::size_t(rows[r])], *n))
-            gain[r * cols.size() + c] = weightOf(n->id) * sims[r * cols.size() + c].s;
-        }
-      const std::vector<int> asg = assignMaxGain(gain, int(rows.size()), int(cols.size()));
-      for (std::size_t c = 0; c < cols.size(); ++c) {
-        NodeMatch m;
-        m.node = cols[c];
-        m.weight = weightOf(cols[c]);
-        for (std::size_t r = 0; r < rows.size(); ++r)
-          if (asg[r] == int(c)) m.component = rows[r], m.similarity = sims[r * cols.size() + c];
-        ss.nodes.push_back(m);
-      }
-      for (std::size_t r = 0; r < required; ++r)
-        if (asg[r] < 0) {
-          ss.unmatched.push_back(rows[r]);
-          if (p.unmatched_rules_out)
-            reject(ss, kRuleNoMatch,
-                   std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows[r]) + ")");
-        }
-    }
-    // The subgraph's first node that rises above its main node (a backrest, a headboard), if any:
-    // both rise rules below ask for it.
-    const Node* rising = nullptr;
-    for (int id : sg.nodes)
-      if (const Node* n = model.node(id); n && n->id != main->id && nodeRises(*n)) {
-        rising = n;
-        break;
-      }
-    // Rise rules out (a decision of ours, docs/DETECTION.md): a scene part rising above the plane
-    // (a backrest) where nothing of the subgraph rises is a part the subgraph lacks, as one of a
-    // type it has no node of is (Table 6.2).
-    // An H occluder's parts count too where that H is no piece of its own (own_parts: a couch's
-    // back beside the arm top that hides its seat; not a chest's front beside the chest's top).
-    if (p.rise_rules_out && p.rise_height > 0 && !rising) {
-      auto risesOut = [&](int c) {
-        const Component& k = comps[std::size_t(c)];
-        return topOf(k.box) - scene_h > p.rise_height + kRiseSlack &&
-               double(k.area) >= double(p.no_match_share) * graph_area;
-      };
-      std::vector<int> parts = graph.components;
-      if (graph.own_parts) parts.insert(parts.end(), graph.occluder_parts.begin(), graph.occluder_parts.end());
-      if (const auto it = std::find_if(parts.begin(), parts.end(), risesOut); it != parts.end())
-        reject(ss, kRuleRiseRulesOut, "no part of it rises above the main plane like component " + std::to_string(*it));
-    }
-    // Inner faces (a decision of ours, docs/DETECTION.md): a face below the plane that looks at
-    // the plane's centre is seen from inside the piece, through an opening under it (a desk's
-    // side panel through its knee space). A box's sides are seen from outside: a subgraph with no
-    // node below its main node facing its centre so is ruled out, as by a part of a type it lacks.
-    if (p.inner_face > 0 && !graph.inner_faces.empty()) {
-      bool faces_in = false;
-      for (int id : sg.nodes)
-        if (const Node* n = model.node(id); n && n->type == ComponentType::Vertical && !nodeRises(*n)) {
-          const Eigen::Vector2f nn = n->normal.head<2>();
-          faces_in = faces_in ||
-                     (nn.norm() > 1e-6f && nn.normalized().dot((main->center - n->center).head<2>()) >= p.inner_face);
-        }
-      const auto it = std::find_if(graph.inner_faces.begin(), graph.inner_faces.end(), [&](int c) {
-        return double(comps[std::size_t(c)].area) >= double(p.no_match_share) * graph_area;
-      });
-      if (!faces_in && it != graph.inner_faces.end())
-        reject(ss, kRuleInnerFace,
-               "its face of component " + std::to_string(*it) +
-                   " below the plane looks at the plane's centre, and no node of it does");
-    }
-    // Posts (a decision of ours, docs/DETECTION.md): legs that stand on the plane and rise high
-    // above it (a crib's bars round its mattress, an open backrest's posts on a seat) are a part
-    // the piece has. Two or more rule out a subgraph none of whose legs rises, as a part of a type
-    // it lacks does; one alone may be the edge of a headboard or an arm taken for a leg.
-    if (p.post_rise > 0) {
-      constexpr float kPostFoot = 0.08f;  // [m] "stands on the plane" (the extraction's post-foot)
-      constexpr int kMinPosts = 2;
-      bool rising_leg = false;
-      for (int id : sg.nodes)
-        if (const Node* n = model.node(id); n && n->type == ComponentType::Leg && nodeRises(*n)) rising_leg = true;
-      int posts = 0;
-      for (int c : graph.components) {
-        const Component& k = comps[std::size_t(c)];
-        posts += k.type == ComponentType::Leg && std::abs(bottomOf(k.box) - scene_h) <= kPostFoot &&
-                 topOf(k.box) - scene_h >= p.post_rise;
-      }
-      if (!rising_leg && posts >= kMinPosts)
-        reject(ss, kRulePosts,
-               std::to_string(posts) + " posts stand on the main plane and rise above it, and no leg of it does");
-    }
-    // Rise required (a decision of ours, docs/DETECTION.md): the other way round, a subgraph with a
-    // node that rises (a backrest, a chair's open posts) is ruled out where nothing of the scene
-    // graph rises, if the graph's H is in view whole: seen whole (whole-edge) and clear of the
-    // image's border, beyond which a part above it could be. A stool's seat is no chair's.
-    if (p.rise_required && p.rise_height > 0 && rising && graph.free_outline >= p.whole_edge && graph.border_px > 0) {
-      auto up = [&](int c) { return topOf(comps[std::size_t(c)].box) - scene_h > p.rise_height - kRiseSlack; };
-      if (std::none_of(graph.components.begin(), graph.components.end(), up) &&
-          std::none_of(optional.begin(), optional.end(), up))
-        reject(ss, kRuleRiseRequired,
-               "nothing of it rises above the main plane as the model's " + rising->label + " does");
-    }
-    // Eq. 5.11: s_F = Σ_j w_Fj s_Gc,j (unmatched nodes contribute zero).
-    double score = 0.0, seen = 0.0, model_area = 0.0;
-    for (const NodeMatch& m : ss.nodes) {
-      score += double(m.weight) * double(m.similarity.s);
-      model_area += double(model.node(m.node)->features.area);
-      // What the scene shows of the piece: its graph's own components (an occluder may be another
-      // thing in front of it, and it cannot make a sliver of a plane a fair share of a model).
-      if (m.component >= 0 && std::find(optional.begin(), optional.end(), m.component) == optional.end())
-        seen += double(comps[std::size_t(m.component)].area);
-    }
-    ss.score = float(score);
-    ss.area_share = model_area > 0 ? float(seen / model_area) : 0.0f;
-    if (!misfit.empty()) reject(ss, misfit_rule, misfit);
-    // The similarity saturates (d <= 1): a box's 0.04 m^2 top at a bed's height is 0.75 similar
-    // to a 2.5 m^2 mattress. What the scene shows must be a fair share of what the subgraph holds.
-    if (ss.area_share < p.min_area_share) {
-      char buf[96];
-      std::snprintf(buf, sizeof buf, "shows %.0f %% of the model's area (at least %.0f %%)",
-                    100.0 * double(ss.area_share), 100.0 * double(p.min_area_share));
-      reject(ss, kRuleAreaShare, buf);
-    }
-    mc.subgraphs.push_back(ss);
-  }
+  for (std::size_t si = 0; si < subs.size(); ++si)
+    mc.subgraphs.push_back(cmp.score(subs[si], int(si), mc.main, misfit, misfit_rule));
   for (std::size_t k = 0; k < mc.subgraphs.size(); ++k) {
     const SubgraphScore& s = mc.subgraphs[k];
     if (s.rejection.empty() && (mc.best < 0 || s.score > mc.subgraphs[std::size_t(mc.best)].score)) mc.best = int(k);
@@ -972,34 +1038,81 @@ void verifyGraphs(const Cloud& scene, const ModelLibrary& lib, const DetectionPa
   }
 }
 
-}  // namespace
-
-void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionParams& p, const ExtractionParams& ep,
-                DetectionResult& r) {
-  validateParams(DetectionParams::describe(), &p);
-  validateParams(VerifyParams::describe(), &p.verification);
-  const auto t0 = Clock::now();
-  // H fragments: adjacent H components at one height are one surface that something in front of
-  // it cut (the models' graphs are built the same way, buildGraph).
-  // A sparse cloud's merged fragments: area_cell times the extraction's grid scale (half the spacing
-  // the components' own area cell is: an open defect, docs/EXTRACTION.md "Sparse clouds").
-  MergedComponents merged = mergeSurfaceFragments(scene, r.extraction.components, p.adjacency_distance, p.merge_height,
-                                                  ep.area_cell * r.extraction.grid_scale);
-  r.components = std::move(merged.components);
-  r.merged_from = std::move(merged.merged_from);
-  r.adjacency = std::move(merged.edges);
-  const std::vector<Component>& comps = r.components;
-  r.wall.assign(comps.size(), 0);
-  for (std::size_t c = 0; c < comps.size(); ++c) {
-    const Component& k = comps[c];
+/// Walls (r.wall): V components that reach wall-height and are wall-length long.
+void markWalls(const DetectionParams& p, DetectionResult& r) {
+  r.wall.assign(r.components.size(), 0);
+  for (std::size_t c = 0; c < r.components.size(); ++c) {
+    const Component& k = r.components[c];
     const float top = k.box.center.z() + 0.5f * k.box.size.z();
     r.wall[c] = k.type == ComponentType::Vertical && top >= p.wall_height &&
                 std::max(k.box.size.x(), k.box.size.y()) >= p.wall_length;
   }
-  // Scene graphs (chapter 6): each H component with the components adjacent to it.
+}
+
+/// The distance of an H's pixels to the organized image's border [px].
+int borderDistance(const Cloud& scene, const Component& h) {
+  int u0 = int(scene.width), v0 = int(scene.height), u1 = -1, v1 = -1;
+  for (int i : h.indices) {
+    const int u = i % int(scene.width), v = i / int(scene.width);
+    u0 = std::min(u0, u), v0 = std::min(v0, v), u1 = std::max(u1, u), v1 = std::max(v1, v);
+  }
+  return std::min({u0, v0, int(scene.width) - 1 - u1, int(scene.height) - 1 - v1});
+}
+
+/// Inner faces of graph g: a V below its H (its top no higher than rise-height - 5 cm above it)
+/// whose face seen from the sensor looks at the H's centre from inner-face or further.
+void findInnerFaces(const Cloud& scene, const std::vector<Component>& comps, const DetectionParams& p, SceneGraph& g) {
+  const Component& h = comps[std::size_t(g.main)];
+  for (int o : g.components) {
+    const Component& k = comps[std::size_t(o)];
+    if (k.type != ComponentType::Vertical || topOf(k.box) - h.height > p.rise_height - kRiseSlack) continue;
+    Eigen::Vector2f n = k.normal.head<2>();
+    if (n.norm() < 1e-6f) continue;
+    n.normalize();
+    if (n.dot((scene.origin - k.center).head<2>()) < 0) n = -n;  // the face the sensor sees
+    if (n.dot((h.center - k.center).head<2>()) >= p.inner_face) g.inner_faces.push_back(o);
+  }
+}
+
+/// The occluders of graph g, and the parts of its H occluders. An H is no occluder (a table's top
+/// in front of a couch is another piece, and a surface at the H's height goes on beyond it) -- but
+/// for one smaller than the H that rises above it (occluder-parts, a decision of ours,
+/// docs/DETECTION.md): a couch seen from the end of an arm has the arm's top in front of its seat.
+/// The parts of an H occluder (the arm's side, the backrest's top beside it) are the piece's too:
+/// what the seat's graph would hold if the arm did not hide the seat's end.
+void findOccluders(const Cloud& scene, const DetectionResult& r, const std::vector<int>& owner,
+                   const DetectionParams& p, SceneGraph& g) {
+  const std::vector<Component>& comps = r.components;
+  const std::size_t c = std::size_t(g.main);
+  std::vector<int> skip = g.components;
+  skip.insert(skip.end(), g.resting.begin(), g.resting.end());
+  const float rises = comps[c].height + p.rise_height - kRiseSlack;
+  for (std::size_t o = 0; o < comps.size(); ++o)
+    if (r.wall[o] || o == c ||
+        (comps[o].type == ComponentType::Horizontal &&
+         (!p.occluder_parts || comps[o].area >= comps[c].area || comps[o].height < rises)))
+      skip.push_back(int(o));
+  g.occluders = occludersOf(scene, comps, owner, int(c), skip, p);
+  for (int o : g.occluders) {
+    if (comps[std::size_t(o)].type != ComponentType::Horizontal) continue;
+    for (const Edge& e : r.adjacency) {
+      const int q = e.a == o ? e.b : e.b == o ? e.a : -1;
+      auto in = [q](const std::vector<int>& v) { return std::find(v.begin(), v.end(), q) != v.end(); };
+      if (q >= 0 && q != int(c) && !r.wall[std::size_t(q)] && !in(g.components) && !in(g.resting) && !in(g.occluders) &&
+          !in(g.occluder_parts))
+        g.occluder_parts.push_back(q);
+    }
+  }
+  std::sort(g.occluder_parts.begin(), g.occluder_parts.end());
+}
+
+/// Scene graphs (chapter 6, r.graphs): each H component with the components adjacent to it (those
+/// lying on it apart), its outline seen whole, its inner faces and occluders.
+void buildSceneGraphs(const Cloud& scene, const DetectionParams& p, DetectionResult& r) {
+  const std::vector<Component>& comps = r.components;
   r.graphs.clear();
-  // Which component holds each scene point (the outlines' and occluders' tests below): a
-  // per-thread buffer, all -1 between calls (only the components' points are set, and reset after).
+  // Which component holds each scene point (the outlines' and occluders' tests): a per-thread
+  // buffer, all -1 between calls (only the components' points are set, and reset after).
   thread_local std::vector<int> owner_buffer;
   std::vector<int>& owner = owner_buffer;
   // The outline (seen whole) serves the whole-fit rule and rise-required.
@@ -1016,14 +1129,7 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     SceneGraph g;
     g.main = int(c);
     if (outlines) g.free_outline = freeOutline(scene, comps, owner, int(c));
-    if (scene.organized() && !comps[c].indices.empty()) {  // the H's pixels' distance to the image's border
-      int u0 = int(scene.width), v0 = int(scene.height), u1 = -1, v1 = -1;
-      for (int i : comps[c].indices) {
-        const int u = i % int(scene.width), v = i / int(scene.width);
-        u0 = std::min(u0, u), v0 = std::min(v0, v), u1 = std::max(u1, u), v1 = std::max(v1, v);
-      }
-      g.border_px = std::min({u0, v0, int(scene.width) - 1 - u1, int(scene.height) - 1 - v1});
-    }
+    if (scene.organized() && !comps[c].indices.empty()) g.border_px = borderDistance(scene, comps[c]);
     for (const Edge& e : r.adjacency) {
       const int other = e.a == int(c) ? e.b : e.b == int(c) ? e.a : -1;
       if (other < 0 || r.wall[std::size_t(other)]) continue;
@@ -1031,53 +1137,22 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     }
     std::sort(g.components.begin(), g.components.end());
     std::sort(g.resting.begin(), g.resting.end());
-    // Inner faces: a V below the H (its top no higher than rise-height - 5 cm above it) whose face
-    // seen from the sensor looks at the H's centre from inner-face or further.
-    if (p.inner_face > 0 && scene.organized())
-      for (int o : g.components) {
-        const Component& k = comps[std::size_t(o)];
-        if (k.type != ComponentType::Vertical || topOf(k.box) - comps[c].height > p.rise_height - kRiseSlack) continue;
-        Eigen::Vector2f n = k.normal.head<2>();
-        if (n.norm() < 1e-6f) continue;
-        n.normalize();
-        if (n.dot((scene.origin - k.center).head<2>()) < 0) n = -n;  // the face the sensor sees
-        if (n.dot((comps[c].center - k.center).head<2>()) >= p.inner_face) g.inner_faces.push_back(o);
-      }
-    if (occluders) {
-      std::vector<int> skip = g.components;
-      skip.insert(skip.end(), g.resting.begin(), g.resting.end());
-      // An H is no occluder (a table's top in front of a couch is another piece, and a surface
-      // at the H's height goes on beyond it) -- but for one smaller than the H that rises above it
-      // (occluder-parts, a decision of ours, docs/DETECTION.md): a couch seen from the end of an
-      // arm has the arm's top in front of its seat, 30 cm from what is seen of the seat.
-      const float rises = comps[c].height + p.rise_height - kRiseSlack;
-      for (std::size_t o = 0; o < comps.size(); ++o)
-        if (r.wall[o] || o == c ||
-            (comps[o].type == ComponentType::Horizontal &&
-             (!p.occluder_parts || comps[o].area >= comps[c].area || comps[o].height < rises)))
-          skip.push_back(int(o));
-      g.occluders = occludersOf(scene, comps, owner, int(c), skip, p);
-      // The parts of an H occluder (the arm's side, the backrest's top beside it) are the piece's
-      // too: what the seat's graph would hold if the arm did not hide the seat's end.
-      for (int o : g.occluders) {
-        if (comps[std::size_t(o)].type != ComponentType::Horizontal) continue;
-        for (const Edge& e : r.adjacency) {
-          const int q = e.a == o ? e.b : e.b == o ? e.a : -1;
-          auto in = [q](const std::vector<int>& v) { return std::find(v.begin(), v.end(), q) != v.end(); };
-          if (q >= 0 && q != int(c) && !r.wall[std::size_t(q)] && !in(g.components) && !in(g.resting) &&
-              !in(g.occluders) && !in(g.occluder_parts))
-            g.occluder_parts.push_back(q);
-        }
-      }
-      std::sort(g.occluder_parts.begin(), g.occluder_parts.end());
-    }
+    if (p.inner_face > 0 && scene.organized()) findInnerFaces(scene, comps, p, g);
+    if (occluders) findOccluders(scene, r, owner, p, g);
     r.graphs.push_back(g);
   }
   if (image)
     for (const Component& k : comps)
       for (int i : k.indices) owner[std::size_t(i)] = -1;
-  r.timings.graphs_ms = msSince(t0);
-  const auto t1 = Clock::now();
+}
+
+/// Every graph against every model (r.comparisons), and per graph the best model by graph score
+/// (>= detection-threshold; -1 none). Whose are an H occluder's parts (a decision of ours,
+/// docs/DETECTION.md)? Where no H occluder of a graph is detected as a piece itself, its parts are
+/// the graph's piece's (own_parts), and the graph is compared again: a couch's arm top is no piece,
+/// and the back beside it rises above the seat as the couch's back does. A chest's top in front of
+/// a centre table is a chest, and its front is the chest's.
+std::vector<int> compareGraphs(const ModelLibrary& lib, const DetectionParams& p, DetectionResult& r) {
   r.comparisons.assign(r.graphs.size(), {});
   std::vector<int> best_model(r.graphs.size(), -1);
   auto compareGraph = [&](std::size_t gi) {
@@ -1085,7 +1160,7 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     best = -1;
     r.comparisons[gi].clear();
     for (std::size_t m = 0; m < lib.models.size(); ++m) {
-      ModelComparison mc = compareWithModel(comps, r.graphs[gi], lib.models[m].graph, p);
+      ModelComparison mc = compareWithModel(r.components, r.graphs[gi], lib.models[m].graph, p);
       mc.model = int(m);
       mc.decision = mc.score;
       r.comparisons[gi].push_back(mc);
@@ -1094,32 +1169,26 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     }
   };
   for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) compareGraph(gi);
-  // Whose are an H occluder's parts (a decision of ours, docs/DETECTION.md)? Where no H occluder
-  // of a graph is detected as a piece itself, its parts are the graph's piece's: a couch's arm
-  // top is no piece, and the back beside it rises above the seat as the couch's back does. A
-  // chest's top in front of a centre table is a chest, and its front is the chest's.
-  if (p.rise_rules_out) {
-    std::vector<int> graph_of(comps.size(), -1);
-    for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) graph_of[std::size_t(r.graphs[gi].main)] = int(gi);
-    for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
-      SceneGraph& g = r.graphs[gi];
-      if (g.occluder_parts.empty()) continue;
-      g.own_parts = std::none_of(g.occluders.begin(), g.occluders.end(), [&](int o) {
-        return graph_of[std::size_t(o)] >= 0 && best_model[std::size_t(graph_of[std::size_t(o)])] >= 0;
-      });
-      if (g.own_parts) compareGraph(gi);
-    }
+  if (!p.rise_rules_out) return best_model;
+  std::vector<int> graph_of(r.components.size(), -1);
+  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) graph_of[std::size_t(r.graphs[gi].main)] = int(gi);
+  for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
+    SceneGraph& g = r.graphs[gi];
+    if (g.occluder_parts.empty()) continue;
+    g.own_parts = std::none_of(g.occluders.begin(), g.occluders.end(), [&](int o) {
+      return graph_of[std::size_t(o)] >= 0 && best_model[std::size_t(graph_of[std::size_t(o)])] >= 0;
+    });
+    if (g.own_parts) compareGraph(gi);
   }
-  r.timings.verify_ms = 0;
-  if (p.verify) {
-    const auto tv = Clock::now();
-    verifyGraphs(scene, lib, p, r, best_model);
-    r.timings.verify_ms = msSince(tv);
-  }
-  // The main node of a piece is its largest H (METHOD.md): an H whose graph shares a component
-  // with the graph of a larger H that is detected as a piece (a couch's arm top shares the arm
-  // with the seat) is a secondary surface of that piece and starts no detection. A larger H that
-  // is no piece at all (a couch's sloping back cushion, 0.06 m spread) does not silence the seat.
+  return best_model;
+}
+
+/// The main node of a piece is its largest H (METHOD.md): an H whose graph shares a component with
+/// the graph of a larger H that is detected as a piece (a couch's arm top shares the arm with the
+/// seat) is a secondary surface of that piece and starts no detection (secondary_to). A larger H
+/// that is no piece at all (a couch's sloping back cushion) does not silence the seat.
+void markSecondary(const std::vector<int>& best_model, DetectionResult& r) {
+  const std::vector<Component>& comps = r.components;
   for (SceneGraph& g : r.graphs)
     for (std::size_t oi = 0; oi < r.graphs.size(); ++oi) {
       const SceneGraph& o = r.graphs[oi];
@@ -1132,6 +1201,11 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
       if (shares && (g.secondary_to < 0 || comps[std::size_t(o.main)].area > comps[std::size_t(g.secondary_to)].area))
         g.secondary_to = o.main;
     }
+}
+
+/// A detection per graph with a best model that is no secondary surface, best decision first.
+std::vector<Detection> detectionsOf(const ModelLibrary& lib, const std::vector<int>& best_model,
+                                    const DetectionResult& r) {
   std::vector<Detection> found;
   for (std::size_t gi = 0; gi < r.graphs.size(); ++gi) {
     const int best = best_model[gi];
@@ -1150,15 +1224,21 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     d.assignment = ss.nodes;
     for (const NodeMatch& m : ss.nodes)
       if (m.component >= 0) d.components.push_back(m.component);
-    d.box = boxOf(comps, d.components);
+    d.box = boxOf(r.components, d.components);
     if (d.verification.done) d.box = facing(d.box, d.verification.front);
     found.push_back(std::move(d));
   }
-  // Duplicates: a detection sharing a component with a better one, whose floor box overlaps a
-  // better one's by suppress_overlap (IoU), or whose main plane is another fragment of a better
-  // one's (below), is the same piece seen through another H component.
   std::stable_sort(found.begin(), found.end(),
                    [](const Detection& a, const Detection& b) { return a.decision > b.decision; });
+  return found;
+}
+
+/// Duplicates (r.suppressed; the rest r.detections): a detection sharing a component with a better
+/// one, whose floor box overlaps a better one's by suppress_overlap (IoU), or whose main plane is
+/// another fragment of a better one's (below), is the same piece seen through another H component.
+void suppressDuplicates(const ModelLibrary& lib, const DetectionParams& p, std::vector<Detection>& found,
+                        DetectionResult& r) {
+  const std::vector<Component>& comps = r.components;
   r.detections.clear();
   r.suppressed.clear();
   for (Detection& d : found) {
@@ -1181,6 +1261,38 @@ void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionPara
     }
     (dup ? r.suppressed : r.detections).push_back(std::move(d));
   }
+}
+
+}  // namespace
+
+void matchScene(const Cloud& scene, const ModelLibrary& lib, const DetectionParams& p, const ExtractionParams& ep,
+                DetectionResult& r) {
+  validateParams(DetectionParams::describe(), &p);
+  validateParams(VerifyParams::describe(), &p.verification);
+  const auto t0 = Clock::now();
+  // H fragments: adjacent H components at one height are one surface that something in front of
+  // it cut (the models' graphs are built the same way, buildGraph).
+  // A sparse cloud's merged fragments: area_cell times the extraction's grid scale (half the spacing
+  // the components' own area cell is: an open defect, docs/EXTRACTION.md "Sparse clouds").
+  MergedComponents merged = mergeSurfaceFragments(scene, r.extraction.components, p.adjacency_distance, p.merge_height,
+                                                  ep.area_cell * r.extraction.grid_scale);
+  r.components = std::move(merged.components);
+  r.merged_from = std::move(merged.merged_from);
+  r.adjacency = std::move(merged.edges);
+  markWalls(p, r);
+  buildSceneGraphs(scene, p, r);
+  r.timings.graphs_ms = msSince(t0);
+  const auto t1 = Clock::now();
+  std::vector<int> best_model = compareGraphs(lib, p, r);
+  r.timings.verify_ms = 0;
+  if (p.verify) {
+    const auto tv = Clock::now();
+    verifyGraphs(scene, lib, p, r, best_model);
+    r.timings.verify_ms = msSince(tv);
+  }
+  markSecondary(best_model, r);
+  std::vector<Detection> found = detectionsOf(lib, best_model, r);
+  suppressDuplicates(lib, p, found, r);
   r.timings.match_ms = msSince(t1);
   r.timings.total_ms = r.timings.extract_ms + r.timings.graphs_ms + r.timings.match_ms;
 }

@@ -182,18 +182,141 @@ void addFlyingPixels(Cloud& c, const SensorParams& p, Rng& rng) {
     }
 }
 
-}  // namespace
+/// What every ray of one render shares: the sensor's pose, the projector, the noise's constants.
+struct RaySetup {
+  Eigen::Matrix3f R;
+  Eigen::Vector3f eye, projector;
+  float bf;  ///< disparity (px) = bf / z
+  float cos_start, cos_end;
+  bool jitter;
+};
 
-RenderResult Renderer::render(const Eigen::Isometry3f& pose, const Eigen::Isometry3f& given_pose, const SensorParams& p,
-                              std::uint64_t seed) const {
-  const auto t0 = std::chrono::steady_clock::now();
-  RenderResult r;
+/// One 4x4 tile of pixels' rays in Embree's 16-wide packets (neighbouring pixels' rays are
+/// coherent, which is what packets are fast at), with the shadow rays to the projector.
+struct TileRays {
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) RTCRay16 sh;
+  alignas(64) int valid[16];
+  alignas(64) int shadow_valid[16];
+  int pu[16], pv[16];
+  float depth[16], cosi[16];  ///< depth < 0: no return
+};
+
+/// The tile's primary rays from the eye through its pixels (jittered by lateral_sigma_px).
+void primaryRays(const RaySetup& s, const SensorParams& p, Rng& rng, int tx, int ty, TileRays& t) {
+  for (int k = 0; k < 16; ++k) {
+    const int u = tx + (k & 3), v = ty + (k >> 2);
+    t.pu[k] = u;
+    t.pv[k] = v;
+    t.valid[k] = (u < p.width && v < p.height) ? -1 : 0;
+    float ju = 0, jv = 0;
+    if (s.jitter && t.valid[k]) {
+      ju = p.lateral_sigma_px * rng.normal();
+      jv = p.lateral_sigma_px * rng.normal();
+    }
+    // Not normalised (optical z = 1): the hit distance t is then the optical depth z.
+    const Eigen::Vector3f d = s.R * Eigen::Vector3f(float((double(float(u) + ju) - p.cx) / p.fx),
+                                                    float((double(float(v) + jv) - p.cy) / p.fy), 1.0f);
+    RTCRayHit16& rh = t.rh;
+    rh.ray.org_x[k] = s.eye.x();
+    rh.ray.org_y[k] = s.eye.y();
+    rh.ray.org_z[k] = s.eye.z();
+    rh.ray.dir_x[k] = d.x();
+    rh.ray.dir_y[k] = d.y();
+    rh.ray.dir_z[k] = d.z();
+    rh.ray.tnear[k] = 0.0f;
+    rh.ray.tfar[k] = p.max_range * 1.5f;
+    rh.ray.mask[k] = 0xFFFFFFFFu;
+    rh.ray.flags[k] = 0;
+    rh.ray.time[k] = 0;
+    rh.ray.id[k] = unsigned(k);
+    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+}
+
+/// The hits' depths (t.depth), missing returns at grazing incidence dropped, and the shadow rays
+/// to the projector (the IR projector must see the point too: shadows along depth edges). Returns
+/// whether any shadow ray is to be cast.
+bool hitDepths(const RaySetup& s, const SensorParams& p, Rng& rng, TileRays& t) {
+  bool any_shadow = false;
+  for (int k = 0; k < 16; ++k) {
+    t.shadow_valid[k] = 0;
+    t.depth[k] = -1.0f;
+    if (!t.valid[k] || t.rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+    const float z = t.rh.ray.tfar[k];
+    if (z < p.min_range || z > p.max_range) continue;
+    const Eigen::Vector3f d(t.rh.ray.dir_x[k], t.rh.ray.dir_y[k], t.rh.ray.dir_z[k]);
+    const Eigen::Vector3f ng(t.rh.hit.Ng_x[k], t.rh.hit.Ng_y[k], t.rh.hit.Ng_z[k]);
+    t.cosi[k] = std::abs(ng.normalized().dot(d.normalized()));
+    if (p.noise) {
+      if (t.cosi[k] < s.cos_end) continue;
+      if (t.cosi[k] < s.cos_start && rng.uniform() < (s.cos_start - t.cosi[k]) / (s.cos_start - s.cos_end)) continue;
+    }
+    if (p.noise && p.shadow_drop > 0) {
+      const Eigen::Vector3f hit = s.eye + z * d, to = s.projector - hit;
+      RTCRay16& sh = t.sh;
+      sh.org_x[k] = hit.x();
+      sh.org_y[k] = hit.y();
+      sh.org_z[k] = hit.z();
+      sh.dir_x[k] = to.x();
+      sh.dir_y[k] = to.y();
+      sh.dir_z[k] = to.z();
+      sh.tnear[k] = 1e-3f;
+      sh.tfar[k] = 0.999f;
+      sh.mask[k] = 0xFFFFFFFFu;
+      sh.flags[k] = 0;
+      sh.time[k] = 0;
+      sh.id[k] = unsigned(k);
+      t.shadow_valid[k] = -1;
+      any_shadow = true;
+    }
+    t.depth[k] = z;
+  }
+  return any_shadow;
+}
+
+/// The tile's returns into the cloud: shadowed ones dropped, axial noise (Nguyen et al. 2012) and
+/// disparity quantisation added, back-projected through the pixel centre (the jitter becomes
+/// lateral error), with their object's id and shaded colour.
+void storeReturns(const RaySetup& s, const SensorParams& p, Rng& rng, const TileRays& t,
+                  const std::vector<std::uint32_t>& ids, const std::vector<std::uint32_t>& colors, RenderResult& r) {
   Cloud& c = r.cloud;
-  const int w = p.width, h = p.height;
-  const std::size_t n = std::size_t(w) * std::size_t(h);
+  for (int k = 0; k < 16; ++k) {
+    float z = t.depth[k];
+    if (z < 0) continue;
+    if (p.noise) {
+      if (t.shadow_valid[k] && t.sh.tfar[k] < 0 && rng.uniform() < p.shadow_drop) continue;  // tfar = -inf: occluded
+      z += axialSigma(p, z) * rng.normal();
+      if (p.disparity_step_px > 0 && z > 0) {
+        const float disp = std::round(s.bf / z / p.disparity_step_px) * p.disparity_step_px;
+        if (disp <= 0) continue;
+        z = s.bf / disp;
+      }
+      if (z < p.min_range || z > p.max_range) continue;
+    }
+    const int u = t.pu[k], v = t.pv[k];
+    const std::size_t i = std::size_t(v) * std::size_t(p.width) + std::size_t(u);
+    c.points[i] = Eigen::Vector3f(float((u - p.cx) / p.fx) * z, float((v - p.cy) / p.fy) * z, z);
+    const unsigned gid = t.rh.hit.geomID[k];
+    const std::uint32_t id = ids[gid];
+    c.label[i] = id;
+    ++r.pixels[id];
+    if (p.color) {
+      const std::uint32_t base = colors[gid];
+      const float shade = 0.35f + 0.65f * t.cosi[k];
+      auto ch = [&](int sh) { return std::uint32_t(std::min(255.0f, float((base >> sh) & 0xFFu) * shade)); };
+      c.rgb[i] = 0xFF000000u | ch(16) << 16 | ch(8) << 8 | ch(0);
+    }
+  }
+}
+
+/// An empty organized cloud of the sensor's size (NaN points, label 0) with its fields and VIEWPOINT.
+void emptyFrame(const SensorParams& p, const Eigen::Isometry3f& given_pose, Cloud& c) {
+  const std::size_t n = std::size_t(p.width) * std::size_t(p.height);
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  c.width = std::uint32_t(w);
-  c.height = std::uint32_t(h);
+  c.width = std::uint32_t(p.width);
+  c.height = std::uint32_t(p.height);
   c.points.assign(n, Eigen::Vector3f(nan, nan, nan));
   c.label.assign(n, 0);
   if (p.color) c.rgb.assign(n, 0);
@@ -201,126 +324,36 @@ RenderResult Renderer::render(const Eigen::Isometry3f& pose, const Eigen::Isomet
   if (p.color) c.fields.push_back("rgb");
   c.fields.push_back("label");
   c.viewpoint = Pose::fromMatrix(given_pose);
+}
 
+}  // namespace
+
+RenderResult Renderer::render(const Eigen::Isometry3f& pose, const Eigen::Isometry3f& given_pose, const SensorParams& p,
+                              std::uint64_t seed) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  RenderResult r;
+  emptyFrame(p, given_pose, r.cloud);
   Rng rng(seed);
-  const Eigen::Matrix3f R = pose.linear();
-  const Eigen::Vector3f eye = pose.translation();
-  const Eigen::Vector3f projector = pose * Eigen::Vector3f(p.baseline, 0, 0);
-  const float bf = float(double(p.baseline) * p.fx);  // disparity (px) = bf / z
-  const float cos_start = std::cos(p.grazing_start_deg * float(M_PI) / 180.0f);
-  const float cos_end = std::cos(p.grazing_end_deg * float(M_PI) / 180.0f);
-  const bool jitter = p.noise && p.lateral_sigma_px > 0;
-
+  RaySetup s;
+  s.R = pose.linear();
+  s.eye = pose.translation();
+  s.projector = pose * Eigen::Vector3f(p.baseline, 0, 0);
+  s.bf = float(double(p.baseline) * p.fx);
+  s.cos_start = std::cos(p.grazing_start_deg * float(M_PI) / 180.0f);
+  s.cos_end = std::cos(p.grazing_end_deg * float(M_PI) / 180.0f);
+  s.jitter = p.noise && p.lateral_sigma_px > 0;
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  // Rays go in 4x4 tiles through Embree's 16-wide packets: neighbouring pixels' rays are
-  // coherent, which is what packets are fast at.
-  alignas(64) RTCRayHit16 rh;
-  alignas(64) RTCRay16 sh;
-  alignas(64) int valid[16];
-  alignas(64) int shadow_valid[16];
-  int pu[16], pv[16];
-  float depth[16], cosi[16];
-  for (int ty = 0; ty < h; ty += 4) {
-    for (int tx = 0; tx < w; tx += 4) {
-      for (int k = 0; k < 16; ++k) {
-        const int u = tx + (k & 3), v = ty + (k >> 2);
-        pu[k] = u;
-        pv[k] = v;
-        valid[k] = (u < w && v < h) ? -1 : 0;
-        float ju = 0, jv = 0;
-        if (jitter && valid[k]) {
-          ju = p.lateral_sigma_px * rng.normal();
-          jv = p.lateral_sigma_px * rng.normal();
-        }
-        // Not normalised (optical z = 1): the hit distance t is then the optical depth z.
-        const Eigen::Vector3f d = R * Eigen::Vector3f(float((double(float(u) + ju) - p.cx) / p.fx),
-                                                      float((double(float(v) + jv) - p.cy) / p.fy), 1.0f);
-        rh.ray.org_x[k] = eye.x();
-        rh.ray.org_y[k] = eye.y();
-        rh.ray.org_z[k] = eye.z();
-        rh.ray.dir_x[k] = d.x();
-        rh.ray.dir_y[k] = d.y();
-        rh.ray.dir_z[k] = d.z();
-        rh.ray.tnear[k] = 0.0f;
-        rh.ray.tfar[k] = p.max_range * 1.5f;
-        rh.ray.mask[k] = 0xFFFFFFFFu;
-        rh.ray.flags[k] = 0;
-        rh.ray.time[k] = 0;
-        rh.ray.id[k] = unsigned(k);
-        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-      }
-      rtcIntersect16(valid, impl_->scene, &ctx, &rh);
-      bool any_shadow = false;
-      for (int k = 0; k < 16; ++k) {
-        shadow_valid[k] = 0;
-        depth[k] = -1.0f;
-        if (!valid[k] || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
-        const float z = rh.ray.tfar[k];
-        if (z < p.min_range || z > p.max_range) continue;
-        const Eigen::Vector3f d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
-        const Eigen::Vector3f ng(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
-        cosi[k] = std::abs(ng.normalized().dot(d.normalized()));
-        if (p.noise) {
-          // Missing returns at grazing incidence.
-          if (cosi[k] < cos_end) continue;
-          if (cosi[k] < cos_start && rng.uniform() < (cos_start - cosi[k]) / (cos_start - cos_end)) continue;
-        }
-        if (p.noise && p.shadow_drop > 0) {
-          // The IR projector must see the point too: shadows along depth edges.
-          const Eigen::Vector3f hit = eye + z * d, to = projector - hit;
-          sh.org_x[k] = hit.x();
-          sh.org_y[k] = hit.y();
-          sh.org_z[k] = hit.z();
-          sh.dir_x[k] = to.x();
-          sh.dir_y[k] = to.y();
-          sh.dir_z[k] = to.z();
-          sh.tnear[k] = 1e-3f;
-          sh.tfar[k] = 0.999f;
-          sh.mask[k] = 0xFFFFFFFFu;
-          sh.flags[k] = 0;
-          sh.time[k] = 0;
-          sh.id[k] = unsigned(k);
-          shadow_valid[k] = -1;
-          any_shadow = true;
-        }
-        depth[k] = z;
-      }
-      if (any_shadow) rtcOccluded16(shadow_valid, impl_->scene, &ctx, &sh);
-      for (int k = 0; k < 16; ++k) {
-        float z = depth[k];
-        if (z < 0) continue;
-        if (p.noise) {
-          if (shadow_valid[k] && sh.tfar[k] < 0 && rng.uniform() < p.shadow_drop) continue;  // tfar = -inf: occluded
-          // Axial noise (Nguyen et al. 2012), then disparity quantisation.
-          z += axialSigma(p, z) * rng.normal();
-          if (p.disparity_step_px > 0 && z > 0) {
-            const float disp = std::round(bf / z / p.disparity_step_px) * p.disparity_step_px;
-            if (disp <= 0) continue;
-            z = bf / disp;
-          }
-          if (z < p.min_range || z > p.max_range) continue;
-        }
-        const int u = pu[k], v = pv[k];
-        const std::size_t i = std::size_t(v) * std::size_t(w) + std::size_t(u);
-        // Back-project through the pixel centre: the jitter becomes lateral error.
-        c.points[i] = Eigen::Vector3f(float((u - p.cx) / p.fx) * z, float((v - p.cy) / p.fy) * z, z);
-        const unsigned gid = rh.hit.geomID[k];
-        const std::uint32_t id = impl_->ids[gid];
-        c.label[i] = id;
-        ++r.pixels[id];
-        if (p.color) {
-          const std::uint32_t base = impl_->colors[gid];
-          const float shade = 0.35f + 0.65f * cosi[k];
-          auto ch = [&](int s) { return std::uint32_t(std::min(255.0f, float((base >> s) & 0xFFu) * shade)); };
-          c.rgb[i] = 0xFF000000u | ch(16) << 16 | ch(8) << 8 | ch(0);
-        }
-      }
+  TileRays tile;
+  for (int ty = 0; ty < p.height; ty += 4)
+    for (int tx = 0; tx < p.width; tx += 4) {
+      primaryRays(s, p, rng, tx, ty, tile);
+      rtcIntersect16(tile.valid, impl_->scene, &ctx, &tile.rh);
+      if (hitDepths(s, p, rng, tile)) rtcOccluded16(tile.shadow_valid, impl_->scene, &ctx, &tile.sh);
+      storeReturns(s, p, rng, tile, impl_->ids, impl_->colors, r);
     }
-  }
-  if (p.noise && p.flying_pixels > 0) addFlyingPixels(c, p, rng);
+  if (p.noise && p.flying_pixels > 0) addFlyingPixels(r.cloud, p, rng);
   r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
