@@ -225,8 +225,7 @@ void labelRegions(const Context& ctx, const HistogramPeak& pk, const cv::Mat& ma
             grown.at<std::uint16_t>(v, u);
 }
 
-/// A component per region of at least min_plane_area, its points in no plane yet (buf.in_plane,
-/// plane_sums);
+/// A component per region of at least min_plane_area, its points (buf.in_plane, plane_sums);
 /// returns the component of each label (-1: none).
 std::vector<int> regionComponents(Context& ctx, const Band& band) {
   ExtractionResult& r = ctx.r;
@@ -249,10 +248,7 @@ std::vector<int> regionComponents(Context& ctx, const Band& band) {
   for (std::size_t k = 0; k < band.idx.size(); ++k) {
     const int c = r.peak_point_cells[band.cell_base + k];
     const int ci = comp_of_label[std::size_t(band.cell_label[std::size_t(c)])];
-    // A later round's band may hold a bin an earlier round examined (round 2's maximum in a taken
-    // bin, beside the planes found there): its regions take only the points no plane took, or a
-    // plane found again would hold them twice once it joins the first (mergeSameHeight).
-    if (ci < 0 || ctx.buf.in_plane[std::size_t(band.idx[k])]) continue;
+    if (ci < 0) continue;
     r.components[std::size_t(ci)].indices.push_back(band.idx[k]);
     ctx.buf.in_plane[std::size_t(band.idx[k])] = 1;
     PlaneSums& ps = ctx.plane_sums[std::size_t(ci)];
@@ -355,6 +351,39 @@ void mergeSameHeight(Context& ctx, std::size_t from) {
   }
 }
 
+/// A later round's band may hold a bin an earlier round examined (round 2's maximum in a taken bin,
+/// beside the planes found there), and its regions then hold points of the planes found before: a
+/// point found again stays with the first component that holds it (the plane it joined, with
+/// mergeSameHeight), and a component left with fewer than min_component_points is none. Components
+/// [from, end) are the later rounds'; their sums and footprints are made again from what they keep.
+void dropPointsFoundTwice(Context& ctx, std::size_t from) {
+  ExtractionResult& r = ctx.r;
+  std::vector<char> seen(ctx.cloud.size(), 0);
+  for (std::size_t ci = 0; ci < r.components.size(); ++ci) {
+    Component& c = r.components[ci];
+    if (c.type != ComponentType::Horizontal) continue;
+    std::size_t out = 0;
+    for (int i : c.indices)
+      if (!seen[std::size_t(i)]) seen[std::size_t(i)] = 1, c.indices[out++] = i;
+    if (out == c.indices.size()) continue;
+    c.indices.resize(out);
+    PlaneSums& ps = ctx.plane_sums[ci];
+    ps = PlaneSums();
+    for (int i : c.indices) {
+      const Eigen::Vector3f& q = ctx.cloud.points[std::size_t(i)];
+      ps.z += double(q.z());
+      ps.zz += double(q.z()) * double(q.z());
+      ps.footprint.extend(q.head<2>());
+    }
+  }
+  for (std::size_t ci = from; ci < r.components.size(); ++ci) {
+    Component& c = r.components[ci];
+    if (c.indices.empty() || c.indices.size() >= std::size_t(ctx.p.min_component_points)) continue;
+    for (int i : c.indices) ctx.buf.in_plane[std::size_t(i)] = 0;  // held by no other: `seen` kept it here
+    c.indices.clear();
+  }
+}
+
 }  // namespace
 
 void planesAt(Context& ctx, std::size_t pi, const cv::Rect* window) {
@@ -426,6 +455,7 @@ void horizontalPlanes(Context& ctx) {
   // which one view of the piece in a room does not show.
   if (p.local_tile > 0 && ctx.hg.w > 0 && ctx.cloud.organized()) localTilePlanes(ctx, taken);
   mergeSameHeight(ctx, from);
+  dropPointsFoundTwice(ctx, from);
   r.timings.residual_ms = msSince(t2);
 }
 
