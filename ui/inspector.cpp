@@ -210,10 +210,12 @@ void ComparisonGraphView::show(const InspectedScene& s, int graph, int model, in
       const QPointF q = at_scene[nm.component];
       addMatch(p, q, int(i), nm.similarity.s);
     }
+    const QString verdict = subgraphVerdict(sc, s.params);
+    const bool vetoed = !sc.rejection.empty() && !subgraphCosted(sc, s.params);
     auto* score =
-        scene_->addSimpleText(sc.rejection.empty() ? tr("graph similarity s_F = %1").arg(double(sc.score), 0, 'f', 3)
-                                                   : tr("ruled out: %1").arg(QString::fromStdString(sc.rejection)));
-    score->setBrush(sc.rejection.empty() ? QColor(30, 120, 30) : QColor(190, 30, 30));
+        scene_->addSimpleText(verdict.isEmpty() ? tr("graph similarity s_F = %1").arg(double(sc.score), 0, 'f', 3)
+                                                : tr("s_F = %1, %2").arg(double(sc.score), 0, 'f', 3).arg(verdict));
+    score->setBrush(verdict.isEmpty() ? QColor(30, 120, 30) : vetoed ? QColor(190, 30, 30) : QColor(170, 110, 0));
     score->setPos(right / 2 - score->boundingRect().width() / 2,
                   row * double(std::max(sc.nodes.size(), shown + sg.resting.size())) - 10);
   }
@@ -632,7 +634,8 @@ void InspectorWindow::judge() {
 }
 
 void InspectorWindow::showResult() {
-  const InspectedScene s{&result_, &library_, has_truth_ ? &judgement_ : nullptr, has_truth_ ? &truth_ : nullptr};
+  const InspectedScene s{&result_, &library_, has_truth_ ? &judgement_ : nullptr, has_truth_ ? &truth_ : nullptr,
+                         &params_};
   detections_model_->setScene(s);
   similarity_model_->setScene(s);
   comparison_model_->setScene(s);

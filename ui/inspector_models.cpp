@@ -1,11 +1,26 @@
 #include "inspector_models.h"
 
 #include <QColor>
+#include <QCoreApplication>
 #include <QFont>
 
 #include "item_models.h"
 
 namespace fg::ui {
+
+bool subgraphCosted(const SubgraphScore& s, const DetectionParams* params) {
+  return !s.rejection.empty() && params && params->verify && params->ruleCost(s.rules) < 1.0f;
+}
+
+QString subgraphVerdict(const SubgraphScore& s, const DetectionParams* params) {
+  if (s.rejection.empty()) return {};
+  const QString why = QString::fromStdString(s.rejection);
+  if (subgraphCosted(s, params))
+    return QCoreApplication::translate("Inspector", "costs %1: %2")
+        .arg(double(params->ruleCost(s.rules)), 0, 'f', 2)
+        .arg(why);
+  return QCoreApplication::translate("Inspector", "ruled out: %1").arg(why);
+}
 
 QString verdictText(fg::Verdict v) {
   switch (v) {
@@ -214,7 +229,8 @@ QVariant ComparisonModel::data(const QModelIndex& index, int role) const {
     return f;
   }
   if (role == Qt::BackgroundRole && best && r.node < 0) return QColor(200, 235, 200);
-  if (role == Qt::ForegroundRole && r.node < 0 && !s.rejection.empty()) return QColor(190, 30, 30);
+  if (role == Qt::ForegroundRole && r.node < 0 && !s.rejection.empty())
+    return subgraphCosted(s, s_.params) ? QColor(170, 110, 0) : QColor(190, 30, 30);
   if (r.node >= 0) {
     const NodeMatch& m = s.nodes[std::size_t(r.node)];
     if (role == Qt::ToolTipRole && m.component >= 0) return termsTip(m.similarity);
@@ -245,7 +261,7 @@ QVariant ComparisonModel::data(const QModelIndex& index, int role) const {
     case Note: {
       QString t;
       if (!s.rejection.empty())
-        t = tr("ruled out: %1").arg(QString::fromStdString(s.rejection));
+        t = subgraphVerdict(s, s_.params);
       else if (best)
         t = tr("best subgraph");
       t += tr("%1area shown %2 %")

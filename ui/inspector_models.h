@@ -19,7 +19,14 @@ struct InspectedScene {
   const ModelLibrary* library = nullptr;
   const SceneJudgement* judgement = nullptr;  ///< null without ground truth
   const SceneTruth* truth = nullptr;
+  const DetectionParams* params = nullptr;  ///< the detection's parameters (null: the defaults)
 };
+
+/// What the rules that fired on a subgraph did (empty when none did): "ruled out: why", or, when
+/// verification made them costs below a veto (DetectionParams::ruleCost < 1), "costs 0.05: why".
+QString subgraphVerdict(const SubgraphScore& s, const DetectionParams* params);
+/// Rules fired on the subgraph, and verification made them a cost below a veto.
+bool subgraphCosted(const SubgraphScore& s, const DetectionParams* params);
 
 class DetectionsModel : public QAbstractTableModel {
   Q_OBJECT

@@ -186,6 +186,29 @@ class InspectorTest : public QObject {
                   .data(Qt::ToolTipRole)
                   .toString()
                   .startsWith(QStringLiteral("decision ")));
+    // Table 6.2 under verification: a subgraph whose rules cost less than a veto is costed, not
+    // ruled out, and its note says so; one at a veto's cost is ruled out.
+    int costed = 0;
+    const DetectionParams verified_params = [] {
+      DetectionParams p;
+      p.verify = true;
+      return p;
+    }();
+    for (std::size_t g = 0; g < w.result().comparisons.size(); ++g)
+      for (std::size_t m = 0; m < w.result().comparisons[g].size(); ++m) {
+        w.comparisonModel()->select(int(g), int(m));
+        const ModelComparison& mc = w.result().comparisons[g][m];
+        for (int row = 0, si = -1; row < w.comparisonModel()->rowCount(); ++row) {
+          if (w.comparisonModel()->index(row, ComparisonModel::Subgraph).data().toString().isEmpty()) continue;
+          const SubgraphScore& sc = mc.subgraphs[std::size_t(++si)];
+          if (sc.rejection.empty()) continue;
+          const QString note = w.comparisonModel()->index(row, ComparisonModel::Note).data().toString();
+          const bool soft = verified_params.ruleCost(sc.rules) < 1.0f;
+          costed += soft;
+          QVERIFY2(note.startsWith(soft ? QStringLiteral("costs ") : QStringLiteral("ruled out: ")), qPrintable(note));
+        }
+      }
+    QVERIFY(costed > 0);
     for (const Detection& d : w.result().detections) {
       QVERIFY(d.verification.done);
       QVERIFY(std::abs(d.verification.front.norm() - 1.0f) < 1e-4f);
