@@ -1,4 +1,4 @@
-// The workbench's project file (NAME.fgproj.json, docs/WORKBENCH.md "Projects"): the views (paths
+// The workbench's project file (NAME.fgproj.json, docs/WORKBENCH.md "Project files"): the views (paths
 // relative to the project's folder), the pipeline's parameters, the stage reached, the model's
 // name, class and file, and the edited graph. Opening one re-runs the pipeline to that stage and
 // puts the graph back. Format "furnigraph-project", version 1.

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""What attacking furnigraph-cli found (docs/RELIABILITY.md), each kept as a test: text that is not UTF-8
+"""The attacks of docs/RELIABILITY.md "Attacks the tests keep", each kept as a test: text that is not UTF-8
 or holds control bytes, signals during a run, two runs racing for one output, outputs that are devices,
 FIFOs, symbolic links or inputs, long names, a full standard output, parameters at their bounds, the
 point limit's extremes, the output of `level` given to register, models with thousands of nodes.

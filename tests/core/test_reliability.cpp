@@ -1,4 +1,4 @@
-// What attacking the tools found (docs/RELIABILITY.md): text from outside, writes that race or meet
+// The attacks of docs/RELIABILITY.md "Attacks the tests keep": text from outside, writes that race or meet
 // odd files, size fields that announce too much, parameters at their bounds, the assignment's cost.
 #include <algorithm>
 #include <chrono>
