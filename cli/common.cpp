@@ -209,17 +209,7 @@ nlohmann::json toJson(const Eigen::Isometry3f& m) {
 }
 
 nlohmann::json paramsJson(const std::vector<ParamSpec>& specs, const void* params) {
-  nlohmann::json j = nlohmann::json::object();
-  for (const ParamSpec& s : specs) {
-    const double v = s.get(params);
-    if (s.kind == ParamSpec::Kind::Choice)
-      j[s.name] = s.choices[std::size_t(v)];
-    else if (s.kind == ParamSpec::Kind::Bool)
-      j[s.name] = v != 0;
-    else
-      j[s.name] = v;
-  }
-  return j;
+  return nlohmann::json::parse(paramsJsonText(specs, params));
 }
 
 void checkOutputs(const std::vector<std::string>& paths, bool force) {

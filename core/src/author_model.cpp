@@ -1,6 +1,7 @@
 // The model file of an authoring run (docs/MODEL_FORMAT.md): shared by `furnigraph-cli author` and
 // the workbench's Save model, so that both write the same file for the same run.
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
@@ -25,6 +26,8 @@ json paramsObject(const std::vector<ParamSpec>& specs, const void* params) {
       j[s.name] = s.choices[std::size_t(v)];
     else if (s.kind == ParamSpec::Kind::Bool)
       j[s.name] = v != 0;
+    else if (s.kind == ParamSpec::Kind::Integer)
+      j[s.name] = std::llround(v);
     else
       j[s.name] = v;
   }
@@ -72,6 +75,10 @@ json matrixJson(const Eigen::Isometry3f& m) {
 }
 
 }  // namespace
+
+std::string paramsJsonText(const std::vector<ParamSpec>& specs, const void* params) {
+  return paramsObject(specs, params).dump();
+}
 
 std::string authorParamsJson(const AuthorParams& p) {
   return json{{"level", paramsObject(LevelParams::describe(), &p.level)},

@@ -261,6 +261,12 @@ TEST(AuthorParamsJson, RoundTripsAndRefusesUnknownOrOutOfRange) {
   EXPECT_THROW(authorParamsFromJson(R"({"nope":{}})", q, "s"), InputError);
   EXPECT_THROW(authorParamsFromJson("not json", q, "s"), InputError);
   EXPECT_FLOAT_EQ(q.extraction.bin_size, 0.03f) << "a refused parameter set changes nothing";
+  // Integers as integers, booleans and choices as themselves (what a model file's reader expects).
+  const std::string text = authorParamsJson(p);
+  EXPECT_NE(text.find("\"min-peak-points\":150,"), std::string::npos) << text;
+  EXPECT_EQ(text.find("\"min-peak-points\":150.0"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"residual-peaks\":true"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"bin-size\":0.0299999"), std::string::npos) << text;  // the float, as a double
 }
 
 // Provenance names the source files relative to the model file, as its cloud (cloud, sources):

@@ -87,4 +87,8 @@ class ParamTable {
 /// Checks every value of `params` against its spec's range; throws InputError naming the parameter.
 void validateParams(const std::vector<ParamSpec>& specs, const void* params);
 
+/// The parameters as the text of a JSON object, {"name": value, ...}: reals as numbers, integers as
+/// integers, booleans as true/false, choices by name (the model file's `parameters` blocks).
+std::string paramsJsonText(const std::vector<ParamSpec>& specs, const void* params);
+
 }  // namespace fg
