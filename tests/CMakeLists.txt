@@ -16,6 +16,10 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME repository_no_worklog_refs
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/repo/check_worklog_refs.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(repository_no_worklog_refs PROPERTIES LABELS repo TIMEOUT 60)
+# Every parameter's flag is its field's name, or the pair is listed (docs/ARCHITECTURE.md "Parameters").
+add_test(NAME repository_param_names
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/repo/check_param_names.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(repository_param_names PROPERTIES LABELS repo TIMEOUT 60)
 # No function over 120 lines beyond those listed in scripts/long-functions.txt (which only shrinks).
 add_test(NAME repository_function_lengths
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/function-lengths --check
