@@ -1,21 +1,16 @@
 // The height-histogram extraction of geometric components (thesis chapter 4, §5.1, §5.3.2).
-// METHOD.md "Geometric components" steps 1-7; decisions in docs/EXTRACTION.md.
+// METHOD.md "Geometric components" steps 1-7; decisions in docs/EXTRACTION.md. This file holds
+// the parameters, the sampling (pointSpacing, scaledToSpacing), the local frame and the driver
+// over the stages of core/src/extract/stages.h.
 #include "furnigraph/components.h"
 
 #include <algorithm>
-#include <array>
-#include <chrono>
 #include <cmath>
 #include <limits>
-#include <memory>
-#include <numeric>
-#include <tuple>
 #include <unordered_map>
 #include <utility>
 
-#include <Eigen/Eigenvalues>
 #include <opencv2/core/utility.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "extract/stages.h"
 #include "furnigraph/error.h"

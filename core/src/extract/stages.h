@@ -11,6 +11,7 @@
 // Internal to core: the tests call the stages one by one (tests/core/test_extract_stages.cpp).
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <memory>
