@@ -25,6 +25,19 @@ std::uint64_t maxFileBytes(const LoadOptions& options);
 /// the readers look at the header before they read (and allocate for) the data.
 std::string readFilePrefix(const std::string& path, std::size_t n);
 
+/// Calls f(begin, end) for each token of the ascii line [p, eol): tokens are separated by spaces,
+/// tabs and carriage returns (the PCD and PLY readers' data lines).
+template <class F>
+void forEachToken(const char* p, const char* eol, F&& f) {
+  while (p < eol) {
+    while (p < eol && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+    if (p >= eol) break;
+    const char* b = p;
+    while (p < eol && *p != ' ' && *p != '\t' && *p != '\r') ++p;
+    f(b, p);
+  }
+}
+
 /// A double read from a file as a float, without undefined behaviour: beyond the float range it is
 /// ±infinity (which validateLoaded refuses), NaN stays NaN.
 inline float toFloat(double d) {

@@ -299,15 +299,10 @@ void decodeAscii(const std::string& path, const PcdHeader& h, const std::string&
     const char* eol = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
     if (!eol) eol = end;
     std::size_t k = 0;
-    const char* q = p;
-    while (q < eol) {
-      while (q < eol && (*q == ' ' || *q == '\t' || *q == '\r')) ++q;
-      if (q >= eol) break;
-      const char* b = q;
-      while (q < eol && *q != ' ' && *q != '\t' && *q != '\r') ++q;
-      if (k < h.columns) tok[k] = {b, q};
+    detail::forEachToken(p, eol, [&](const char* b, const char* e) {
+      if (k < h.columns) tok[k] = {b, e};
       ++k;
-    }
+    });
     p = eol + 1;
     if (k == 0) continue;  // blank line
     if (k != h.columns)

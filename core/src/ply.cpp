@@ -314,18 +314,13 @@ class PlyData {
     if (!eol) eol = end_;
     if (is_vertex) {
       tokens_.clear();
-      const char* q = p_;
-      while (q < eol) {
-        while (q < eol && (*q == ' ' || *q == '\t' || *q == '\r')) ++q;
-        if (q >= eol) break;
-        const char* b = q;
-        while (q < eol && *q != ' ' && *q != '\t' && *q != '\r') ++q;
+      detail::forEachToken(p_, eol, [&](const char* b, const char* q) {
         double v = 0;
         auto [pp, ec] = std::from_chars(b, q, v);
         if (ec != std::errc() || pp != q)
           throw InputError(path_, "vertex " + std::to_string(i) + ": '" + std::string(b, q) + "' is not a number");
         tokens_.push_back(v);
-      }
+      });
       asciiValues(tokens_, e.props, vals_, path_, i);
     }
     p_ = eol + 1;
