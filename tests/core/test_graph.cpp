@@ -345,6 +345,20 @@ TEST(ModelFile, FrontReadsBackBitForBit) {
   }
 }
 
+TEST(ModelFile, NumbersAtTheSizeBoundReadBack) {
+  // fuzz_model's finding: 1e30 passed the bound in double, but the float it became is
+  // 1.0000000150474662e30 when written, which the reader then refused. The bound is on the float.
+  for (const double v : {1e30, -1e30, 1.00000001e30, 9.99999e29}) {
+    nlohmann::json j = nlohmann::json::parse(modelToJson(sampleModel()));
+    j["provenance"]["sources"][0]["transform"][3][2] = v;
+    const std::string once = modelToJson(parseModel(j.dump(), "bound.fgm.json"));
+    EXPECT_EQ(modelToJson(parseModel(once, "once.fgm.json")), once) << v;
+  }
+  nlohmann::json j = nlohmann::json::parse(modelToJson(sampleModel()));
+  j["provenance"]["sources"][0]["transform"][3][2] = 1.0001e30;
+  EXPECT_THROW((void)parseModel(j.dump(), "over.fgm.json"), InputError) << "beyond the bound as a float";
+}
+
 struct Broken {
   const char* name;
   std::function<void(nlohmann::json&)> edit;
