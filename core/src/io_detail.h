@@ -55,10 +55,11 @@ inline std::uint32_t toUint32(double d) {
 }
 
 /// A VIEWPOINT (tx ty tz qw qx qy qz) as a Pose: "" or why it is none (a value not finite or beyond
-/// ±1e30, a zero quaternion). The quaternion is normalised in double, so huge values stay finite.
+/// ±1e30 as the float it becomes, a zero quaternion). The quaternion is normalised in double, so huge
+/// values stay finite. The bound is on the float, so a viewpoint written back (as floats) reads again.
 inline std::string poseFrom(const double v[7], Pose& out) {
   for (int i = 0; i < 7; ++i)
-    if (!std::isfinite(v[i]) || std::abs(v[i]) > 1e30)
+    if (!std::isfinite(v[i]) || !(std::abs(float(v[i])) <= 1e30f))
       return "a value that is not a finite number of sensible size (at most 1e30)";
   const double norm = std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]);
   if (!(norm > 1e-6)) return "a zero quaternion";

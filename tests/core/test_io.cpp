@@ -458,6 +458,18 @@ TEST(ParseFromMemory, TheSameChecksAsTheFileReaders) {
   EXPECT_EQ(parsePly(ply, "mem.ply").size(), 3u);
 }
 
+TEST(ParseFromMemory, AViewpointAtTheSizeBoundReadsBackAfterASave) {
+  // 1e30 passes the bound; the float it becomes, written back, must pass it too.
+  TempDir dir;
+  const std::string pcd =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 1\n"
+      "VIEWPOINT 1e30 0 -1e30 1 0 0 0\nPOINTS 3\nDATA ascii\n0 0 1\n1 0 1\n0 1 1\n";
+  const Cloud c = parsePcd(pcd, "bound.pcd");
+  savePcd(c, dir.file("again.pcd"));
+  EXPECT_EQ(loadPcd(dir.file("again.pcd")).viewpoint.translation, c.viewpoint.translation);
+  EXPECT_THROW(parsePcd(std::string(pcd).replace(pcd.find("1e30"), 4, "1.0001e30"), "over.pcd"), InputError);
+}
+
 TEST(PointLimit, AHeaderOverTheLimitIsRefusedBeforeTheDataIsRead) {
   TempDir dir;
   // A sparse file: the header promises 30 million points and the size matches; nothing is read.
