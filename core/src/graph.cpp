@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <numeric>
 #include <unordered_map>
 
@@ -28,30 +30,88 @@ bool showsInnerFace(const Node& n, float main_top) {
   return n.type == ComponentType::Vertical && n.box.center.z() + 0.5f * n.box.size.z() > main_top + kInnerFaceRise;
 }
 
-/// A component's points hashed into voxels of the adjacency distance.
-using VoxelPoints = std::unordered_map<std::int64_t, std::vector<int>>;
+/// A component's points in voxels of the adjacency distance, for the adjacency test: each voxel's
+/// points (their coordinates, one run per voxel) with their bounding box, and the box of them all.
+struct VoxelPoints {
+  struct Voxel {
+    Eigen::Vector3f lo, hi;    // the bounding box of its points
+    std::uint32_t begin, end;  // its points: points[begin .. end)
+  };
+  std::unordered_map<std::int64_t, std::uint32_t> index;  // voxel key -> voxels[]
+  std::vector<Voxel> voxels;
+  std::vector<Eigen::Vector3f> points;
+  Eigen::Vector3f lo, hi;
+};
 
 VoxelPoints voxelsOf(const Cloud& cloud, const std::vector<int>& idx, float inv) {
   VoxelPoints g;
-  g.reserve(idx.size() / 8 + 1);
-  for (int i : idx) g[voxelKey(cloud.points[std::size_t(i)], inv, 0, 0, 0)].push_back(i);
+  g.index.reserve(idx.size() / 8 + 1);
+  std::vector<std::uint32_t> of(idx.size());  // each point's voxel
+  std::vector<std::uint32_t> count;
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    const auto [it, fresh] =
+        g.index.try_emplace(voxelKey(cloud.points[std::size_t(idx[k])], inv, 0, 0, 0), std::uint32_t(count.size()));
+    if (fresh) count.push_back(0);
+    of[k] = it->second;
+    ++count[it->second];
+  }
+  g.voxels.resize(count.size());
+  std::uint32_t at = 0;
+  for (std::size_t v = 0; v < count.size(); ++v) {
+    g.voxels[v] = {Eigen::Vector3f::Constant(std::numeric_limits<float>::max()),
+                   Eigen::Vector3f::Constant(std::numeric_limits<float>::lowest()), at, at};
+    at += count[v];
+  }
+  g.points.resize(idx.size());
+  g.lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max()), g.hi = -g.lo;
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    VoxelPoints::Voxel& v = g.voxels[of[k]];
+    const Eigen::Vector3f& p = cloud.points[std::size_t(idx[k])];
+    g.points[v.end++] = p;
+    v.lo = v.lo.cwiseMin(p), v.hi = v.hi.cwiseMax(p);
+    g.lo = g.lo.cwiseMin(p), g.hi = g.hi.cwiseMax(p);
+  }
   return g;
 }
 
+/// The squared distance between the boxes [alo, ahi] and [blo, bhi] (0 where they overlap).
+float boxGap2(const Eigen::Vector3f& alo, const Eigen::Vector3f& ahi, const Eigen::Vector3f& blo,
+              const Eigen::Vector3f& bhi) {
+  float d2 = 0.0f;
+  for (int k = 0; k < 3; ++k) {
+    const float g = std::max({0.0f, alo[k] - bhi[k], blo[k] - ahi[k]});
+    d2 += g * g;
+  }
+  return d2;
+}
+
+/// A box skips what is farther than d² x this from it: the margin covers the rounding of a box's
+/// distance, so a box never skips a pair of points the exact test (squared distance <= d²) takes.
+constexpr float kBoxSkip = 1.0001f;
+
 /// True when some point of `a` is within `d` of some point of `b`: only voxels of `a` with a
-/// voxel of `b` among their 27 neighbours are looked at, and their points compared.
-bool within(const Cloud& cloud, const VoxelPoints& a, const VoxelPoints& b, float d) {
-  const float inv = 1.0f / d, d2 = d * d;
-  for (const auto& [key, pts] : a) {
-    const Eigen::Vector3f& p0 = cloud.points[std::size_t(pts.front())];
+/// voxel of `b` among their 27 neighbours are looked at, and only the points of voxel pairs (and
+/// the points of a voxel) whose bounding boxes come within `d` are compared: the same answer as
+/// comparing every pair.
+bool within(const VoxelPoints& a, const VoxelPoints& b, float d) {
+  const float inv = 1.0f / d, d2 = d * d, skip2 = d2 * kBoxSkip;
+  if (boxGap2(a.lo, a.hi, b.lo, b.hi) > skip2) return false;
+  for (const VoxelPoints::Voxel& va : a.voxels) {
+    if (boxGap2(va.lo, va.hi, b.lo, b.hi) > skip2) continue;
+    const Eigen::Vector3f& p0 = a.points[va.begin];
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          const auto it = b.find(voxelKey(p0, inv, dx, dy, dz));
-          if (it == b.end()) continue;
-          for (int i : pts)
-            for (int j : it->second)
-              if ((cloud.points[std::size_t(j)] - cloud.points[std::size_t(i)]).squaredNorm() <= d2) return true;
+          const auto it = b.index.find(voxelKey(p0, inv, dx, dy, dz));
+          if (it == b.index.end()) continue;
+          const VoxelPoints::Voxel& vb = b.voxels[it->second];
+          if (boxGap2(va.lo, va.hi, vb.lo, vb.hi) > skip2) continue;
+          for (std::uint32_t i = va.begin; i < va.end; ++i) {
+            const Eigen::Vector3f& p = a.points[i];
+            if (boxGap2(p, p, vb.lo, vb.hi) > skip2) continue;
+            for (std::uint32_t j = vb.begin; j < vb.end; ++j)
+              if ((b.points[j] - p).squaredNorm() <= d2) return true;
+          }
         }
   }
   return false;
@@ -169,7 +229,7 @@ std::vector<Edge> componentEdges(const Cloud& cloud, const std::vector<Component
       if ((comps[a].box.center - comps[b].box.center).norm() > ra + rb + distance) continue;
       if (comps[a].indices.empty() || comps[b].indices.empty()) continue;
       const VoxelPoints &ga = grid(a), &gb = grid(b);
-      if (ga.size() <= gb.size() ? within(cloud, ga, gb, distance) : within(cloud, gb, ga, distance))
+      if (ga.voxels.size() <= gb.voxels.size() ? within(ga, gb, distance) : within(gb, ga, distance))
         edges.push_back({int(a), int(b)});
     }
   return edges;

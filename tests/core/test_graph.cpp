@@ -1,6 +1,8 @@
 // The furniture graph (§5.2, §5.3) and the model file (docs/MODEL_FORMAT.md).
 #include <cmath>
 #include <fstream>
+#include <random>
+#include <set>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -301,6 +303,56 @@ TEST(Graph, SensorPositionsMustBeOnePerPoint) {
   CouchCut k = couchCut();
   k.seen_from.pop_back();
   EXPECT_THROW(buildGraph(k.cloud, k.parts, Eigen::Vector2f(0, -1), {}, &k.seen_from), InputError);
+}
+
+TEST(Graph, ComponentEdgesAgreeWithComparingEveryPair) {
+  // The adjacency test skips voxels and points by bounding boxes; the oracle compares every pair
+  // of points. Seeded clusters (thin plates, sticks, blobs) of 20-400 points in a 1.5 m cube, some
+  // moved to touch another within a hair of the distance.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (int round = 0; round < 20; ++round) {
+    Cloud cloud;
+    std::vector<Component> comps(12);
+    for (Component& c : comps) {
+      const Eigen::Vector3f centre(1.5f * u(rng), 1.5f * u(rng), 1.5f * u(rng));
+      const Eigen::Vector3f half(0.01f + 0.3f * u(rng), 0.01f + 0.3f * u(rng), 0.002f + 0.2f * u(rng));
+      const int n = 20 + int(380 * u(rng));
+      Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e9f), hi = -lo;
+      for (int k = 0; k < n; ++k) {
+        const Eigen::Vector3f p =
+            centre + half.cwiseProduct(Eigen::Vector3f(2 * u(rng) - 1, 2 * u(rng) - 1, 2 * u(rng) - 1));
+        c.indices.push_back(int(cloud.points.size()));
+        cloud.points.push_back(p);
+        lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+      }
+      c.box.center = 0.5f * (lo + hi), c.box.size = hi - lo, c.box.yaw = 0.0f;
+    }
+    const float d = 0.02f + 0.08f * u(rng);
+    // A point of component 1 at d (and one of component 3 just beyond d) from a point of component 0.
+    const Eigen::Vector3f p0 = cloud.points[std::size_t(comps[0].indices[0])];
+    cloud.points[std::size_t(comps[1].indices[0])] = p0 + Eigen::Vector3f(d, 0, 0) * (1.0f - 1e-6f);
+    cloud.points[std::size_t(comps[3].indices[0])] = p0 + Eigen::Vector3f(0, d, 0) * (1.0f + 1e-5f);
+    for (Component& c : comps) {  // boxes around the moved points again
+      Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e9f), hi = -lo;
+      for (int i : c.indices)
+        lo = lo.cwiseMin(cloud.points[std::size_t(i)]), hi = hi.cwiseMax(cloud.points[std::size_t(i)]);
+      c.box.center = 0.5f * (lo + hi), c.box.size = hi - lo;
+    }
+    cloud.width = std::uint32_t(cloud.points.size()), cloud.height = 1;
+    std::set<std::pair<int, int>> expected, got;
+    for (std::size_t a = 0; a < comps.size(); ++a)
+      for (std::size_t b = a + 1; b < comps.size(); ++b) {
+        bool near = false;
+        for (int i : comps[a].indices)
+          for (int j : comps[b].indices)
+            near = near || (cloud.points[std::size_t(j)] - cloud.points[std::size_t(i)]).squaredNorm() <= d * d;
+        if (near) expected.insert({int(a), int(b)});
+      }
+    for (const Edge& e : componentEdges(cloud, comps, d)) got.insert({e.a, e.b});
+    EXPECT_EQ(got, expected) << "round " << round << ", distance " << d;
+    EXPECT_TRUE(got.count({0, 1})) << "round " << round;
+  }
 }
 
 FurnitureModelFile sampleModel() {
