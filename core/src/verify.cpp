@@ -210,30 +210,35 @@ void VisibilityBuffer::build(const Cloud& scene, const VerifyParams& params) {
   bin_ = bin;
   az0_ = az_lo, el0_ = el_lo;
   cols_ = int((az_hi - az_lo) / bin) + 1, rows_ = int((el_hi - el_lo) / bin) + 1;
-  cells_.assign(std::size_t(cols_) * std::size_t(rows_), std::numeric_limits<float>::quiet_NaN());
+  // Cells with no return hold +inf while the buffer is made (every range is finite, so a minimum
+  // never takes it over a return) and NaN after.
+  constexpr float kNone = std::numeric_limits<float>::infinity();
+  cells_.assign(std::size_t(cols_) * std::size_t(rows_), kNone);
   const float inv = 1.0f / bin;
   for (const Eigen::Vector3f& a : dir) {
     const int u = std::min(int((a.x() - az0_) * inv), cols_ - 1), v = std::min(int((a.y() - el0_) * inv), rows_ - 1);
     float& r = cells_[std::size_t(v) * std::size_t(cols_) + std::size_t(u)];
-    if (!(r <= a.z())) r = a.z();  // NaN or farther
+    r = std::min(r, a.z());
   }
   // The least range of each cell's 3 x 3 neighbourhood: a model point at the piece's silhouette
   // (its ray may pass just beside the surface) is seen through only where its neighbours are too.
-  // Rows first, then columns (the minimum is separable); NaN (no return) never wins.
-  auto least = [](float a, float b) { return std::isnan(a) ? b : (std::isnan(b) || a <= b) ? a : b; };
+  // Rows first, then columns (the minimum is separable).
   thread_local std::vector<float> rows;
-  rows.assign(cells_.size(), std::numeric_limits<float>::quiet_NaN());
-  for (int v = 0; v < rows_; ++v) {
-    const float* c = &cells_[std::size_t(v) * std::size_t(cols_)];
-    float* o = &rows[std::size_t(v) * std::size_t(cols_)];
-    for (int u = 0; u < cols_; ++u) o[u] = least(least(u > 0 ? c[u - 1] : c[u], c[u]), u + 1 < cols_ ? c[u + 1] : c[u]);
+  rows.resize(cells_.size());
+  const std::size_t w = std::size_t(cols_);
+  for (std::size_t v = 0; v < std::size_t(rows_); ++v) {
+    const float* c = &cells_[v * w];
+    float* o = &rows[v * w];
+    for (std::size_t u = 0; u < w; ++u) o[u] = std::min({c[u > 0 ? u - 1 : u], c[u], c[u + 1 < w ? u + 1 : u]});
   }
-  near_.assign(cells_.size(), std::numeric_limits<float>::quiet_NaN());
-  for (int v = 0; v < rows_; ++v)
-    for (int u = 0; u < cols_; ++u) {
-      const std::size_t k = std::size_t(v) * std::size_t(cols_) + std::size_t(u), w = std::size_t(cols_);
-      near_[k] = least(least(v > 0 ? rows[k - w] : rows[k], rows[k]), v + 1 < rows_ ? rows[k + w] : rows[k]);
-    }
+  near_.resize(cells_.size());
+  const std::size_t last = cells_.size() - w;
+  for (std::size_t k = 0; k < cells_.size(); ++k)
+    near_[k] = std::min({rows[k >= w ? k - w : k], rows[k], rows[k < last ? k + w : k]});
+  for (std::size_t k = 0; k < cells_.size(); ++k) {
+    if (cells_[k] == kNone) cells_[k] = std::numeric_limits<float>::quiet_NaN();
+    if (near_[k] == kNone) near_[k] = std::numeric_limits<float>::quiet_NaN();
+  }
 }
 
 int VisibilityBuffer::cell(const Eigen::Vector3f& p, float& range) const {
