@@ -34,6 +34,12 @@ json paramsObject(const std::vector<ParamSpec>& specs, const void* params) {
   return j;
 }
 
+/// Parameters that earlier models record and this version no longer has: read and ignored (what
+/// their default chose is now always done; docs/MODEL_FORMAT.md "parameters").
+bool retiredParam(const std::string& group, const std::string& name) {
+  return group == "registration" && name == "overlap-normals";
+}
+
 void readParamsObject(const json& j, const std::vector<ParamSpec>& specs, void* params, const std::string& source,
                       const std::string& group) {
   if (!j.is_object()) throw InputError(source, group + ": expected an object");
@@ -41,6 +47,7 @@ void readParamsObject(const json& j, const std::vector<ParamSpec>& specs, void* 
     const ParamSpec* spec = nullptr;
     for (const ParamSpec& s : specs)
       if (s.name == it.key()) spec = &s;
+    if (!spec && retiredParam(group, it.key())) continue;
     if (!spec) throw InputError(source, group + "." + it.key() + ": unknown parameter");
     double v = 0;
     if (spec->kind == ParamSpec::Kind::Choice) {

@@ -77,9 +77,6 @@ std::vector<ParamSpec> RegistrationParams::describe() {
       .integer("icp-iterations", &RegistrationParams::max_iterations, "", 1, 1000, "ICP iterations per stage")
       .real("inlier-distance", &RegistrationParams::inlier_distance, "m", 0.001, 0.5,
             "an object point this close to another view overlaps it")
-      .boolean("overlap-normals", &RegistrationParams::overlap_normals,
-               "a view's overlap (fitness, RMSE) counts only points whose nearest point of the others has a normal "
-               "within max-normal-angle")
       .real("min-fitness", &RegistrationParams::min_fitness, "", 0, 1,
             "share of a view's object points that must overlap the other views")
       .real("min-fitness-sequential", &RegistrationParams::min_fitness_sequential, "", 0, 1,
@@ -721,9 +718,9 @@ Aligned align(PNCloud::Ptr src, PNCloud::Ptr tgt, const RegistrationParams& p) {
   return {};
 }
 
-/// The normals' agreement overlap() asks for: ICP's (max-normal-angle), or none.
+/// The normals' agreement overlap() asks for: ICP's (max-normal-angle).
 float overlapMinCos(const RegistrationParams& p) {
-  return p.overlap_normals ? std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f) : -2.0f;
+  return std::cos(p.max_normal_angle_deg * float(M_PI) / 180.0f);
 }
 
 /// Share of `src`'s points within `dist` of `tgt`, and the RMSE of those inliers' distances to

@@ -261,6 +261,10 @@ TEST(AuthorParamsJson, RoundTripsAndRefusesUnknownOrOutOfRange) {
   EXPECT_THROW(authorParamsFromJson(R"({"nope":{}})", q, "s"), InputError);
   EXPECT_THROW(authorParamsFromJson("not json", q, "s"), InputError);
   EXPECT_FLOAT_EQ(q.extraction.bin_size, 0.03f) << "a refused parameter set changes nothing";
+  // A retired parameter, as models of an earlier version record it, is read and ignored; only in its group.
+  authorParamsFromJson(R"({"registration":{"overlap-normals":false,"max-rmse":0.02}})", q, "old model");
+  EXPECT_FLOAT_EQ(q.registration.max_rmse, 0.02f);
+  EXPECT_THROW(authorParamsFromJson(R"({"extraction":{"overlap-normals":false}})", q, "s"), InputError);
   // Integers as integers, booleans and choices as themselves (what a model file's reader expects).
   const std::string text = authorParamsJson(p);
   EXPECT_NE(text.find("\"min-peak-points\":150,"), std::string::npos) << text;

@@ -372,33 +372,20 @@ TEST(Register, CreasePointsDoNotPullTheJointRefinement) {
   EXPECT_EQ(skipped.within, set.views.size());
 }
 
-// A view's overlap counts only points whose nearest point of the others agrees in normal
-// (overlap_normals): a chair with a 2 cm backrest (the benchmark's set 10), noise-free at its
-// true poses. The back of the backrest, seen from behind, lies within the inlier distance of its
-// front, seen from ahead; counted, the three views behind the chair had an inlier RMSE of
-// 13-15 mm, over max-rmse, and were rejected where they stood.
+// A view's overlap counts only points whose nearest point of the others agrees in normal: a
+// chair with a 2 cm backrest (the benchmark's set 10), noise-free at its true poses. The back of
+// the backrest, seen from behind, lies within the inlier distance of its front, seen from ahead;
+// counted, the three views behind the chair had an inlier RMSE of 13-15 mm, over max-rmse, and
+// were rejected where they stood.
 TEST(Register, TheOverlapDoesNotCountTheOtherSideOfAThinPart) {
   sim::ViewsParams vp;  // no pose error
   sim::SensorParams exact;
   exact.noise = false;
   const sim::ViewSet set = sim::simulateViews(sim::FurnitureClass::Chair, vp, exact, 1041);
-  std::size_t agreeing_in = 0;
-  auto run = [&](bool normals) {
-    AuthorParams ap;
-    ap.registration.overlap_normals = normals;
-    const AuthorResult r = authorSet(set, ap);
-    if (normals) agreeing_in = worstOf(r, set).within;
-    return r.registration;
-  };
-  const RegistrationResult any = run(false);
-  EXPECT_LE(any.accepted, 6u) << any.summary << " (what this test pins)";
-  bool rmse_reason = false;
-  for (const auto& v : any.views) rmse_reason = rmse_reason || v.reason.rfind("inlier RMSE", 0) == 0;
-  EXPECT_TRUE(rmse_reason);
-  const RegistrationResult agreeing = run(true);
-  EXPECT_EQ(agreeing.accepted, set.views.size()) << agreeing.summary;
-  EXPECT_EQ(agreeing_in, set.views.size());
-  for (const auto& v : agreeing.views) {
+  const AuthorResult r = authorSet(set, AuthorParams{});
+  EXPECT_EQ(r.registration.accepted, set.views.size()) << r.registration.summary;
+  EXPECT_EQ(worstOf(r, set).within, set.views.size());
+  for (const auto& v : r.registration.views) {
     EXPECT_LT(v.rmse, 0.003) << v.name;
     EXPECT_GT(v.fitness, 0.7) << v.name;
   }

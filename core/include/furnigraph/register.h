@@ -50,9 +50,8 @@ struct RegistrationParams {
   float edge_max_ray_cos = 0.7f;        ///< edges only where |cos| of the angle between their outward direction and the
                                         ///< sensor's ray is at most this
   int max_iterations = 40;              ///< ICP iterations per stage
-  float inlier_distance = 0.02f;        ///< [m] an object point this close to the model overlaps it (fitness, RMSE)
-  bool overlap_normals = true;          ///< fitness and RMSE count only points whose nearest point of the others has a
-                                        ///< compatible normal (max_normal_angle_deg)
+  float inlier_distance = 0.02f;        ///< [m] an object point this close to the model, its nearest point's normal
+                                        ///< within max_normal_angle_deg, overlaps it (fitness, RMSE)
   float min_fitness = 0.25f;            ///< share of a view's object points that must overlap the others (final check)
   float min_fitness_sequential = 0.1f;  ///< the same while the model is still growing (first pass)
   float max_rmse = 0.012f;              ///< [m] inlier RMSE above this rejects the view
