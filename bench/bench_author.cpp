@@ -128,7 +128,6 @@ int runAuthorBenchmark(const Options& opt) {
   }
   fg::AuthorParams plain;
   plain.registration.method = fg::IcpMethod::PointToPoint;
-  plain.registration.full_dof = true;
   // The fixed point: noise-free views that start at their true poses. What error remains is the
   // method's own bias (where ICP's minimum lies), not noise or convergence (docs/AUTHORING.md).
   fg::sim::ViewsParams exact = vp;

@@ -37,7 +37,7 @@ json paramsObject(const std::vector<ParamSpec>& specs, const void* params) {
 /// Parameters that earlier models record and this version no longer has: read and ignored (what
 /// their default chose is now always done; docs/MODEL_FORMAT.md "parameters").
 bool retiredParam(const std::string& group, const std::string& name) {
-  return group == "registration" && name == "overlap-normals";
+  return group == "registration" && (name == "overlap-normals" || name == "full-dof");
 }
 
 void readParamsObject(const json& j, const std::vector<ParamSpec>& specs, void* params, const std::string& source,

@@ -51,10 +51,6 @@ std::vector<ParamSpec> DetectionParams::describe() {
       .real("no-match-share-h", &DetectionParams::no_match_share_h, "", 0, 1,
             "the same for a horizontal plane, which is never a sliver of noise (min-plane-area, min-plane-width): "
             "a couch's arm top rules the beds out")
-      .real("min-match", &DetectionParams::min_match, "", 0, 1,
-            "a scene component and a model node less similar than this are no match")
-      .boolean("unmatched-rules-out", &DetectionParams::unmatched_rules_out,
-               "a scene component no node matches rules the subgraph out (not only one whose type it lacks)")
       .real("main-fit", &DetectionParams::main_fit, "", 0, 10,
             "occlusion only shrinks a plane: a scene H whose floor extents exceed this times the model main node's "
             "(+ 5 cm) rules the model out (0: off)")
@@ -469,10 +465,9 @@ void Comparison::matchType(const Subgraph& sg, ComponentType t, SubgraphScore& s
       const Component& k = comps_[std::size_t(rows[r])];
       sims[r * cols.size() + c] =
           componentSimilarity(n->features, n->uncertainty, featuresOf(k), fw[std::size_t(t)], p_.zero_guard);
-      // A pair below min_match is no match (a couch's arm top is not a bed's 0.5 % sliver), nor is
-      // a part below the main plane for a node above it (a box's side for a backrest), nor a part
-      // larger than its node.
-      if (sims[r * cols.size() + c].s >= p_.min_match && riseCompatible(k, *n) && partFits(k, *n))
+      // A part below the main plane is no match for a node above it (a box's side for a
+      // backrest), nor a part larger than its node.
+      if (riseCompatible(k, *n) && partFits(k, *n))
         gain[r * cols.size() + c] = weightOf(sg, n->id) * sims[r * cols.size() + c].s;
     }
   const std::vector<int> asg = assignMaxGain(gain, int(rows.size()), int(cols.size()));
@@ -485,12 +480,7 @@ void Comparison::matchType(const Subgraph& sg, ComponentType t, SubgraphScore& s
     ss.nodes.push_back(m);
   }
   for (std::size_t r = 0; r < required; ++r)
-    if (asg[r] < 0) {
-      ss.unmatched.push_back(rows[r]);
-      if (p_.unmatched_rules_out)
-        reject(ss, kRuleNoMatch,
-               std::string("no match for ") + typePhrase(t) + " (component " + std::to_string(rows[r]) + ")");
-    }
+    if (asg[r] < 0) ss.unmatched.push_back(rows[r]);
 }
 
 /// Rise rules out (a decision of ours, docs/DETECTION.md): a scene part rising above the plane (a

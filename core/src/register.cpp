@@ -22,10 +22,8 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/correspondence_rejection_surface_normal.h>
-#include <pcl/registration/gicp.h>
 #include <pcl/registration/icp.h>
 #include <pcl/registration/transformation_estimation.h>
-#include <pcl/registration/transformation_estimation_point_to_plane_lls.h>
 #include <pcl/registration/transformation_estimation_svd.h>
 #include <pcl/search/kdtree.h>
 
@@ -37,7 +35,7 @@ namespace fg {
 
 std::vector<ParamSpec> RegistrationParams::describe() {
   ParamTable<RegistrationParams> t;
-  t.choice("icp", &RegistrationParams::method, {"point-to-plane", "gicp", "point-to-point"}, "ICP variant (PCL)")
+  t.choice("icp", &RegistrationParams::method, {"point-to-plane", "point-to-point"}, "ICP variant (PCL)")
       .real("icp-voxel", &RegistrationParams::voxel, "m", 0.002, 0.2, "leaf of the voxel copies ICP runs on")
       .real("icp-floor-voxel", &RegistrationParams::floor_voxel, "m", 0.002, 1, "leaf of the floor points in ICP")
       .integer("icp-max-points", &RegistrationParams::max_points, "", 0, 10000000,
@@ -71,8 +69,6 @@ std::vector<ParamSpec> RegistrationParams::describe() {
       .real("edge-max-ray-cos", &RegistrationParams::edge_max_ray_cos, "", 0, 1,
             "edges only where the outward direction is this square to the sensor's ray at most (|cos|; along the ray "
             "an edge is poorly placed)")
-      .boolean("full-dof", &RegistrationParams::full_dof,
-               "point-to-plane in 6 degrees of freedom (default: x, y, yaw; the levelled floor fixes the rest)")
       .real("fine-distance", &RegistrationParams::fine_distance, "m", 0.002, 1, "correspondence distance, second stage")
       .integer("icp-iterations", &RegistrationParams::max_iterations, "", 1, 1000, "ICP iterations per stage")
       .real("inlier-distance", &RegistrationParams::inlier_distance, "m", 0.001, 0.5,
@@ -104,7 +100,6 @@ std::vector<ParamSpec> RegistrationParams::describe() {
 const char* icpMethodName(IcpMethod m) {
   switch (m) {
     case IcpMethod::PointToPlane: return "point-to-plane";
-    case IcpMethod::Gicp: return "gicp";
     case IcpMethod::PointToPoint: return "point-to-point";
   }
   return "?";
@@ -428,7 +423,7 @@ const Eigen::Matrix3f& skewedGrid() {
 
 /// Reverse pairs are a part of our x/y/yaw point-to-plane ICP only.
 bool usesReversePairs(const RegistrationParams& p) {
-  return p.reverse_pairs && p.method == IcpMethod::PointToPlane && !p.full_dof;
+  return p.reverse_pairs && p.method == IcpMethod::PointToPlane;
 }
 
 /// Marks the points on the boundary of what the view saw (curvature := -1): those whose
@@ -453,7 +448,7 @@ void markBoundary(PNCloud& c, float radius, float offset) {
 
 /// Occluding edges are a part of our x/y/yaw point-to-plane ICP only.
 bool usesEdges(const RegistrationParams& p) {
-  return p.edges && p.method == IcpMethod::PointToPlane && !p.full_dof;
+  return p.edges && p.method == IcpMethod::PointToPlane;
 }
 
 /// The occluding edges of an organized view's object (the foreground side of its depth jumps:
@@ -691,24 +686,14 @@ Aligned align(PNCloud::Ptr src, PNCloud::Ptr tgt, const RegistrationParams& p) {
       auto normals = std::make_shared<pcl::registration::CorrespondenceRejectorSurfaceNormal>();
       normals->setThreshold(min_cos);
       icp.addCorrespondenceRejector(normals);
-      if (!p.full_dof) {
-        // Levelled views: only x, y and yaw are left to find.
-        icp.setTransformationEstimation(std::make_shared<PlanarPointToPlane>(reverse.pairs));
-      } else {
-        icp.setTransformationEstimation(
-            std::make_shared<FiniteStep<pcl::registration::TransformationEstimationPointToPlaneLLS, PN, PN>>());
-      }
+      // Levelled views: only x, y and yaw are left to find.
+      icp.setTransformationEstimation(std::make_shared<PlanarPointToPlane>(reverse.pairs));
       return runStages<decltype(icp), PNCloud>(icp, src, tgt, p);
     }
-    case IcpMethod::Gicp:
     case IcpMethod::PointToPoint: {
       XYZCloud::Ptr s(new XYZCloud), t(new XYZCloud);
       pcl::copyPointCloud(*src, *s);
       pcl::copyPointCloud(*tgt, *t);
-      if (p.method == IcpMethod::Gicp) {
-        Counted<pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>> gicp;
-        return runStages<decltype(gicp), XYZCloud>(gicp, s, t, p);
-      }
       Counted<pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>> icp;
       icp.setTransformationEstimation(
           std::make_shared<FiniteStep<pcl::registration::TransformationEstimationSVD, pcl::PointXYZ, pcl::PointXYZ>>());
@@ -1025,7 +1010,7 @@ State attempt(const std::vector<Prepared>& prep, const std::vector<RegistrationV
                   p.min_fitness, p, icp_ms);
     }
   }
-  if (p.method == IcpMethod::PointToPlane && !p.full_dof && p.joint_iterations > 0) {
+  if (p.method == IcpMethod::PointToPlane && p.joint_iterations > 0) {
     reportProgress(progress, 0.95, "joint refinement");
     joint = refineJointly(prep, s, anchor, p);
     // Each view's overlap with the others where the joint refinement left it, for the report.

@@ -262,7 +262,8 @@ TEST(AuthorParamsJson, RoundTripsAndRefusesUnknownOrOutOfRange) {
   EXPECT_THROW(authorParamsFromJson("not json", q, "s"), InputError);
   EXPECT_FLOAT_EQ(q.extraction.bin_size, 0.03f) << "a refused parameter set changes nothing";
   // A retired parameter, as models of an earlier version record it, is read and ignored; only in its group.
-  authorParamsFromJson(R"({"registration":{"overlap-normals":false,"max-rmse":0.02}})", q, "old model");
+  authorParamsFromJson(R"({"registration":{"overlap-normals":false,"full-dof":false,"max-rmse":0.02}})", q,
+                       "old model");
   EXPECT_FLOAT_EQ(q.registration.max_rmse, 0.02f);
   EXPECT_THROW(authorParamsFromJson(R"({"extraction":{"overlap-normals":false}})", q, "s"), InputError);
   // Integers as integers, booleans and choices as themselves (what a model file's reader expects).

@@ -58,9 +58,6 @@ struct DetectionParams {
   float no_match_share =
       0.02f;  ///< a component of a type the subgraph lacks rules it out if it holds this share of the graph's area
   float no_match_share_h = 0.01f;  ///< the same for a scene H (an arm top 1.3 % of a couch's graph rules the beds out)
-  float min_match = 0.0f;          ///< a scene component and a model node less similar than this are no match
-  bool unmatched_rules_out =
-      false;              ///< a scene component no node matches rules the subgraph out (Table 6.2's "no match")
   float main_fit = 1.2f;  ///< a scene H larger than this times the model's main node + 5 cm rules the model out; 0: off
   float part_fit = 1.3f;  ///< a scene part larger than this times a node + 5 cm is no match for it; 0: off
   bool rise_rules_out =

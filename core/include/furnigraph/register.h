@@ -16,13 +16,11 @@ namespace fg {
 
 enum class IcpMethod {
   PointToPlane,  ///< pcl::IterativeClosestPointWithNormals (linear least squares point-to-plane)
-  Gicp,          ///< pcl::GeneralizedIterativeClosestPoint (plane-to-plane)
   PointToPoint   ///< pcl::IterativeClosestPoint (SVD), the plain baseline
 };
 
 struct RegistrationParams {
   IcpMethod method = IcpMethod::PointToPlane;  ///< ICP variant
-  bool full_dof = false;                       ///< point-to-plane in 6 DOF; default x, y, yaw only (levelled views)
   float voxel = 0.01f;                         ///< [m] leaf of the voxel copies ICP runs on
   bool skewed_grid = true;    ///< the voxel copies' grid turned, its body diagonal vertical: no vertical or horizontal
                               ///< face lies along its planes (an axis-aligned grid aliases with them)
