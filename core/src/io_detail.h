@@ -54,13 +54,18 @@ inline std::uint32_t toUint32(double d) {
   return std::uint32_t(d);
 }
 
-/// A VIEWPOINT (tx ty tz qw qx qy qz) as a Pose: "" or why it is none (a value not finite or beyond
-/// ±1e30 as the float it becomes, a zero quaternion). The quaternion is normalised in double, so huge
-/// values stay finite. The bound is on the float, so a viewpoint written back (as floats) reads again.
+/// True for a number the readers take into a float: finite and within ±1e30 (beyond, it would be
+/// infinite, or square to it). The bound is on the float it becomes, so what a writer writes back
+/// (the float, widened: 1e30 is 1.0000000150474662e30) reads again.
+inline bool sensibleFloat(double v) {
+  return std::isfinite(v) && std::abs(float(v)) <= 1e30f;
+}
+
+/// A VIEWPOINT (tx ty tz qw qx qy qz) as a Pose: "" or why it is none (a value not sensibleFloat, a
+/// zero quaternion). The quaternion is normalised in double, so huge values stay finite.
 inline std::string poseFrom(const double v[7], Pose& out) {
   for (int i = 0; i < 7; ++i)
-    if (!std::isfinite(v[i]) || !(std::abs(float(v[i])) <= 1e30f))
-      return "a value that is not a finite number of sensible size (at most 1e30)";
+    if (!sensibleFloat(v[i])) return "a value that is not a finite number of sensible size (at most 1e30)";
   const double norm = std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]);
   if (!(norm > 1e-6)) return "a zero quaternion";
   out.translation = Eigen::Vector3f(float(v[0]), float(v[1]), float(v[2]));

@@ -36,14 +36,11 @@ class Reader {
   static std::string join(const std::string& path, const char* key) { return path.empty() ? key : path + "." + key; }
   static std::string at(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
 
-  /// Every number ends up in a float: beyond ±1e30 it would be infinite (or square to it) there.
-  /// The bound is checked on the float the number becomes, so what the writer writes back (the
-  /// float, widened: 1e30 is 1.0000000150474662e30) reads again.
+  /// Every number ends up in a float (detail::sensibleFloat).
   double number(const json& v, const std::string& path) const {
     if (!v.is_number()) fail(path, "expected a number");
     const double d = v.get<double>();
-    if (!std::isfinite(d) || !(std::abs(float(d)) <= 1e30f))
-      fail(path, "expected a finite number (at most 1e30 in size)");
+    if (!detail::sensibleFloat(d)) fail(path, "expected a finite number (at most 1e30 in size)");
     return d;
   }
   double number(const json& obj, const std::string& path, const char* key) const {
